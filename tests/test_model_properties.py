@@ -1,0 +1,188 @@
+"""Properties 1-3 of the paper, energy and momentum, checked independently.
+
+Every derivative here is a central finite difference along the flow on the
+manifold (``pinocchio.integrate``), whose truncation error is O(h^2) and whose
+round-off is O(eps |f| / h); the tolerances below follow from those two.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import odin_text, random_state, replace_block, write_urdf
+
+import uvms_pin
+
+N_STATES = 12
+
+
+def along_flow(robot, q, zeta, h):
+    return pin.integrate(robot.model, q, zeta * h), pin.integrate(robot.model, q, -zeta * h)
+
+
+def test_mass_matrix_is_symmetric_positive_definite(odin, rng):
+    for _ in range(N_STATES):
+        q, _ = random_state(odin, rng)
+        M = odin.mass_matrix(q)
+        # entries up to ~190 kg summed from ~10 terms: round-off ~1e-13
+        np.testing.assert_allclose(M, M.T, rtol=0, atol=1e-12)
+        assert np.linalg.eigvalsh(M).min() > 0
+
+
+def test_added_mass_is_the_sum_over_bodies_in_their_own_frames(odin, rng):
+    """Independent of the per-joint merging: each body's M_A with its own frame Jacobian."""
+    data = odin.model.createData()
+    for _ in range(N_STATES):
+        q, _ = random_state(odin, rng)
+        pin.computeJointJacobians(odin.model, data, q)
+        pin.updateFramePlacements(odin.model, data)
+        expected = pin.crba(odin.model, data, q)
+        for body in odin.hydrodynamics.bodies:
+            frame = odin.model.getFrameId(body.link)
+            J = body.placement.inverse().action @ pin.getFrameJacobian(odin.model, data, frame, pin.LOCAL)
+            expected += J.T @ body.added_mass @ J
+        np.testing.assert_allclose(odin.mass_matrix(q), expected, rtol=1e-12, atol=1e-12)
+
+
+def test_dM_dt_minus_2C_is_skew_symmetric(odin, rng):
+    h = 1e-5  # truncation ~ |M'''| h^2 ~ 1e-8, round-off ~ 1e-16 * 200 / h ~ 1e-9
+    for _ in range(N_STATES):
+        q, zeta = random_state(odin, rng)
+        q_plus, q_minus = along_flow(odin, q, zeta, h)
+        M_dot = (odin.mass_matrix(q_plus) - odin.mass_matrix(q_minus)) / (2 * h)
+        S = M_dot - 2 * odin.coriolis_matrix(q, zeta)
+        assert np.abs(S + S.T).max() < 1e-6 * max(1.0, np.abs(S).max())
+
+
+def test_coriolis_matrix_times_zeta_is_the_bias_force(odin, rng):
+    for _ in range(N_STATES):
+        q, zeta = random_state(odin, rng)
+        expected = odin.coriolis_matrix(q, zeta) @ zeta + odin.damping_matrix(q, zeta) @ zeta + odin.restoring_forces(q)
+        # two independent code paths (numpy matrices vs the compiled bias): round-off only
+        np.testing.assert_allclose(odin.bias_forces(q, zeta), expected, rtol=1e-10, atol=1e-10)
+
+
+def test_damping_is_positive_definite(odin, rng):
+    for _ in range(N_STATES):
+        q, zeta = random_state(odin, rng)
+        D = odin.damping_matrix(q, zeta)
+        assert np.linalg.eigvalsh(0.5 * (D + D.T)).min() > 0
+        assert zeta @ D @ zeta > 0
+
+
+def test_forward_and_inverse_dynamics_are_inverse(odin, rng):
+    for _ in range(N_STATES):
+        q, zeta = random_state(odin, rng)
+        tau = rng.normal(size=odin.nv) * 10
+        zeta_dot = odin.forward_dynamics(q, zeta, tau)
+        np.testing.assert_allclose(odin.inverse_dynamics(q, zeta, zeta_dot), tau, rtol=1e-10, atol=1e-9)
+        M, n = odin.mass_matrix(q), odin.bias_forces(q, zeta)
+        np.testing.assert_allclose(zeta_dot, np.linalg.solve(M, tau - n), rtol=1e-9, atol=1e-9)
+
+
+def test_power_balance(odin, rng):
+    """d/dt (T + U) = zeta^T tau - zeta^T D zeta, with gravity and buoyancy in U."""
+    h = 1e-5
+    for _ in range(N_STATES):
+        q, zeta = random_state(odin, rng)
+        tau = rng.normal(size=odin.nv) * 10
+        zeta_dot = odin.forward_dynamics(q, zeta, tau)
+        q_plus, q_minus = along_flow(odin, q, zeta, h)
+
+        def energy(qk, zk):
+            return odin.kinetic_energy(qk, zk) + odin.potential_energy(qk)
+
+        # the curvature of the path cancels in the central difference: error O(h^2)
+        rate = (energy(q_plus, zeta + h * zeta_dot) - energy(q_minus, zeta - h * zeta_dot)) / (2 * h)
+        power = zeta @ tau - zeta @ odin.damping_matrix(q, zeta) @ zeta
+        assert rate == pytest.approx(power, rel=1e-6, abs=1e-6)
+
+
+def test_restoring_forces_are_the_gradient_of_the_potential(odin, rng):
+    h = 1e-6
+    for _ in range(N_STATES):
+        q, _ = random_state(odin, rng)
+        basis = np.eye(odin.nv)
+        gradient = [
+            (odin.potential_energy(pin.integrate(odin.model, q, h * e)) - odin.potential_energy(pin.integrate(odin.model, q, -h * e)))
+            / (2 * h)
+            for e in basis
+        ]
+        # U ~ 1e4 J: round-off 1e-16 * 1e4 / 1e-6 ~ 1e-6
+        np.testing.assert_allclose(odin.restoring_forces(q), gradient, rtol=0, atol=1e-5)
+
+
+def conservative_odin(tmp_path):
+    """ODIN neutrally buoyant with CB = CG on every body, and no damping."""
+    text = odin_text()
+    undamped = "<linear_damping>0 0 0 0 0 0</linear_damping>"
+    text = text.replace("<linear_damping>-20 -20 -20 -5 -5 -5</linear_damping>", undamped)
+    text = text.replace("<quadratic_damping>-75.48 -75.48 -75.48 -1 -1 -1</quadratic_damping>", "")
+    text = text.replace("<linear_damping>0 -0.5 -0.5 -0.01 -0.01 -0.01</linear_damping>", "")
+    text = text.replace("<center_of_buoyancy>0 0 0</center_of_buoyancy>", "<center_of_buoyancy>0 0 0.02</center_of_buoyancy>")
+    text = text.replace("<neutrally_buoyant>0</neutrally_buoyant>", "<neutrally_buoyant>1</neutrally_buoyant>")
+    text = text.replace("<volume>0.12479</volume>", "")
+    # the cylinders' geometric drag: swap them for Fossen blocks with their added mass only
+    for link, length, radius in (("arm_link_1", 0.35, 0.02), ("arm_link_2", 0.30, 0.02), ("load", 0.05, 0.015)):
+        strip = 1000.0 * np.pi * radius**2
+        M = np.diag([0, strip * length, strip * length, 0, strip * length**3 / 12, strip * length**3 / 12])
+        c = length / 2
+        # move the added mass from the midpoint to the link origin: v_mid = v_o + omega x (c, 0, 0)
+        X = np.eye(6)
+        X[1, 5], X[2, 4] = c, -c
+        M_o = X.T @ M @ X
+        block = (
+            f'<link name="{link}"><center_of_buoyancy>{c} 0 0</center_of_buoyancy><neutrally_buoyant>1</neutrally_buoyant>'
+            f"<hydrodynamic_model><type>fossen</type><added_mass>{' '.join(f'{v:.17g}' for v in M_o.ravel())}</added_mass>"
+            "</hydrodynamic_model></link>"
+        )
+        text = replace_block(text, link, block)
+    return uvms_pin.load(write_urdf(tmp_path, text))
+
+
+def test_free_motion_conserves_momentum_and_energy(tmp_path, rng):
+    robot = conservative_odin(tmp_path)
+    q0, zeta0 = random_state(robot, rng, speed=0.5)
+    assert np.allclose(robot.restoring_forces(q0), 0, atol=1e-10)
+    result = uvms_pin.simulate(robot, None, q0, zeta0, 5.0, rtol=1e-11, atol=1e-12, sample_rate=20)
+    momenta = np.array([robot.momentum_in_earth(q, z) for q, z in zip(result.q, result.zeta)])
+    energies = np.array([robot.kinetic_energy(q, z) for q, z in zip(result.q, result.zeta)])
+    # integration error at rtol 1e-11 over 5 s stays far below 1e-7 of the momentum's size
+    scale = np.abs(momenta[0]).max()
+    assert np.abs(momenta - momenta[0]).max() < 1e-7 * scale
+    assert np.abs(energies - energies[0]).max() < 1e-7 * energies[0]
+    # and the motion is not trivial: the arm swings and the vehicle turns
+    assert np.ptp(result.zeta[:, 6:]) > 0.1
+
+
+def test_light_link_with_large_added_mass_stays_stable(tmp_path):
+    """A 10 g link carrying 0.8 kg of added mass: the implicit solve has no lag to amplify."""
+    text = odin_text().replace('<mass value="0.45"/>', '<mass value="0.01"/>')
+    text = text.replace('<mass value="0.05"/>', '<mass value="0.001"/>')
+    robot = uvms_pin.load(write_urdf(tmp_path, text))
+    link_2 = robot.hydrodynamics.bodies[2]
+    assert link_2.added_mass[1, 1] > 30 * 0.01  # added mass far above the dry mass
+    q0 = robot.configuration([0, 0, 0, 0, 0, 0], [0.5, -1.0])
+    result = uvms_pin.simulate(robot, None, q0, np.r_[np.zeros(6), 2.0, -3.0], 20.0)
+    assert np.all(np.isfinite(result.zeta))
+    # with damping and no input the joint rates die out
+    assert np.abs(result.zeta[-1, 6:]).max() < 0.05
+    # an explicit RK would need tiny steps if the system were stiff; here it is not
+    assert result.n_rhs < 20000
+
+
+def test_planar_motion_stays_planar(odin):
+    class InPlane:
+        def torque(self, robot, q, zeta):
+            return np.array([20.0, 0, -10.0, 0, 3.0, 0, 0.2, -0.1])
+
+    q0 = odin.configuration([0.5, 0, 0.5, 0, 0.1, 0], [-0.6, 0.4])
+    result = uvms_pin.simulate(odin, InPlane(), q0, np.r_[0.1, 0, 0.1, 0, 0.2, 0, 0.3, -0.3], 10.0)
+    out_of_plane = np.c_[result.eta[:, [1, 3, 5]], result.zeta[:, [1, 3, 5]], result.p_e[:, 1]]
+    assert np.abs(out_of_plane).max() < 1e-12
+    # the end effector may pitch past 90 deg, where ZYX angles flip to (pi, pi - theta, pi):
+    # check its rotation stays about y instead of its Euler angles
+    rotations = [uvms_pin.conventions.rotation_body_to_earth(p[3:]) for p in result.p_e]
+    assert max(abs(1.0 - R[1, 1]) for R in rotations) < 1e-12
+    assert np.ptp(result.eta[:, 0]) > 0.5 and np.ptp(result.eta[:, 4]) > 0.01

@@ -1,0 +1,118 @@
+"""Frames, units and vector layouts: stated here once for the whole package.
+
+uvms-pin follows Fossen's (SNAME) notation, *Handbook of Marine Craft
+Hydrodynamics and Motion Control* (Wiley, 2011), ch. 2:
+
+* **Earth frame** ``n``: north-east-down (NED), ``z`` grows with depth.
+  Gravity is ``+9.81 m/s^2`` along ``z``.
+* **Body frames** ``b``: forward-starboard-down (FRD) for the vehicle. Link
+  frames are whatever the URDF defines.
+* **Pose** ``eta = [x y z phi theta psi]``: position of the vehicle's body
+  origin in the earth frame (m), then ZYX Euler angles (rad) with
+  ``R = Rz(psi) Ry(theta) Rx(phi)`` mapping body to earth (Fossen eq. 2.18).
+* **Velocity** ``zeta = [u v w p q r, qdot_1..qdot_n]``: the vehicle's twist
+  in its own body frame, linear before angular (m/s, rad/s), then the joint
+  rates. This is exactly Pinocchio's free-flyer tangent vector.
+* **End effector** ``p_e = [x_e y_e z_e phi_e theta_e psi_e]``: the
+  end-effector frame's position in the earth frame and its ZYX Euler angles.
+* **Spatial vectors** (twists, wrenches, 6x6 matrices) are linear before
+  angular everywhere, as in Pinocchio and in Fossen's ``[nu_1; nu_2]``.
+* **Units** are SI: m, kg, s, rad, N, N m.
+
+The rotation and Euler-rate maps are taken from Pinocchio (``pinocchio.rpy``),
+whose roll-pitch-yaw is this same ZYX convention; nothing is typed in by hand.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import StateError
+from .kernels import all_finite
+
+__all__ = [
+    "STANDARD_GRAVITY",
+    "gravity_in_earth",
+    "rotation_body_to_earth",
+    "euler_from_rotation",
+    "euler_rate_matrix",
+    "as_vector",
+]
+
+#: Gravitational acceleration (m/s^2), the value Fossen's examples use.
+STANDARD_GRAVITY = 9.81
+
+
+def gravity_in_earth(g: float = STANDARD_GRAVITY) -> pin.Motion:
+    """Gravity as a Pinocchio spatial acceleration in the NED earth frame.
+
+    Args:
+        g: Magnitude (m/s^2). A negative value gives the reversed field used
+            to compute buoyancy as "gravity on the displaced fluid".
+
+    Returns:
+        ``pin.Motion`` with linear part ``[0, 0, g]`` (down) and no angular part.
+    """
+    return pin.Motion(np.array([0.0, 0.0, g]), np.zeros(3))
+
+
+def rotation_body_to_earth(euler: np.ndarray) -> np.ndarray:
+    """Rotation matrix ``R(Theta)`` from body to earth (Fossen eq. 2.18).
+
+    Args:
+        euler: ``[phi, theta, psi]`` ZYX Euler angles (rad).
+
+    Returns:
+        (3, 3) matrix with ``v_earth = R @ v_body``.
+    """
+    return pin.rpy.rpyToMatrix(np.asarray(euler, dtype=float))
+
+
+def euler_from_rotation(rotation: np.ndarray) -> np.ndarray:
+    """ZYX Euler angles ``[phi, theta, psi]`` (rad) of a body-to-earth rotation.
+
+    ``theta`` is returned in ``[-pi/2, pi/2]``; ``phi`` and ``psi`` in
+    ``[-pi, pi]``.
+    """
+    return pin.rpy.matrixToRpy(rotation)
+
+
+def euler_rate_matrix(euler: np.ndarray) -> np.ndarray:
+    """Fossen's ``T(Theta)`` (eq. 2.28): Euler-angle rates from body rates.
+
+    Args:
+        euler: ``[phi, theta, psi]`` (rad); singular at ``theta = +-pi/2``.
+
+    Returns:
+        (3, 3) matrix with ``d/dt [phi theta psi] = T @ [p q r]``, where
+        ``[p q r]`` is the angular velocity in the body frame.
+    """
+    return pin.rpy.computeRpyJacobianInverse(np.asarray(euler, dtype=float), pin.LOCAL)
+
+
+def as_vector(value, length: int, field: str, source: str = "state", check_finite: bool = True) -> np.ndarray:
+    """Check a vector input and return it as a float array.
+
+    Args:
+        value: Anything ``numpy.asarray`` accepts.
+        length: Required number of entries.
+        field: Name used in the error message (for example ``"zeta"``).
+        source: Who passed it (for example ``"Robot.forward_dynamics"``).
+        check_finite: Also refuse NaN and infinite entries (callers that
+            check several vectors in one compiled call pass False).
+
+    Raises:
+        StateError: Wrong shape, or a NaN or infinite entry.
+    """
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise StateError(f"is not a numeric vector ({exc})", source=source, field=field, value=value) from None
+    if array.shape != (length,):
+        raise StateError(
+            f"has shape {array.shape}, expected ({length},)", source=source, field=field, value=value
+        )
+    if check_finite and not all_finite(array):
+        raise StateError("has a NaN or infinite entry", source=source, field=field, value=value)
+    return array

@@ -1,0 +1,8 @@
+"""Hydrodynamic parameters: per-link bodies, shape formulas, the URDF block, the stacked model."""
+
+from .body import HydrodynamicBody
+from .model import HydrodynamicModel
+from .shapes import cylinder, sphere
+from .uuv_plugin import HydrodynamicBlock, read_uuv_plugin
+
+__all__ = ["HydrodynamicBody", "HydrodynamicModel", "HydrodynamicBlock", "read_uuv_plugin", "sphere", "cylinder"]

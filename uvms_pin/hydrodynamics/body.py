@@ -1,0 +1,122 @@
+"""Hydrodynamic parameters of one rigid link."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ParameterError
+
+__all__ = ["HydrodynamicBody"]
+
+#: Relative size (to the largest entry) of eigenvalues treated as zero when
+#: checking semi-definiteness: a sphere's rotational added mass is exactly 0,
+#: and a matrix typed with 5 significant digits is only that accurate.
+_DEFINITENESS_RTOL = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class HydrodynamicBody:
+    """Added mass, damping and buoyancy of one link, in a frame ``h`` fixed to it.
+
+    Every matrix acts on the link's twist ``nu_h = [v; omega]`` expressed in
+    ``h`` (linear before angular, m/s and rad/s). Signs follow the *physical*
+    convention used inside uvms-pin: the fluid pushes back with
+    ``-(M_A nu_dot + C_A(nu) nu + D_L nu + d_Q * |nu| * nu)``. (UUV Simulator
+    files store damping with Fossen's negative hydrodynamic-derivative signs;
+    the parser flips them.)
+
+    Attributes:
+        link: URDF link name.
+        added_mass: (6, 6) added-mass matrix ``M_A`` about ``h`` (kg, kg m,
+            kg m^2); symmetric positive semi-definite (Fossen 2011, sec. 6.3).
+        linear_damping: (6, 6) ``D_L`` (N s/m, N m s) whose symmetric part is
+            positive semi-definite, so it never adds energy.
+        quadratic_damping: (6,) diagonal ``d_Q >= 0`` (N s^2/m^2, N m s^2);
+            force ``-d_Q[i] |nu_i| nu_i`` on axis ``i`` (Fossen eq. 6.70,
+            diagonal form, as UUV Simulator applies it).
+        volume: displaced volume (m^3), ``>= 0``.
+        center_of_buoyancy: (3,) centre of buoyancy in the *link* frame (m).
+        placement: pose of ``h`` in the link frame. Identity for Fossen
+            blocks (matrices about the link origin); the shape centre for
+            ``sphere`` and ``cylinder`` blocks.
+        source: file the parameters came from, for error messages.
+    """
+
+    link: str
+    added_mass: np.ndarray
+    linear_damping: np.ndarray
+    quadratic_damping: np.ndarray
+    volume: float
+    center_of_buoyancy: np.ndarray
+    placement: pin.SE3 = field(default_factory=pin.SE3.Identity)
+    source: str = "<memory>"
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "added_mass", self._matrix("added_mass", self.added_mass))
+        set_(self, "linear_damping", self._matrix("linear_damping", self.linear_damping))
+        set_(self, "quadratic_damping", self._array("quadratic_damping", self.quadratic_damping, (6,)))
+        set_(self, "center_of_buoyancy", self._array("center_of_buoyancy", self.center_of_buoyancy, (3,)))
+        self._check_added_mass()
+        self._check_damping()
+        if not np.isfinite(self.volume) or self.volume < 0:
+            raise self._error("volume", self.volume, "must be a finite volume >= 0 m^3")
+
+    # -- validation -------------------------------------------------------
+    def _error(self, name: str, value, reason: str) -> ParameterError:
+        return ParameterError(reason, source=self.source, field=f"link '{self.link}' <{name}>", value=value)
+
+    def _array(self, name: str, value, shape) -> np.ndarray:
+        array = np.array(value, dtype=float)
+        if array.shape != shape:
+            raise self._error(name, value, f"has shape {array.shape}, expected {shape}")
+        if not np.all(np.isfinite(array)):
+            raise self._error(name, value, "has a NaN or infinite entry")
+        array.setflags(write=False)
+        return array
+
+    def _matrix(self, name: str, value) -> np.ndarray:
+        return self._array(name, value, (6, 6))
+
+    def _check_added_mass(self):
+        M = self.added_mass
+        scale = max(np.abs(M).max(), 1.0)
+        if np.abs(M - M.T).max() > _DEFINITENESS_RTOL * scale:
+            raise self._error("added_mass", M.tolist(), "is not symmetric (the fluid's kinetic energy 1/2 nu^T M_A nu defines it)")
+        smallest = np.linalg.eigvalsh(M).min()
+        if smallest < -_DEFINITENESS_RTOL * scale:
+            raise self._error(
+                "added_mass", M.tolist(), f"is not positive semi-definite (smallest eigenvalue {smallest:.6g})"
+            )
+
+    def _check_damping(self):
+        D = self.linear_damping
+        scale = max(np.abs(D).max(), 1.0)
+        smallest = np.linalg.eigvalsh(0.5 * (D + D.T)).min()
+        if smallest < -_DEFINITENESS_RTOL * scale:
+            raise self._error(
+                "linear_damping",
+                D.tolist(),
+                f"would add energy: its symmetric part has eigenvalue {smallest:.6g} < 0",
+            )
+        if np.any(self.quadratic_damping < 0):
+            raise self._error(
+                "quadratic_damping", self.quadratic_damping.tolist(), "would add energy: a coefficient is < 0"
+            )
+
+    # -- derived ----------------------------------------------------------
+    def transported(self, frame_to_h: pin.SE3) -> tuple[np.ndarray, np.ndarray]:
+        """``M_A`` and ``D_L`` moved from ``h`` to another frame ``f``.
+
+        Args:
+            frame_to_h: pose of ``h`` in ``f`` (``fMh``).
+
+        Returns:
+            ``(X^T M_A X, X^T D_L X)`` with ``X`` the 6x6 motion transform
+            taking a twist in ``f`` to the same twist in ``h``.
+        """
+        X = frame_to_h.inverse().action
+        return X.T @ self.added_mass @ X, X.T @ self.linear_damping @ X
