@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["all_finite", "state_status", "fluid_terms", "solve_dynamics"]
+__all__ = ["all_finite", "state_status", "fluid_terms", "solve_dynamics", "quadratic_potentials", "region_control", "closed_loop"]
 
 #: Codes returned by :func:`state_status`.
 STATE_OK, STATE_Q_NOT_FINITE, STATE_QUATERNION, STATE_FIRST, STATE_SECOND = range(5)
@@ -166,30 +166,19 @@ def fluid_terms(
 
 
 @njit(cache=True)
-def solve_dynamics(
-    q,
-    zeta,
-    tau,
-    quaternion_tolerance,
-    jacobians,
-    rates,
-    added_mass,
-    linear_damping,
-    body_block,
-    body_transform,
-    body_damping,
-    mass,
-    force,
-    buoyancy,
-):
+def solve_dynamics(q, zeta, tau, quaternion_tolerance, jacobians, rates, fluid, mass, force, buoyancy):
     """Forward dynamics: ``zeta_dot = M^-1 (tau - n)`` by a Cholesky solve.
 
     ``mass`` and ``force`` come in as the rigid-body ``M_RB`` and
     ``C_RB zeta + G`` (Pinocchio's CRBA and RNEA); :func:`fluid_terms` adds
-    the fluid. ``M = L L^T`` is factored by LAPACK (``numpy.linalg.cholesky``),
-    then two triangular substitutions give the acceleration. The inputs are
-    checked first, as by :func:`state_status`, so that one compiled call does
-    both.
+    buoyancy and the fluid. ``M = L L^T`` is factored by LAPACK
+    (``numpy.linalg.cholesky``), then two triangular substitutions give the
+    acceleration. The inputs are checked first, as by :func:`state_status`,
+    so that one compiled call does both.
+
+    Args:
+        fluid: ``(added_mass, linear_damping, body_block, body_transform,
+            body_damping)`` of :func:`fluid_terms`.
 
     Returns:
         ``(status, zeta_dot)``: a :func:`state_status` code, and the
@@ -201,20 +190,7 @@ def solve_dynamics(
     status = state_status(q, zeta, tau, quaternion_tolerance)
     if status != STATE_OK:
         return status, np.empty(0)
-    fluid_terms(
-        jacobians,
-        rates,
-        zeta,
-        np.zeros_like(zeta),
-        added_mass,
-        linear_damping,
-        body_block,
-        body_transform,
-        body_damping,
-        mass,
-        force,
-        buoyancy,
-    )
+    fluid_terms(jacobians, rates, zeta, np.zeros_like(zeta), fluid[0], fluid[1], fluid[2], fluid[3], fluid[4], mass, force, buoyancy)
     L = np.linalg.cholesky(mass)
     n = zeta.shape[0]
     y = np.empty(n)
@@ -230,3 +206,93 @@ def solve_dynamics(
             s -= L[j, i] * x[j]
         x[i] = s / L[i, i]
     return STATE_OK, x
+
+
+@njit(cache=True)
+def quadratic_potentials(x, A, b, c, d, gain, values, gradient):
+    """Potentials of stacked quadratic objectives (paper eqs. 13-22).
+
+    ``f_j = s^T A_j s + b_j^T s + d_j`` with ``s = x - c_j``; the potential is
+    ``sum_j gain_j/2 max(0, f_j)^2`` and its gradient
+    ``sum_j gain_j max(0, f_j) (2 A_j s + b_j)``.
+
+    Args:
+        x: (6,) the point (``eta`` or ``p_e``).
+        A: (m, 6, 6); b, c: (m, 6); d, gain: (m,).
+        values: (m,) filled with ``f_j``.
+        gradient: (6,) filled with the potential's gradient.
+
+    Returns:
+        The potential (J).
+    """
+    total = 0.0
+    gradient[:] = 0.0
+    s = np.empty(6)
+    for j in range(d.shape[0]):
+        for i in range(6):
+            s[i] = x[i] - c[j, i]
+        f = d[j]
+        for i in range(6):
+            As = 0.0
+            for l in range(6):
+                As += A[j, i, l] * s[l]
+            f += s[i] * As + b[j, i] * s[i]
+        values[j] = f
+        if f > 0.0:
+            total += 0.5 * gain[j] * f * f
+            for i in range(6):
+                g = b[j, i]
+                for l in range(6):
+                    g += 2.0 * A[j, i, l] * s[l]
+                gradient[i] += gain[j] * f * g
+    return total
+
+
+@njit(cache=True)
+def region_control(J, eta, p_e, zeta, damping, compensation, vehicle, tip, extra_gradient):
+    """The control law of eq. (23): ``g_c - J^T [dP_V; dP_M] - K_v zeta``.
+
+    Args:
+        J: (12, nv) Jacobian of eq. (4).
+        eta, p_e: (6,) vehicle and end-effector poses.
+        zeta: (nv,) velocity.
+        damping: (nv,) diagonal of ``K_v``.
+        compensation: (nv,) gravity and buoyancy compensation ``g_c``.
+        vehicle, tip: ``(A, b, c, d, gain)`` stacks of quadratic objectives
+            (see :func:`quadratic_potentials`) on ``eta`` and on ``p_e``.
+        extra_gradient: (12,) gradient of any other objectives' potentials.
+
+    Returns:
+        ``tau`` (nv,).
+    """
+    gradient = extra_gradient.copy()
+    part = np.empty(6)
+    quadratic_potentials(eta, vehicle[0], vehicle[1], vehicle[2], vehicle[3], vehicle[4], np.empty(vehicle[3].shape[0]), part)
+    gradient[:6] += part
+    quadratic_potentials(p_e, tip[0], tip[1], tip[2], tip[3], tip[4], np.empty(tip[3].shape[0]), part)
+    gradient[6:] += part
+    nv = zeta.shape[0]
+    tau = np.empty(nv)
+    for c in range(nv):
+        s = compensation[c] - damping[c] * zeta[c]
+        for r in range(12):
+            s -= J[r, c] * gradient[r]
+        tau[c] = s
+    return tau
+
+
+@njit(cache=True)
+def closed_loop(q, zeta, quaternion_tolerance, jacobians, rates, fluid, mass, force, buoyancy, control):
+    """:func:`region_control` then :func:`solve_dynamics`, in one call.
+
+    Args:
+        control: the arguments of :func:`region_control` after ``zeta``:
+            ``(J, eta, p_e, damping, compensation, vehicle, tip, extra_gradient)``.
+
+    Returns:
+        ``(status, tau, zeta_dot)``.
+    """
+    J, eta, p_e, damping, compensation, vehicle, tip, extra_gradient = control
+    tau = region_control(J, eta, p_e, zeta, damping, compensation, vehicle, tip, extra_gradient)
+    status, zeta_dot = solve_dynamics(q, zeta, tau, quaternion_tolerance, jacobians, rates, fluid, mass, force, buoyancy)
+    return status, tau, zeta_dot

@@ -49,6 +49,7 @@ __all__ = ["Robot", "RobotData"]
 _joint_jacobians_and_rates = pin.computeJointJacobiansTimeVariation
 _joint_jacobian = pin.getJointJacobian
 _joint_jacobian_rate = pin.getJointJacobianTimeVariation
+_generalized_gravity = pin.computeGeneralizedGravity
 _LOCAL = pin.LOCAL
 
 #: Quaternions within this of unit norm are accepted (|q|^2 - 1 within 2e-6).
@@ -64,6 +65,7 @@ class RobotData:
         jacobians: LOCAL Jacobians (6, nv) of the hydrodynamic joints at the
             last kinematic pass.
         rates: their time derivatives at the last pass.
+        buoyancy: (nv,) generalized buoyancy force at the last pass.
     """
 
     def __init__(self, model: pin.Model, hydrodynamics: HydrodynamicModel):
@@ -71,6 +73,7 @@ class RobotData:
         self.fluid = hydrodynamics.fluid_model.createData()
         self.jacobians: tuple[np.ndarray, ...] = ()
         self.rates: tuple[np.ndarray, ...] = ()
+        self.buoyancy = np.zeros(model.nv)
 
 
 class Robot:
@@ -110,7 +113,8 @@ class Robot:
         self._root_jacobian = np.eye(6, model.nv)
         self._root_rate = np.zeros((6, model.nv))
         self._moving_joints = hydrodynamics.joints[1:]
-        self._jacobian = np.zeros((12, model.nv))
+        # (J, eta, p_e) buffers, with and without the attitude rows
+        self._task_buffers = {flag: (np.zeros((12, model.nv)), np.zeros(6), np.zeros(6)) for flag in (True, False)}
 
     def copy(self) -> Robot:
         """The same robot with its own working data."""
@@ -195,13 +199,14 @@ class Robot:
 
     # -- kinematics ----------------------------------------------------------
     def _kinematics(self, q, zeta):
-        """One pass: joint placements, Jacobians and their rates at (q, zeta)."""
+        """One pass at (q, zeta): joint placements, Jacobians and their rates, and buoyancy."""
         model, data = self.model, self.data
         rigid = data.rigid
         _joint_jacobians_and_rates(model, rigid, q, zeta)
         moving = self._moving_joints
         data.jacobians = (self._root_jacobian, *[_joint_jacobian(model, rigid, j, _LOCAL) for j in moving])
         data.rates = (self._root_rate, *[_joint_jacobian_rate(model, rigid, j, _LOCAL) for j in moving])
+        data.buoyancy = _generalized_gravity(self.hydrodynamics.fluid_model, data.fluid, q)
 
     def end_effector(self, q) -> np.ndarray:
         """End-effector pose ``p_e = [x_e y_e z_e phi_e theta_e psi_e]`` (m, rad), earth frame."""
@@ -220,37 +225,37 @@ class Robot:
         """
         q = self._q(q, "Robot.jacobian")
         pin.computeJointJacobians(self.model, self.data.rigid, q)
-        return self._jacobian_from_data(q).copy()
+        return self._task_space_from_data(q)[2].copy()
 
-    def _jacobian_from_data(self, q) -> np.ndarray:
-        data, J = self.data.rigid, self._jacobian
+    def _task_space_from_data(self, q, attitude: bool = True):
+        """``eta``, ``p_e`` and the ``J`` of eq. (4) from the current kinematic data.
+
+        Needs joint Jacobians computed at ``q``. With ``attitude=False`` the
+        Euler angles and their rows are left at zero, for callers whose
+        objectives ignore attitude. The returned arrays are reused by the
+        next call.
+        """
+        data = self.data.rigid
+        J, eta, p_e = self._task_buffers[attitude]
         rotation = pin.XYZQUATToSE3(q[:7]).rotation
-        J[0:3, 0:3] = rotation
-        J[3:6, 3:6] = euler_rate_matrix(euler_from_rotation(rotation))
         placement = pin.updateFramePlacement(self.model, data, self.end_effector_frame)
-        frame_jacobian = pin.getFrameJacobian(self.model, data, self.end_effector_frame, pin.LOCAL)
-        J[6:9] = placement.rotation.dot(frame_jacobian[:3])
-        J[9:12] = euler_rate_matrix(euler_from_rotation(placement.rotation)).dot(frame_jacobian[3:])
-        return J
+        frame_jacobian = pin.getFrameJacobian(self.model, data, self.end_effector_frame, pin.LOCAL_WORLD_ALIGNED)
+        eta[:3], p_e[:3] = q[:3], placement.translation
+        J[0:3, 0:3] = rotation
+        J[6:9] = frame_jacobian[:3]
+        if attitude:
+            tip_rotation = placement.rotation
+            eta[3:], p_e[3:] = euler_from_rotation(rotation), euler_from_rotation(tip_rotation)
+            J[3:6, 3:6] = euler_rate_matrix(eta[3:])
+            # Euler rates from the angular velocity in the end-effector frame
+            J[9:12] = euler_rate_matrix(p_e[3:]).dot(tip_rotation.T.dot(frame_jacobian[3:]))
+        return eta, p_e, J
 
     # -- dynamics ------------------------------------------------------------
     def _fluid(self, zeta, zeta_dot, mass, force, buoyancy):
         """Add buoyancy and the fluid's mass and generalized force (after :meth:`_kinematics`)."""
         hydro, data = self.hydrodynamics, self.data
-        fluid_terms(
-            data.jacobians,
-            data.rates,
-            zeta,
-            zeta_dot,
-            hydro.added_mass,
-            hydro.linear_damping,
-            hydro.body_block,
-            hydro.body_transform,
-            hydro.body_damping,
-            mass,
-            force,
-            buoyancy,
-        )
+        fluid_terms(data.jacobians, data.rates, zeta, zeta_dot, *hydro.kernel_arrays, mass, force, buoyancy)
 
     def _terms(self, q, zeta, zeta_dot):
         """``M(q)`` and ``M zeta_dot + C zeta + D zeta + g``: with ``zeta_dot = 0``, the bias ``n(q, zeta)``."""
@@ -258,8 +263,7 @@ class Robot:
         model, data = self.model, self.data
         mass = pin.crba(model, data.rigid, q)
         force = pin.rnea(model, data.rigid, q, zeta, zeta_dot)
-        buoyancy = pin.computeGeneralizedGravity(self.hydrodynamics.fluid_model, data.fluid, q)
-        self._fluid(zeta, zeta_dot, mass, force, buoyancy)
+        self._fluid(zeta, zeta_dot, mass, force, data.buoyancy)
         return mass, force
 
     def mass_matrix(self, q) -> np.ndarray:
@@ -300,29 +304,34 @@ class Robot:
         The compiled solve checks the state itself; on a bad state the full
         check runs again to raise the precise error.
         """
-        model, data, hydro = self.model, self.data, self.hydrodynamics
+        return self._solve(solve_dynamics, where, q, zeta, tau)[-1]
+
+    def _solve(self, kernel, where, q, zeta, tau=None, *extra):
+        """Run a compiled dynamics ``kernel(q, zeta, [tau,] tolerance, J, dJ, fluid, M_RB, b_RB, buoyancy, *extra)``.
+
+        Raises:
+            StateError: a bad state (reported by the kernel), or ``M`` not
+                positive definite.
+        """
+        model, data = self.model, self.data
+        leading = (q, zeta) if tau is None else (q, zeta, tau)
         try:
-            status, zeta_dot = solve_dynamics(
-                q,
-                zeta,
-                tau,
+            status, *outputs = kernel(
+                *leading,
                 _QUATERNION_TOLERANCE,
                 data.jacobians,
                 data.rates,
-                hydro.added_mass,
-                hydro.linear_damping,
-                hydro.body_block,
-                hydro.body_transform,
-                hydro.body_damping,
+                self.hydrodynamics.kernel_arrays,
                 pin.crba(model, data.rigid, q),
                 pin.rnea(model, data.rigid, q, zeta, self._zero_v),
-                pin.computeGeneralizedGravity(hydro.fluid_model, data.fluid, q),
+                data.buoyancy,
+                *extra,
             )
         except np.linalg.LinAlgError as exc:
             raise StateError(f"is not positive definite ({exc})", source=self.name, field="M(q)", value=q) from None
         if status != STATE_OK:
             self._state(where, q, zeta, tau)
-        return zeta_dot
+        return outputs
 
     def inverse_dynamics(self, q, zeta, zeta_dot) -> np.ndarray:
         """Generalized force ``tau`` (nv,) that produces ``zeta_dot`` at ``(q, zeta)`` (eq. 6)."""
@@ -362,7 +371,14 @@ class Robot:
         gravity and buoyancy forces mapped through each body's Jacobian
         (N, N m).
         """
-        q = self._q(q, "Robot.restoring_forces")
+        return self._restoring_forces(self._q(q, "Robot.restoring_forces"))
+
+    def _restoring_forces_after_kinematics(self, q) -> np.ndarray:
+        """:meth:`restoring_forces` reusing the buoyancy of the last kinematic pass (at ``q``)."""
+        return _generalized_gravity(self.model, self.data.rigid, q) + self.data.buoyancy
+
+    def _restoring_forces(self, q) -> np.ndarray:
+        """:meth:`restoring_forces` on a checked ``q``."""
         data, fluid = self.data, self.hydrodynamics.fluid_model
         return pin.computeGeneralizedGravity(self.model, data.rigid, q) + pin.computeGeneralizedGravity(
             fluid, data.fluid, q

@@ -13,8 +13,11 @@ exponential map's singularity at 2 pi.
 
 A controller is any object with ``torque(robot, q, zeta) -> tau`` (called
 after ``robot``'s kinematic pass at ``(q, zeta)``, so it may read
-``robot.data``); :class:`uvms_pin.controller.RegionController` also gives
-the monitors (``V``, objectives, potentials) and region-entry events.
+``robot.data``). It may also offer ``acceleration(robot, q, zeta) ->
+(tau, zeta_dot)``, the closed loop in one call (used instead when present), ``entry_conditions()`` (region name ->
+``g(robot, q)``, <= 0 inside: recorded as entry events) and
+``record(robot, q, zeta, eta, p_e) -> dict`` (values kept at each sample,
+``"V"`` among them), as :class:`uvms_pin.controller.RegionController` does.
 """
 
 from __future__ import annotations
@@ -30,7 +33,6 @@ import pinocchio as pin
 from scipy.integrate import solve_ivp
 
 from .errors import ModelFileNotFoundError, SimulationError, StateError
-from .kernels import all_finite
 
 __all__ = ["simulate", "SimulationResult", "DEFAULT_RTOL", "DEFAULT_ATOL"]
 
@@ -142,23 +144,27 @@ class _Integration:
         self.n_rhs = 0
         self.progress = progress
 
+    def _acceleration(self, robot, q, zeta):
+        fused = getattr(self.controller, "acceleration", None)
+        if fused is not None:
+            return fused(robot, q, zeta)[1]
+        return robot._forward_dynamics_after_kinematics(q, zeta, self.controller.torque(robot, q, zeta))
+
     def configuration(self, y):
         return pin.integrate(self.robot.model, self.q_ref, y[: self.robot.nv])
 
     def rhs(self, t, y):
         self.n_rhs += 1
         robot, nv = self.robot, self.robot.nv
-        if not all_finite(y):
-            raise SimulationError(f"the state became NaN or infinite at t = {t:.6g} s", source="simulate", field="state", value=y)
         zeta = y[nv:]
-        if np.abs(zeta).max() > self.max_speed:
+        if zeta.dot(zeta) > self.max_speed**2:
             raise SimulationError(
                 f"diverged at t = {t:.6g} s: |zeta| > {self.max_speed:g}", source="simulate", field="zeta", value=zeta
             )
         q = self.configuration(y)
         robot._kinematics(q, zeta)
-        try:
-            zeta_dot = robot._forward_dynamics_after_kinematics(q, zeta, self.controller.torque(robot, q, zeta))
+        try:  # the compiled dynamics check q and zeta for NaN themselves
+            zeta_dot = self._acceleration(robot, q, zeta)
         except StateError as exc:
             raise SimulationError(f"failed at t = {t:.6g} s: {exc}", source="simulate", field="state", value=y) from None
         if self.progress is not None:
@@ -244,7 +250,7 @@ def simulate(
         method: ``solve_ivp`` method (an explicit Runge-Kutta by default).
         sample_rate: output samples per second (Hz).
         rest_speed: ``|zeta|`` below which the system counts as at rest.
-        max_speed: any ``|zeta_i|`` above this stops the run as diverged.
+        max_speed: ``|zeta|`` above this stops the run as diverged.
         progress: show a progress bar; by default only on a terminal.
 
     Returns:
@@ -266,7 +272,9 @@ def simulate(
     samples = np.linspace(0.0, t_final, int(round(t_final * sample_rate)) + 1)
     events = [run.rebase_event(), run.rest_event(), *run.entry_events(conditions)]
     names = list(conditions)
-    entry = {name: float("nan") for name in names}
+    # a region already reached at the start counts as entered at t = 0
+    robot._kinematics(q0, zeta0)
+    entry = {name: 0.0 if condition(robot, q0) <= 0 else float("nan") for name, condition in conditions.items()}
     rest_time = float("nan")
     times, configurations, velocities = [], [], []
     t, y = 0.0, run.y0
@@ -302,18 +310,16 @@ def simulate(
 
 def _record(robot, controller, t, q, zeta, entry, rest_time, n_rhs, wall, rtol, atol, method) -> SimulationResult:
     """Evaluate everything worth keeping at the samples."""
-    monitors_fn = getattr(controller, "monitors", dict)()
-    lyapunov = getattr(controller, "lyapunov", None)
-    eta, p_e, tau, V = [], [], [], []
-    monitors = {name: [] for name in monitors_fn}
+    record = getattr(controller, "record", None)
+    eta, p_e, tau, records = [], [], [], []
     for qk, zk in zip(q, zeta):
         eta.append(robot.eta(qk))
         p_e.append(robot.end_effector(qk))
         robot._kinematics(qk, zk)
         tau.append(np.array(controller.torque(robot, qk, zk), dtype=float))
-        V.append(lyapunov(robot, qk, zk) if lyapunov else np.nan)
-        for name, fn in monitors_fn.items():
-            monitors[name].append(fn(robot, qk, zk))
+        records.append(record(robot, qk, zk, eta[-1], p_e[-1]) if record else {})
+    monitors = {name: np.array([r[name] for r in records], dtype=float) for name in (records[0] if records else {})}
+    V = monitors.pop("V", np.full(len(t), np.nan))
     return SimulationResult(
         t=t,
         q=q,
@@ -321,8 +327,8 @@ def _record(robot, controller, t, q, zeta, entry, rest_time, n_rhs, wall, rtol, 
         p_e=np.array(p_e),
         zeta=zeta,
         tau=np.array(tau),
-        V=np.array(V, dtype=float),
-        monitors={name: np.array(values, dtype=float) for name, values in monitors.items()},
+        V=V,
+        monitors=monitors,
         entry_times=entry,
         rest_time=rest_time,
         n_rhs=n_rhs,

@@ -90,6 +90,8 @@ class HydrodynamicModel:
         self.body_transform = np.array(transforms).reshape(-1, 6, 6)
         self.body_damping = np.array(damping).reshape(-1, 6)
         self.fluid_model = self._fluid_model(model)
+        #: The arrays the compiled kernels take, in their order.
+        self.kernel_arrays = (self.added_mass, self.linear_damping, self.body_block, self.body_transform, self.body_damping)
 
     def _fluid_model(self, model: pin.Model) -> pin.Model:
         fluid = pin.Model(model)

@@ -1,0 +1,156 @@
+"""The region controller (eq. 23, two-block form), its Lyapunov function and its limits."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import random_state
+from scipy.optimize import least_squares
+
+import uvms_pin
+from uvms_pin import errors
+from uvms_pin.regions import Box, Sphere
+
+
+def controller_3d(robot, **options):
+    vehicle = [Sphere([3, 2, 4], 1.0, ("x", "y", "z"), 0.5, "vehicle sphere"), Box([0, 0], [0.2, 0.2], ("phi", "theta"), 50.0, "level")]
+    tip = [Sphere([3.4, 2.3, 4.5], 0.1, ("x", "y", "z"), 50.0, "tip sphere")]
+    return uvms_pin.RegionController(robot, tip, vehicle, (60.0, 0.5), **options)
+
+
+def test_torque_is_the_two_block_law(odin, rng):
+    controller = controller_3d(odin)
+    for _ in range(10):
+        q, zeta = random_state(odin, rng)
+        eta, p_e = odin.eta(q), odin.end_effector(q)
+        gradient = np.r_[
+            sum(r.potential_gradient(eta) for r in controller.secondary.regions),
+            sum(r.potential_gradient(p_e) for r in controller.primary.regions),
+        ]
+        expected = -odin.jacobian(q).T @ gradient - controller.damping * zeta + odin.restoring_forces(q)
+        np.testing.assert_allclose(controller(q, zeta), expected, rtol=1e-10, atol=1e-9)
+
+
+def test_end_effector_block_is_not_dropped(odin):
+    """Erratum 1: with only P_V the end effector would feel nothing."""
+    controller = controller_3d(odin)
+    q = odin.configuration([3, 2, 4, 0, 0, 0], [-0.8, 0.4])  # vehicle inside its region, level
+    assert controller.secondary.potential(odin.eta(q)) == 0
+    tau = controller(q, np.zeros(odin.nv)) - odin.restoring_forces(q)
+    assert np.abs(tau).max() > 1.0  # the end-effector potential still pulls
+
+
+def test_fused_closed_loop_equals_torque_then_forward_dynamics(odin, rng):
+    controller = controller_3d(odin)
+    for _ in range(5):
+        q, zeta = random_state(odin, rng)
+        odin._kinematics(q, zeta)
+        tau, zeta_dot = controller.acceleration(odin, q, zeta)
+        np.testing.assert_allclose(tau, controller(q, zeta), rtol=1e-13, atol=1e-12)
+        np.testing.assert_allclose(zeta_dot, odin.forward_dynamics(q, zeta, tau), rtol=1e-12, atol=1e-12)
+
+
+def test_gravity_compensation_options(odin, tmp_path, rng):
+    q, zeta = random_state(odin, rng)
+    exact, off = controller_3d(odin), controller_3d(odin, gravity_compensation=False)
+    np.testing.assert_allclose(exact(q, zeta) - off(q, zeta), odin.restoring_forces(q), atol=1e-10)
+    heavy = uvms_pin.load_string(odin.urdf.replace('<mass value="125.0"/>', '<mass value="130.0"/>'), source="heavy")
+    other = controller_3d(odin, gravity_compensation=heavy)
+    np.testing.assert_allclose(other(q, zeta) - off(q, zeta), heavy.restoring_forces(q), atol=1e-10)
+
+
+@pytest.mark.parametrize("damping", [(35.0, 0.0), (-1.0, 0.1), np.ones(5)])
+def test_damping_must_be_positive_and_well_sized(odin, damping):
+    with pytest.raises(errors.GainError, match="RegionController: damping"):
+        uvms_pin.RegionController(odin, [], [Sphere([0, 0, 0], 1.0)], damping)
+
+
+def test_unreachable_regions_are_refused(odin):
+    vehicle = [Box([0.0, 0.0], [0.1, 0.1], ("x", "z"), 1.0, "vehicle box")]
+    tip = [Box([3.0, 0.0], [0.1, 0.1], ("x", "z"), 1.0, "tip box")]  # 3 m away; the arm reaches 0.9 m
+    with pytest.raises(errors.UnreachableRegionError, match=r"no configuration puts the vehicle in \['vehicle box'\] and the end effector in \['tip box'\]"):
+        uvms_pin.RegionController(odin, tip, vehicle, (35.0, 0.1))
+
+
+def test_reachability_search_finds_a_configuration_inside_everything(odin):
+    controller = controller_3d(odin, check_reachability=False)
+    q = controller.check_reachability()
+    assert controller.secondary.contains(odin.eta(q)) or controller.secondary.values(odin.eta(q)).max() < 1e-8
+    assert controller.primary.values(odin.end_effector(q)).max() < 1e-8
+
+
+def test_stall_where_the_pulls_cancel_is_reported(tmp_path):
+    """Erratum 4: J^T [dP_V; dP_M] = 0 with nonzero potentials."""
+    vehicle = uvms_pin.load_string(
+        '<robot name="block"><link name="hull"><inertial><mass value="10"/>'
+        '<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+        '<gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so"><link name="hull"><volume>0.01</volume>'
+        "<hydrodynamic_model><type>fossen</type><linear_damping>-5 -5 -5 -1 -1 -1</linear_damping></hydrodynamic_model></link>"
+        "</plugin></gazebo></robot>",
+        source="block",
+    )
+    pull_forward = [Box([1.0], [0.1], ("x",), 1.0, "ahead")]
+    pull_back = [Box([-1.0], [0.1], ("x",), 1.0, "behind")]  # the "end effector" is the hull itself
+    controller = uvms_pin.RegionController(vehicle, pull_back, pull_forward, (5.0, 1.0), check_reachability=False)
+    report = controller.rest_report(vehicle.configuration(np.zeros(6)))
+    assert report["stalled"] and not report["vehicle_inside"] and not report["end_effector_inside"]
+    with pytest.raises(errors.UnreachableRegionError):
+        controller.check_reachability()
+
+
+def test_lyapunov_rate_prediction_matches_the_derivative_of_V(odin, rng):
+    """Eq. (30) at a state: dV/dt along the closed loop = -zeta^T (K_v + D) zeta."""
+    controller = controller_3d(odin)
+    h = 1e-6  # near the regions V ~ 1e2 J: truncation ~1e-10, round-off ~1e-16 * 1e2 / h ~ 1e-8
+    for _ in range(5):
+        eta = np.r_[[3, 2, 4] + rng.uniform(-1.5, 1.5, 3), rng.uniform(-0.4, 0.4, 3)]
+        q, zeta = odin.configuration(eta, rng.uniform(-1, 1, 2)), 0.3 * rng.normal(size=odin.nv)
+        zeta_dot = odin.forward_dynamics(q, zeta, controller(q, zeta))
+        plus, minus = odin.integrate(q, zeta, h), odin.integrate(q, zeta, -h)
+        rate = (controller.lyapunov(odin, plus, zeta + h * zeta_dot) - controller.lyapunov(odin, minus, zeta - h * zeta_dot)) / (2 * h)
+        assert rate == pytest.approx(controller.lyapunov_rate(odin, q, zeta), rel=1e-6, abs=1e-6)
+
+
+def square(robot, half_width, **options):
+    vehicle = [Box([5.5, 5.3], [half_width] * 2, ("x", "z"), 2.5, "vehicle")]
+    tip = [Box([6.0, 6.0], [half_width] * 2, ("x", "z"), 0.6, "tip")]
+    return uvms_pin.RegionController(robot, tip, vehicle, (35.0, 0.1), **options)
+
+
+def test_shrinking_regions_gives_setpoint_control(odin):
+    q0 = odin.configuration([0.5, 0, 0.5, 0, 0, 0], [-1.6167, 1.1726])
+    setpoint = uvms_pin.RegionController.setpoint(odin, [5.5, 0, 5.3, 0, 0, 0], [6.0, 0, 6.0, 0, 0, 0], ("x", "z"), (2.5, 0.6), (35.0, 0.1))
+    reference = uvms_pin.simulate(odin, setpoint, q0, None, 30.0, sample_rate=2)
+    gaps = []
+    for half_width in (0.1, 0.03, 0.01, 0.003):
+        run = uvms_pin.simulate(odin, square(odin, half_width), q0, None, 30.0, sample_rate=2)
+        gaps.append(np.abs(run.eta[:, [0, 2]] - reference.eta[:, [0, 2]]).max())
+    # the trajectories approach the setpoint controller's as the regions shrink
+    assert all(b < a for a, b in zip(gaps, gaps[1:]))
+    assert gaps[-1] < 0.05 * gaps[0]
+
+
+def test_without_gravity_compensation_the_offset_is_what_the_potentials_predict(odin):
+    """At rest 0 = -J^T grad P - g(q): solved statically, and reached dynamically."""
+    controller = square(odin, 0.1, gravity_compensation=False)
+    q0 = odin.configuration([5.5, 0, 5.3, 0, 0, 0], [-1.6167, 1.1726])
+    run = uvms_pin.simulate(odin, controller, q0, None, 1500.0, sample_rate=0.2)
+    assert np.linalg.norm(run.zeta[-1]) < 1e-4
+
+    def residual(delta):
+        q = odin.integrate(q0, delta, 1.0)
+        gradient = np.r_[controller.secondary.gradient(odin.eta(q)), controller.primary.gradient(odin.end_effector(q))]
+        return (odin.jacobian(q).T @ gradient + odin.restoring_forces(q))[[0, 2, 4, 6, 7]]
+
+    # start the static solve from the dynamic end state's neighbourhood, planar unknowns only
+    start = np.zeros(odin.nv)
+    solution = least_squares(lambda d: residual(np.array([d[0], 0, d[1], 0, d[2], 0, d[3], d[4]])), start[[0, 2, 4, 6, 7]], xtol=1e-14, ftol=1e-14)
+    d = solution.x
+    predicted = odin.integrate(q0, np.array([d[0], 0, d[1], 0, d[2], 0, d[3], d[4]]), 1.0)
+    assert np.abs(solution.fun).max() < 1e-8
+    # the vehicle sinks below its box until the potentials hold its 3.5 N of net weight; x, inside
+    # its band, is not determined by the statics (any x there is at rest), depth is
+    final = odin.eta(run.q[-1])
+    assert odin.eta(predicted)[2] > 5.4 + 0.5 and abs(final[0] - 5.5) < 0.1
+    assert final[2] == pytest.approx(odin.eta(predicted)[2], abs=2e-3)
+    assert odin.end_effector(run.q[-1])[2] == pytest.approx(odin.end_effector(predicted)[2], abs=2e-3)

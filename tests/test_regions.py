@@ -1,0 +1,126 @@
+"""Region objectives (eqs. 9-12), their potentials (13-22) and bad regions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from uvms_pin import errors
+from uvms_pin.regions import (
+    Box,
+    CustomRegion,
+    Ellipsoid,
+    HalfSpace,
+    Intersection,
+    RegionSet,
+    RepulsiveSphere,
+    Sphere,
+)
+
+
+def all_regions():
+    return [
+        Sphere([1.0, 2.0, 3.0], 0.5, gain=2.0, name="sphere"),
+        Sphere([5.5, 5.3], 0.1, ("x", "z"), 2.0, "circle"),
+        Box([5.5, 5.3], [0.1, 0.2], ("x", "z"), 2.5, "box"),
+        HalfSpace([0.0, 0.0, 1.0], [0.0, 0.0, 4.0], gain=3.0, name="max depth"),
+        Ellipsoid([1.0, 0.0, 2.0], [[0.5, 0.1, 0.0], [0.0, 0.3, 0.0], [0.0, 0.1, 0.8]], gain=1.5, name="ellipsoid"),
+        RepulsiveSphere([3.0, 2.5], 0.9, ("x", "z"), 500.0, "zone"),
+        Box([0.0, 0.1], [0.05, 0.05], ("phi", "theta"), 50.0, "level"),
+        Intersection(Sphere([0, 0, 0], 1.0, name="a"), Sphere([1.5, 0, 0], 1.0, name="b"), name="lens"),
+        CustomRegion(lambda y: y[0] ** 2 + 2 * y[1] ** 4 - 1.0, lambda y: np.array([2 * y[0], 8 * y[1] ** 3]), ("y", "z"), [[0.3, 0.2]], 4.0, "custom"),
+    ]
+
+
+@pytest.mark.parametrize("region", all_regions(), ids=lambda r: r.name)
+def test_gradients_match_finite_differences(region, rng):
+    h = 1e-6  # f is a polynomial of degree <= 4 with O(10) coefficients: error ~1e-10
+    for _ in range(10):
+        x = np.r_[rng.uniform(-1, 7, 3), rng.uniform(-0.5, 0.5, 3)]
+        for objective in region.objectives:
+            numeric = np.array([(objective.value(x + h * e) - objective.value(x - h * e)) / (2 * h) for e in np.eye(6)])
+            np.testing.assert_allclose(objective.gradient(x), numeric, rtol=1e-6, atol=1e-6)
+            numeric = np.array([(objective.potential(x + h * e) - objective.potential(x - h * e)) / (2 * h) for e in np.eye(6)])
+            scale = max(1.0, np.abs(numeric).max())
+            np.testing.assert_allclose(objective.potential_gradient(x), numeric, rtol=1e-6, atol=1e-6 * scale)
+
+
+def test_paper_objective_functions():
+    x = np.array([5.7, 9.0, 5.0, 0.3, -0.2, 1.0])
+    # eq. 11: (x - x_o)^2 - eps^2 on x and z only
+    box = Box([5.5, 5.3], [0.1, 0.1], ("x", "z"), 2.5)
+    np.testing.assert_allclose(box.values(x), [0.2**2 - 0.01, 0.3**2 - 0.01])
+    # eq. 15: P = k/2 max(0, f)^2 ; eq. 19: k max(0, f) df/dx
+    assert box.potential(x) == pytest.approx(1.25 * ((0.04 - 0.01) ** 2 + (0.09 - 0.01) ** 2))
+    np.testing.assert_allclose(box.potential_gradient(x), [2.5 * 0.03 * 0.4, 0, 2.5 * 0.08 * -0.6, 0, 0, 0])
+    # eq. 9 on x-z, eq. 12 (repulsive)
+    assert Sphere([5.5, 5.3], 0.1, ("x", "z")).values(x)[0] == pytest.approx(0.04 + 0.09 - 0.01)
+    assert RepulsiveSphere([5.5, 5.3], 0.9, ("x", "z")).values(x)[0] == pytest.approx(0.81 - 0.13)
+
+
+def test_potential_is_zero_inside_and_positive_outside():
+    for region in all_regions():
+        for objective in region.objectives:
+            assert objective.potential(np.full(6, 100.0)) > 0 or objective.value(np.full(6, 100.0)) <= 0
+    box = Box([0.0], [1.0], ("x",))
+    assert box.contains(np.zeros(6)) and box.potential(np.r_[0.5, np.zeros(5)]) == 0
+
+
+def test_region_set_matches_its_objectives(rng):
+    regions = [r for r in all_regions() if r.name not in {"level"}]
+    region_set = RegionSet(regions, "vehicle")
+    for _ in range(10):
+        x = np.r_[rng.uniform(-1, 7, 3), rng.uniform(-0.5, 0.5, 3)]
+        P, gradient, values = region_set.evaluate(x)
+        # the compiled stack and the per-objective Python forms: round-off only
+        assert P == pytest.approx(sum(o.potential(x) for o in region_set.objectives), rel=1e-12)
+        np.testing.assert_allclose(gradient, sum(o.potential_gradient(x) for o in region_set.objectives), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(values, [o.value(x) for o in region_set.objectives], rtol=1e-12, atol=1e-12)
+
+
+def test_distances():
+    box = Box([0.0, 0.0], [1.0, 1.0], ("x", "z"))
+    assert box.distance(np.array([4.0, 0, 5.0, 0, 0, 0])) == pytest.approx(5.0)  # (3, 4) off the corner
+    assert Sphere([0, 0, 0], 1.0).distance(np.array([3.0, 0, 0, 0, 0, 0])) == pytest.approx(2.0)
+    assert RepulsiveSphere([0, 0, 0], 1.0).distance(np.array([0.25, 0, 0, 0, 0, 0])) == pytest.approx(0.75)
+    assert HalfSpace([0, 0, 2.0], [0, 0, 4.0]).distance(np.array([0, 0, 4.5, 0, 0, 0])) == pytest.approx(0.5)
+    report = RegionSet([box], "vehicle").report(np.array([4.0, 0, 5.0, 0, 0, 0]))
+    assert report[0].name == "box" and not report[0].inside and report[0].distance == pytest.approx(5.0)
+
+
+def test_unknown_axis():
+    with pytest.raises(errors.RegionError, match="box: axes = 'w': is not an axis"):
+        Box([0.0], [1.0], ("w",), name="box")
+
+
+def test_wrong_dimension():
+    with pytest.raises(errors.RegionError, match=r"circle: center = \[1.0, 2.0, 3.0\]: has 3 values, expected 2"):
+        Sphere([1.0, 2.0, 3.0], 0.1, ("x", "z"), name="circle")
+
+
+@pytest.mark.parametrize("gain", [0.0, -1.0, float("nan"), "big"])
+def test_gain_must_be_positive(gain):
+    with pytest.raises(errors.GainError, match="gain = .*must be a positive number"):
+        Sphere([0, 0, 0], 1.0, gain=gain, name="s")
+
+
+def test_negative_size():
+    with pytest.raises(errors.RegionError, match="radius = -0.1: must be >= 0"):
+        Sphere([0, 0, 0], -0.1)
+    with pytest.raises(errors.RegionError, match="half_widths = .*must be >= 0"):
+        Box([0, 0], [0.1, -0.1], ("x", "z"))
+
+
+def test_custom_region_with_a_wrong_gradient():
+    with pytest.raises(errors.RegionError, match="bad: gradient = .*disagrees with finite differences"):
+        CustomRegion(lambda y: y[0] ** 2 - 1, lambda y: np.array([y[0]]), ("x",), [[0.7]], name="bad")
+
+
+def test_empty_intersection_cannot_be_reached():
+    with pytest.raises(errors.UnreachableRegionError, match=r"lens: regions = \['a', 'b'\]: its parts \(a, b\) have no common point"):
+        Intersection(Sphere([0, 0, 0], 1.0, name="a"), Sphere([3, 0, 0], 1.0, name="b"), name="lens")
+
+
+def test_objective_names_must_be_distinct():
+    with pytest.raises(errors.RegionError, match="names two objectives"):
+        RegionSet([Sphere([0, 0, 0], 1.0, name="s"), Sphere([1, 0, 0], 1.0, name="s")], "vehicle")

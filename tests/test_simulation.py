@@ -1,0 +1,98 @@
+"""Integration on the manifold: accuracy of the defaults, re-basing, errors, results on disk."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import uvms_pin
+from uvms_pin import errors
+from uvms_pin.scenario import load_scenario
+from uvms_pin.simulation import SimulationResult
+
+
+@pytest.fixture(scope="module")
+def square():
+    return load_scenario("paper_square")
+
+
+def test_default_tolerances_give_micrometres(square):
+    run = square.run(duration=60.0, progress=False)
+    reference = uvms_pin.simulate(square.robot, square.controller, square.q0, square.zeta0, 60.0, rtol=1e-12, atol=1e-13, sample_rate=square.options["sample_rate"])
+    error = max(np.abs(run.eta[:, :3] - reference.eta[:, :3]).max(), np.abs(run.p_e[:, :3] - reference.p_e[:, :3]).max())
+    assert error < 1e-6  # metres, over a run that travels 7 m at up to 3 m/s
+
+
+def vehicle_alone(damping="0 0 0 0 0 0"):
+    return uvms_pin.load_string(
+        '<robot name="ball"><link name="hull"><inertial><mass value="100"/>'
+        '<inertia ixx="4" iyy="4" izz="4" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+        '<gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so"><link name="hull">'
+        "<neutrally_buoyant>1</neutrally_buoyant><hydrodynamic_model><type>fossen</type>"
+        f"<linear_damping>{damping}</linear_damping></hydrodynamic_model></link></plugin></gazebo></robot>",
+        source="ball",
+    )
+
+
+def test_long_rotations_rebase_the_tangent_coordinates():
+    """A free, symmetric body spinning at 3 rad/s for 4 s turns 12 rad: psi(t) = 3 t, wrapped."""
+    ball = vehicle_alone()
+    result = uvms_pin.simulate(ball, None, None, [0, 0, 0, 0, 0, 3.0], 4.0, rtol=1e-11, atol=1e-12, sample_rate=25)
+    expected = np.angle(np.exp(3.0j * result.t))
+    np.testing.assert_allclose(np.angle(np.exp(1j * (result.eta[:, 5] - expected))), 0, atol=1e-8)
+    np.testing.assert_allclose(np.linalg.norm(result.q[:, 3:7], axis=1), 1.0, atol=1e-14)
+
+
+def test_result_round_trip(tmp_path, square):
+    run = square.run(duration=5.0, progress=False)
+    path = run.save(tmp_path / "run.npz")
+    with np.load(path) as archive:
+        for name in ("t", "q", "eta", "p_e", "zeta", "tau", "V"):
+            assert archive[name].shape[0] == run.t.size  # time along the first axis
+    loaded = SimulationResult.load(path)
+    for name in ("t", "q", "eta", "p_e", "zeta", "tau", "V"):
+        np.testing.assert_array_equal(getattr(loaded, name), getattr(run, name))
+    np.testing.assert_equal(loaded.entry_times, run.entry_times)  # NaN-aware
+    assert loaded.monitors.keys() == run.monitors.keys()
+    assert loaded.metadata["scenario"] == "paper_square"
+
+
+def test_missing_result_file(tmp_path):
+    with pytest.raises(errors.ModelFileNotFoundError, match="nothing.npz"):
+        SimulationResult.load(tmp_path / "nothing.npz")
+
+
+def test_nan_stops_the_run_with_time_and_state(odin):
+    class Broken:
+        def torque(self, robot, q, zeta):
+            return np.full(robot.nv, np.nan) if zeta[0] > 0.05 else np.r_[10.0, np.zeros(robot.nv - 1)]
+
+    with pytest.raises(errors.SimulationError, match=r"(?s)simulate: state = array\(.*failed at t = [\d.]+ s: .*tau = .*NaN"):
+        uvms_pin.simulate(odin, Broken(), None, None, 10.0)
+
+
+def test_divergence_stops_the_run(odin):
+    class Push:
+        def torque(self, robot, q, zeta):
+            return 1e9 * np.ones(robot.nv)
+
+    with pytest.raises(errors.SimulationError, match=r"diverged at t = [\d.e-]+ s: \|zeta\| > 1000"):
+        uvms_pin.simulate(odin, Push(), None, None, 10.0)
+
+
+def test_bad_duration(odin):
+    with pytest.raises(errors.StateError, match="t_final = 0.0: must be > 0 s"):
+        uvms_pin.simulate(odin, None, None, None, 0.0)
+
+
+def test_progress_bar_only_on_a_terminal(odin, capsys):
+    uvms_pin.simulate(odin, None, None, None, 1.0)  # stderr is not a terminal under pytest
+    assert capsys.readouterr().err == ""
+    uvms_pin.simulate(odin, None, None, None, 1.0, progress=True)
+    assert "/1.0 s" in capsys.readouterr().err  # the bar, over simulated time
+
+
+def test_regions_reached_at_the_start_count_as_entered_at_zero(odin, square):
+    q0 = odin.configuration([5.5, 0, 5.3, 0, 0, 0], [-1.6167, 1.1726])
+    run = uvms_pin.simulate(odin, square.controller, q0, None, 2.0)
+    assert run.entry_times["vehicle:vehicle square"] == 0.0

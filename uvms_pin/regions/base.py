@@ -1,0 +1,97 @@
+"""The region family's small abstract base."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import RegionError
+from .objective import Objective
+
+__all__ = ["Region", "Drawable", "as_point"]
+
+
+@dataclass(frozen=True)
+class Drawable:
+    """A primitive a viewer can draw for a region.
+
+    Attributes:
+        kind: ``"sphere"``, ``"box"``, ``"ellipsoid"`` or ``"halfspace"``.
+        indices: the components of ``x`` the primitive lives in.
+        center: (len(indices),) centre, in those components.
+        size: radius, half-widths, semi-axes matrix, or the plane normal.
+        repulsive: True for a region to stay out of.
+    """
+
+    kind: str
+    indices: tuple[int, ...]
+    center: np.ndarray
+    size: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    repulsive: bool = False
+
+
+def as_point(values, length: int, name: str, field_name: str) -> np.ndarray:
+    """A finite vector of ``length`` entries, or a RegionError naming it."""
+    try:
+        array = np.asarray(values, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise RegionError("is not a list of numbers", source=name, field=field_name, value=values) from None
+    if array.size != length:
+        raise RegionError(f"has {array.size} values, expected {length} (one per axis)", source=name, field=field_name, value=values)
+    if not np.all(np.isfinite(array)):
+        raise RegionError("has a NaN or infinite value", source=name, field=field_name, value=values)
+    return array
+
+
+class Region(ABC):
+    """A region: the intersection of its objectives ``f_j(x) <= 0``.
+
+    Subclasses build the objectives of one shape (paper eqs. 9-12) and say
+    how to draw it.
+
+    Attributes:
+        name: label in reports and results.
+        objectives: its :class:`Objective` s.
+    """
+
+    def __init__(self, name: str, objectives: tuple[Objective, ...]):
+        self.name = name
+        self.objectives = tuple(objectives)
+
+    @abstractmethod
+    def drawables(self) -> list[Drawable]:
+        """The primitives that draw this region."""
+
+    def values(self, x) -> np.ndarray:
+        """``f_j(x)`` of every objective."""
+        return np.array([objective.value(x) for objective in self.objectives])
+
+    def contains(self, x) -> bool:
+        """True when every objective is satisfied, ``f_j(x) <= 0``."""
+        return bool(np.all(self.values(x) <= 0.0))
+
+    def distance(self, x) -> float:
+        """How far outside (m, or rad on attitude axes): root-sum-square of
+        each objective's own distance. Exact for a sphere, a half-space and a
+        box; an estimate for other intersections."""
+        return float(np.sqrt(sum(objective.excess(x) ** 2 for objective in self.objectives)))
+
+    def potential(self, x) -> float:
+        """Sum of the objectives' potentials (eqs. 13-14)."""
+        return sum(objective.potential(x) for objective in self.objectives)
+
+    def potential_gradient(self, x) -> np.ndarray:
+        """Gradient of :meth:`potential` (6,), eqs. (21)-(22)."""
+        return sum((objective.potential_gradient(x) for objective in self.objectives), np.zeros(6))
+
+    @property
+    def uses_attitude(self) -> bool:
+        return any(objective.uses_attitude for objective in self.objectives)
+
+    #: True for a region to stay out of (its objectives hold outside a shape).
+    repulsive = False
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r}, {len(self.objectives)} objective(s))"

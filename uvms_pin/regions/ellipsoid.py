@@ -1,0 +1,54 @@
+"""Ellipsoids: ``(x - c)^T Q^-2 (x - c) <= 1``."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import RegionError
+from .base import Drawable, Region, as_point
+from .objective import QuadraticObjective, axis_indices
+
+__all__ = ["Ellipsoid"]
+
+
+class Ellipsoid(Region):
+    """``s^T W s - 1 <= 0`` with ``s = x - c`` and ``W = (S S^T)^-1``.
+
+    Args:
+        center: the centre, one value per axis.
+        semi_axes: either the semi-axis lengths (one per axis, > 0, aligned
+            with the axes) or a square matrix ``S`` whose columns are the
+            semi-axes.
+        axes: e.g. ``("x", "y", "z")``.
+        gain: ``k_p``.
+        name: label.
+    """
+
+    def __init__(self, center, semi_axes, axes=("x", "y", "z"), gain: float = 1.0, name: str = "ellipsoid"):
+        indices = axis_indices(axes, name)
+        n = len(indices)
+        self.center, self.indices = as_point(center, n, name, "center"), indices
+        S = np.asarray(semi_axes, dtype=float)
+        if S.ndim <= 1:
+            lengths = as_point(S, n, name, "semi_axes")
+            if np.any(lengths <= 0):
+                raise RegionError("lengths must be > 0", source=name, field="semi_axes", value=lengths.tolist())
+            S = np.diag(lengths)
+        elif S.shape != (n, n) or not np.all(np.isfinite(S)) or np.linalg.matrix_rank(S) < n:
+            raise RegionError(f"must be an invertible {n}x{n} matrix", source=name, field="semi_axes", value=S.tolist())
+        self.semi_axes = S
+        W = np.linalg.inv(S @ S.T)
+        A, c = np.zeros((6, 6)), np.zeros(6)
+        A[np.ix_(indices, indices)] = W
+        c[list(indices)] = self.center
+
+        def excess(x):
+            s = x[list(indices)] - self.center
+            scale = np.sqrt(s @ W @ s)
+            # distance to the surface along the ray from the centre: >= the true distance
+            return max(0.0, np.linalg.norm(s) * (1.0 - 1.0 / scale)) if scale > 0 else 0.0
+
+        super().__init__(name, (QuadraticObjective(name, indices, gain, A, np.zeros(6), c, -1.0, excess),))
+
+    def drawables(self):
+        return [Drawable("ellipsoid", self.indices, self.center, self.semi_axes)]

@@ -1,0 +1,190 @@
+"""Objective functions ``f(x) <= 0`` and their potentials (paper eqs. 7-22).
+
+An objective acts on chosen components of a 6-vector ``x``: the vehicle's
+``eta = [x y z phi theta psi]`` or the end effector's ``p_e`` (same layout).
+Its potential is ``P = k/2 max(0, f)^2`` (eqs. 15-16), with gradient
+``k max(0, f) df/dx`` (eqs. 19-20), zero inside.
+
+Every built-in objective is a quadratic form in ``s = x - c``:
+
+    f(x) = s^T A s + b^T s + d
+
+(spheres, axis bands, ellipsoids, half-spaces and the repulsive exterior of
+a sphere), which lets a region set evaluate all of them in one compiled
+call. :class:`FunctionObjective` wraps a user's own ``f`` and gradient.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from ..errors import GainError, RegionError
+
+__all__ = ["AXES", "Objective", "QuadraticObjective", "FunctionObjective", "axis_indices"]
+
+#: Names of the six components of ``eta`` and ``p_e``, in order.
+AXES = ("x", "y", "z", "phi", "theta", "psi")
+
+
+def axis_indices(axes: Sequence[str], source: str = "region") -> tuple[int, ...]:
+    """Indices of named axes in the 6-vector, e.g. ``("x", "z") -> (0, 2)``.
+
+    Raises:
+        RegionError: an unknown or repeated axis name.
+    """
+    axes = tuple(axes)
+    for axis in axes:
+        if axis not in AXES:
+            raise RegionError(f"is not an axis (axes: {', '.join(AXES)})", source=source, field="axes", value=axis)
+    if len(set(axes)) != len(axes) or not axes:
+        raise RegionError("must name one or more distinct axes", source=source, field="axes", value=list(axes))
+    return tuple(AXES.index(axis) for axis in axes)
+
+
+def check_gain(gain: float, source: str, field: str = "gain") -> float:
+    """A positive, finite gain as a float.
+
+    Raises:
+        GainError: the gain is not a positive finite number.
+    """
+    try:
+        value = float(gain)
+    except (TypeError, ValueError):
+        raise GainError("must be a positive number", source=source, field=field, value=gain) from None
+    if not (np.isfinite(value) and value > 0):
+        raise GainError("must be a positive number", source=source, field=field, value=gain)
+    return value
+
+
+class Objective(ABC):
+    """One scalar objective ``f(x) <= 0`` with its gain.
+
+    Attributes:
+        name: label used in reports and results.
+        indices: the components of ``x`` it depends on.
+        gain: ``k_p`` of its potential, > 0.
+    """
+
+    def __init__(self, name: str, indices: tuple[int, ...], gain: float):
+        self.name = name
+        self.indices = indices
+        self.gain = check_gain(gain, name)
+
+    @abstractmethod
+    def value(self, x: np.ndarray) -> float:
+        """``f(x)`` (units of the objective, e.g. m^2 for a sphere)."""
+
+    @abstractmethod
+    def gradient(self, x: np.ndarray) -> np.ndarray:
+        """``df/dx`` (6,), zero on the components it ignores."""
+
+    @abstractmethod
+    def excess(self, x: np.ndarray) -> float:
+        """How far ``x`` lies outside (m or rad); 0 inside."""
+
+    def potential(self, x: np.ndarray) -> float:
+        """``k/2 max(0, f)^2`` (eqs. 15-16)."""
+        return 0.5 * self.gain * max(0.0, self.value(x)) ** 2
+
+    def potential_gradient(self, x: np.ndarray) -> np.ndarray:
+        """``k max(0, f) df/dx`` (eqs. 19-20), (6,)."""
+        return self.gain * max(0.0, self.value(x)) * self.gradient(x)
+
+    @property
+    def uses_attitude(self) -> bool:
+        """True if ``f`` depends on an Euler angle."""
+        return any(index >= 3 for index in self.indices)
+
+
+class QuadraticObjective(Objective):
+    """``f(x) = s^T A s + b^T s + d`` with ``s = x - c``.
+
+    Args:
+        name: label.
+        indices: components it depends on.
+        gain: ``k_p``.
+        A: (6, 6) symmetric, zero outside ``indices``.
+        b: (6,), zero outside ``indices``.
+        c: (6,) reference point (eq. 7's ``eta_o``).
+        d: constant.
+        excess: ``x -> distance outside`` for this shape.
+    """
+
+    def __init__(self, name, indices, gain, A, b, c, d, excess: Callable[[np.ndarray], float]):
+        super().__init__(name, indices, gain)
+        self.A, self.b, self.c, self.d = np.asarray(A, float), np.asarray(b, float), np.asarray(c, float), float(d)
+        self._excess = excess
+
+    def value(self, x):
+        s = np.asarray(x, float) - self.c
+        return float(s @ self.A @ s + self.b @ s + self.d)
+
+    def gradient(self, x):
+        return 2.0 * self.A @ (np.asarray(x, float) - self.c) + self.b
+
+    def excess(self, x):
+        return float(self._excess(np.asarray(x, float)))
+
+
+class FunctionObjective(Objective):
+    """A user-supplied ``f`` and gradient on chosen components.
+
+    The gradient is checked against central finite differences at the given
+    sample points when the objective is built.
+
+    Args:
+        name: label.
+        indices: components ``f`` takes, in order.
+        gain: ``k_p``.
+        function: ``f(y)`` of the selected components ``y = x[indices]``.
+        gradient: ``df/dy``, same length as ``indices``.
+        samples: points (in ``y``) where the gradient is checked.
+
+    Raises:
+        RegionError: the gradient disagrees with finite differences.
+    """
+
+    #: Step and tolerance of the gradient check: central differences are
+    #: accurate to O(h^2) ~ 1e-10 on smooth f, far below 1e-6.
+    STEP, TOLERANCE = 1e-5, 1e-6
+
+    def __init__(self, name, indices, gain, function, gradient, samples):
+        super().__init__(name, indices, gain)
+        self.function, self.user_gradient = function, gradient
+        samples = np.atleast_2d(np.asarray(samples, dtype=float))
+        if samples.shape[1] != len(indices):
+            raise RegionError(f"has {samples.shape[1]} components, expected {len(indices)}", source=name, field="samples", value=samples.tolist())
+        for y in samples:
+            self._check_gradient(y)
+
+    def _check_gradient(self, y):
+        analytic = np.asarray(self.user_gradient(y), dtype=float)
+        if analytic.shape != y.shape:
+            raise RegionError(f"returned shape {analytic.shape}, expected {y.shape}", source=self.name, field="gradient", value=analytic.tolist())
+        numeric = np.array(
+            [(self.function(y + self.STEP * e) - self.function(y - self.STEP * e)) / (2 * self.STEP) for e in np.eye(y.size)]
+        )
+        error = np.abs(analytic - numeric).max()
+        if error > self.TOLERANCE * max(1.0, np.abs(numeric).max()):
+            raise RegionError(
+                f"disagrees with finite differences by {error:.3g} at {y.tolist()} (numeric {numeric.tolist()})",
+                source=self.name,
+                field="gradient",
+                value=analytic.tolist(),
+            )
+
+    def value(self, x):
+        return float(self.function(np.asarray(x, float)[list(self.indices)]))
+
+    def gradient(self, x):
+        full = np.zeros(6)
+        full[list(self.indices)] = self.user_gradient(np.asarray(x, float)[list(self.indices)])
+        return full
+
+    def excess(self, x):
+        """First-order estimate ``f / |grad f|`` outside, 0 inside."""
+        f = self.value(x)
+        return 0.0 if f <= 0 else f / max(np.linalg.norm(self.gradient(x)), 1e-300)

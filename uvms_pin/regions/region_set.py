@@ -1,0 +1,107 @@
+"""The regions one point must reach: the vehicle's (secondary) or the end effector's (primary)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import RegionError
+from ..kernels import quadratic_potentials
+from .base import Region
+from .objective import FunctionObjective, QuadraticObjective
+
+__all__ = ["RegionSet", "RegionReport", "POINTS"]
+
+#: The points a region set can act on: the vehicle's ``eta`` or the end effector's ``p_e``.
+POINTS = ("vehicle", "end_effector")
+
+
+@dataclass(frozen=True)
+class RegionReport:
+    """Where a point stands with respect to one region."""
+
+    name: str
+    inside: bool
+    distance: float
+    potential: float
+
+
+class RegionSet:
+    """Regions acting on one point, with their summed potential ``P`` (eqs. 13-14).
+
+    Built-in (quadratic) objectives are evaluated together in one compiled
+    call; user functions in Python.
+
+    Args:
+        regions: the regions (each an intersection of objectives).
+        point: ``"vehicle"`` (objectives on ``eta``, the paper's secondary
+            region) or ``"end_effector"`` (on ``p_e``, primary).
+
+    Raises:
+        RegionError: an unknown point, or two objectives with one name.
+    """
+
+    def __init__(self, regions: Sequence[Region], point: str):
+        if point not in POINTS:
+            raise RegionError(f"must be one of {', '.join(POINTS)}", source="RegionSet", field="point", value=point)
+        self.regions, self.point = tuple(regions), point
+        self.objectives = tuple(objective for region in self.regions for objective in region.objectives)
+        names = [objective.name for objective in self.objectives]
+        for name in names:
+            if names.count(name) > 1:
+                raise RegionError("names two objectives; give the regions distinct names", source=point, field="name", value=name)
+        quadratic = [o for o in self.objectives if isinstance(o, QuadraticObjective)]
+        self.function_objectives = [o for o in self.objectives if isinstance(o, FunctionObjective)]
+        #: ``(A, b, c, d, gain)`` of the quadratic objectives, for the compiled kernels.
+        self.quadratic_arrays = (
+            np.array([o.A for o in quadratic]).reshape(-1, 6, 6),
+            np.array([o.b for o in quadratic]).reshape(-1, 6),
+            np.array([o.c for o in quadratic]).reshape(-1, 6),
+            np.array([o.d for o in quadratic], dtype=float),
+            np.array([o.gain for o in quadratic], dtype=float),
+        )
+        self._order = np.argsort([self.objectives.index(o) for o in quadratic + self.function_objectives])
+        self._values = np.zeros(len(quadratic))
+        self._gradient = np.zeros(6)
+
+    @property
+    def uses_attitude(self) -> bool:
+        """True if any objective depends on an Euler angle."""
+        return any(region.uses_attitude for region in self.regions)
+
+    def evaluate(self, x) -> tuple[float, np.ndarray, np.ndarray]:
+        """Potential ``P(x)`` (J), its gradient (6,) and every objective's ``f``, in order."""
+        x = np.asarray(x, dtype=float)
+        P = quadratic_potentials(x, *self.quadratic_arrays, self._values, self._gradient)
+        gradient = self._gradient.copy()
+        values = [self._values]
+        for objective in self.function_objectives:
+            P += objective.potential(x)
+            gradient += objective.potential_gradient(x)
+            values.append([objective.value(x)])
+        return P, gradient, np.concatenate(values)[self._order]
+
+    def function_gradient(self, x) -> np.ndarray | None:
+        """Potential gradient (6,) of the user-function objectives only; None if there are none."""
+        if not self.function_objectives:
+            return None
+        return sum((objective.potential_gradient(x) for objective in self.function_objectives), np.zeros(6))
+
+    def potential(self, x) -> float:
+        return self.evaluate(x)[0]
+
+    def gradient(self, x) -> np.ndarray:
+        return self.evaluate(x)[1]
+
+    def values(self, x) -> np.ndarray:
+        return self.evaluate(x)[2]
+
+    def contains(self, x) -> bool:
+        """True when ``x`` satisfies every objective of every region."""
+        return bool(np.all(self.values(x) <= 0.0))
+
+    def report(self, x) -> list[RegionReport]:
+        """Inside or not, distance outside and potential, region by region."""
+        return [RegionReport(r.name, r.contains(x), r.distance(x), r.potential(x)) for r in self.regions]

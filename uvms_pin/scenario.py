@@ -1,0 +1,257 @@
+"""Scenarios as TOML files: model, start, regions, gains, run length.
+
+A scenario file reads::
+
+    [scenario]
+    name = "paper_square"
+    description = "..."
+    model = "odin_arm.urdf"     # a bundled model, or a path relative to this file
+    duration = 600.0            # s
+
+    [initial]
+    eta = [0.5, 0.0, 0.5, 0.0, 0.0, 0.0]   # m, rad (NED, ZYX)
+    joints = [-1.617, 1.173]               # rad
+    # zeta = [...]                         # optional, zero by default
+
+    [controller]
+    damping = [35.0, 0.1]       # K_vV, K_vM (or nv values)
+    gravity_compensation = true
+
+    [[vehicle]]                 # the vehicle's (secondary) regions, on eta
+    type = "box"                # box, sphere, ellipsoid, halfspace, repulsive, intersection
+    name = "vehicle box"
+    axes = ["x", "z"]
+    center = [5.5, 5.3]
+    half_widths = [0.1, 0.1]
+    gain = 2.5
+
+    [[end_effector]]            # the end effector's (primary) regions, on p_e
+    ...
+
+    [simulation]                # optional: rtol, atol, method, sample_rate, rest_speed
+
+Every key is checked: an unknown key, a value of the wrong size, a gain
+that is not positive or an unknown axis fails with the file, the key and
+the value in the message.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .controller import RegionController
+from .errors import ModelFileNotFoundError, ScenarioError, UvmsPinError
+from .loader import load
+from .regions import Box, Ellipsoid, HalfSpace, Intersection, Region, RepulsiveSphere, Sphere
+from .resources import bundled
+from .simulation import DEFAULT_ATOL, DEFAULT_RTOL, SimulationResult, simulate
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["Scenario", "load_scenario", "REGION_TYPES"]
+
+_SECTIONS = {"scenario", "initial", "controller", "vehicle", "end_effector", "simulation"}
+_SCENARIO_KEYS = {"name", "description", "model", "duration", "end_effector_frame"}
+_INITIAL_KEYS = {"eta", "joints", "zeta"}
+_CONTROLLER_KEYS = {"damping", "gravity_compensation", "check_reachability"}
+_SIMULATION_KEYS = {"rtol", "atol", "method", "sample_rate", "rest_speed"}
+
+#: Region type -> (class, the keys it takes besides ``type``).
+REGION_TYPES = {
+    "box": (Box, {"name", "axes", "center", "half_widths", "gain"}),
+    "sphere": (Sphere, {"name", "axes", "center", "radius", "gain"}),
+    "ellipsoid": (Ellipsoid, {"name", "axes", "center", "semi_axes", "gain"}),
+    "halfspace": (HalfSpace, {"name", "axes", "normal", "point", "gain"}),
+    "repulsive": (RepulsiveSphere, {"name", "axes", "center", "radius", "gain"}),
+    "intersection": (Intersection, {"name", "parts"}),
+}
+
+
+@dataclass
+class Scenario:
+    """A loaded scenario, ready to run.
+
+    Attributes:
+        name, description: from the file.
+        source: the file's path.
+        robot: the model.
+        controller: the :class:`RegionController`.
+        q0, zeta0: the initial state.
+        duration: run length (s).
+        options: keyword arguments for :func:`uvms_pin.simulate`.
+    """
+
+    name: str
+    description: str
+    source: Path
+    robot: object
+    controller: RegionController
+    q0: np.ndarray
+    zeta0: np.ndarray
+    duration: float
+    options: dict = field(default_factory=dict)
+
+    def run(self, duration: float | None = None, progress: bool | None = None) -> SimulationResult:
+        """Simulate the scenario (its own duration unless one is given)."""
+        result = simulate(
+            self.robot, self.controller, self.q0, self.zeta0, duration or self.duration, progress=progress, **self.options
+        )
+        result.metadata.update(scenario=self.name, source=str(self.source))
+        return result
+
+
+class _Reader:
+    """Typed access to one table of the file, with errors that name the key."""
+
+    def __init__(self, source: Path, table: dict, where: str, allowed: set[str]):
+        self.source, self.table, self.where = source, table, where
+        if not isinstance(table, dict):
+            raise ScenarioError("must be a table", source=source, field=where, value=table)
+        for key in table:
+            if key not in allowed:
+                raise ScenarioError(f"is not a key here (keys: {', '.join(sorted(allowed))})", source=source, field=f"{where}.{key}" if where else key, value=table[key])
+
+    def key(self, name: str) -> str:
+        return f"{self.where}.{name}" if self.where else name
+
+    def error(self, name: str, reason: str) -> ScenarioError:
+        return ScenarioError(reason, source=self.source, field=self.key(name), value=self.table.get(name))
+
+    def get(self, name, default=None, required=False):
+        if name not in self.table:
+            if required:
+                raise self.error(name, "is required")
+            return default
+        return self.table[name]
+
+    def number(self, name, default=None, required=False, positive=False) -> float:
+        value = self.get(name, default, required)
+        if not isinstance(value, (int, float)) or isinstance(value, bool) or not np.isfinite(value):
+            raise self.error(name, "must be a number")
+        if positive and not value > 0:
+            raise self.error(name, "must be > 0")
+        return float(value)
+
+    def vector(self, name, length, default=None, required=False) -> np.ndarray:
+        value = self.get(name, default, required)
+        try:
+            array = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise self.error(name, "must be a list of numbers") from None
+        if array.shape != (length,):
+            raise self.error(name, f"must have {length} values")
+        return array
+
+    def boolean(self, name, default) -> bool:
+        value = self.get(name, default)
+        if not isinstance(value, bool):
+            raise self.error(name, "must be true or false")
+        return value
+
+
+def load_scenario(path) -> Scenario:
+    """Read and check a scenario file.
+
+    Args:
+        path: the ``.toml`` file, or the name of a bundled scenario
+            (``"paper_square"``).
+
+    Raises:
+        ModelFileNotFoundError: no such file.
+        ScenarioError: a malformed file (the message names the key).
+    """
+    path = Path(path)
+    if not path.is_file() and path.parent == Path(".") and not path.suffix:
+        path = bundled("scenarios", f"{path.name}.toml")  # a bundled scenario by name
+    if not path.is_file():
+        raise ModelFileNotFoundError("no such scenario file", source=path, field="path", value=str(path))
+    try:
+        document = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"is not valid TOML ({exc})", source=path, field="file", value=None) from None
+    _Reader(path, document, "", _SECTIONS)
+    header = _Reader(path, document.get("scenario", {}), "scenario", _SCENARIO_KEYS)
+    robot = _model(path, header)
+    initial = _Reader(path, document.get("initial", {}), "initial", _INITIAL_KEYS)
+    q0 = robot.configuration(initial.vector("eta", 6, required=True), initial.vector("joints", robot.n_joints, np.zeros(robot.n_joints)))
+    zeta0 = initial.vector("zeta", robot.nv, np.zeros(robot.nv))
+    controller = _controller(path, document, robot)
+    simulation = _Reader(path, document.get("simulation", {}), "simulation", _SIMULATION_KEYS)
+    options = {
+        "rtol": simulation.number("rtol", DEFAULT_RTOL, positive=True),
+        "atol": simulation.number("atol", DEFAULT_ATOL, positive=True),
+        "method": str(simulation.get("method", "DOP853")),
+        "sample_rate": simulation.number("sample_rate", 10.0, positive=True),
+        "rest_speed": simulation.number("rest_speed", 1e-3, positive=True),
+    }
+    return Scenario(
+        name=str(header.get("name", path.stem)),
+        description=str(header.get("description", "")),
+        source=path,
+        robot=robot,
+        controller=controller,
+        q0=q0,
+        zeta0=zeta0,
+        duration=header.number("duration", required=True, positive=True),
+        options=options,
+    )
+
+
+def _model(path: Path, header: _Reader):
+    name = str(header.get("model", "odin_arm.urdf"))
+    local = path.parent / name
+    return load(local if local.is_file() else bundled("urdf", name), end_effector=header.get("end_effector_frame"))
+
+
+def _controller(path: Path, document: dict, robot) -> RegionController:
+    table = _Reader(path, document.get("controller", {}), "controller", _CONTROLLER_KEYS)
+    damping = table.get("damping", required=True)
+    vehicle = [_region(path, entry, f"vehicle[{i}]") for i, entry in enumerate(_list(path, document, "vehicle"))]
+    tip = [_region(path, entry, f"end_effector[{i}]") for i, entry in enumerate(_list(path, document, "end_effector"))]
+    try:
+        return RegionController(
+            robot,
+            tip,
+            vehicle,
+            damping,
+            gravity_compensation=table.boolean("gravity_compensation", True),
+            check_reachability=table.boolean("check_reachability", True),
+        )
+    except UvmsPinError as exc:
+        raise ScenarioError(exc.reason, source=path, field=f"controller.{exc.field}", value=exc.value) from None
+
+
+def _list(path: Path, document: dict, section: str) -> list:
+    entries = document.get(section, [])
+    if not isinstance(entries, list):
+        raise ScenarioError("must be an array of tables ([[...]])", source=path, field=section, value=entries)
+    return entries
+
+
+def _region(path: Path, entry, where: str) -> Region:
+    if not isinstance(entry, dict):
+        raise ScenarioError("must be a table", source=path, field=where, value=entry)
+    kind = entry.get("type")
+    if kind not in REGION_TYPES:
+        raise ScenarioError(f"must be one of {', '.join(REGION_TYPES)}", source=path, field=f"{where}.type", value=kind)
+    cls, keys = REGION_TYPES[kind]
+    reader = _Reader(path, {k: v for k, v in entry.items() if k != "type"}, where, keys)
+    arguments = dict(reader.table)
+    try:
+        if kind == "intersection":
+            parts = arguments.get("parts", [])
+            return Intersection(*[_region(path, part, f"{where}.parts[{i}]") for i, part in enumerate(parts)], name=arguments.get("name", "intersection"))
+        return cls(**arguments)
+    except ScenarioError:
+        raise
+    except UvmsPinError as exc:
+        raise ScenarioError(exc.reason, source=path, field=f"{where}.{exc.field}", value=exc.value) from None
+    except TypeError as exc:
+        raise ScenarioError(f"is missing a key ({exc})", source=path, field=where, value=entry) from None
