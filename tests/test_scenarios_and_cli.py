@@ -42,7 +42,7 @@ def test_scenario_holds_the_papers_numbers():
 @pytest.mark.parametrize(
     "old,new,message",
     [
-        ("sample_rate = 5.0", "sample_rates = 5.0", r"bad.toml: simulation.sample_rates = 5.0: is not a key here"),
+        ("sample_rate = 10.0", "sample_rates = 10.0", r"bad.toml: simulation.sample_rates = 10.0: is not a key here"),
         ("[simulation]", "[simulations]", r"bad.toml: simulations = .*is not a key here"),
         ('half_widths = [0.1, 0.1]\ngain = 2.5', 'half_widths = [0.1, 0.1]\ngain = 2.5\ncolour = "red"', r"vehicle\[0\].colour = 'red': is not a key here"),
         ("center = [5.5, 5.3]", "center = [5.5, 5.3, 1.0]", r"bad.toml: vehicle\[0\].center = \[5.5, 5.3, 1.0\]: has 3 values, expected 2"),

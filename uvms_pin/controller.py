@@ -159,19 +159,25 @@ class RegionController:
 
     def lyapunov_rate(self, robot, q, zeta) -> float:
         """The predicted ``dV/dt = -zeta^T (K_v + D) zeta`` (eq. 30), W."""
-        zeta = np.asarray(zeta, dtype=float)
-        return float(-(zeta @ (self.damping * zeta)) - zeta @ robot.damping_matrix(q, zeta) @ zeta)
+        q, zeta, _ = robot._state("RegionController.lyapunov_rate", q, zeta)
+        robot._kinematics(q, zeta)
+        return float(-(zeta @ (self.damping * zeta)) - robot._damping_power_after_kinematics(zeta))
 
     def record(self, robot, q, zeta, eta, p_e) -> dict[str, float]:
         """What a run keeps at each sample: ``V`` (eq. 25), the predicted
-        ``dV/dt`` (eq. 30), and each objective's ``f`` and potential."""
+        ``dV/dt`` (eq. 30), and each objective's ``f`` and potential.
+
+        Called after ``robot``'s kinematic pass at ``(q, zeta)``.
+        """
         P_V, _, f_V = self.secondary.evaluate(eta)
         P_M, _, f_M = self.primary.evaluate(p_e)
-        values = {"V": robot.kinetic_energy(q, zeta) + P_V + P_M, "dV/dt predicted": self.lyapunov_rate(robot, q, zeta)}
-        for objectives, f, x in ((self.secondary.objectives, f_V, eta), (self.primary.objectives, f_M, p_e)):
+        kinetic = 0.5 * zeta @ robot._mass_matrix_after_kinematics(q) @ zeta
+        dissipation = zeta @ (self.damping * zeta) + robot._damping_power_after_kinematics(zeta)
+        values = {"V": kinetic + P_V + P_M, "dV/dt predicted": -dissipation}
+        for objectives, f in ((self.secondary.objectives, f_V), (self.primary.objectives, f_M)):
             for objective, value in zip(objectives, f):
                 values[f"f:{objective.name}"] = value
-                values[f"P:{objective.name}"] = objective.potential(x)
+                values[f"P:{objective.name}"] = 0.5 * objective.gain * max(0.0, value) ** 2  # eq. (15)
         return values
 
     def entry_conditions(self) -> dict:

@@ -270,6 +270,10 @@ class Robot:
         """Generalized inertia ``M(q)`` (nv, nv) of eq. (6), rigid plus added mass (kg, kg m, kg m^2)."""
         q = self._q(q, "Robot.mass_matrix")
         self._kinematics(q, self._zero_v)
+        return self._mass_matrix_after_kinematics(q)
+
+    def _mass_matrix_after_kinematics(self, q) -> np.ndarray:
+        """:meth:`mass_matrix` once :meth:`_kinematics` has run at ``q`` (at any velocity)."""
         mass = pin.crba(self.model, self.data.rigid, q)
         self._fluid(self._zero_v, self._zero_v, mass, np.zeros(self.nv), self._zero_v)
         return mass
@@ -357,12 +361,26 @@ class Robot:
         """``D(q, zeta)`` (nv, nv): linear plus quadratic hydrodynamic damping, ``zeta^T D zeta >= 0``."""
         q, zeta, _ = self._state("Robot.damping_matrix", q, zeta)
         self._kinematics(q, zeta)
+        return self._damping_matrix_after_kinematics(zeta)
+
+    def _damping_matrix_after_kinematics(self, zeta) -> np.ndarray:
+        """:meth:`damping_matrix` once :meth:`_kinematics` has run at the current ``q``."""
         hydro, jacobians = self.hydrodynamics, self.data.jacobians
         D = sum((J.T @ D_L @ J for J, D_L in zip(jacobians, hydro.linear_damping)), np.zeros((self.nv, self.nv)))
         for k, X, d_Q in zip(hydro.body_block, hydro.body_transform, hydro.body_damping):
             body_jacobian = X @ jacobians[k]
             D += body_jacobian.T @ np.diag(d_Q * np.abs(body_jacobian @ zeta)) @ body_jacobian
         return D
+
+    def _damping_power_after_kinematics(self, zeta) -> float:
+        """``zeta^T D(q, zeta) zeta`` (W) without building D: sum over joints of
+        ``V^T D_L V``, plus ``d_Q . |u|^3`` over the quadratically damped bodies."""
+        hydro = self.hydrodynamics
+        twists = [J.dot(zeta) for J in self.data.jacobians]
+        power = sum(V @ D_L @ V for V, D_L in zip(twists, hydro.linear_damping))
+        for k, X, d_Q in zip(hydro.body_block, hydro.body_transform, hydro.body_damping):
+            power += d_Q @ np.abs(X.dot(twists[k])) ** 3
+        return float(power)
 
     def restoring_forces(self, q) -> np.ndarray:
         """``g(eta, q)`` (nv,): gravity on the dry mass and buoyancy at each centre of buoyancy.

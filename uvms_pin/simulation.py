@@ -313,9 +313,10 @@ def _record(robot, controller, t, q, zeta, entry, rest_time, n_rhs, wall, rtol, 
     record = getattr(controller, "record", None)
     eta, p_e, tau, records = [], [], [], []
     for qk, zk in zip(q, zeta):
-        eta.append(robot.eta(qk))
-        p_e.append(robot.end_effector(qk))
-        robot._kinematics(qk, zk)
+        robot._kinematics(qk, zk)  # one pass per sample serves every value below
+        eta_k, p_e_k, _ = robot._task_space_from_data(qk)
+        eta.append(eta_k.copy())
+        p_e.append(p_e_k.copy())
         tau.append(np.array(controller.torque(robot, qk, zk), dtype=float))
         records.append(record(robot, qk, zk, eta[-1], p_e[-1]) if record else {})
     monitors = {name: np.array([r[name] for r in records], dtype=float) for name in (records[0] if records else {})}

@@ -1,0 +1,103 @@
+"""The meshcat view, and its replay page rendered in a real headless browser."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import re
+
+import numpy as np
+import pytest
+
+from uvms_pin.regions import Drawable
+from uvms_pin.scenario import load_scenario
+from uvms_pin.viz import NED_TO_MESHCAT, export_html
+from uvms_pin.viz.browser import find_chromium, screenshot
+from uvms_pin.viz.shapes import arrow_transform, region_objects
+
+meshcat = pytest.importorskip("meshcat")
+Image = pytest.importorskip("PIL.Image")
+
+#: ODIN's hull colour in the URDF, rgba (0.95, 0.75, 0.10): pixels near it are the vehicle
+#: (lighting darkens and brightens it, hence the loose box around it).
+HULL = np.array([242, 191, 26])
+
+
+def hull_pixels(png) -> np.ndarray:
+    rgb = np.asarray(Image.open(png).convert("RGB")).astype(int)
+    return (rgb[..., 0] > 150) & (rgb[..., 1] > 100) & (rgb[..., 2] < 90) & (rgb[..., 0] - rgb[..., 2] > 120)
+
+
+def test_ned_meets_meshcat_at_one_rotation():
+    # north stays ahead, depth points down on screen (meshcat is z-up), and it is a rotation
+    R = NED_TO_MESHCAT[:3, :3]
+    np.testing.assert_array_equal(R @ [1, 0, 0], [1, 0, 0])
+    np.testing.assert_array_equal(R @ [0, 0, 1], [0, 0, -1])
+    assert np.linalg.det(R) == pytest.approx(1.0)
+
+
+def test_planar_regions_are_flat_in_their_plane():
+    circle = Drawable("sphere", (0, 2), np.array([5.5, 5.3]), np.array([0.1]))
+    [(geometry, _, transform)] = region_objects(circle, np.zeros(3), 4.0)
+    assert type(geometry).__name__ == "Cylinder"  # a disc, its axis along y (east): the x-z plane
+    np.testing.assert_allclose(transform[:3, 3], [5.5, 0.0, 5.3])
+    attitude = Drawable("box", (3, 4), np.zeros(2), np.array([0.1, 0.1]))
+    assert region_objects(attitude, np.zeros(3), 4.0) == []
+
+
+def test_arrow_points_along_the_force():
+    T, length = arrow_transform(np.array([1.0, 2.0, 3.0]), np.array([0.0, 0.0, -2.0]))
+    np.testing.assert_allclose(T[:3, 1], [0, 0, -1])  # the arrow's y axis
+    assert length == pytest.approx(2.0) and np.allclose(T[:3, :3].T @ T[:3, :3], np.eye(3))
+
+
+@pytest.fixture(scope="module")
+def replay(tmp_path_factory):
+    scenario = load_scenario("paper_square")
+    result = scenario.run(duration=40.0, progress=False)
+    page = tmp_path_factory.mktemp("replay") / "replay.html"
+    export_html(result, page, scenario=scenario, speed=8.0)  # a 5 s replay
+    return page
+
+
+def test_replay_page_is_standalone(replay):
+    """The viewer's code and the scene are inlined: no script, style or socket from elsewhere."""
+    html = replay.read_text()
+    assert "MeshCat" in html and "<script>" in html
+    assert not re.search(r"""(src|href)\s*=\s*["']?(https?:|//)""", html)
+    assert "viewer.handle_command_bytearray" in html  # the scene's commands are embedded
+    assert "viewer.connect(" not in html  # and no socket to a server is opened
+
+
+def browser():
+    found = find_chromium()
+    if found is None:
+        if os.environ.get("CI", "").lower() == "true":
+            pytest.fail("chromium is missing on CI: .ci/run installs Debian's chromium")
+        pytest.skip("chromium is not installed (apt-get install chromium)")
+    return found
+
+
+def test_replay_renders_in_a_headless_browser(replay, tmp_path):
+    chromium = browser()
+    with contextlib.redirect_stdout(io.StringIO()):
+        empty = meshcat.Visualizer()
+    try:
+        empty_page = tmp_path / "empty.html"
+        empty_page.write_text(empty.static_html())
+    finally:
+        empty.window.server_proc.kill()
+        empty.window.server_proc.wait()
+    background = hull_pixels(screenshot(empty_page, tmp_path / "empty.png", 500, browser=chromium))
+    first = screenshot(replay, tmp_path / "first.png", 300, browser=chromium)
+    later = screenshot(replay, tmp_path / "later.png", 4000, browser=chromium)
+    vehicle_first, vehicle_later = hull_pixels(first), hull_pixels(later)
+    # the scene drew: the vehicle's pixels are there, and the empty scene has none of them
+    assert background.sum() == 0
+    assert vehicle_first.sum() > 200 and vehicle_later.sum() > 200
+    # and the animation moved it
+    centre = [np.argwhere(mask).mean(axis=0) for mask in (vehicle_first, vehicle_later)]
+    assert np.linalg.norm(centre[1] - centre[0]) > 20  # pixels
+    a, b = (np.asarray(Image.open(p).convert("RGB")).astype(int) for p in (first, later))
+    assert (np.abs(a - b).sum(axis=2) > 30).sum() > 500

@@ -1,0 +1,178 @@
+"""The meshcat view of a UVMS run.
+
+The robot is drawn by Pinocchio's ``MeshcatVisualizer`` from the URDF's
+visual geometry; regions, paths and force arrows are added here. Everything
+is built in the NED earth frame under one node, ``/uvms``, whose transform
+(a half turn about north, then a shift that centres the run for meshcat's
+orbiting camera) is the single place where NED meets meshcat's z-up world:
+depth points down on screen.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .shapes import GOAL_COLOUR, REPULSIVE_COLOUR, arrow_objects, arrow_transform, path_object, region_objects
+
+__all__ = ["Viewer", "NED_TO_MESHCAT"]
+
+#: From the NED earth frame to meshcat's z-up frame: a half turn about x (north).
+NED_TO_MESHCAT = np.diag([1.0, -1.0, -1.0, 1.0])
+
+VEHICLE_COLOUR, TIP_COLOUR, FORCE_COLOUR, BUOYANCY_COLOUR = 0x1F5FA8, 0xC8611A, 0xD62728, 0x17BECF
+
+
+def _meshcat():
+    try:
+        import meshcat
+        import meshcat.animation
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError("the 3-D view needs meshcat: pip install 'uvms-pin[viz]'") from exc
+    return meshcat
+
+
+class Viewer:
+    """A meshcat scene with a robot, its regions, its paths and force arrows.
+
+    Args:
+        robot: a :class:`uvms_pin.robot.Robot`.
+        viewer: an existing ``meshcat.Visualizer``; a new one (with its own
+            local server) if None.
+        force_scale: arrow length per newton (m/N); by default 1 m for the
+            largest buoyancy force.
+    """
+
+    def __init__(self, robot, viewer=None, force_scale: float | None = None):
+        meshcat = _meshcat()
+        from pinocchio.visualize import MeshcatVisualizer
+
+        largest = max((robot.hydrodynamics.fluid_density * b.volume * 9.81 for b in robot.hydrodynamics.bodies), default=0.0)
+        self.robot = robot
+        self.force_scale = force_scale if force_scale is not None else 1.0 / max(largest, 1.0)
+        self.meshcat = meshcat.Visualizer() if viewer is None else viewer
+        visual = pin.buildGeomFromUrdfString(robot.model, robot.urdf, pin.GeometryType.VISUAL)
+        self.visualizer = MeshcatVisualizer(robot.model, pin.GeometryModel(), visual)
+        self.visualizer.initViewer(viewer=self.meshcat)
+        self.visualizer.loadViewerModel(rootNodeName="uvms/robot")
+        self.root = self.meshcat["uvms"]
+        self.root.set_transform(NED_TO_MESHCAT)
+        # meshcat's grid and axes sit at its origin, which the camera set-up moves: hide them
+        self.meshcat["/Grid"].set_property("visible", False)
+        self.meshcat["/Axes"].set_property("visible", False)
+        self._arrows: list[str] = []
+        self._data = robot.model.createData()
+
+    # -- static content --------------------------------------------------------
+    def draw_regions(self, controller, fill=np.zeros(3), extent: float = 4.0):
+        """Translucent shapes for every region of a :class:`RegionController`: goals green,
+        keep-out regions orange; intersections as their parts; planar regions flat in their plane."""
+        for region_set in (controller.secondary, controller.primary):
+            for region in region_set.regions:
+                for k, drawable in enumerate(region.drawables()):
+                    for geometry, material, transform in region_objects(drawable, fill, extent):
+                        node = self.root["regions"][region_set.point][f"{region.name}-{k}"]
+                        node.set_object(geometry, material)
+                        node.set_transform(transform)
+
+    def draw_paths(self, result):
+        """The vehicle's and the end effector's paths as trails."""
+        self.root["paths"]["vehicle"].set_object(path_object(result.eta[:, :3], VEHICLE_COLOUR))
+        self.root["paths"]["end_effector"].set_object(path_object(result.p_e[:, :3], TIP_COLOUR))
+
+    def add_arrows(self, buoyancy: bool = True, control: bool = True):
+        """Arrows for the control force on the vehicle and the buoyancy at each centre of buoyancy."""
+        names = (["control"] if control else []) + ([f"buoyancy/{b.link}" for b in self.robot.hydrodynamics.bodies if b.volume > 0] if buoyancy else [])
+        for name in names:
+            colour = FORCE_COLOUR if name == "control" else BUOYANCY_COLOUR
+            for part, geometry, material, transform in arrow_objects(colour):
+                node = self.root["arrows"][name][part]
+                node.set_object(geometry, material)
+                node.set_transform(transform)
+        self._arrows = names
+
+    def set_camera(self, target_ned, distance: float = 6.0):
+        """Look at ``target_ned`` (earth frame) from the east, a little from above: the
+        vertical north-down plane faces the viewer, depth down.
+
+        Meshcat's orbiting camera looks at the world origin, so the scene's root
+        is shifted to put ``target_ned`` there.
+        """
+        T = NED_TO_MESHCAT.copy()
+        T[:3, 3] = -NED_TO_MESHCAT[:3, :3] @ np.asarray(target_ned, dtype=float)
+        self.root.set_transform(T)
+        # the camera's own frame is three.js's y-up one: [x, up, towards the viewer]
+        self.meshcat["/Cameras/default/rotated/<object>"].set_property("position", [0.0, 0.2 * distance, distance])
+
+    # -- poses ---------------------------------------------------------------------
+    def _arrow_transforms(self, q, tau):
+        robot, data = self.robot, self._data
+        pin.framesForwardKinematics(robot.model, data, q)
+        transforms = {}
+        for name in self._arrows:
+            if name == "control":
+                placement = data.oMi[1]
+                force = placement.rotation @ np.asarray(tau[:3])
+                transforms[name] = arrow_transform(placement.translation, self.force_scale * force)
+            else:
+                body = next(b for b in robot.hydrodynamics.bodies if f"buoyancy/{b.link}" == name)
+                frame = robot.model.getFrameId(body.link)
+                centre = data.oMf[frame].act(body.center_of_buoyancy)
+                lift = robot.hydrodynamics.fluid_density * body.volume * 9.81
+                transforms[name] = arrow_transform(centre, self.force_scale * np.array([0.0, 0.0, -lift]))
+        return transforms
+
+    def _show(self, target, q, tau):
+        """Place the robot and the arrows, on ``target`` (the viewer or an animation frame)."""
+        live = self.visualizer.viewer
+        self.visualizer.viewer = target
+        try:
+            self.visualizer.display(q)
+        finally:
+            self.visualizer.viewer = live
+        for name, (transform, length) in self._arrow_transforms(q, tau).items():
+            node = target["uvms"]["arrows"][name]
+            node.set_transform(transform)
+            _set_scale(node, [1.0, length, 1.0])
+
+    def display(self, q, tau=None):
+        """Show one configuration (and, with arrows, the force ``tau``)."""
+        self._show(self.meshcat, q, np.zeros(self.robot.nv) if tau is None else tau)
+
+    def animate(self, result, speed: float = 1.0, fps: float = 30.0, play: bool = True, until: float | None = None):
+        """Load ``result`` as a meshcat animation, ``speed`` times real time.
+
+        Frames are interpolated between the result's samples on the
+        configuration manifold (``pinocchio.interpolate``), up to ``until``
+        (s of simulated time; the whole run by default).
+        """
+        meshcat = _meshcat()
+        animation = meshcat.animation.Animation(default_framerate=fps)
+        end = result.t[-1] if until is None else min(until, result.t[-1])
+        times = np.arange(result.t[0], end + 1e-9, speed / fps)
+        for frame, t in enumerate(times):
+            k = min(int(np.searchsorted(result.t, t, side="right")) - 1, len(result.t) - 2)
+            u = float(np.clip((t - result.t[k]) / (result.t[k + 1] - result.t[k]), 0.0, 1.0))
+            q = pin.interpolate(self.robot.model, result.q[k], result.q[k + 1], u)
+            tau = (1 - u) * result.tau[k] + u * result.tau[k + 1]
+            with animation.at_frame(self.meshcat, frame) as target:
+                self._show(target, q, tau)
+        self.meshcat.set_animation(animation, play=play, repetitions=1)
+        return animation
+
+    def close(self):
+        """Stop the meshcat server this viewer started, if any."""
+        process = getattr(self.meshcat.window, "server_proc", None)
+        if process is not None:
+            process.kill()
+            process.wait()
+
+
+def _set_scale(node, scale):
+    """Scale a node: an animation frame takes a typed property, the live viewer a plain one."""
+    from meshcat.animation import AnimationFrameVisualizer
+
+    if isinstance(node, AnimationFrameVisualizer):
+        node.set_property("scale", "vector3", scale)
+    else:
+        node.set_property("scale", scale)
