@@ -71,7 +71,7 @@ def numbers(values):
 @pytest.fixture(scope="module")
 def vehicle(tmp_path_factory):
     inertia = " ".join(f'{k}="{I_G[i, j]:.17g}"' for k, (i, j) in zip(("ixx", "ixy", "ixz", "iyy", "iyz", "izz"), ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))))
-    urdf = f"""<robot name="fossen_vehicle">
+    urdf = f"""<robot name="fossen_vehicle"><uvms_pin frame_convention="frd"/>
   <link name="hull">
     <inertial><origin xyz="{numbers(R_G)}"/><mass value="{MASS}"/><inertia {inertia}/></inertial>
   </link>

@@ -25,7 +25,7 @@ def test_default_tolerances_give_micrometres(square):
 
 def vehicle_alone(damping="0 0 0 0 0 0"):
     return uvms_pin.load_string(
-        '<robot name="ball"><link name="hull"><inertial><mass value="100"/>'
+        '<robot name="ball"><uvms_pin frame_convention="frd"/><link name="hull"><inertial><mass value="100"/>'
         '<inertia ixx="4" iyy="4" izz="4" ixy="0" ixz="0" iyz="0"/></inertial></link>'
         '<gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so"><link name="hull">'
         "<neutrally_buoyant>1</neutrally_buoyant><hydrodynamic_model><type>fossen</type>"

@@ -10,6 +10,8 @@
   Every value and its source: urdf/README.md.
 -->
 <robot name="odin_arm">
+  <!-- frames of this file: forward-starboard-down bodies (uvms-pin native); ROS files are FLU -->
+  <uvms_pin frame_convention="frd"/>
   <material name="hull_yellow"><color rgba="0.95 0.75 0.10 1.0"/></material>
   <material name="arm_grey"><color rgba="0.55 0.57 0.60 1.0"/></material>
   <material name="load_red"><color rgba="0.80 0.15 0.12 1.0"/></material>

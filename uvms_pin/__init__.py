@@ -7,10 +7,11 @@ angular, SI units) are stated once in :mod:`uvms_pin.conventions`.
 from . import errors
 from .loader import load, load_string
 from . import regions
+from .assembly import assemble
 from .controller import RegionController
 from .robot import Robot, RobotData
 from .simulation import SimulationResult, simulate
 
 __version__ = "0.1.0"
 
-__all__ = ["load", "load_string", "Robot", "RobotData", "simulate", "SimulationResult", "RegionController", "regions", "errors", "__version__"]
+__all__ = ["load", "load_string", "Robot", "RobotData", "simulate", "SimulationResult", "RegionController", "regions", "assemble", "errors", "__version__"]

@@ -20,6 +20,7 @@ __all__ = [
     "DescriptionError",
     "UnknownLinkError",
     "UnknownTagError",
+    "UnknownModelError",
     "ParameterError",
     "StateError",
     "RegionError",
@@ -70,6 +71,10 @@ class DescriptionError(UvmsPinError, ValueError):
 
 class UnknownLinkError(DescriptionError, LookupError):
     """A description names a link or frame the model does not have."""
+
+
+class UnknownModelError(DescriptionError, LookupError):
+    """An arm or model name that no known source provides."""
 
 
 class UnknownTagError(DescriptionError):

@@ -1,10 +1,27 @@
-"""Load a UVMS from a URDF: the vehicle, any serial arm, and its hydrodynamics."""
+"""Load a UVMS from a URDF (or xacro): the vehicle, any serial arm, and its hydrodynamics.
+
+Frame conventions. uvms-pin works in NED/FRD (:mod:`uvms_pin.conventions`);
+ROS descriptions use FLU bodies (REP-103). ``frame_convention`` says which a
+file uses:
+
+* ``"frd"``: native, as ``urdf/odin_arm.urdf``;
+* ``"flu"``: a ROS description. The vehicle's root link is re-expressed in
+  its FRD twin (turned by pi about x) before the free-flyer is attached, the
+  end-effector frame likewise, and the hydrodynamic block is read as UUV
+  Simulator applies it (matrices in each link's FRD twin, centres of
+  buoyancy in the link's own axes). ``eta``, ``zeta``, ``p_e``, ``J`` and
+  every matrix then come out in NED/FRD exactly as for a native file;
+* ``"auto"`` (default): the file's ``<uvms_pin frame_convention="..."/>``
+  element if it has one, otherwise ``"flu"``, since every URDF that does not
+  say otherwise follows ROS's REP-103. Native files carry the element.
+"""
 
 from __future__ import annotations
 
 import io
 import warnings
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -14,63 +31,157 @@ import yourdfpy
 from .conventions import gravity_in_earth
 from .errors import DescriptionError, ModelFileNotFoundError, ParameterError, UnknownLinkError
 from .hydrodynamics.model import HydrodynamicModel
-from .hydrodynamics.uuv_plugin import read_uuv_plugin
+from .hydrodynamics.uuv_plugin import UUV_DEFAULT_FLUID_DENSITY, read_uuv_plugin
 from .resources import bundled
 
-__all__ = ["load", "load_string", "DEFAULT_MODEL"]
+__all__ = ["load", "load_string", "DEFAULT_MODEL", "FRAME_CONVENTIONS", "read_description"]
 
 #: The bundled model that ``load()`` returns.
 DEFAULT_MODEL = "odin_arm.urdf"
+FRAME_CONVENTIONS = ("auto", "frd", "flu")
+#: Suffix of the FRD twins added to a FLU description's root and end-effector frames.
+FRD_SUFFIX = "_frd"
 
 
-def load(path=None, end_effector: str | None = None):
-    """Load a UVMS from a URDF file.
+def read_description(path, packages: Mapping[str, str] | None = None, xacro_args: Mapping[str, str] | None = None) -> str:
+    """URDF text of a ``.urdf`` file, or of a ``.xacro`` file expanded.
+
+    Raises:
+        ModelFileNotFoundError: the file does not exist.
+        DescriptionError: xacro failed (with the file or argument at fault).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ModelFileNotFoundError("no such file", source=path, field="path", value=str(path))
+    if path.suffix == ".xacro":
+        from .xacro_input import expand
+
+        return expand(path, packages or {}, xacro_args or {})
+    return path.read_text()
+
+
+def load(
+    path=None,
+    end_effector: str | None = None,
+    frame_convention: str = "auto",
+    packages: Mapping[str, str] | None = None,
+    xacro_args: Mapping[str, str] | None = None,
+):
+    """Load a UVMS from a URDF or xacro file.
 
     The free-flyer root joint (the vehicle's 6 DoF) is added here, not in the
     file. Hydrodynamics come from the file's UUV Simulator block
     (:mod:`uvms_pin.hydrodynamics.uuv_plugin`).
 
     Args:
-        path: URDF file; the bundled ODIN with its arm when omitted.
-        end_effector: name of the end-effector link or frame. By default a
-            frame called ``end_effector``, else the tip link of a serial
-            chain, else the vehicle's base link (a vehicle alone).
+        path: URDF or ``.xacro`` file; the bundled ODIN with its arm when omitted.
+        end_effector: the end-effector link or frame. By default a frame
+            called ``end_effector``, else the tip of a serial chain, else the
+            vehicle's root link (a vehicle alone).
+        frame_convention: ``"auto"``, ``"frd"`` or ``"flu"`` (module docstring).
+        packages: for xacro, ``{package name: directory}`` to resolve
+            ``$(find package)``.
+        xacro_args: for xacro, ``{argument: value}``.
 
     Returns:
         A :class:`uvms_pin.robot.Robot`.
 
     Raises:
         ModelFileNotFoundError: the file does not exist.
-        DescriptionError: the URDF or its hydrodynamic block is malformed.
+        DescriptionError: the URDF, its xacro or its hydrodynamic block is malformed.
     """
     path = bundled("urdf", DEFAULT_MODEL) if path is None else Path(path)
-    if not path.is_file():
-        raise ModelFileNotFoundError("no such file", source=path, field="path", value=str(path))
-    return load_string(path.read_text(), source=str(path), end_effector=end_effector)
+    text = read_description(path, packages, xacro_args)
+    return load_string(text, source=str(path), end_effector=end_effector, frame_convention=frame_convention)
 
 
-def load_string(urdf: str, source: str = "<string>", end_effector: str | None = None):
-    """Load a UVMS from URDF text (see :func:`load`); ``source`` names it in errors."""
+def load_string(
+    urdf: str,
+    source: str = "<string>",
+    end_effector: str | None = None,
+    frame_convention: str = "auto",
+    extra_bodies: Sequence = (),
+    package_dirs: Sequence[str] = (),
+    notes: Sequence[str] = (),
+):
+    """Load a UVMS from URDF text (see :func:`load`).
+
+    Args:
+        urdf: the URDF text.
+        source: its name in error messages.
+        end_effector, frame_convention: as for :func:`load`.
+        extra_bodies: more :class:`~uvms_pin.hydrodynamics.HydrodynamicBody`
+            objects, for links the file's block leaves out (see
+            :func:`uvms_pin.assemble`).
+        package_dirs: where ``package://`` meshes live, for the 3-D view.
+        notes: remarks kept on the robot (for example, defaults that were used).
+    """
     from .robot import Robot
 
     try:
-        robot_element = ET.fromstring(urdf.encode())
+        root = ET.fromstring(urdf.encode())
+    except ET.ParseError as exc:
+        raise DescriptionError(f"is not a valid URDF ({exc})", source=source, field="<robot>", value=None) from None
+    convention = _frame_convention(root, frame_convention, source)
+    if convention == "flu":
+        root = _with_frd_root(root, source)
+        urdf = ET.tostring(root, encoding="unicode")
+    try:
         description = yourdfpy.URDF.load(io.BytesIO(urdf.encode()), build_scene_graph=False, load_meshes=False)
     except Exception as exc:  # noqa: BLE001 - any parser failure is a malformed file
         raise DescriptionError(f"is not a valid URDF ({exc})", source=source, field="<robot>", value=None) from None
     link_masses = _link_masses(description, source)
     model = pin.buildModelFromXML(urdf, pin.JointModelFreeFlyer())
     model.gravity = gravity_in_earth()
-    block = read_uuv_plugin(robot_element, source, link_masses)
-    if block is None:
+    block = read_uuv_plugin(root, source, link_masses, convention)
+    if block is None and not extra_bodies:
         warnings.warn(f"{source}: no UUV hydrodynamic block: the model has no added mass, damping or buoyancy", stacklevel=2)
-        bodies, density = (), 1000.0
-    else:
-        bodies, density = block.bodies, block.fluid_density
-    frame = _end_effector_frame(model, description, end_effector, source)
+    block_bodies = block.bodies if block else ()
+    _check_no_overlap(block_bodies, extra_bodies, source)
+    bodies = block_bodies + tuple(extra_bodies)
+    density = block.fluid_density if block else UUV_DEFAULT_FLUID_DENSITY
+    frame = _end_effector_frame(model, description, end_effector, source, convention)
     return Robot(
-        model, HydrodynamicModel(model, bodies, density), frame, name=description.robot.name, source=source, urdf=urdf
+        model,
+        HydrodynamicModel(model, bodies, density),
+        frame,
+        name=description.robot.name,
+        source=source,
+        urdf=urdf,
+        frame_convention=convention,
+        package_dirs=package_dirs,
+        notes=notes,
     )
+
+
+def _frame_convention(root: ET.Element, requested: str, source: str) -> str:
+    if requested not in FRAME_CONVENTIONS:
+        raise DescriptionError(f"must be one of {', '.join(FRAME_CONVENTIONS)}", source=source, field="frame_convention", value=requested)
+    if requested != "auto":
+        return requested
+    marker = root.find("uvms_pin")
+    declared = "flu" if marker is None else marker.get("frame_convention")
+    if declared not in ("frd", "flu"):
+        raise DescriptionError("must be frd or flu", source=source, field='<uvms_pin frame_convention>', value=declared)
+    return declared
+
+
+def _root_link(root: ET.Element) -> str:
+    children = {joint.find("child").get("link") for joint in root.findall("joint")}
+    roots = [link.get("name") for link in root.findall("link") if link.get("name") not in children]
+    return roots[0]
+
+
+def _with_frd_root(root: ET.Element, source: str) -> ET.Element:
+    """The same description with a massless FRD twin of the root link as the new root."""
+    base = _root_link(root)
+    twin = ET.SubElement(root, "link", name=base + FRD_SUFFIX)
+    twin.tail = "\n"
+    joint = ET.SubElement(root, "joint", name=f"{base}{FRD_SUFFIX}_joint", type="fixed")
+    ET.SubElement(joint, "parent", link=twin.get("name"))
+    ET.SubElement(joint, "child", link=base)
+    ET.SubElement(joint, "origin", xyz="0 0 0", rpy=f"{np.pi!r} 0 0")
+    return root
 
 
 def _link_masses(description: yourdfpy.URDF, source: str) -> dict[str, float]:
@@ -83,13 +194,26 @@ def _link_masses(description: yourdfpy.URDF, source: str) -> dict[str, float]:
     return masses
 
 
-def _end_effector_frame(model: pin.Model, description: yourdfpy.URDF, name: str | None, source: str) -> int:
+def _check_no_overlap(block_bodies, extra_bodies, source: str):
+    overlap = sorted({b.link for b in block_bodies} & {b.link for b in extra_bodies})
+    if overlap:
+        raise DescriptionError("have entries in the block and defaults too", source=source, field="links", value=overlap)
+
+
+def _end_effector_frame(model: pin.Model, description: yourdfpy.URDF, name: str | None, source: str, convention: str) -> int:
     if name is None:
         name = _default_end_effector(description, source)
     if not model.existFrame(name):
         names = sorted({frame.name for frame in model.frames if frame.type == pin.BODY})
         raise UnknownLinkError(f"is not a link or frame of this model (links: {', '.join(names)})", source=source, field="end_effector", value=name)
-    return model.getFrameId(name)
+    frame_id = model.getFrameId(name)
+    if convention != "flu":
+        return frame_id
+    if model.existFrame(name + FRD_SUFFIX):
+        return model.getFrameId(name + FRD_SUFFIX)  # the root link's own twin: a vehicle alone
+    frame = model.frames[frame_id]
+    turn = pin.SE3(np.diag([1.0, -1.0, -1.0]), np.zeros(3))
+    return model.addFrame(pin.Frame(name + FRD_SUFFIX, frame.parentJoint, frame_id, frame.placement * turn, pin.FrameType.OP_FRAME))
 
 
 def _default_end_effector(description: yourdfpy.URDF, source: str) -> str:
@@ -100,7 +224,5 @@ def _default_end_effector(description: yourdfpy.URDF, source: str) -> str:
         return next(iter(links))  # a vehicle alone
     tips = sorted(links - {joint.parent for joint in description.robot.joints})
     if len(tips) != 1:
-        raise DescriptionError(
-            "the tree has several tips; pass end_effector= one of them", source=source, field="end_effector", value=tips
-        )
+        raise DescriptionError("the tree has several tips; pass end_effector= one of them", source=source, field="end_effector", value=tips)
     return tips[0]

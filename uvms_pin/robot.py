@@ -91,18 +91,35 @@ class Robot:
         name: robot name from the URDF.
         source: where the description came from (a path).
         urdf: the URDF text the model was built from.
+        frame_convention: ``"frd"`` or ``"flu"``, as the description was read.
+        package_dirs: directories that hold ``package://`` meshes.
+        notes: remarks made while building it (defaults used, for example).
         end_effector_frame: Pinocchio frame id of the end effector.
         nq: configuration size, 7 + n (position, unit quaternion, joints).
         nv: velocity size, 6 + n.
     """
 
-    def __init__(self, model, hydrodynamics, end_effector_frame, name="uvms", source="<memory>", urdf=""):
+    def __init__(
+        self,
+        model,
+        hydrodynamics,
+        end_effector_frame,
+        name="uvms",
+        source="<memory>",
+        urdf="",
+        frame_convention="frd",
+        package_dirs=(),
+        notes=(),
+    ):
         self.model = model
         self.hydrodynamics = hydrodynamics
         self.end_effector_frame = int(end_effector_frame)
         self.name = name
         self.source = str(source)
         self.urdf = urdf
+        self.frame_convention = frame_convention
+        self.package_dirs = tuple(package_dirs)
+        self.notes = tuple(notes)
         self.nq, self.nv = model.nq, model.nv
         self.data = RobotData(model, hydrodynamics)
         self._q_neutral = pin.neutral(model)
@@ -118,7 +135,17 @@ class Robot:
 
     def copy(self) -> Robot:
         """The same robot with its own working data."""
-        return Robot(self.model, self.hydrodynamics, self.end_effector_frame, self.name, self.source, self.urdf)
+        return Robot(
+            self.model,
+            self.hydrodynamics,
+            self.end_effector_frame,
+            self.name,
+            self.source,
+            self.urdf,
+            self.frame_convention,
+            self.package_dirs,
+            self.notes,
+        )
 
     @property
     def n_joints(self) -> int:

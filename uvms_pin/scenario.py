@@ -5,8 +5,13 @@ A scenario file reads::
     [scenario]
     name = "paper_square"
     description = "..."
-    model = "odin_arm.urdf"     # a bundled model, or a path relative to this file
     duration = 600.0            # s
+
+    [model]
+    vehicle = "odin_arm.urdf"   # a bundled model, or a path relative to this file
+    # arm = "bravo7_no_ee"      # optional: an arm to mount (a URDF or an example-robot-data
+    # mount_link = "base_link"  #   name), with mount_xyz, mount_rpy, prefix, end_effector,
+    #                           #   arm_hydrodynamics; see uvms_pin.assemble
 
     [initial]
     eta = [0.5, 0.0, 0.5, 0.0, 0.0, 0.0]   # m, rad (NED, ZYX)
@@ -38,11 +43,14 @@ the value in the message.
 from __future__ import annotations
 
 import sys
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
+from .assembly import assemble
 from .controller import RegionController
 from .errors import ModelFileNotFoundError, ScenarioError, UvmsPinError
 from .loader import load
@@ -57,8 +65,9 @@ else:  # pragma: no cover
 
 __all__ = ["Scenario", "load_scenario", "REGION_TYPES"]
 
-_SECTIONS = {"scenario", "initial", "controller", "vehicle", "end_effector", "simulation"}
-_SCENARIO_KEYS = {"name", "description", "model", "duration", "end_effector_frame"}
+_SECTIONS = {"scenario", "model", "initial", "controller", "vehicle", "end_effector", "simulation"}
+_SCENARIO_KEYS = {"name", "description", "duration"}
+_MODEL_KEYS = {"vehicle", "arm", "mount_link", "mount_xyz", "mount_rpy", "prefix", "end_effector", "arm_hydrodynamics", "frame_convention"}
 _INITIAL_KEYS = {"eta", "joints", "zeta"}
 _CONTROLLER_KEYS = {"damping", "gravity_compensation", "check_reachability"}
 _SIMULATION_KEYS = {"rtol", "atol", "method", "sample_rate", "rest_speed"}
@@ -178,7 +187,7 @@ def load_scenario(path) -> Scenario:
         raise ScenarioError(f"is not valid TOML ({exc})", source=path, field="file", value=None) from None
     _Reader(path, document, "", _SECTIONS)
     header = _Reader(path, document.get("scenario", {}), "scenario", _SCENARIO_KEYS)
-    robot = _model(path, header)
+    robot = _model(path, _Reader(path, document.get("model", {}), "model", _MODEL_KEYS))
     initial = _Reader(path, document.get("initial", {}), "initial", _INITIAL_KEYS)
     q0 = robot.configuration(initial.vector("eta", 6, required=True), initial.vector("joints", robot.n_joints, np.zeros(robot.n_joints)))
     zeta0 = initial.vector("zeta", robot.nv, np.zeros(robot.nv))
@@ -204,10 +213,34 @@ def load_scenario(path) -> Scenario:
     )
 
 
-def _model(path: Path, header: _Reader):
-    name = str(header.get("model", "odin_arm.urdf"))
-    local = path.parent / name
-    return load(local if local.is_file() else bundled("urdf", name), end_effector=header.get("end_effector_frame"))
+def _model(path: Path, table: _Reader):
+    """The robot of the [model] table: a vehicle file, with an arm mounted on it if one is named."""
+    vehicle = str(table.get("vehicle", required=True))
+    local = path.parent / vehicle
+    vehicle_path = local if local.is_file() else bundled("urdf", vehicle)
+    convention = str(table.get("frame_convention", "auto"))
+    try:
+        if table.get("arm") is None:
+            return load(vehicle_path, end_effector=table.get("end_effector"), frame_convention=convention)
+        mount = pin.SE3(pin.rpy.rpyToMatrix(table.vector("mount_rpy", 3, np.zeros(3))), table.vector("mount_xyz", 3, np.zeros(3)))
+        arm = str(table.get("arm"))
+        local_arm = path.parent / arm
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # the defaults are kept in robot.notes
+            return assemble(
+                vehicle_path,
+                local_arm if local_arm.is_file() else arm,
+                mount=mount,
+                mount_link=table.get("mount_link"),
+                hydrodynamics=str(table.get("arm_hydrodynamics", "collision")),
+                prefix=str(table.get("prefix", "arm_")),
+                end_effector=table.get("end_effector"),
+                frame_convention=convention,
+            )
+    except ModelFileNotFoundError:
+        raise
+    except UvmsPinError as exc:
+        raise ScenarioError(f"{exc}", source=path, field="model", value=vehicle) from None
 
 
 def _controller(path: Path, document: dict, robot) -> RegionController:

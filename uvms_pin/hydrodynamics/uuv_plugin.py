@@ -263,9 +263,14 @@ def _read_link(element, name, source, density, mass, frame_convention) -> Hydrod
     )
 
 
+#: Published added-mass tables are rounded (RexROV's has 10.774 against 10.775): an
+#: asymmetry below this fraction of the largest entry is averaged out, with a warning.
+_ROUNDING_ASYMMETRY = 1e-5
+
+
 def _fossen(model, reader: _Reader):
     added_mass = reader.matrix(model, "added_mass", (36,))
-    added_mass = np.zeros((6, 6)) if added_mass is None else added_mass
+    added_mass = np.zeros((6, 6)) if added_mass is None else _symmetrized(added_mass, reader)
     quadratic = reader.damping(model, "quadratic_damping")
     if np.any(quadratic != np.diag(np.diag(quadratic))):
         raise reader.error(
@@ -282,6 +287,18 @@ def _fossen(model, reader: _Reader):
             "is not supported: damping proportional to signed surge speed can add energy (D > 0 fails)",
         )
     return added_mass, np.diag(quadratic), None
+
+
+def _symmetrized(matrix: np.ndarray, reader: _Reader) -> np.ndarray:
+    asymmetry, scale = np.abs(matrix - matrix.T).max(), max(np.abs(matrix).max(), 1.0)
+    if 0 < asymmetry <= _ROUNDING_ASYMMETRY * scale:
+        warnings.warn(
+            f"{reader.source}: {reader.where} <added_mass> is asymmetric by {asymmetry:.3g} "
+            "(rounding in the published table): averaged with its transpose",
+            stacklevel=5,
+        )
+        return 0.5 * (matrix + matrix.T)
+    return matrix
 
 
 def _shape(kind, model, reader: _Reader, density) -> shapes.ShapeCoefficients:
