@@ -124,7 +124,7 @@ def test_forward_dynamics_matches_fossen(vehicle):
 
 def test_kinematics_matches_fossen(vehicle):
     """eta_dot = J_v(eta) nu with R = Rz Ry Rx and T(Theta) of Fossen eq. (2.29)."""
-    for eta, q, nu in states(vehicle):
+    for eta, q, _ in states(vehicle):
         phi, theta, psi = eta[3:]
         c, s, t = np.cos, np.sin, np.tan
         Rx = np.array([[1, 0, 0], [0, c(phi), -s(phi)], [0, s(phi), c(phi)]])

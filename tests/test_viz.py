@@ -101,3 +101,17 @@ def test_replay_renders_in_a_headless_browser(replay, tmp_path):
     assert np.linalg.norm(centre[1] - centre[0]) > 20  # pixels
     a, b = (np.asarray(Image.open(p).convert("RGB")).astype(int) for p in (first, later))
     assert (np.abs(a - b).sum(axis=2) > 30).sum() > 500
+
+
+def test_live_view_serves_the_run_on_localhost(capsys):
+    from uvms_pin.viz import view
+
+    scenario = load_scenario("paper_circle")
+    result = scenario.run(duration=5.0, progress=False)
+    shown = view(result, scenario=scenario, speed=5.0)
+    try:
+        url = shown.meshcat.url()
+        assert url.startswith("http://127.0.0.1:") and url in capsys.readouterr().out
+    finally:
+        shown.close()
+    assert shown.meshcat.window.server_proc.poll() is not None  # the server is stopped

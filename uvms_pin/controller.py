@@ -105,20 +105,23 @@ class RegionController:
             return robot._zero_v
         return self.gravity_compensation._restoring_forces(q)
 
-    def torque(self, robot, q, zeta) -> np.ndarray:
-        """``tau`` of eq. (23) (nv,), after ``robot``'s kinematic pass at ``(q, zeta)``."""
+    def _control(self, robot, q) -> tuple:
+        """What the compiled law needs after ``zeta``: J, eta, p_e, gains, compensation, regions."""
         eta, p_e, J = self._points(robot, q)
-        return region_control(
+        return (
             J,
             eta,
             p_e,
-            zeta,
             self.damping,
             self._compensation(robot, q),
             self.secondary.quadratic_arrays,
             self.primary.quadratic_arrays,
             self._function_gradient(eta, p_e),
         )
+
+    def torque(self, robot, q, zeta) -> np.ndarray:
+        """``tau`` of eq. (23) (nv,), after ``robot``'s kinematic pass at ``(q, zeta)``."""
+        return region_control(zeta, *self._control(robot, q))
 
     def acceleration(self, robot, q, zeta) -> tuple[np.ndarray, np.ndarray]:
         """``(tau, zeta_dot)`` of the closed loop (eqs. 23 and 6) in one compiled call.
@@ -126,18 +129,7 @@ class RegionController:
         The same as ``torque`` followed by the plant's forward dynamics; the
         simulation uses it after ``robot``'s kinematic pass at ``(q, zeta)``.
         """
-        eta, p_e, J = self._points(robot, q)
-        control = (
-            J,
-            eta,
-            p_e,
-            self.damping,
-            self._compensation(robot, q),
-            self.secondary.quadratic_arrays,
-            self.primary.quadratic_arrays,
-            self._function_gradient(eta, p_e),
-        )
-        return robot._solve(closed_loop, "RegionController", q, zeta, None, control)
+        return robot._solve(closed_loop, "RegionController", q, zeta, None, self._control(robot, q))
 
     def _function_gradient(self, eta, p_e) -> np.ndarray:
         """Potential gradient (12,) of user-function objectives (zero without any)."""

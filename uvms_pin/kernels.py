@@ -249,13 +249,13 @@ def quadratic_potentials(x, A, b, c, d, gain, values, gradient):
 
 
 @njit(cache=True)
-def region_control(J, eta, p_e, zeta, damping, compensation, vehicle, tip, extra_gradient):
+def region_control(zeta, J, eta, p_e, damping, compensation, vehicle, tip, extra_gradient):
     """The control law of eq. (23): ``g_c - J^T [dP_V; dP_M] - K_v zeta``.
 
     Args:
+        zeta: (nv,) velocity.
         J: (12, nv) Jacobian of eq. (4).
         eta, p_e: (6,) vehicle and end-effector poses.
-        zeta: (nv,) velocity.
         damping: (nv,) diagonal of ``K_v``.
         compensation: (nv,) gravity and buoyancy compensation ``g_c``.
         vehicle, tip: ``(A, b, c, d, gain)`` stacks of quadratic objectives
@@ -286,13 +286,12 @@ def closed_loop(q, zeta, quaternion_tolerance, jacobians, rates, fluid, mass, fo
     """:func:`region_control` then :func:`solve_dynamics`, in one call.
 
     Args:
-        control: the arguments of :func:`region_control` after ``zeta``:
-            ``(J, eta, p_e, damping, compensation, vehicle, tip, extra_gradient)``.
+        control: the arguments of :func:`region_control` after ``zeta``.
 
     Returns:
         ``(status, tau, zeta_dot)``.
     """
     J, eta, p_e, damping, compensation, vehicle, tip, extra_gradient = control
-    tau = region_control(J, eta, p_e, zeta, damping, compensation, vehicle, tip, extra_gradient)
+    tau = region_control(zeta, J, eta, p_e, damping, compensation, vehicle, tip, extra_gradient)
     status, zeta_dot = solve_dynamics(q, zeta, tau, quaternion_tolerance, jacobians, rates, fluid, mass, force, buoyancy)
     return status, tau, zeta_dot

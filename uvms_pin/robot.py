@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import lapack
 
 from .conventions import as_vector, euler_from_rotation, euler_rate_matrix
 from .errors import StateError

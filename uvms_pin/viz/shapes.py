@@ -30,9 +30,11 @@ def _material(repulsive: bool):
     return mg.MeshLambertMaterial(color=colour, transparent=True, opacity=0.45 if repulsive else 0.3)
 
 
-def _placement(centre3, rotation=np.eye(3)):
+def _placement(centre3, rotation=None):
     T = np.eye(4)
-    T[:3, :3], T[:3, 3] = rotation, centre3
+    T[:3, 3] = centre3
+    if rotation is not None:
+        T[:3, :3] = rotation
     return T
 
 
@@ -67,7 +69,7 @@ def region_objects(drawable, fill: np.ndarray, extent: float):
             return [(mg.Sphere(r), material, _placement(centre))]
         if len(axes) == 2:
             normal = ({0, 1, 2} - set(axes)).pop()
-            rotation = {1: np.eye(3), 2: _Y_TO_Z, 0: _Y_TO_X}[normal]
+            rotation = {1: None, 2: _Y_TO_Z, 0: _Y_TO_X}[normal]
             return [(mg.Cylinder(FLAT, r), material, _placement(centre, rotation))]
         size = np.full(3, extent)
         size[axes[0]] = 2 * r

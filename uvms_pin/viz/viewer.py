@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .shapes import GOAL_COLOUR, REPULSIVE_COLOUR, arrow_objects, arrow_transform, path_object, region_objects
+from .shapes import arrow_objects, arrow_transform, path_object, region_objects
 
 __all__ = ["Viewer", "NED_TO_MESHCAT"]
 
@@ -64,7 +64,7 @@ class Viewer:
         self._data = robot.model.createData()
 
     # -- static content --------------------------------------------------------
-    def draw_regions(self, controller, fill=np.zeros(3), extent: float = 4.0):
+    def draw_regions(self, controller, fill=(0.0, 0.0, 0.0), extent: float = 4.0):
         """Translucent shapes for every region of a :class:`RegionController`: goals green,
         keep-out regions orange; intersections as their parts; planar regions flat in their plane."""
         for region_set in (controller.secondary, controller.primary):
