@@ -129,7 +129,7 @@ class RegionController:
         The same as ``torque`` followed by the plant's forward dynamics; the
         simulation uses it after ``robot``'s kinematic pass at ``(q, zeta)``.
         """
-        return robot._solve(closed_loop, "RegionController", q, zeta, None, self._control(robot, q))
+        return robot._solve(closed_loop, "RegionController", q, zeta, self._control(robot, q))
 
     def _function_gradient(self, eta, p_e) -> np.ndarray:
         """Potential gradient (12,) of user-function objectives (zero without any)."""

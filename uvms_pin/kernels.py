@@ -181,15 +181,15 @@ def solve_dynamics(q, zeta, tau, quaternion_tolerance, jacobians, rates, fluid, 
             body_damping)`` of :func:`fluid_terms`.
 
     Returns:
-        ``(status, zeta_dot)``: a :func:`state_status` code, and the
-        acceleration (empty unless the status is ``STATE_OK``).
+        ``(status, tau, zeta_dot)``: a :func:`state_status` code, the force
+        given, and the acceleration (empty unless the status is ``STATE_OK``).
 
     Raises:
         numpy.linalg.LinAlgError: ``M`` is not positive definite.
     """
     status = state_status(q, zeta, tau, quaternion_tolerance)
     if status != STATE_OK:
-        return status, np.empty(0)
+        return status, tau, np.empty(0)
     fluid_terms(jacobians, rates, zeta, np.zeros_like(zeta), fluid[0], fluid[1], fluid[2], fluid[3], fluid[4], mass, force, buoyancy)
     L = np.linalg.cholesky(mass)
     n = zeta.shape[0]
@@ -205,7 +205,7 @@ def solve_dynamics(q, zeta, tau, quaternion_tolerance, jacobians, rates, fluid, 
         for j in range(i + 1, n):
             s -= L[j, i] * x[j]
         x[i] = s / L[i, i]
-    return STATE_OK, x
+    return STATE_OK, tau, x
 
 
 @njit(cache=True)
@@ -282,16 +282,16 @@ def region_control(zeta, J, eta, p_e, damping, compensation, vehicle, tip, extra
 
 
 @njit(cache=True)
-def closed_loop(q, zeta, quaternion_tolerance, jacobians, rates, fluid, mass, force, buoyancy, control):
+def closed_loop(q, zeta, control, quaternion_tolerance, jacobians, rates, fluid, mass, force, buoyancy):
     """:func:`region_control` then :func:`solve_dynamics`, in one call.
 
     Args:
-        control: the arguments of :func:`region_control` after ``zeta``.
+        control: the arguments of :func:`region_control` after ``zeta``;
+            the others as for :func:`solve_dynamics`.
 
     Returns:
         ``(status, tau, zeta_dot)``.
     """
     J, eta, p_e, damping, compensation, vehicle, tip, extra_gradient = control
     tau = region_control(zeta, J, eta, p_e, damping, compensation, vehicle, tip, extra_gradient)
-    status, zeta_dot = solve_dynamics(q, zeta, tau, quaternion_tolerance, jacobians, rates, fluid, mass, force, buoyancy)
-    return status, tau, zeta_dot
+    return solve_dynamics(q, zeta, tau, quaternion_tolerance, jacobians, rates, fluid, mass, force, buoyancy)

@@ -49,6 +49,7 @@ _joint_jacobians_and_rates = pin.computeJointJacobiansTimeVariation
 _joint_jacobian = pin.getJointJacobian
 _joint_jacobian_rate = pin.getJointJacobianTimeVariation
 _generalized_gravity = pin.computeGeneralizedGravity
+_crba, _rnea = pin.crba, pin.rnea
 _LOCAL = pin.LOCAL
 
 #: Quaternions within this of unit norm are accepted (|q|^2 - 1 within 2e-6).
@@ -129,6 +130,7 @@ class Robot:
         self._root_jacobian = np.eye(6, model.nv)
         self._root_rate = np.zeros((6, model.nv))
         self._moving_joints = hydrodynamics.joints[1:]
+        self._fluid_model, self._fluid_arrays = hydrodynamics.fluid_model, hydrodynamics.kernel_arrays
         # (J, eta, p_e) buffers, with and without the attitude rows
         self._task_buffers = {flag: (np.zeros((12, model.nv)), np.zeros(6), np.zeros(6)) for flag in (True, False)}
 
@@ -229,10 +231,12 @@ class Robot:
         model, data = self.model, self.data
         rigid = data.rigid
         _joint_jacobians_and_rates(model, rigid, q, zeta)
-        moving = self._moving_joints
-        data.jacobians = (self._root_jacobian, *[_joint_jacobian(model, rigid, j, _LOCAL) for j in moving])
-        data.rates = (self._root_rate, *[_joint_jacobian_rate(model, rigid, j, _LOCAL) for j in moving])
-        data.buoyancy = _generalized_gravity(self.hydrodynamics.fluid_model, data.fluid, q)
+        jacobians, rates = [self._root_jacobian], [self._root_rate]
+        for joint in self._moving_joints:  # a plain loop: cheaper than a comprehension here
+            jacobians.append(_joint_jacobian(model, rigid, joint, _LOCAL))
+            rates.append(_joint_jacobian_rate(model, rigid, joint, _LOCAL))
+        data.jacobians, data.rates = tuple(jacobians), tuple(rates)
+        data.buoyancy = _generalized_gravity(self._fluid_model, data.fluid, q)
 
     def end_effector(self, q) -> np.ndarray:
         """End-effector pose ``p_e = [x_e y_e z_e phi_e theta_e psi_e]`` (m, rad), earth frame."""
@@ -326,42 +330,43 @@ class Robot:
         if q.shape != self._q_shape or zeta.shape != self._v_shape or tau.shape != self._v_shape:
             self._state(where, q, zeta, tau)  # raises the shape error
         self._kinematics(q, zeta)
-        return self._forward_dynamics_after_kinematics(q, zeta, tau, where)
+        return self._solve(solve_dynamics, where, q, zeta, tau)[1]
 
     def _forward_dynamics_after_kinematics(self, q, zeta, tau, where="Robot.forward_dynamics") -> np.ndarray:
-        """:meth:`forward_dynamics` once :meth:`_kinematics` has run at (q, zeta).
+        """:meth:`forward_dynamics` once :meth:`_kinematics` has run at (q, zeta)."""
+        return self._solve(solve_dynamics, where, q, zeta, tau)[1]
 
-        The compiled solve checks the state itself; on a bad state the full
-        check runs again to raise the precise error.
-        """
-        return self._solve(solve_dynamics, where, q, zeta, tau)[-1]
+    def _solve(self, kernel, where, q, zeta, third):
+        """``(tau, zeta_dot)`` from a compiled dynamics kernel, after :meth:`_kinematics`.
 
-    def _solve(self, kernel, where, q, zeta, tau=None, *extra):
-        """Run a compiled dynamics ``kernel(q, zeta, [tau,] tolerance, J, dJ, fluid, M_RB, b_RB, buoyancy, *extra)``.
+        ``kernel(q, zeta, third, tolerance, J, dJ, fluid, M_RB, b_RB, buoyancy)``
+        returns ``(status, tau, zeta_dot)`` (:func:`uvms_pin.kernels.solve_dynamics`,
+        where ``third`` is tau, or :func:`~uvms_pin.kernels.closed_loop`). It
+        checks the state itself; on a bad one the full check runs again to
+        raise the precise error.
 
         Raises:
-            StateError: a bad state (reported by the kernel), or ``M`` not
-                positive definite.
+            StateError: a bad state, or ``M`` not positive definite.
         """
         model, data = self.model, self.data
-        leading = (q, zeta) if tau is None else (q, zeta, tau)
         try:
-            status, *outputs = kernel(
-                *leading,
+            status, tau, zeta_dot = kernel(
+                q,
+                zeta,
+                third,
                 _QUATERNION_TOLERANCE,
                 data.jacobians,
                 data.rates,
-                self.hydrodynamics.kernel_arrays,
-                pin.crba(model, data.rigid, q),
-                pin.rnea(model, data.rigid, q, zeta, self._zero_v),
+                self._fluid_arrays,
+                _crba(model, data.rigid, q),
+                _rnea(model, data.rigid, q, zeta, self._zero_v),
                 data.buoyancy,
-                *extra,
             )
         except np.linalg.LinAlgError as exc:
             raise StateError(f"is not positive definite ({exc})", source=self.name, field="M(q)", value=q) from None
         if status != STATE_OK:
             self._state(where, q, zeta, tau)
-        return outputs
+        return tau, zeta_dot
 
     def inverse_dynamics(self, q, zeta, zeta_dot) -> np.ndarray:
         """Generalized force ``tau`` (nv,) that produces ``zeta_dot`` at ``(q, zeta)`` (eq. 6)."""
