@@ -42,7 +42,9 @@ def summary(scenario, result) -> str:
                 )
                 continue
             final = region.distance(series[-1])
-            lines.append(f"  {name:<44}{entered_text:>12}{final:>15.3g} m{('yes' if region.contains(series[-1]) else 'no'):>15}")
+            unit = "rad" if region.uses_attitude else "m"
+            inside = "yes" if region.contains(series[-1]) else "no"
+            lines.append(f"  {name:<44}{entered_text:>12}{final:>13.3g} {unit:<3}{inside:>15}")
     if obstacles:
         lines.append(f"  {'keep-out region':<44}{'entered at':>12}")
         lines += obstacles

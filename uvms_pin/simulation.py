@@ -278,6 +278,8 @@ def simulate(
     rest_time = float("nan")
     times, configurations, velocities = [], [], []
     t, y = 0.0, run.y0
+    run.rhs(0.0, y)  # compiles the kernels on a first use, outside the timed integration
+    run.n_rhs = 0
     start = time.perf_counter()
     try:
         while True:
