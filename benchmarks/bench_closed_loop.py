@@ -100,7 +100,7 @@ def main(argv=None) -> dict:
     run = results[-1]
     factor = scenario.duration / wall
 
-    integration = _Integration(robot, scenario.controller, scenario.q0, scenario.zeta0, 1.0, 1e-3, 1e3, None)
+    integration = _Integration(robot, scenario.controller, scenario.q0, scenario.zeta0, 1e-3, 1e3, None)
     state = np.r_[np.zeros(robot.nv), 0.1 * np.ones(robot.nv)]
     data = robot.model.createData()
     q, zeta, tau = scenario.q0, 0.1 * np.ones(robot.nv), np.ones(robot.nv)

@@ -49,19 +49,55 @@ def test_hydrodynamic_block_for_a_link_that_does_not_exist(tmp_path):
     assert "model.urdf" in message and "<link name>" in message and "'lod'" in message and "arm_link_1" in message
 
 
-def test_unknown_tag_in_link(tmp_path):
-    with pytest.raises(errors.UnknownTagError, match=r"model.urdf: link 'base_link' tag = '<volumen>'"):
-        load_variant(tmp_path, "<volume>0.12479</volume>", "<volumen>0.12479</volumen>")
+#: One bad value each: (what the file says, what the variant says instead, error, message).
+DAMPING = "<linear_damping>-20 -20 -20 -5 -5 -5</linear_damping>"
+BAD_VALUES = {
+    "unknown_tag_in_link": ("<volume>0.12479</volume>", "<volumen>0.12479</volumen>", errors.UnknownTagError, r"model.urdf: link 'base_link' tag = '<volumen>'"),
+    "unknown_tag_in_hydrodynamic_model": (
+        "<type>fossen</type>",
+        "<type>fossen</type><scaling_added_mass>1.0</scaling_added_mass>",
+        errors.UnknownTagError,
+        r"link 'base_link' <hydrodynamic_model type=fossen> tag = '<scaling_added_mass>'",
+    ),
+    "unknown_model_type": ("<type>fossen</type>", "<type>spheroid</type>", errors.ParameterError, r"<type> = 'spheroid': must be one of fossen, sphere, cylinder"),
+    "negative_volume": (
+        "<volume>0.12479</volume>",
+        "<volume>-0.12479</volume>",
+        errors.ParameterError,
+        r"model.urdf: link 'base_link' <volume> = -0.12479: must be >= 0 m\^3",
+    ),
+    "negative_mass": (
+        '<mass value="0.45"/>',
+        '<mass value="-0.45"/>',
+        errors.ParameterError,
+        r"model.urdf: link 'arm_link_2' <inertial><mass> = -0.45: must be a finite mass >= 0 kg",
+    ),
+    "wrong_number_of_values": (
+        DAMPING,
+        "<linear_damping>-20 -20 -20 -5 -5</linear_damping>",
+        errors.ParameterError,
+        r"<linear_damping> = '-20 -20 -20 -5 -5': has 5 values, expected 6 or 36",
+    ),
+    "not_a_number": ("<volume>0.12479</volume>", "<volume>0.12q</volume>", errors.ParameterError, r"link 'base_link' <volume> = '0.12q': is not a list of numbers"),
+    "positive_damping_is_a_sign_error": (
+        DAMPING,
+        "<linear_damping>20 -20 -20 -5 -5 -5</linear_damping>",
+        errors.ParameterError,
+        r"<linear_damping> = '20 -20 -20 -5 -5 -5': has a positive diagonal entry",
+    ),
+    "shape_without_radius": (
+        "<radius>0.02</radius>\n          <length>0.35</length>",
+        "<length>0.35</length>",
+        errors.ParameterError,
+        r"link 'arm_link_1' <hydrodynamic_model> <radius>: is required",
+    ),
+}
 
 
-def test_unknown_tag_in_hydrodynamic_model(tmp_path):
-    with pytest.raises(errors.UnknownTagError, match=r"link 'base_link' <hydrodynamic_model type=fossen> tag = '<scaling_added_mass>'"):
-        load_variant(tmp_path, "<type>fossen</type>", "<type>fossen</type><scaling_added_mass>1.0</scaling_added_mass>")
-
-
-def test_unknown_model_type(tmp_path):
-    with pytest.raises(errors.ParameterError, match=r"<type> = 'spheroid': must be one of fossen, sphere, cylinder"):
-        load_variant(tmp_path, "<type>fossen</type>", "<type>spheroid</type>")
+@pytest.mark.parametrize("old,new,error,message", BAD_VALUES.values(), ids=BAD_VALUES.keys())
+def test_bad_value(tmp_path, old, new, error, message):
+    with pytest.raises(error, match=message):
+        load_variant(tmp_path, old, new)
 
 
 def test_added_mass_not_positive_semi_definite(tmp_path):
@@ -76,40 +112,10 @@ def test_added_mass_not_symmetric(tmp_path):
         load_variant(tmp_path, HULL_ADDED_MASS, asymmetric)
 
 
-def test_negative_volume(tmp_path):
-    with pytest.raises(errors.ParameterError, match=r"model.urdf: link 'base_link' <volume> = -0.12479: must be >= 0 m\^3"):
-        load_variant(tmp_path, "<volume>0.12479</volume>", "<volume>-0.12479</volume>")
-
-
-def test_negative_mass(tmp_path):
-    with pytest.raises(errors.ParameterError, match=r"model.urdf: link 'arm_link_2' <inertial><mass> = -0.45: must be a finite mass >= 0 kg"):
-        load_variant(tmp_path, '<mass value="0.45"/>', '<mass value="-0.45"/>')
-
-
-def test_wrong_number_of_values(tmp_path):
-    with pytest.raises(errors.ParameterError, match=r"<linear_damping> = '-20 -20 -20 -5 -5': has 5 values, expected 6 or 36"):
-        load_variant(tmp_path, "<linear_damping>-20 -20 -20 -5 -5 -5</linear_damping>", "<linear_damping>-20 -20 -20 -5 -5</linear_damping>")
-
-
-def test_not_a_number(tmp_path):
-    with pytest.raises(errors.ParameterError, match=r"link 'base_link' <volume> = '0.12q': is not a list of numbers"):
-        load_variant(tmp_path, "<volume>0.12479</volume>", "<volume>0.12q</volume>")
-
-
-def test_positive_damping_is_a_sign_error(tmp_path):
-    with pytest.raises(errors.ParameterError, match=r"<linear_damping> = '20 -20 -20 -5 -5 -5': has a positive diagonal entry"):
-        load_variant(tmp_path, "<linear_damping>-20 -20 -20 -5 -5 -5</linear_damping>", "<linear_damping>20 -20 -20 -5 -5 -5</linear_damping>")
-
-
 def test_quadratic_damping_off_diagonal_is_refused(tmp_path):
     full = " ".join(["-1"] * 36)
     with pytest.raises(errors.ParameterError, match="<quadratic_damping>.*off-diagonal entries"):
         load_variant(tmp_path, "<quadratic_damping>-75.48 -75.48 -75.48 -1 -1 -1</quadratic_damping>", f"<quadratic_damping>{full}</quadratic_damping>")
-
-
-def test_shape_without_radius(tmp_path):
-    with pytest.raises(errors.ParameterError, match=r"link 'arm_link_1' <hydrodynamic_model> <radius>: is required"):
-        load_variant(tmp_path, "<radius>0.02</radius>\n          <length>0.35</length>", "<length>0.35</length>")
 
 
 def test_duplicate_link_entry(tmp_path):
@@ -158,6 +164,12 @@ def test_neutral_buoyancy_override_is_reported(tmp_path):
     with pytest.warns(UserWarning, match=r"link 'base_link' <volume> 0.12479 m\^3 is overridden by <neutrally_buoyant>: V = m / rho = 0.125 m\^3"):
         robot = load_variant(tmp_path, "<neutrally_buoyant>0</neutrally_buoyant>", "<neutrally_buoyant>1</neutrally_buoyant>")
     assert robot.hydrodynamics.bodies[0].volume == pytest.approx(0.125)
+
+
+def test_currents_are_reported_as_unused(tmp_path):
+    density = "<fluid_density>1000.0</fluid_density>"
+    with pytest.warns(UserWarning, match=r"<plugin> <flow_velocity_topic> is not used: uvms-pin models still water"):
+        load_variant(tmp_path, density, density + "<flow_velocity_topic>hydrodynamics/current_velocity</flow_velocity_topic>")
 
 
 def test_replace_block_helper_targets_the_plugin_entry():

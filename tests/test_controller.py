@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 from conftest import random_state
@@ -9,6 +11,7 @@ from scipy.optimize import least_squares
 
 import uvms_pin
 from uvms_pin import errors
+from uvms_pin.cli import summary
 from uvms_pin.regions import Box, Sphere
 
 
@@ -96,6 +99,9 @@ def test_stall_where_the_pulls_cancel_is_reported(tmp_path):
     assert report["stalled"] and not report["vehicle_inside"] and not report["end_effector_inside"]
     with pytest.raises(errors.UnreachableRegionError):
         controller.check_reachability()
+    result = uvms_pin.simulate(vehicle, controller, vehicle.configuration(np.zeros(6)), np.zeros(6), 1.0, progress=False)
+    scenario = SimpleNamespace(name="stall", description="pulls that cancel", controller=controller, options={"rest_speed": 1e-4})
+    assert "STALLED" in summary(scenario, result)
 
 
 def test_lyapunov_rate_prediction_matches_the_derivative_of_V(odin, rng):

@@ -124,3 +124,26 @@ def test_empty_intersection_cannot_be_reached():
 def test_objective_names_must_be_distinct():
     with pytest.raises(errors.RegionError, match="names two objectives"):
         RegionSet([Sphere([0, 0, 0], 1.0, name="s"), Sphere([1, 0, 0], 1.0, name="s")], "vehicle")
+
+
+def test_empty_intersection_of_half_spaces_is_found():
+    # Two half-spaces (no centre to start from): z >= 5 and z <= 4 share no point.
+    below, above = HalfSpace([0, 0, -1], [0, 0, 5], name="below 5"), HalfSpace([0, 0, 1], [0, 0, 4], name="above 4")
+    with pytest.raises(errors.UnreachableRegionError, match=r"slab: .*have no common point"):
+        Intersection(below, above, name="slab")
+    Intersection(HalfSpace([0, 0, -1], [0, 0, 3], name="below 3"), above, name="slab")  # 3 <= z <= 4: fine
+
+
+def test_attitude_bounds_are_measured_the_short_way_round():
+    # A yaw band centred near pi holds psi = -pi + 0.01: 0.06 rad away, not 2 pi - 0.06.
+    yaw = Box([np.pi - 0.05], [0.1], ("psi",), 10.0, "heading")
+    regions = RegionSet([yaw], "vehicle")
+    eta = np.array([0, 0, 0, 0, 0, -np.pi + 0.01])
+    assert yaw.contains(eta) and regions.contains(eta)
+    assert regions.potential(eta) == 0.0
+    outside = eta.copy()
+    outside[5] = -np.pi + 0.1  # 0.15 rad from the centre the short way: 0.05 rad out
+    assert yaw.distance(outside) == pytest.approx(0.05, abs=1e-12)
+    f = 0.15**2 - 0.1**2
+    assert regions.potential(outside) == pytest.approx(0.5 * 10.0 * f**2, rel=1e-12)
+    assert regions.gradient(outside)[5] == pytest.approx(10.0 * f * 2 * 0.15, rel=1e-12)  # pulls psi back past pi

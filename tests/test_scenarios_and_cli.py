@@ -51,6 +51,7 @@ def test_scenario_holds_the_papers_numbers():
         ('type = "box"', 'type = "cube"', r"bad.toml: vehicle\[0\].type = 'cube': must be one of box, sphere"),
         ("damping = [35.0, 0.1]", "damping = [35.0, 0.0]", r"bad.toml: controller.damping\[6\] = 0.0: must be a positive number"),
         ("eta = [0.5, 0.0, 0.5, 0.0, 0.0, 0.0]", "eta = [0.5, 0.5]", r"bad.toml: initial.eta = \[0.5, 0.5\]: must have 6 values"),
+        ("eta = [0.5, 0.0, 0.5, 0.0, 0.0, 0.0]", "eta = [0.5, 0.0, nan, 0.0, 0.0, 0.0]", r"bad.toml: initial.eta = \[0.5, 0.0, nan, .*: has a NaN or infinite value"),
         ("duration = 600.0", "duration = -1.0", r"bad.toml: scenario.duration = -1.0: must be > 0"),
         ("gravity_compensation = true", "gravity_compensation = 1", r"controller.gravity_compensation = 1: must be true or false"),
         ("[initial]", "[initial", r"bad.toml: file: is not valid TOML"),

@@ -115,3 +115,30 @@ def test_live_view_serves_the_run_on_localhost(capsys):
     finally:
         shown.close()
     assert shown.meshcat.window.server_proc.poll() is not None  # the server is stopped
+
+
+def test_package_meshes_of_an_assembled_arm_are_drawn(tmp_path):
+    """The Bravo 7's visuals are package:// meshes from example-robot-data: all found, all exported."""
+    import warnings
+    import xml.etree.ElementTree as ET
+
+    from uvms_pin.viz import Viewer
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # the assembly's collision-default report
+        scenario = load_scenario("workclass_bravo")
+    robot = scenario.robot
+    with contextlib.redirect_stdout(io.StringIO()):
+        shown = Viewer(robot)
+    try:
+        geometries = shown.visualizer.visual_model.geometryObjects
+        meshes = [g.meshPath for g in geometries if g.meshPath.endswith(".stl")]
+    finally:
+        shown.close()
+    assert len(geometries) == len(ET.fromstring(robot.urdf).findall(".//visual"))
+    assert len(meshes) == 8 and all(os.path.isfile(path) for path in meshes)
+    result = scenario.run(duration=1.0, progress=False)
+    with contextlib.redirect_stdout(io.StringIO()):
+        page = export_html(result, tmp_path / "bravo.html", scenario=scenario)
+    # meshcat ships each mesh file's bytes in the scene, so the page holds at least all of them
+    assert page.stat().st_size > sum(os.path.getsize(path) for path in meshes)

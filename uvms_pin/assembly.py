@@ -36,7 +36,7 @@ import pinocchio as pin
 from .errors import DescriptionError, UnknownLinkError, UnknownModelError
 from .hydrodynamics import shapes
 from .hydrodynamics.body import HydrodynamicBody
-from .hydrodynamics.uuv_plugin import UUV_DEFAULT_FLUID_DENSITY, _is_uuv_plugin
+from .hydrodynamics.uuv_plugin import UUV_DEFAULT_FLUID_DENSITY, fluid_density, uuv_plugins
 from .loader import _frame_convention, _root_link, load_string, read_description
 
 __all__ = ["assemble", "arm_description", "ARM_HYDRODYNAMICS"]
@@ -131,7 +131,7 @@ def assemble(
     bodies, notes = [], [f"arm {arm_source} mounted on '{mount_link}' with prefix '{prefix}'"]
     if hydrodynamics == "collision":
         covered = _uuv_links(vehicle_root)
-        density = _fluid_density(vehicle_root)
+        density = _fluid_density(vehicle_root, str(vehicle))
         bodies, defaults = _collision_defaults(arm_text, prefix, package_dirs, density, covered, source)
         notes += defaults
         warnings.warn(f"{source}: default hydrodynamics from collision geometry for {len(bodies)} arm bodies (robot.notes lists them)", stacklevel=2)
@@ -173,12 +173,12 @@ def _rename(arm: ET.Element, prefix: str):
 
 def _merge(vehicle: ET.Element, arm: ET.Element, mount_link: str, arm_root: str, mount: pin.SE3):
     """Move the arm's elements into the vehicle, fixed to ``mount_link``; merge UUV entries."""
-    vehicle_plugin = next((p for g in vehicle.findall("gazebo") for p in g.findall("plugin") if _is_uuv_plugin(p)), None)
+    vehicle_plugin = next(iter(uuv_plugins(vehicle)), None)
+    arm_plugins = uuv_plugins(arm)
     for element in list(arm):
-        plugins = [p for p in element.findall("plugin") if _is_uuv_plugin(p)] if element.tag == "gazebo" else []
+        plugins = [p for p in element if p in arm_plugins]
         if plugins and vehicle_plugin is not None:
-            for entry in plugins[0].findall("link"):
-                vehicle_plugin.append(entry)
+            vehicle_plugin.extend(plugins[0].findall("link"))
             continue
         if element.tag == "gazebo" and not plugins:
             continue
@@ -191,15 +191,12 @@ def _merge(vehicle: ET.Element, arm: ET.Element, mount_link: str, arm_root: str,
 
 
 def _uuv_links(root: ET.Element) -> set[str]:
-    return {entry.get("name") for g in root.findall("gazebo") for p in g.findall("plugin") if _is_uuv_plugin(p) for entry in p.findall("link")}
+    return {entry.get("name") for plugin in uuv_plugins(root) for entry in plugin.findall("link")}
 
 
-def _fluid_density(root: ET.Element) -> float:
-    for gazebo in root.findall("gazebo"):
-        for plugin in gazebo.findall("plugin"):
-            if _is_uuv_plugin(plugin) and plugin.find("fluid_density") is not None:
-                return float(plugin.find("fluid_density").text)
-    return UUV_DEFAULT_FLUID_DENSITY
+def _fluid_density(root: ET.Element, source: str) -> float:
+    plugins = uuv_plugins(root)
+    return fluid_density(plugins[0], source) if plugins else UUV_DEFAULT_FLUID_DENSITY
 
 
 def _collision_defaults(arm_text, prefix, package_dirs, density, covered, source):
@@ -283,7 +280,7 @@ def _mesh_box(mesh, package_dirs, source):
 def _resolve(filename: str, package_dirs) -> Path | None:
     if filename.startswith("package://"):
         relative = filename[len("package://"):]
-        candidates = [Path(d) / relative for d in package_dirs]
+        candidates = [Path(d).expanduser() / relative for d in package_dirs]
     else:
-        candidates = [Path(filename)] + [Path(d) / filename for d in package_dirs]
+        candidates = [Path(filename).expanduser()] + [Path(d).expanduser() / filename for d in package_dirs]
     return next((c for c in candidates if c.is_file()), None)

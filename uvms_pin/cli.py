@@ -50,6 +50,9 @@ def summary(scenario, result) -> str:
         lines += obstacles
     rest = "never" if np.isnan(result.rest_time) else f"from {result.rest_time:.1f} s"
     lines.append(f"  at rest (|zeta| < {scenario.options['rest_speed']:g}): {rest}; final |zeta| = {np.linalg.norm(result.zeta[-1]):.3g}")
+    at_rest_at_end = np.linalg.norm(result.zeta[-1]) < scenario.options["rest_speed"]
+    if at_rest_at_end and controller.rest_report(result.q[-1])["stalled"]:
+        lines.append("  STALLED: the potentials' pulls cancel through J^T outside the regions (docs/paper_errata.md, erratum 4)")
     increase = float(np.max(np.diff(result.V))) if result.V.size > 1 else 0.0
     verdict = "V never increases" if increase <= 0 else "V increased"
     lines.append(f"  V: {result.V[0]:.6g} J -> {result.V[-1]:.3g} J; largest increase between samples {increase:.3g} J ({verdict})")

@@ -2,7 +2,7 @@
 
     tau = -J(eta, q)^T [ (dP_V/d eta)^T ; (dP_M/d p_e)^T ] - K_v zeta + g(eta, q)
 
-(NOTES.md, erratum 1: the printed eq. 23 drops the end-effector block.)
+(the printed eq. 23 drops the end-effector block: docs/paper_errata.md.)
 ``P_V`` is the potential of the vehicle's (secondary) regions, ``P_M`` that of
 the end effector's (primary) regions, ``J`` the (12, nv) Jacobian of eq. (4),
 ``K_v`` a positive diagonal gain over the vehicle's body velocity and the
@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import least_squares
 
-from .errors import GainError, UnreachableRegionError
+from .errors import GainError, RegionError, UnreachableRegionError
 from .kernels import closed_loop, region_control
 from .regions import Box, RegionSet
 from .regions.objective import axis_indices, check_gain
@@ -72,14 +72,24 @@ class RegionController:
         check_reachability: bool = True,
     ):
         self.robot = robot
-        self.primary = primary if isinstance(primary, RegionSet) else RegionSet(primary, "end_effector")
-        self.secondary = secondary if isinstance(secondary, RegionSet) else RegionSet(secondary, "vehicle")
+        self.primary = self._region_set(primary, "end_effector", "primary")
+        self.secondary = self._region_set(secondary, "vehicle", "secondary")
         self.damping = self._damping(damping, robot.nv)
+        if not (isinstance(gravity_compensation, bool) or hasattr(gravity_compensation, "_restoring_forces")):
+            raise GainError("must be True, False or a Robot", source="RegionController", field="gravity_compensation", value=gravity_compensation)
         self.gravity_compensation = gravity_compensation
         self._attitude = self.primary.uses_attitude or self.secondary.uses_attitude
         self._zero_gradient = np.zeros(12)
         if check_reachability:
             self.check_reachability()
+
+    @staticmethod
+    def _region_set(regions, point: str, role: str) -> RegionSet:
+        if not isinstance(regions, RegionSet):
+            return RegionSet(regions, point)
+        if regions.point != point:
+            raise RegionError(f"must act on the {point.replace('_', ' ')}", source="RegionController", field=role, value=regions.point)
+        return regions
 
     @staticmethod
     def _damping(damping, nv: int) -> np.ndarray:
@@ -169,7 +179,7 @@ class RegionController:
         for objectives, f in ((self.secondary.objectives, f_V), (self.primary.objectives, f_M)):
             for objective, value in zip(objectives, f):
                 values[f"f:{objective.name}"] = value
-                values[f"P:{objective.name}"] = 0.5 * objective.gain * max(0.0, value) ** 2  # eq. (15)
+                values[f"P:{objective.name}"] = objective.potential_of(value)
         return values
 
     def entry_conditions(self) -> dict:

@@ -38,10 +38,15 @@ __all__ = [
     "euler_from_rotation",
     "euler_rate_matrix",
     "as_vector",
+    "FLU_TO_FRD",
 ]
 
-#: Gravitational acceleration (m/s^2), the value Fossen's examples use.
+#: Gravitational acceleration (m/s^2), the value Fossen's examples use. Fixed when
+#: a model is loaded: gravity and buoyancy are both built from it.
 STANDARD_GRAVITY = 9.81
+
+#: From a ROS forward-left-up frame to its forward-right-down twin: a half turn about x.
+FLU_TO_FRD = pin.SE3(np.diag([1.0, -1.0, -1.0]), np.zeros(3))
 
 
 def gravity_in_earth(g: float = STANDARD_GRAVITY) -> pin.Motion:
@@ -91,7 +96,7 @@ def euler_rate_matrix(euler: np.ndarray) -> np.ndarray:
     return pin.rpy.computeRpyJacobianInverse(np.asarray(euler, dtype=float), pin.LOCAL)
 
 
-def as_vector(value, length: int, field: str, source: str = "state", check_finite: bool = True) -> np.ndarray:
+def as_vector(value, length: int, field: str, source: str = "state") -> np.ndarray:
     """Check a vector input and return it as a float array.
 
     Args:
@@ -99,8 +104,6 @@ def as_vector(value, length: int, field: str, source: str = "state", check_finit
         length: Required number of entries.
         field: Name used in the error message (for example ``"zeta"``).
         source: Who passed it (for example ``"Robot.forward_dynamics"``).
-        check_finite: Also refuse NaN and infinite entries (callers that
-            check several vectors in one compiled call pass False).
 
     Raises:
         StateError: Wrong shape, or a NaN or infinite entry.
@@ -113,6 +116,6 @@ def as_vector(value, length: int, field: str, source: str = "state", check_finit
         raise StateError(
             f"has shape {array.shape}, expected ({length},)", source=source, field=field, value=value
         )
-    if check_finite and not all_finite(array):
+    if not all_finite(array):
         raise StateError("has a NaN or infinite entry", source=source, field=field, value=value)
     return array

@@ -212,7 +212,8 @@ def solve_dynamics(q, zeta, tau, quaternion_tolerance, jacobians, rates, fluid, 
 def quadratic_potentials(x, A, b, c, d, gain, values, gradient):
     """Potentials of stacked quadratic objectives (paper eqs. 13-22).
 
-    ``f_j = s^T A_j s + b_j^T s + d_j`` with ``s = x - c_j``; the potential is
+    ``f_j = s^T A_j s + b_j^T s + d_j`` with ``s = x - c_j``, its Euler-angle
+    components wrapped to [-pi, pi) (:func:`uvms_pin.regions.objective.offset`); the potential is
     ``sum_j gain_j/2 max(0, f_j)^2`` and its gradient
     ``sum_j gain_j max(0, f_j) (2 A_j s + b_j)``.
 
@@ -231,6 +232,8 @@ def quadratic_potentials(x, A, b, c, d, gain, values, gradient):
     for j in range(d.shape[0]):
         for i in range(6):
             s[i] = x[i] - c[j, i]
+        for i in range(3, 6):
+            s[i] -= 2.0 * np.pi * np.floor((s[i] + np.pi) / (2.0 * np.pi))
         f = d[j]
         for i in range(6):
             As = 0.0

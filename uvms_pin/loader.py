@@ -28,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 import yourdfpy
 
-from .conventions import gravity_in_earth
+from .conventions import FLU_TO_FRD, gravity_in_earth
 from .errors import DescriptionError, ModelFileNotFoundError, ParameterError, UnknownLinkError
 from .hydrodynamics.model import HydrodynamicModel
 from .hydrodynamics.uuv_plugin import UUV_DEFAULT_FLUID_DENSITY, read_uuv_plugin
@@ -124,7 +124,7 @@ def load_string(
         raise DescriptionError(f"is not a valid URDF ({exc})", source=source, field="<robot>", value=None) from None
     convention = _frame_convention(root, frame_convention, source)
     if convention == "flu":
-        root = _with_frd_root(root, source)
+        root = _with_frd_root(root)
         urdf = ET.tostring(root, encoding="unicode")
     try:
         description = yourdfpy.URDF.load(io.BytesIO(urdf.encode()), build_scene_graph=False, load_meshes=False)
@@ -172,7 +172,7 @@ def _root_link(root: ET.Element) -> str:
     return roots[0]
 
 
-def _with_frd_root(root: ET.Element, source: str) -> ET.Element:
+def _with_frd_root(root: ET.Element) -> ET.Element:
     """The same description with a massless FRD twin of the root link as the new root."""
     base = _root_link(root)
     twin = ET.SubElement(root, "link", name=base + FRD_SUFFIX)
@@ -212,8 +212,7 @@ def _end_effector_frame(model: pin.Model, description: yourdfpy.URDF, name: str 
     if model.existFrame(name + FRD_SUFFIX):
         return model.getFrameId(name + FRD_SUFFIX)  # the root link's own twin: a vehicle alone
     frame = model.frames[frame_id]
-    turn = pin.SE3(np.diag([1.0, -1.0, -1.0]), np.zeros(3))
-    return model.addFrame(pin.Frame(name + FRD_SUFFIX, frame.parentJoint, frame_id, frame.placement * turn, pin.FrameType.OP_FRAME))
+    return model.addFrame(pin.Frame(name + FRD_SUFFIX, frame.parentJoint, frame_id, frame.placement * FLU_TO_FRD, pin.FrameType.OP_FRAME))
 
 
 def _default_end_effector(description: yourdfpy.URDF, source: str) -> str:

@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .conventions import as_vector, euler_from_rotation, euler_rate_matrix
+from .conventions import STANDARD_GRAVITY, as_vector, euler_from_rotation, euler_rate_matrix
 from .errors import StateError
 from .kernels import (
     STATE_FIRST,
@@ -125,7 +125,6 @@ class Robot:
         self._q_neutral = pin.neutral(model)
         self._q_shape, self._v_shape = (model.nq,), (model.nv,)
         self._zero_v = np.zeros(model.nv)
-        # The free-flyer's LOCAL Jacobian is [I 0], constant, so its rate is 0.
         # Block 0 is the free-flyer root, whose LOCAL Jacobian is [I 0]: constant, zero rate.
         self._root_jacobian = np.eye(6, model.nv)
         self._root_rate = np.zeros((6, model.nv))
@@ -251,7 +250,8 @@ class Robot:
         Rows 0-5 are Fossen's ``J_v(eta)`` (eq. 1): ``R(Theta)`` and
         ``T(Theta)``; rows 6-8 the end-effector velocity in the earth frame;
         rows 9-11 the rates of its ZYX Euler angles. Built from Pinocchio's
-        frame Jacobian (NOTES.md errata 2 and 3: no printed block is used).
+        frame Jacobian: the paper's printed blocks of eqs. (2) and (5) are not
+        used (docs/paper_errata.md).
         """
         q = self._q(q, "Robot.jacobian")
         pin.computeJointJacobians(self.model, self.data.rigid, q)
@@ -284,8 +284,8 @@ class Robot:
     # -- dynamics ------------------------------------------------------------
     def _fluid(self, zeta, zeta_dot, mass, force, buoyancy):
         """Add buoyancy and the fluid's mass and generalized force (after :meth:`_kinematics`)."""
-        hydro, data = self.hydrodynamics, self.data
-        fluid_terms(data.jacobians, data.rates, zeta, zeta_dot, *hydro.kernel_arrays, mass, force, buoyancy)
+        data = self.data
+        fluid_terms(data.jacobians, data.rates, zeta, zeta_dot, *self._fluid_arrays, mass, force, buoyancy)
 
     def _terms(self, q, zeta, zeta_dot):
         """``M(q)`` and ``M zeta_dot + C zeta + D zeta + g``: with ``zeta_dot = 0``, the bias ``n(q, zeta)``."""
@@ -428,10 +428,8 @@ class Robot:
 
     def _restoring_forces(self, q) -> np.ndarray:
         """:meth:`restoring_forces` on a checked ``q``."""
-        data, fluid = self.data, self.hydrodynamics.fluid_model
-        return pin.computeGeneralizedGravity(self.model, data.rigid, q) + pin.computeGeneralizedGravity(
-            fluid, data.fluid, q
-        )
+        self.data.buoyancy = _generalized_gravity(self._fluid_model, self.data.fluid, q)
+        return self._restoring_forces_after_kinematics(q)
 
     # -- energy and momentum -------------------------------------------------
     def kinetic_energy(self, q, zeta) -> float:
@@ -467,7 +465,7 @@ class Robot:
             f"{self.name}  ({self.source})",
             f"  nq = {self.nq}, nv = {self.nv} (6 vehicle + {self.n_joints} joints)",
             f"  dry mass {dry:.3f} kg, displaced fluid {displaced:.3f} kg "
-            f"(rho = {self.hydrodynamics.fluid_density:g} kg/m^3): net weight {(dry - displaced) * 9.81:+.3f} N",
+            f"(rho = {self.hydrodynamics.fluid_density:g} kg/m^3): net weight {(dry - displaced) * STANDARD_GRAVITY:+.3f} N",
             f"  end effector: frame '{self.model.frames[self.end_effector_frame].name}'",
             "  hydrodynamic bodies:",
         ]

@@ -112,7 +112,7 @@ class Scenario:
         result = simulate(
             self.robot, self.controller, self.q0, self.zeta0, duration or self.duration, progress=progress, **self.options
         )
-        result.metadata.update(scenario=self.name, source=str(self.source))
+        result.metadata.update(scenario=self.name, source=str(self.source.resolve()))
         return result
 
 
@@ -156,6 +156,8 @@ class _Reader:
             raise self.error(name, "must be a list of numbers") from None
         if array.shape != (length,):
             raise self.error(name, f"must have {length} values")
+        if not np.all(np.isfinite(array)):
+            raise self.error(name, "has a NaN or infinite value")
         return array
 
     def boolean(self, name, default) -> bool:

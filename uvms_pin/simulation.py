@@ -86,7 +86,7 @@ class SimulationResult:
     def save(self, path) -> Path:
         """Write the result to ``path`` (``.npz``): arrays ``t q eta p_e zeta tau V``,
         then ``monitor:<name>`` and a JSON ``info`` record."""
-        path = Path(path)
+        path = Path(path).with_suffix(".npz")  # numpy would add it anyway
         info = {
             "entry_times": self.entry_times,
             "rest_time": self.rest_time,
@@ -135,11 +135,10 @@ class _ZeroTorque:
 class _Integration:
     """The ODE on the manifold, its events and its bookkeeping."""
 
-    def __init__(self, robot, controller, q0, zeta0, t_final, rest_speed, max_speed, progress):
+    def __init__(self, robot, controller, q0, zeta0, rest_speed, max_speed, progress):
         self.robot, self.controller = robot, controller
         self.q_ref = q0
         self.y0 = np.r_[np.zeros(robot.nv), zeta0]
-        self.t_final = t_final
         self.rest_speed, self.max_speed = rest_speed, max_speed
         self.n_rhs = 0
         self.progress = progress
@@ -172,10 +171,8 @@ class _Integration:
         return np.concatenate((pin.dDifference(robot.model, self.q_ref, q, pin.ARG1).dot(zeta), zeta_dot))
 
     def rebase_event(self):
-        nv = self.robot.nv
-
         def event(t, y):
-            return _REBASE_ANGLE - np.linalg.norm(y[3:6]) if nv else 1.0
+            return _REBASE_ANGLE - np.linalg.norm(y[3:6])
 
         event.terminal = True
         return event
@@ -267,7 +264,7 @@ def simulate(
         raise StateError("must be > 0 s", source="simulate", field="t_final", value=t_final)
     show = sys.stderr.isatty() if progress is None else progress
     bar = _Progress(t_final, show)
-    run = _Integration(robot, controller, q0, zeta0, float(t_final), rest_speed, max_speed, bar)
+    run = _Integration(robot, controller, q0, zeta0, rest_speed, max_speed, bar)
     conditions = getattr(controller, "entry_conditions", dict)()
     samples = np.linspace(0.0, t_final, int(round(t_final * sample_rate)) + 1)
     events = [run.rebase_event(), run.rest_event(), *run.entry_events(conditions)]

@@ -37,7 +37,7 @@ def _packages_from(packages: Mapping[str, str], source: Path):
                 field="packages",
                 value=package,
             )
-        return str(Path(packages[package]).resolve())
+        return str(Path(packages[package]).expanduser().resolve())
 
     original = substitution_args._eval_find
     substitution_args._eval_find = find

@@ -25,8 +25,11 @@ Meaning of each tag, as uvms-pin reads it (docs/hydrodynamics.md has more):
   plugin, it is used for every derived coefficient too.
 * ``volume`` (m^3, default 0) and ``center_of_buoyancy`` (m, link frame,
   measured from the link origin; default 0 0 0).
-* ``neutrally_buoyant``: when true the volume is ``link mass / rho`` (a given
-  ``<volume>`` that disagrees is overridden, with a warning, as in UUV).
+* ``neutrally_buoyant``: when true the volume is ``link mass / rho``; a given
+  ``<volume>`` that disagrees is overridden, as UUV Simulator does, but with
+  a warning.
+* ``flow_velocity_topic`` and ``use_global_current`` (currents) are accepted
+  with a warning: uvms-pin models still water. ``debug`` has no effect.
 * ``fossen``: ``added_mass`` (36), ``linear_damping`` and
   ``quadratic_damping`` (6 = diagonal, or 36), all in the link frame about
   the link origin, damping with Fossen's negative signs (force ``+D nu``
@@ -58,11 +61,12 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ..conventions import FLU_TO_FRD
 from ..errors import DescriptionError, ParameterError, UnknownLinkError, UnknownTagError
 from . import shapes
 from .body import HydrodynamicBody
 
-__all__ = ["HydrodynamicBlock", "read_uuv_plugin", "UUV_DEFAULT_FLUID_DENSITY"]
+__all__ = ["HydrodynamicBlock", "read_uuv_plugin", "uuv_plugins", "fluid_density", "UUV_DEFAULT_FLUID_DENSITY"]
 
 #: UUV Simulator's default fluid density (kg/m^3), sea water.
 UUV_DEFAULT_FLUID_DENSITY = 1028.0
@@ -74,7 +78,6 @@ _MODEL_TAGS = {
     "sphere": {"type", "radius", "linear_damping"},
     "cylinder": {"type", "radius", "length", "axis", "linear_damping"},
 }
-_FLU_TO_FRD = pin.SE3(np.diag([1.0, -1.0, -1.0]), np.zeros(3))
 
 
 @dataclass(frozen=True)
@@ -92,6 +95,23 @@ class HydrodynamicBlock:
 
 def _is_uuv_plugin(plugin: ET.Element) -> bool:
     return plugin.get("name") == "uuv_plugin" or "underwater_object" in plugin.get("filename", "")
+
+
+def uuv_plugins(element: ET.Element) -> list[ET.Element]:
+    """The UUV hydrodynamic ``<plugin>`` elements under the ``<gazebo>`` children of ``element``."""
+    return [p for g in element.findall("gazebo") for p in g.findall("plugin") if _is_uuv_plugin(p)]
+
+
+def fluid_density(plugin: ET.Element, source: str) -> float:
+    """The block's ``<fluid_density>`` (kg/m^3), UUV Simulator's default when absent.
+
+    Raises:
+        ParameterError: not a positive number.
+    """
+    density = _Reader(source, "<plugin>").scalar(plugin, "fluid_density", UUV_DEFAULT_FLUID_DENSITY)
+    if density <= 0:
+        raise ParameterError("must be > 0 kg/m^3", source=source, field="<fluid_density>", value=density)
+    return density
 
 
 def read_uuv_plugin(
@@ -117,17 +137,15 @@ def read_uuv_plugin(
         UnknownTagError: a tag that is not part of the schema above.
         ParameterError: a value of the wrong size, sign or kind.
     """
-    plugins = [p for g in robot.findall("gazebo") for p in g.findall("plugin") if _is_uuv_plugin(p)]
+    plugins = uuv_plugins(robot)
     if not plugins:
         return None
     if len(plugins) > 1:
         raise DescriptionError("a URDF may hold one UUV hydrodynamic block", source=source, field="<plugin>", value=len(plugins))
     plugin = plugins[0]
     _check_tags(plugin, _TOP_LEVEL_TAGS, source, "<plugin>")
-    reader = _Reader(source, "<plugin>")
-    density = reader.scalar(plugin, "fluid_density", UUV_DEFAULT_FLUID_DENSITY)
-    if density <= 0:
-        raise ParameterError("must be > 0 kg/m^3", source=source, field="<fluid_density>", value=density)
+    _warn_currents(plugin, source)
+    density = fluid_density(plugin, source)
     bodies = []
     for element in plugin.findall("link"):
         name = element.get("name")
@@ -144,6 +162,12 @@ def read_uuv_plugin(
     if duplicate is not None:
         raise DescriptionError("appears in two <link> entries", source=source, field="<plugin><link name>", value=duplicate)
     return HydrodynamicBlock(density, tuple(bodies))
+
+
+def _warn_currents(plugin: ET.Element, source: str):
+    for tag in ("flow_velocity_topic", "use_global_current"):
+        if plugin.find(tag) is not None:
+            warnings.warn(f"{source}: <plugin> <{tag}> is not used: uvms-pin models still water", stacklevel=4)
 
 
 def _check_tags(element: ET.Element, allowed: set[str], source: str, where: str):
@@ -242,7 +266,7 @@ def _read_link(element, name, source, density, mass, frame_convention) -> Hydrod
             "at the surface, and uvms-pin models a fully submerged system",
             stacklevel=4,
         )
-    frd_twin = _FLU_TO_FRD if frame_convention == "flu" else pin.SE3.Identity()
+    frd_twin = FLU_TO_FRD if frame_convention == "flu" else pin.SE3.Identity()
     if kind == "fossen":
         added_mass, quadratic, geometric_volume = _fossen(model, model_reader)
         placement = frd_twin

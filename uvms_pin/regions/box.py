@@ -18,8 +18,8 @@ def band_objective(name, index, center, half_width, gain) -> QuadraticObjective:
     A[index, index] = 1.0
     c[index] = center
 
-    def excess(x):
-        return max(0.0, abs(x[index] - center) - half_width)
+    def excess(s):
+        return max(0.0, abs(s[index]) - half_width)
 
     return QuadraticObjective(name, (index,), gain, A, np.zeros(6), c, -half_width**2, excess)
 

@@ -1,4 +1,4 @@
-"""Ellipsoids: ``(x - c)^T Q^-2 (x - c) <= 1``."""
+"""Ellipsoids: ``(x - c)^T (S S^T)^-1 (x - c) <= 1``, with ``S`` the semi-axes (a diagonal of lengths, or a matrix)."""
 
 from __future__ import annotations
 
@@ -42,8 +42,8 @@ class Ellipsoid(Region):
         A[np.ix_(indices, indices)] = W
         c[list(indices)] = self.center
 
-        def excess(x):
-            s = x[list(indices)] - self.center
+        def excess(offset):
+            s = offset[list(indices)]
             scale = np.sqrt(s @ W @ s)
             # distance to the surface along the ray from the centre: >= the true distance
             return max(0.0, np.linalg.norm(s) * (1.0 - 1.0 / scale)) if scale > 0 else 0.0

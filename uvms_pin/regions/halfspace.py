@@ -1,4 +1,4 @@
-"""Half-spaces: ``n . x <= offset``."""
+"""Half-spaces: ``n . (x - p) <= 0``, the side of a plane through ``p`` that ``n`` points away from."""
 
 from __future__ import annotations
 
@@ -36,8 +36,8 @@ class HalfSpace(Region):
         b[list(indices)] = self.normal
         c[list(indices)] = self.point
 
-        def excess(x):
-            return max(0.0, float(self.normal @ (x[list(indices)] - self.point)))
+        def excess(s):
+            return max(0.0, float(self.normal @ s[list(indices)]))
 
         super().__init__(name, (QuadraticObjective(name, indices, gain, np.zeros((6, 6)), b, c, 0.0, excess),))
 

@@ -14,6 +14,15 @@ __all__ = ["Intersection"]
 _EMPTY_TOLERANCE = 1e-12
 
 
+def _start(part: Region) -> np.ndarray:
+    """Where to look for a common point: the part's centre or boundary point, else the origin."""
+    x0 = np.zeros(6)
+    anchor = getattr(part, "center", getattr(part, "point", None))
+    if anchor is not None and hasattr(part, "indices"):
+        x0[list(part.indices)] = anchor
+    return x0
+
+
 class Intersection(Region):
     """All of several regions at once, e.g. the lens between two spheres (Fig. 2).
 
@@ -37,16 +46,11 @@ class Intersection(Region):
         def gradient(x):
             return sum(2 * max(0.0, o.value(x)) * o.gradient(x) for o in self.objectives)
 
-        starts = [getattr(part, "center", None) for part in self.parts]
         best = None
-        for part, start in zip(self.parts, starts):
-            if start is None:
-                continue
-            x0 = np.zeros(6)
-            x0[list(part.indices)] = start
+        for x0 in map(_start, self.parts):
             result = minimize(violation, x0, jac=gradient, method="BFGS", options={"gtol": 1e-14})
             best = result if best is None or result.fun < best.fun else best
-        if best is not None and best.fun > _EMPTY_TOLERANCE:
+        if best.fun > _EMPTY_TOLERANCE:
             raise UnreachableRegionError(
                 f"its parts ({', '.join(part.name for part in self.parts)}) have no common point "
                 f"(smallest violation {best.fun:.3g} near {np.round(best.x, 4).tolist()})",

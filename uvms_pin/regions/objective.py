@@ -87,7 +87,11 @@ class Objective(ABC):
 
     def potential(self, x: np.ndarray) -> float:
         """``k/2 max(0, f)^2`` (eqs. 15-16)."""
-        return 0.5 * self.gain * max(0.0, self.value(x)) ** 2
+        return self.potential_of(self.value(x))
+
+    def potential_of(self, f: float) -> float:
+        """The potential ``k/2 max(0, f)^2`` of an objective value ``f`` already computed."""
+        return 0.5 * self.gain * max(0.0, f) ** 2
 
     def potential_gradient(self, x: np.ndarray) -> np.ndarray:
         """``k max(0, f) df/dx`` (eqs. 19-20), (6,)."""
@@ -99,8 +103,19 @@ class Objective(ABC):
         return any(index >= 3 for index in self.indices)
 
 
+def offset(x, c) -> np.ndarray:
+    """``x - c`` (6,), its Euler-angle components (3-5) wrapped to [-pi, pi).
+
+    An attitude bound is measured the short way round: a yaw band centred
+    on pi contains psi = -pi + 0.01 rad.
+    """
+    s = np.asarray(x, float) - c
+    s[3:] -= 2.0 * np.pi * np.floor((s[3:] + np.pi) / (2.0 * np.pi))
+    return s
+
+
 class QuadraticObjective(Objective):
-    """``f(x) = s^T A s + b^T s + d`` with ``s = x - c``.
+    """``f(x) = s^T A s + b^T s + d`` with ``s = x - c`` (see :func:`offset`).
 
     Args:
         name: label.
@@ -110,7 +125,7 @@ class QuadraticObjective(Objective):
         b: (6,), zero outside ``indices``.
         c: (6,) reference point (eq. 7's ``eta_o``).
         d: constant.
-        excess: ``x -> distance outside`` for this shape.
+        excess: ``s -> distance outside`` for this shape, from the offset ``s``.
     """
 
     def __init__(self, name, indices, gain, A, b, c, d, excess: Callable[[np.ndarray], float]):
@@ -119,14 +134,14 @@ class QuadraticObjective(Objective):
         self._excess = excess
 
     def value(self, x):
-        s = np.asarray(x, float) - self.c
+        s = offset(x, self.c)
         return float(s @ self.A @ s + self.b @ s + self.d)
 
     def gradient(self, x):
-        return 2.0 * self.A @ (np.asarray(x, float) - self.c) + self.b
+        return 2.0 * self.A @ offset(x, self.c) + self.b
 
     def excess(self, x):
-        return float(self._excess(np.asarray(x, float)))
+        return float(self._excess(offset(x, self.c)))
 
 
 class FunctionObjective(Objective):

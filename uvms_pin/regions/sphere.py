@@ -18,8 +18,8 @@ def sphere_objective(name, indices, center, radius, gain, sign=1.0) -> Quadratic
     A[indices, indices] = sign
     c[list(indices)] = center
 
-    def excess(x):
-        gap = np.linalg.norm(x[list(indices)] - center) - radius
+    def excess(s):
+        gap = np.linalg.norm(s[list(indices)]) - radius
         return max(0.0, sign * gap)
 
     return QuadraticObjective(name, indices, gain, A, np.zeros(6), c, -sign * radius**2, excess)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from ..conventions import STANDARD_GRAVITY
 from .shapes import arrow_objects, arrow_transform, path_object, region_objects
 
 __all__ = ["Viewer", "NED_TO_MESHCAT"]
@@ -47,11 +48,11 @@ class Viewer:
         meshcat = _meshcat()
         from pinocchio.visualize import MeshcatVisualizer
 
-        largest = max((robot.hydrodynamics.fluid_density * b.volume * 9.81 for b in robot.hydrodynamics.bodies), default=0.0)
         self.robot = robot
+        largest = max((self._lift(b) for b in robot.hydrodynamics.bodies), default=0.0)
         self.force_scale = force_scale if force_scale is not None else 1.0 / max(largest, 1.0)
         self.meshcat = meshcat.Visualizer() if viewer is None else viewer
-        visual = pin.buildGeomFromUrdfString(robot.model, robot.urdf, pin.GeometryType.VISUAL)
+        visual = pin.buildGeomFromUrdfString(robot.model, robot.urdf, pin.GeometryType.VISUAL, package_dirs=list(robot.package_dirs))
         self.visualizer = MeshcatVisualizer(robot.model, pin.GeometryModel(), visual)
         self.visualizer.initViewer(viewer=self.meshcat)
         self.visualizer.loadViewerModel(rootNodeName="uvms/robot")
@@ -82,7 +83,8 @@ class Viewer:
 
     def add_arrows(self, buoyancy: bool = True, control: bool = True):
         """Arrows for the control force on the vehicle and the buoyancy at each centre of buoyancy."""
-        names = (["control"] if control else []) + ([f"buoyancy/{b.link}" for b in self.robot.hydrodynamics.bodies if b.volume > 0] if buoyancy else [])
+        bodies = self.robot.hydrodynamics.bodies
+        names = (["control"] if control else []) + ([f"buoyancy/{k}" for k, b in enumerate(bodies) if b.volume > 0] if buoyancy else [])
         for name in names:
             colour = FORCE_COLOUR if name == "control" else BUOYANCY_COLOUR
             for part, geometry, material, transform in arrow_objects(colour):
@@ -115,12 +117,14 @@ class Viewer:
                 force = placement.rotation @ np.asarray(tau[:3])
                 transforms[name] = arrow_transform(placement.translation, self.force_scale * force)
             else:
-                body = next(b for b in robot.hydrodynamics.bodies if f"buoyancy/{b.link}" == name)
-                frame = robot.model.getFrameId(body.link)
-                centre = data.oMf[frame].act(body.center_of_buoyancy)
-                lift = robot.hydrodynamics.fluid_density * body.volume * 9.81
-                transforms[name] = arrow_transform(centre, self.force_scale * np.array([0.0, 0.0, -lift]))
+                body = robot.hydrodynamics.bodies[int(name.split("/")[1])]
+                centre = data.oMf[robot.model.getFrameId(body.link, pin.BODY)].act(body.center_of_buoyancy)
+                transforms[name] = arrow_transform(centre, self.force_scale * np.array([0.0, 0.0, -self._lift(body)]))
         return transforms
+
+    def _lift(self, body) -> float:
+        """Buoyancy of one body (N)."""
+        return self.robot.hydrodynamics.fluid_density * body.volume * STANDARD_GRAVITY
 
     def _show(self, target, q, tau):
         """Place the robot and the arrows, on ``target`` (the viewer or an animation frame)."""
