@@ -80,6 +80,17 @@ def test_divergence_stops_the_run(odin):
         uvms_pin.simulate(odin, Push(), None, None, 10.0)
 
 
+def test_a_failed_event_location_is_a_simulation_error(odin, monkeypatch):
+    # scipy's event locator raises a bare ValueError when an interpolant disagrees with its
+    # own step (seen with LSODA); the run must end with our error, naming the method
+    def failing(*args, **kwargs):
+        raise ValueError("f(a) and f(b) must have different signs")
+
+    monkeypatch.setattr(uvms_pin.simulation, "solve_ivp", failing)
+    with pytest.raises(errors.SimulationError, match=r"method = 'LSODA': solve_ivp could not locate an event after t = 0 s"):
+        uvms_pin.simulate(odin, None, None, None, 1.0, method="LSODA")
+
+
 def test_bad_duration(odin):
     with pytest.raises(errors.StateError, match="t_final = 0.0: must be > 0 s"):
         uvms_pin.simulate(odin, None, None, None, 0.0)

@@ -71,8 +71,8 @@ def test_workclass_bravo_scenario_reaches_its_regions(bravo_run):
     assert np.diff(result.V).max() < 1e-5
     assert c.secondary.contains(result.eta[-1])  # inside the vehicle sphere, and level
     tip = c.primary.regions[0]
-    half = len(result.t) // 2
-    # the end effector within 10 cm of its 20 cm sphere and still closing (docs/paper_runs.md: flat potentials)
-    assert tip.distance(result.p_e[-1]) < 0.1 and tip.distance(result.p_e[-1]) < tip.distance(result.p_e[half])
+    # the end effector creeps up to its sphere from outside, where the potential's pull vanishes
+    # (docs/paper_runs.md): 1e-4 m is ten times the distance left at rest, so a slower approach fails
+    assert tip.distance(result.p_e[-1]) < 1e-4
     assert np.linalg.norm(result.zeta[-1]) < 1e-3
     assert abs(result.eta[-1, 1] - result.eta[0, 1]) > 0.1  # a spatial run: it left the x-z plane

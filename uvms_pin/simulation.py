@@ -43,6 +43,12 @@ DEFAULT_RTOL = 1e-8
 DEFAULT_ATOL = 1e-9
 #: Rotation (rad) of the tangent coordinates past which the integrator re-bases.
 _REBASE_ANGLE = 1.0
+#: A region counts as entered once its condition (``max_j f_j``, in the
+#: objectives' own units: m^2 for a sphere or box) is below minus this. Far
+#: below the integration accuracy, and above the round-off (~1e-17) at which
+#: the condition hovers when a point creeps up to a boundary from outside,
+#: where an exact zero crossing would be ill-posed for the event locator.
+_ENTRY_MARGIN = 1e-12
 
 
 @dataclass
@@ -182,7 +188,7 @@ class _Integration:
         for condition in conditions.values():
 
             def event(t, y, condition=condition):
-                return condition(self.robot, self.configuration(y))
+                return condition(self.robot, self.configuration(y)) + _ENTRY_MARGIN
 
             event.direction = -1.0
             events.append(event)
@@ -271,7 +277,7 @@ def simulate(
     names = list(conditions)
     # a region already reached at the start counts as entered at t = 0
     robot._kinematics(q0, zeta0)
-    entry = {name: 0.0 if condition(robot, q0) <= 0 else float("nan") for name, condition in conditions.items()}
+    entry = {name: 0.0 if condition(robot, q0) + _ENTRY_MARGIN <= 0 else float("nan") for name, condition in conditions.items()}
     rest_time = float("nan")
     times, configurations, velocities = [], [], []
     t, y = 0.0, run.y0
@@ -281,7 +287,13 @@ def simulate(
     try:
         while True:
             grid = samples[(samples >= t) & (samples <= t_final)]
-            solution = solve_ivp(run.rhs, (t, t_final), y, method=method, t_eval=grid, events=events, rtol=rtol, atol=atol)
+            try:
+                solution = solve_ivp(run.rhs, (t, t_final), y, method=method, t_eval=grid, events=events, rtol=rtol, atol=atol)
+            except ValueError as exc:  # scipy's event locator: an interpolant that disagrees with its own step
+                raise SimulationError(
+                    f"solve_ivp could not locate an event after t = {t:.6g} s ({exc}); try another method",
+                    source="simulate", field="method", value=method,
+                ) from None
             if not solution.success:
                 raise SimulationError(solution.message, source="simulate", field="solve_ivp", value=solution.status)
             times.append(solution.t)
