@@ -6,7 +6,8 @@ so a point that approaches from outside creeps in with a time constant of
 (K_v + D) / (4 k eps^2): about 550 s for the square run, 1700 s for the
 obstacle run. The theorem promises convergence to the closed region, and the
 runs show exactly that: each point enters or comes within a few centimetres,
-still closing, with the speed decayed. docs/paper_runs.md has the numbers.
+still closing, with the speed decayed; continued, the vehicle closes at the
+rate that stiffness predicts. docs/paper_runs.md has the numbers.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import uvms_pin
 from uvms_pin.scenario import load_scenario
 
 #: Largest rise of V between samples that integration error explains: V is
@@ -106,3 +108,21 @@ def test_three_dimensional_run_ends_in_every_region(runs):
     assert np.linalg.norm(result.zeta[-1]) < 1e-3
     # out of the plane: the vehicle moved sideways and turned to bring its arm to the target
     assert abs(result.eta[-1, 1]) > 1.0 and abs(result.eta[-1, 5]) > 0.1
+
+
+@pytest.mark.parametrize("name", ["paper_square", "paper_circle"])
+def test_last_centimetres_close_at_the_rate_the_flat_potential_predicts(runs, name):
+    """Continued for 3000 s, the vehicle creeps onto its region as 4 k eps^2 / (K_vV + D_u) predicts."""
+    scenario, result = runs[name]
+    robot, c = scenario.robot, scenario.controller
+    more = uvms_pin.simulate(robot, c, result.q[-1], result.zeta[-1], 3000.0, progress=False, sample_rate=0.1)
+    region = c.secondary.regions[0]
+    k, eps = region.objectives[0].gain, getattr(region, "radius", None) or region.half_widths[0]
+    surge_damping = robot.hydrodynamics.bodies[0].linear_damping[0, 0]  # the hull's 20 N s/m
+    predicted = 4 * k * eps**2 / (c.damping[0] + surge_damping)
+    tail = more.t > 1000.0  # past the arm's own transients
+    distance = np.array([region.distance(eta) for eta in more.eta[tail]])
+    measured = -np.polyfit(more.t[tail], np.log(distance), 1)[0]
+    # the arm's links add their own drag and inertia coupling: a few percent
+    assert measured == pytest.approx(predicted, rel=0.05)
+    assert distance[-1] < 1e-3  # and the vehicle ends within a millimetre of its region
