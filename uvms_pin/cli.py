@@ -49,9 +49,9 @@ def summary(scenario, result) -> str:
         lines.append(f"  {'keep-out region':<44}{'entered at':>12}")
         lines += obstacles
     rest = "never" if np.isnan(result.rest_time) else f"from {result.rest_time:.1f} s"
-    lines.append(f"  at rest (|zeta| < {scenario.options['rest_speed']:g}): {rest}; final |zeta| = {np.linalg.norm(result.zeta[-1]):.3g}")
-    at_rest_at_end = np.linalg.norm(result.zeta[-1]) < scenario.options["rest_speed"]
-    if at_rest_at_end and controller.rest_report(result.q[-1])["stalled"]:
+    final_speed = np.linalg.norm(result.zeta[-1])
+    lines.append(f"  at rest (|zeta| < {scenario.options['rest_speed']:g}): {rest}; final |zeta| = {final_speed:.3g}")
+    if final_speed < scenario.options["rest_speed"] and controller.rest_report(result.q[-1])["stalled"]:
         lines.append("  STALLED: the potentials' pulls cancel through J^T outside the regions (docs/paper_errata.md, erratum 4)")
     increase = float(np.max(np.diff(result.V))) if result.V.size > 1 else 0.0
     verdict = "V never increases" if increase <= 0 else "V increased"

@@ -427,9 +427,9 @@ class Robot:
         return _generalized_gravity(self.model, self.data.rigid, q) + self.data.buoyancy
 
     def _restoring_forces(self, q) -> np.ndarray:
-        """:meth:`restoring_forces` on a checked ``q``."""
-        self.data.buoyancy = _generalized_gravity(self._fluid_model, self.data.fluid, q)
-        return self._restoring_forces_after_kinematics(q)
+        """:meth:`restoring_forces` on a checked ``q`` (leaves the kinematic pass's buoyancy alone)."""
+        data = self.data
+        return _generalized_gravity(self.model, data.rigid, q) + _generalized_gravity(self._fluid_model, data.fluid, q)
 
     # -- energy and momentum -------------------------------------------------
     def kinetic_energy(self, q, zeta) -> float:

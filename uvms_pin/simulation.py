@@ -188,7 +188,7 @@ class _Integration:
         for condition in conditions.values():
 
             def event(t, y, condition=condition):
-                return condition(self.robot, self.configuration(y)) + _ENTRY_MARGIN
+                return condition(self.robot, self.configuration(y))
 
             event.direction = -1.0
             events.append(event)
@@ -271,13 +271,16 @@ def simulate(
     show = sys.stderr.isatty() if progress is None else progress
     bar = _Progress(t_final, show)
     run = _Integration(robot, controller, q0, zeta0, rest_speed, max_speed, bar)
-    conditions = getattr(controller, "entry_conditions", dict)()
+    conditions = {
+        name: (lambda robot, q, condition=condition: condition(robot, q) + _ENTRY_MARGIN)
+        for name, condition in getattr(controller, "entry_conditions", dict)().items()
+    }
     samples = np.linspace(0.0, t_final, int(round(t_final * sample_rate)) + 1)
     events = [run.rebase_event(), run.rest_event(), *run.entry_events(conditions)]
     names = list(conditions)
     # a region already reached at the start counts as entered at t = 0
     robot._kinematics(q0, zeta0)
-    entry = {name: 0.0 if condition(robot, q0) + _ENTRY_MARGIN <= 0 else float("nan") for name, condition in conditions.items()}
+    entry = {name: 0.0 if condition(robot, q0) <= 0 else float("nan") for name, condition in conditions.items()}
     rest_time = float("nan")
     times, configurations, velocities = [], [], []
     t, y = 0.0, run.y0

@@ -61,7 +61,7 @@ class Viewer:
         # meshcat's grid and axes sit at its origin, which the camera set-up moves: hide them
         self.meshcat["/Grid"].set_property("visible", False)
         self.meshcat["/Axes"].set_property("visible", False)
-        self._arrows: list[str] = []
+        self._arrows: dict = {}  # name -> None (the control force) or (body, its frame id)
         self._data = robot.model.createData()
 
     # -- static content --------------------------------------------------------
@@ -83,15 +83,18 @@ class Viewer:
 
     def add_arrows(self, buoyancy: bool = True, control: bool = True):
         """Arrows for the control force on the vehicle and the buoyancy at each centre of buoyancy."""
-        bodies = self.robot.hydrodynamics.bodies
-        names = (["control"] if control else []) + ([f"buoyancy/{k}" for k, b in enumerate(bodies) if b.volume > 0] if buoyancy else [])
-        for name in names:
-            colour = FORCE_COLOUR if name == "control" else BUOYANCY_COLOUR
+        model, bodies = self.robot.model, self.robot.hydrodynamics.bodies
+        self._arrows = {"control": None} if control else {}
+        if buoyancy:
+            self._arrows.update(
+                {f"buoyancy/{k}": (b, model.getFrameId(b.link, pin.BODY)) for k, b in enumerate(bodies) if b.volume > 0}
+            )
+        for name, buoyant in self._arrows.items():
+            colour = FORCE_COLOUR if buoyant is None else BUOYANCY_COLOUR
             for part, geometry, material, transform in arrow_objects(colour):
                 node = self.root["arrows"][name][part]
                 node.set_object(geometry, material)
                 node.set_transform(transform)
-        self._arrows = names
 
     def set_camera(self, target_ned, distance: float = 6.0):
         """Look at ``target_ned`` (earth frame) from the east, a little from above: the
@@ -111,14 +114,14 @@ class Viewer:
         robot, data = self.robot, self._data
         pin.framesForwardKinematics(robot.model, data, q)
         transforms = {}
-        for name in self._arrows:
-            if name == "control":
+        for name, buoyant in self._arrows.items():
+            if buoyant is None:
                 placement = data.oMi[1]
                 force = placement.rotation @ np.asarray(tau[:3])
                 transforms[name] = arrow_transform(placement.translation, self.force_scale * force)
             else:
-                body = robot.hydrodynamics.bodies[int(name.split("/")[1])]
-                centre = data.oMf[robot.model.getFrameId(body.link, pin.BODY)].act(body.center_of_buoyancy)
+                body, frame = buoyant
+                centre = data.oMf[frame].act(body.center_of_buoyancy)
                 transforms[name] = arrow_transform(centre, self.force_scale * np.array([0.0, 0.0, -self._lift(body)]))
         return transforms
 
