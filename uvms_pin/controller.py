@@ -229,10 +229,10 @@ class RegionController:
         if self.integral_gain is not None and state is not None:
             extra = extra + np.clip(state, -self.integral_limit, self.integral_limit)
         compensation = terms.g if self.gravity_compensation is True else self._compensation(terms)
-        arguments = (terms.zeta, J, eta, p_e, self.damping, compensation, *self._stacks, extra)
-        if self._law is None:  # the argument types are fixed by the robot and these options
-            self._law = bind(region_control, *arguments)
-        return self._law(*arguments)
+        law, (vehicle, end_effector) = self._law, self._stacks
+        if law is None:  # the argument types are fixed by the robot and these options
+            law = self._law = bind(region_control, terms.zeta, J, eta, p_e, self.damping, compensation, vehicle, end_effector, extra)
+        return law(terms.zeta, J, eta, p_e, self.damping, compensation, vehicle, end_effector, extra)
 
     def _function_gradient(self, eta, p_e) -> np.ndarray:
         """Potential gradient (12,) of the user-function objectives."""
@@ -270,7 +270,7 @@ class RegionController:
         """
         P_V, gradient_V, f_V = self.vehicle_regions.evaluate(terms.eta)
         P_M, gradient_M, f_M = self.end_effector_regions.evaluate(terms.p_e)
-        gradient = np.r_[gradient_V, gradient_M]
+        gradient = np.concatenate((gradient_V, gradient_M))
         tau = self.torque(terms, state)
         values = {
             "V": terms.kinetic_energy + P_V + P_M,
@@ -281,7 +281,7 @@ class RegionController:
         for region_set, x, f in ((self.vehicle_regions, terms.eta, f_V), (self.end_effector_regions, terms.p_e, f_M)):
             for objective, value in zip(region_set.objectives, f):
                 values[f"f:{objective.name}"] = value
-                values[f"P:{objective.name}"] = objective.potential(x)
+                values[f"P:{objective.name}"] = objective.potential(x, value)
         if state is not None and self.integral_gain is not None:
             values.update({f"z:{i}": float(z) for i, z in enumerate(state)})
         return values

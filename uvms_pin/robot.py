@@ -42,7 +42,7 @@ from .errors import ParameterError, StateError
 from .hydrodynamics.model import HydrodynamicModel
 from .kernels import STATE_FIRST, STATE_OK, STATE_Q_NOT_FINITE, STATE_QUATERNION, bind, state_status
 from .terms import Terms
-from .validation import number, vector
+from .validation import number, plain_vector, vector
 
 __all__ = ["Robot", "RobotData", "QUATERNION_TOLERANCE"]
 
@@ -59,11 +59,9 @@ _COPY, _FREEZE, _BORROW = range(3)
 
 
 def _taken(value, length: int, field: str, where: str, keep) -> np.ndarray:
-    """A (length,) float vector: a fast path for C-contiguous float arrays (copied when
-    ``keep`` is ``_COPY``), the full check (a new array) for anything else."""
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (length,) and value.flags.c_contiguous:
-        return value.copy() if keep == _COPY else value
-    return vector(value, length, field=field, source=where)
+    """A (length,) float vector, copied when ``keep`` is ``_COPY`` (the check is :func:`plain_vector`'s)."""
+    taken = plain_vector(value, length, field=field, source=where)
+    return taken.copy() if keep == _COPY and taken is value else taken
 
 
 class RobotData:
@@ -83,6 +81,7 @@ class RobotData:
         self.fluid = hydrodynamics.fluid_model.createData()
         self.owner = None
         self.bound = {}
+        self.state_check = None  # the state check bound on first use (uvms_pin.kernels.bind)
         self.zero_v = np.zeros(model.nv)
         self.v_shape = (model.nv,)
         self.zero_v.setflags(write=False)
@@ -292,9 +291,9 @@ class Robot:
         data = self.data
         q = _taken(q, self.nq, "q", where, keep)
         zeta = data.zero_v if zeta is None else _taken(zeta, self.nv, "zeta", where, keep)
-        check = data.bound.get("state")
+        check = data.state_check
         if check is None:
-            check = data.bound["state"] = bind(state_status, q, zeta, data.zero_v, QUATERNION_TOLERANCE)
+            check = data.state_check = bind(state_status, q, zeta, data.zero_v, QUATERNION_TOLERANCE)
         status = check(q, zeta, data.zero_v, QUATERNION_TOLERANCE)
         if status != STATE_OK:
             self._raise_state(status, where, q, ("zeta", zeta), ("", None))
@@ -312,8 +311,7 @@ class Robot:
         for joint in data.moving_joints:  # a plain loop: cheaper than a comprehension here
             jacobians.append(_joint_jacobian(model, rigid, joint, _LOCAL))
             rates.append(_joint_jacobian_rate(model, rigid, joint, _LOCAL))
-        terms = Terms(self, q, zeta, t, current, where, (tuple(jacobians), tuple(rates)))
-        data.owner = terms
+        data.owner = terms = Terms(self, q, zeta, t, current, where, tuple(jacobians), tuple(rates))
         return terms
 
     # -- configuration -------------------------------------------------------

@@ -84,7 +84,7 @@ from .loader import load, model_path
 from .regions import Box, Ellipsoid, HalfSpace, Intersection, Region, RepulsiveSphere, Sphere
 from .resources import bundled
 from .simulation import DEFAULT_ATOL, DEFAULT_RTOL, SimulationResult, simulate
-from .validation import TableReader, choice, suggestion, vector
+from .validation import TableReader, choice, suggestion
 
 if sys.version_info >= (3, 11):
     import tomllib

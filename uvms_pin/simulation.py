@@ -104,7 +104,7 @@ class _Integration:
         #: the controller gives thruster commands itself (actuator_commands) instead of a force to allocate
         self.direct = actuation is not None and callable(getattr(controller, "actuator_commands", None))
         self.y0 = np.r_[np.zeros(nv), zeta0, state, rotors]
-        self.rest_speed, self.max_speed = rest_speed, max_speed
+        self.rest_speed, self.max_speed, self.max_speed_squared = rest_speed, max_speed, max_speed**2
         self.n_rhs = 0
         self.progress = progress
         self._last = (None, None, None)  # (t, y, terms) of the last event evaluation
@@ -126,7 +126,7 @@ class _Integration:
 
     def torque(self, terms, y):
         """The controller's requested force at an evaluation (and its state, taken from ``y``)."""
-        return self.controller.torque(*self._arguments(terms, y))
+        return self.controller.torque(terms, y[self.control]) if self.stateful else self.controller.torque(terms)
 
     def actuate(self, terms, y) -> Actuated:
         """What the actuators do at an evaluation: the request, the commands, the thrusts, the force applied."""
@@ -145,9 +145,10 @@ class _Integration:
 
     def rhs(self, t, y):
         self.n_rhs += 1
-        robot, nv = self.robot, self.robot.nv
+        robot = self.robot
+        nv = robot.nv
         zeta = y[nv : 2 * nv]
-        if zeta.dot(zeta) > self.max_speed**2:
+        if zeta.dot(zeta) > self.max_speed_squared:
             raise SimulationError(
                 f"diverged at t = {t:.6g} s: |zeta| > {self.max_speed:g}", source="simulate", field="zeta", value=zeta
             )
@@ -370,7 +371,7 @@ def _record(run, t, q, states, entry, rest_time, wall, options) -> SimulationRes
     eta, p_e, tau, records, actuated = [], [], [], [], []
     for tk, qk, yk in zip(t, q, states):
         terms = robot.evaluate(qk, yk[:nv], t=float(tk), current=run.current)
-        y = np.r_[np.zeros(nv), yk]
+        y = np.concatenate((robot.data.zero_v, yk))
         arguments = run._arguments(terms, y)
         eta.append(terms.eta)
         p_e.append(terms.p_e)

@@ -28,9 +28,9 @@ import pinocchio as pin
 
 from .conventions import STANDARD_GRAVITY, euler_from_rotation, euler_rate_matrix
 from .errors import StateError
-from .kernels import STATE_OK, all_finite, bind, cholesky_solve, fluid_terms, forward, task_space_positions
+from .kernels import STATE_OK, all_finite, bind, cholesky_solve, forward, task_space_positions
 from .kernels.fluid import body_twists_reference, body_wrenches_reference, cross_star
-from .validation import vector
+from .validation import plain_vector, vector
 
 __all__ = ["Terms", "FluidWrenches"]
 
@@ -38,11 +38,12 @@ _joint_jacobians_and_rates = pin.computeJointJacobiansTimeVariation
 _generalized_gravity = pin.computeGeneralizedGravity
 _crba, _rnea = pin.crba, pin.rnea
 _pose = pin.XYZQUATToSE3
+_frame_placement, _frame_jacobian, _LOCAL_WORLD_ALIGNED = pin.updateFramePlacement, pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
 
 
 def _split(values: np.ndarray, nv: int):
-    """``J`` (12, nv), ``eta`` (6,) and ``p_e`` (6,): views of the task-space buffer."""
-    return values[: 12 * nv].reshape(12, nv), values[12 * nv : 12 * nv + 6], values[12 * nv + 6 :]
+    """``eta`` (6,), ``p_e`` (6,) and ``J`` (12, nv): views of the task-space buffer."""
+    return values[12 * nv : 12 * nv + 6], values[12 * nv + 6 :], values[: 12 * nv].reshape(12, nv)
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:
@@ -93,13 +94,13 @@ class Terms:
     it returns is read-only and belongs to this evaluation alone.
     """
 
-    __slots__ = ("_robot", "_q", "_zeta", "_t", "_source", "_current", "_blocks", "_task", "_g", "_buoyancy", "_M", "_n", "_flow")
+    __slots__ = ("_robot", "_q", "_zeta", "_t", "_source", "_current", "_jacobians", "_rates", "_task", "_g", "_buoyancy", "_M", "_n", "_flow")
 
-    def __init__(self, robot, q, zeta, t, current, source, blocks):
-        self._robot, self._q, self._zeta, self._t = robot, q, zeta, t
-        self._source, self._current, self._blocks = source, current, blocks
-        self._g = self._buoyancy = self._M = self._n = self._flow = None
+    def __init__(self, robot, q, zeta, t, current, source, jacobians, rates):
+        self._robot, self._q, self._zeta, self._t, self._current, self._source = robot, q, zeta, t, current, source
+        self._jacobians, self._rates = jacobians, rates
         self._task = [None, None]
+        self._g = self._buoyancy = self._M = self._n = self._flow = None
 
     # -- the state -----------------------------------------------------------
     @property
@@ -151,31 +152,31 @@ class Terms:
                 angles and their rows are then not computed (they are zero,
                 unless an earlier call computed them).
         """
-        cached = self._task[1] or self._task[attitude]
+        task = self._task
+        cached = task[1] or task[attitude]
         if cached is not None:
             return cached
-        self._own()
         robot = self._robot
-        model, data, frame, nv = robot.model, robot.data.rigid, robot.end_effector_frame, robot.nv
-        q, values = self._q, np.zeros(12 * nv + 12)  # one buffer: J, then eta and p_e
+        if robot.data.owner is not self:
+            self._own()
+        model, data, frame, nv, q = robot.model, robot.data.rigid, robot.end_effector_frame, robot.nv, self._q
+        values = np.zeros(12 * nv + 12)  # one buffer: J, then eta and p_e
         rotation = _pose(q[:7]).rotation
-        placement = pin.updateFramePlacement(model, data, frame)
-        frame_jacobian = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
-        arguments = (q, rotation, placement.translation, frame_jacobian, values)
+        placement = _frame_placement(model, data, frame)
+        frame_jacobian = _frame_jacobian(model, data, frame, _LOCAL_WORLD_ALIGNED)
         place = robot.data.bound.get("task space")
         if place is None:
-            place = robot.data.bound["task space"] = bind(task_space_positions, *arguments)
-        place(*arguments)
+            place = robot.data.bound["task space"] = bind(task_space_positions, q, rotation, placement.translation, frame_jacobian, values)
+        place(q, rotation, placement.translation, frame_jacobian, values)
         if attitude:
-            J, eta, p_e = _split(values, nv)
+            eta, p_e, J = _split(values, nv)
             end_effector_rotation = placement.rotation
             eta[3:], p_e[3:] = euler_from_rotation(rotation), euler_from_rotation(end_effector_rotation)
             J[3:6, 3:6] = euler_rate_matrix(eta[3:])
             # Euler rates from the angular velocity in the end-effector frame
             J[9:12] = euler_rate_matrix(p_e[3:]) @ end_effector_rotation.T @ frame_jacobian[3:]
         values.setflags(write=False)  # views made from here on are read-only too
-        J, eta, p_e = _split(values, nv)
-        self._task[attitude] = cached = (eta, p_e, J)
+        task[attitude] = cached = _split(values, nv)
         return cached
 
     @property
@@ -196,7 +197,7 @@ class Terms:
     # -- the terms of eq. (6) --------------------------------------------------
     def _joint_blocks(self):
         """LOCAL Jacobians and their rates (6, nv) of the hydrodynamic joints, root first (the kinematic pass's)."""
-        return self._blocks
+        return self._jacobians, self._rates
 
     def _buoyancy_force(self) -> np.ndarray:
         """Generalized buoyancy (nv,), eq. (6)'s sign: Pinocchio's gravity of the displaced fluid, reversed."""
@@ -217,24 +218,20 @@ class Terms:
 
         In the sign of eq. (6), where it is subtracted from tau (N, N m).
         """
-        if self._g is None:
+        g = self._g
+        if g is None:
             robot = self._robot
-            self._g = _frozen(_generalized_gravity(robot.model, robot.data.rigid, self._q) + self._buoyancy_force())
-        return self._g
-
-    def _rigid(self):
-        """Pinocchio's ``M_RB`` (CRBA) and ``C_RB zeta + G_dry`` (RNEA at zero acceleration), fresh arrays."""
-        robot = self._robot
-        model, data = robot.model, robot.data.rigid
-        return _crba(model, data, self._q), _rnea(model, data, self._q, self._zeta, robot.data.zero_v)
+            g = _generalized_gravity(robot.model, robot.data.rigid, self._q)
+            g += self._buoyancy if self._buoyancy is not None else self._buoyancy_force()
+            g.setflags(write=False)
+            self._g = g
+        return g
 
     def _dynamics(self):
+        """Compute ``M`` and ``n`` by the forward-dynamics kernel (at ``tau = 0``), so that they are the very
+        numbers :meth:`acceleration` solves with, whichever is read first."""
         if self._M is None:
-            jacobians, rates = self._joint_blocks()
-            mass, force = self._rigid()
-            force += self._buoyancy_force()
-            fluid_terms(jacobians, rates, self._zeta, self._robot.data.zero_v, self._robot.hydrodynamics.kernel, self._flow_arrays(), mass, force)
-            self._M, self._n = mass, force
+            self.acceleration(self._robot.data.zero_v)
 
     @property
     def M(self) -> np.ndarray:
@@ -261,20 +258,18 @@ class Terms:
         """
         robot = self._robot
         data = robot.data
-        if type(tau) is np.ndarray and tau.shape == data.v_shape and tau.dtype == np.float64:
-            tau = np.ascontiguousarray(tau)  # the bound kernel reads C-contiguous arrays only
-        else:
-            tau = vector(tau, robot.nv, field="tau", source=self._source)
+        tau = plain_vector(tau, robot.nv, field="tau", source=self._source)  # the kernels refuse a NaN
         try:
             if self._M is None:
-                q, zeta = self._q, self._zeta
-                mass, force = _crba(robot.model, data.rigid, q), _rnea(robot.model, data.rigid, q, zeta, data.zero_v)
+                model, rigid, q, zeta = robot.model, data.rigid, self._q, self._zeta
+                mass, force = _crba(model, rigid, q), _rnea(model, rigid, q, zeta, data.zero_v)
                 flow = None if self._current is None else self._flow_arrays()
-                arguments = (tau, *self._blocks, zeta, robot.hydrodynamics.kernel, flow, mass, force, self._buoyancy_force())
+                buoyancy = self._buoyancy if self._buoyancy is not None else self._buoyancy_force()
                 solve = data.bound.get(flow is None)
                 if solve is None:
+                    arguments = (tau, self._jacobians, self._rates, zeta, robot.hydrodynamics.kernel, flow, mass, force, buoyancy)
                     solve = data.bound[flow is None] = bind(forward, *arguments)
-                status, zeta_dot = solve(*arguments)
+                status, zeta_dot = solve(tau, self._jacobians, self._rates, zeta, robot.hydrodynamics.kernel, flow, mass, force, buoyancy)
                 if status == STATE_OK:
                     self._M, self._n = mass, force
             else:
@@ -336,7 +331,7 @@ class Terms:
         robot = self._robot
         model, data, zero = robot.model, robot.data.rigid, robot.data.zero_v
         rigid = self._zeta @ (_rnea(model, data, self._q, self._zeta, zero) - _generalized_gravity(model, data, self._q))
-        jacobians, rates = self._blocks
+        jacobians, rates = self._jacobians, self._rates
         fluid = sum(float((J @ self._zeta) @ M_A @ (dJ @ self._zeta)) for J, dJ, M_A in zip(jacobians, rates, robot.hydrodynamics.kernel.block_added_mass))
         return float(rigid + fluid)
 

@@ -25,6 +25,8 @@ __all__ = ["vector", "matrix", "number", "integer", "boolean", "choice", "sugges
 
 _PACKAGE = str(Path(__file__).resolve().parent)
 
+_FLOAT, _UNIT_STRIDE = np.dtype(np.float64), (8,)
+
 
 def _array(value, shape, *, field, source, error, what: str) -> np.ndarray:
     if value is None:
@@ -56,6 +58,17 @@ def vector(value, length: int, *, field: str, source: str, error=StateError) -> 
             infinite entry.
     """
     return _array(value, (length,), field=field, source=source, error=error, what=f"a vector of {length} numbers")
+
+
+def plain_vector(value, length: int, *, field: str, source: str) -> np.ndarray:
+    """``value`` itself if it is a C-contiguous float64 array of shape (length,), else :func:`vector`'s checked copy.
+
+    The fast path of the hot calls: it reads no entry, so the compiled
+    kernel the caller hands the array to must refuse a NaN itself.
+    """
+    if type(value) is np.ndarray and value.dtype == _FLOAT and value.strides == _UNIT_STRIDE and value.shape == (length,):
+        return value
+    return vector(value, length, field=field, source=source)
 
 
 def matrix(value, shape: tuple[int, int], *, field: str, source: str, error=StateError) -> np.ndarray:

@@ -186,6 +186,23 @@ def _relative_to_flow(b, J, X, u, a, flow, fluid, scratch):
     _cross(fluid.body_buoyancy_centre[b], scratch[6:9], scratch[9:12])
 
 
+@njit(cache=True, inline="always")
+def _support(J, out):
+    """Write the indices of the columns of ``J`` that are not zero into ``out``; return their count.
+
+    A joint block's Jacobian is zero on the joints that do not support it,
+    so ``J^T M_A J`` needs only these columns.
+    """
+    m = 0
+    for col in range(J.shape[1]):
+        for i in range(J.shape[0]):
+            if J[i, col] != 0.0:
+                out[m] = col
+                m += 1
+                break
+    return m
+
+
 @njit(cache=True)
 def fluid_terms(jacobians, rates, zeta, zeta_dot, fluid, flow, mass, force):
     """Add the fluid's added mass to ``mass`` and its force ``sum J^T X^T w`` to ``force`` (module docstring).
@@ -229,21 +246,28 @@ def fluid_terms(jacobians, rates, zeta, zeta_dot, fluid, flow, mass, force):
             for i in range(6):
                 w[i] -= scratch[6 + i]
         _add_transposed_matvec(X, w, wrenches[k])
+    support = np.empty(nv, np.int64)
     for k in range(n_blocks):
         J, M_A = jacobians[k], fluid.block_added_mass[k]
         _add_transposed_matvec(J, wrenches[k], force)
-        for col in range(nv):
+        m = _support(J, support)
+        for c in range(m):
+            col = support[c]
             for i in range(6):
                 s = 0.0
                 for j in range(6):
                     s += M_A[i, j] * J[j, col]
                 inertia_jacobian[i, col] = s
-        for row in range(nv):
-            for col in range(nv):
+        for r in range(m):  # J^T M_A J is symmetric: one triangle, mirrored
+            row = support[r]
+            for c in range(r, m):
+                col = support[c]
                 s = 0.0
                 for i in range(6):
                     s += J[i, row] * inertia_jacobian[i, col]
                 mass[row, col] += s
+                if col != row:
+                    mass[col, row] += s
 
 
 # -- the plain twin -----------------------------------------------------------

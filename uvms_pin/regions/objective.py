@@ -95,9 +95,9 @@ class Objective(ABC):
         """How far ``x`` lies outside (m or rad); 0 inside. For ``x`` of shape
         (N, 6), the (N,) distances of every row."""
 
-    def potential(self, x: np.ndarray) -> float:
-        """``k/2 max(0, f)^2`` (eqs. 15-16)."""
-        return self.potential_of(self.value(x))
+    def potential(self, x: np.ndarray, f: float | None = None) -> float:
+        """``k/2 max(0, f)^2`` (eqs. 15-16); ``f``: the value at ``x``, if already computed."""
+        return self.potential_of(self.value(x) if f is None else f)
 
     def potential_of(self, f: float) -> float:
         """The potential ``k/2 max(0, f)^2`` of an objective value ``f`` already computed."""
@@ -161,9 +161,9 @@ class QuadraticObjective(Objective):
         e, de = distance_excess(offset(x, self.c), self.A, self.b, self.d)
         return (e, de) if e > 0 else (0.0, np.zeros(6))
 
-    def potential(self, x):
+    def potential(self, x, f=None):
         if self.shape == "paper":
-            return super().potential(x)
+            return super().potential(x, f)
         return 0.5 * self.gain * self._distance(x)[0] ** 2
 
     def potential_gradient(self, x):
