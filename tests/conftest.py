@@ -127,4 +127,5 @@ def replace_block(text: str, link: str, new_block: str) -> str:
 
 
 def strip_hydrodynamics(text: str) -> str:
-    return re.sub(r"<gazebo>.*?</gazebo>", "", text, flags=re.S)
+    """The description without its UUV hydrodynamic block (its thruster plugins stay)."""
+    return re.sub(r"<gazebo>\s*<plugin name=\"uuv_plugin\".*?</gazebo>", "", text, count=1, flags=re.S)

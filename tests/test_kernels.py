@@ -20,6 +20,8 @@ from numba import njit
 
 from uvms_pin.kernels import bind
 from uvms_pin.kernels.checks import (
+    POSITION_LIMIT,
+    STATE_FAR,
     STATE_FIRST,
     STATE_OK,
     STATE_Q_NOT_FINITE,
@@ -109,12 +111,14 @@ def test_cholesky_solve_matches_the_reference(rng):
 def test_state_status_matches_the_reference(model, rng):
     q, zeta = random_state(model, rng)
     cases = [(q, zeta, zeta, STATE_OK)]
-    nan_q, off_unit = q.copy(), q.copy()
+    nan_q, off_unit, far = q.copy(), q.copy(), q.copy()
     nan_q[0] = np.nan
+    far[2] = -1.5 * POSITION_LIMIT
     off_unit[3:7] *= 1.1
     nan_zeta = zeta.copy()
     nan_zeta[-1] = np.inf
     cases += [(nan_q, zeta, zeta, STATE_Q_NOT_FINITE), (off_unit, zeta, zeta, STATE_QUATERNION), (q, nan_zeta, zeta, STATE_FIRST), (q, zeta, nan_zeta, STATE_SECOND)]
+    cases += [(far, zeta, zeta, STATE_FAR)]
     for q_case, first, second, expected in cases:
         assert state_status(q_case, first, second, 2e-6) == state_status_reference(q_case, first, second, 2e-6) == expected
 

@@ -92,12 +92,29 @@ def test_divergence_stops_the_run(odin):
 def test_a_failed_event_location_is_a_simulation_error(odin, monkeypatch):
     # scipy's event locator raises a bare ValueError when an interpolant disagrees with its
     # own step (seen with LSODA); the run must end with our error, naming the method
-    def failing(*args, **kwargs):
+    def solve_event_equation():  # the name of scipy's event locator
         raise ValueError("f(a) and f(b) must have different signs")
+
+    def failing(*args, **kwargs):
+        solve_event_equation()
 
     monkeypatch.setattr(uvms_pin.simulation, "solve_ivp", failing)
     with pytest.raises(errors.SimulationError, match=r"method = 'LSODA': solve_ivp could not locate an event after t = 0 s"):
         uvms_pin.simulate(odin, None, None, None, 1.0, method="LSODA")
+
+
+def test_a_controllers_own_value_error_is_not_blamed_on_the_event_locator(odin):
+    class Broken:
+        calls = 0
+
+        def torque(self, terms):
+            self.calls += 1
+            if self.calls > 10:  # inside solve_ivp, not in the first (compiling) call before it
+                raise errors.GainError("must be positive", source="Broken", field="gain", value=-1.0)
+            return terms.g
+
+    with pytest.raises(errors.GainError, match="Broken: gain = -1.0: must be positive"):
+        uvms_pin.simulate(odin, Broken(), None, None, 1.0)
 
 
 def test_bad_duration(odin):

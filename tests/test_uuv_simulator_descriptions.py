@@ -168,7 +168,8 @@ def test_a_locked_joint_is_a_fixed_frame_at_its_one_position():
 
 def test_several_moving_tips_need_an_end_effector(tmp_path):
     text = LOCKED.replace('lower="0.3" upper="0.3"', 'lower="-1" upper="1"').replace("</robot>", (
-        '<link name="other"/><joint name="second" type="continuous"><parent link="base_link"/><child link="other"/></joint></robot>'))
+        '<link name="other"><inertial><mass value="0.1"/><inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+        '<joint name="second" type="continuous"><parent link="base_link"/><child link="other"/></joint></robot>'))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
         with pytest.raises(uvms_pin.errors.DescriptionError, match=r"end_effector = \['free', 'other'\]: the moving joints end in several tips"):

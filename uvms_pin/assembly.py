@@ -36,8 +36,8 @@ from .errors import DescriptionError, UnknownLinkError, UnknownModelError
 from .hydrodynamics import shapes
 from .hydrodynamics.body import HydrodynamicBody
 from .hydrodynamics.uuv_plugin import UUV_DEFAULT_FLUID_DENSITY, fluid_density, uuv_plugins
-from .loader import frame_convention_of, load_string, model_path, read_description, root_link
-from .validation import warn
+from .loader import frame_convention_of, load_string, model_path, parse_urdf, read_description, root_link
+from .validation import choice, string, suggestion, warn
 
 __all__ = ["assemble", "arm_description", "ARM_HYDRODYNAMICS"]
 
@@ -64,9 +64,9 @@ def arm_description(arm) -> tuple[str, str, tuple[str, ...]]:
         path = Path(arm)
         return read_description(path), str(path), (str(path.parent),)
     loaders = _example_robot_data()
-    if arm not in loaders.ROBOTS:
+    if not isinstance(arm, str) or arm not in loaders.ROBOTS:
         raise UnknownModelError(
-            f"is neither a URDF file nor an example-robot-data robot (names: {', '.join(sorted(loaders.ROBOTS))})",
+            f"is neither a URDF file nor an example-robot-data robot{suggestion(arm, sorted(loaders.ROBOTS))} (names: {', '.join(sorted(loaders.ROBOTS))})",
             source="assemble",
             field="arm",
             value=arm,
@@ -110,12 +110,17 @@ def assemble(
             hydrodynamic entry for a link absent from the assembled model.
         DescriptionError: clashing names, or an unknown ``hydrodynamics``.
     """
-    if hydrodynamics not in ARM_HYDRODYNAMICS:
-        raise DescriptionError(f"must be one of {', '.join(ARM_HYDRODYNAMICS)}", source="assemble", field="hydrodynamics", value=hydrodynamics)
+    choice(hydrodynamics, ARM_HYDRODYNAMICS, field="hydrodynamics", source="assemble", error=DescriptionError)
+    if mount is not None and not isinstance(mount, pin.SE3):
+        raise DescriptionError("must be a pinocchio.SE3 (the arm's root in the mount link's frame), or None", source="assemble", field="mount", value=type(mount).__name__)
+    string(prefix, field="prefix", source="assemble", error=DescriptionError, empty=True)
+    for name, value in (("mount_link", mount_link), ("end_effector", end_effector)):
+        if value is not None:
+            string(value, field=name, source="assemble", error=DescriptionError)
     vehicle = model_path(vehicle)
-    vehicle_root = ET.fromstring(read_description(vehicle, packages, xacro_args).encode())
+    vehicle_root = parse_urdf(read_description(vehicle, packages, xacro_args), str(vehicle))
     arm_text, arm_source, package_dirs = arm_description(arm)
-    arm_root = ET.fromstring(arm_text.encode())
+    arm_root = parse_urdf(arm_text, arm_source)
     source = f"{vehicle}+{arm_source}"
     convention = frame_convention_of(vehicle_root, frame_convention, str(vehicle))
     mount_link = mount_link or root_link(vehicle_root)

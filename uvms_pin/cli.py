@@ -3,57 +3,100 @@
     uvms-pin run SCENARIO [--out DIR] [--duration T] [--no-figures] [--html FILE]
     uvms-pin view RESULT.npz [--speed S]
     uvms-pin info [URDF]
+    uvms-pin list
     uvms-pin sweep SPEC.toml [--out DIR] [--workers N | --scheduler ADDRESS]
     uvms-pin plot-sweep DIR --x KEY [--y KEY] --metric COLUMN [--kind auto|heatmap|scatter] [--output FILE]
+    uvms-pin --version
 
 A result file describes itself (:mod:`uvms_pin.result`): ``view`` needs no
 scenario.
+
+At the terminal:
+
+* every error ends as one line, ``uvms-pin: ErrorClass: message``, and a
+  warning as ``uvms-pin: warning: message``; ``--debug`` (before or after
+  the command) shows the traceback instead;
+* arguments and output paths are checked before a run starts
+  (:class:`~uvms_pin.errors.UsageError`); a mistyped command, scenario,
+  model or allocator is told the closest name;
+* Ctrl-C during ``run`` saves what was simulated so far as a partial
+  result (and its summary), says where in one line, and exits with 130;
+* ``view`` stops its meshcat server on Ctrl-C and on SIGTERM alike.
 """
 
 from __future__ import annotations
 
 import argparse
+import re
 import sys
+import warnings
 from pathlib import Path
 
-from .errors import UvmsPinError
+from .errors import UsageError, UvmsPinError
 
 __all__ = ["main"]
+
+#: Exit statuses: a typed error, another failure, an interruption (128 + SIGINT).
+EXIT_ERROR, EXIT_FAILURE, EXIT_INTERRUPTED = 2, 1, 130
+
+
+def _positive(value, option: str, command: str) -> float | None:
+    """A command-line number that must be > 0 (None stays None)."""
+    from .validation import number
+
+    return None if value is None else number(value, field=option, source=f"uvms-pin {command}", error=UsageError, positive=True)
 
 
 def _run(args) -> int:
     from .report import summary
     from .scenario import load_scenario
+    from .simulation import SimulationInterrupted
+    from .validation import output_directory, output_file
 
+    duration = _positive(args.duration, "--duration", "run")
+    html = None if args.html is None else output_file(args.html, field="--html", source="uvms-pin run")
     scenario = load_scenario(args.scenario)
-    result = scenario.run(duration=args.duration)
-    out = Path(args.out or Path("out") / scenario.name)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_directory(args.out or Path("out") / scenario.name, field="--out", source="uvms-pin run")
+    try:
+        result = scenario.run(duration=duration)
+    except SimulationInterrupted as stopped:
+        path = stopped.result.save(out / "result.npz")
+        (out / "summary.txt").write_text(summary(stopped.result) + "\n")
+        meta = stopped.result.metadata
+        print(f"uvms-pin: interrupted at t = {meta['interrupted_at']:.6g} s of {meta['t_final']:g} s; the partial result is in {path}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     written = [result.save(out / "result.npz")]
     text = summary(result)
     (out / "summary.txt").write_text(text + "\n")
     written.append(out / "summary.txt")
     if not args.no_figures:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        from .plotting import save_figures
-
-        written += save_figures(result, out)
-    if args.html:
+        written += _figures(result, out)
+    if html is not None:
         from .viz import export_html
 
-        written.append(export_html(result, args.html))
+        written.append(export_html(result, html))
     print(text)
     print("  written: " + ", ".join(str(path) for path in written))
     return 0
+
+
+def _figures(result, out: Path) -> list[Path]:
+    try:
+        import matplotlib
+    except ImportError as exc:
+        raise ImportError("the figures need matplotlib: pip install 'uvms-pin[plot]' (or pass --no-figures)") from exc
+    matplotlib.use("Agg")
+    from .plotting import save_figures
+
+    return save_figures(result, out)
 
 
 def _view(args) -> int:
     from .result import SimulationResult
     from .viz import view
 
-    view(SimulationResult.load(args.result), speed=args.speed, block=True)
+    speed = _positive(args.speed, "--speed", "view")
+    view(SimulationResult.load(args.result), speed=speed, block=True)
     return 0
 
 
@@ -64,15 +107,35 @@ def _info(args) -> int:
     return 0
 
 
+def _list(args) -> int:
+    from .resources import bundled_models, bundled_scenarios
+    from .scenario import scenario_document
+
+    print("bundled scenarios (uvms-pin run NAME):")
+    for name in bundled_scenarios():
+        description = scenario_document(name)[1].get("scenario", {}).get("description", "")
+        print(f"  {name:<28}{_shortened(str(description))}")
+    print("bundled models (uvms-pin info NAME):")
+    for name in bundled_models():
+        print(f"  {name}")
+    return 0
+
+
+def _shortened(text: str, width: int = 90) -> str:
+    text = " ".join(text.split())
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
 def _sweep(args) -> int:
     from .study import sweep
+    from .validation import output_directory
 
-    out = Path(args.out or Path("out") / Path(args.spec).stem)
+    out = output_directory(args.out or Path("out") / Path(args.spec).stem, field="--out", source="uvms-pin sweep")
     try:
         table = sweep(args.spec, workers=args.workers, scheduler=args.scheduler, out=out)
     except KeyboardInterrupt:
         print(f"uvms-pin: interrupted; the finished runs are in {out}, and the same command makes the others", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     failed = table[table["status"] != "ok"]
     print(f"{len(table)} runs: {len(table) - len(failed)} ok, {len(failed)} failed; written: {out / 'runs.parquet'}")
     for status, count in failed["status"].value_counts().items():
@@ -87,44 +150,92 @@ def _plot_sweep(args) -> int:
     return 0
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="uvms-pin", description="Underwater vehicle-manipulator systems on Pinocchio")
-    commands = parser.add_subparsers(dest="command", required=True)
-    run = commands.add_parser("run", help="simulate a scenario, write its result, summary and figures")
-    run.add_argument("scenario", help="a scenario .toml file, or the name of a bundled one")
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its usage errors as one line (and the closest command for a mistyped one)."""
+
+    def error(self, message):
+        wrong = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)
+        if wrong:
+            from .validation import suggestion
+
+            message += suggestion(wrong.group(1), re.findall(r"'([^']*)'", wrong.group(2)))
+        print(f"uvms-pin: UsageError: {message} (uvms-pin --help lists the commands)", file=sys.stderr)
+        sys.exit(EXIT_ERROR)
+
+
+def _parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    debug = argparse.ArgumentParser(add_help=False)
+    debug.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show the traceback of an error")
+    parser = _Parser(prog="uvms-pin", description="Underwater vehicle-manipulator systems on Pinocchio", parents=[debug])
+    parser.add_argument("--version", action="version", version=f"uvms-pin {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def command(name, handler, help):
+        sub = commands.add_parser(name, help=help, parents=[debug])
+        sub.set_defaults(handler=handler)
+        return sub
+
+    run = command("run", _run, "simulate a scenario, write its result, summary and figures")
+    run.add_argument("scenario", help="a scenario .toml file, or the name of a bundled one (uvms-pin list)")
     run.add_argument("--out", help="output directory (default out/<scenario name>)")
-    run.add_argument("--duration", type=float, help="simulated time (s), instead of the scenario's")
+    run.add_argument("--duration", type=float, help="simulated time (s, > 0), instead of the scenario's")
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument("--html", help="also write a standalone HTML replay page of the run")
-    run.set_defaults(handler=_run)
-    view = commands.add_parser("view", help="play a saved result in a live meshcat viewer")
+    view = command("view", _view, "play a saved result in a live meshcat viewer (Ctrl-C or SIGTERM stops it)")
     view.add_argument("result", help="a result.npz written by 'uvms-pin run'")
-    view.add_argument("--speed", type=float, default=1.0, help="playback speed (default real time)")
-    view.set_defaults(handler=_view)
-    info = commands.add_parser("info", help="print a model's summary")
-    info.add_argument("urdf", nargs="?", help="a URDF file (default: the bundled ODIN)")
-    info.set_defaults(handler=_info)
-    study = commands.add_parser("sweep", help="make the runs of a sweep spec on Dask, one row each in DIR/runs.parquet")
+    view.add_argument("--speed", type=float, default=1.0, help="playback speed (> 0; default real time)")
+    info = command("info", _info, "print a model's summary")
+    info.add_argument("urdf", nargs="?", help="a URDF file or a bundled model's name (default: the bundled ODIN)")
+    command("list", _list, "list the bundled scenarios and models")
+    study = command("sweep", _sweep, "make the runs of a sweep spec on Dask, one row each in DIR/runs.parquet")
     study.add_argument("spec", help="a sweep spec .toml file (docs/studies.md)")
     study.add_argument("--out", help="output directory (default out/<spec name>); a rerun into it makes only the missing runs")
     where = study.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
     where.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://host:8786")
-    study.set_defaults(handler=_sweep)
-    plot = commands.add_parser("plot-sweep", help="draw a column of a sweep's table against its keys (a heatmap or a scatter)")
+    plot = command("plot-sweep", _plot_sweep, "draw a column of a sweep's table against its keys (a heatmap or a scatter)")
     plot.add_argument("directory", help="a sweep's output directory (or its runs.parquet)")
     plot.add_argument("--x", required=True, help="a swept key, e.g. model.added_mass_scale or controller.damping[0]")
     plot.add_argument("--y", help="a second swept key (a heatmap for a grid, a scatter otherwise)")
     plot.add_argument("--metric", required=True, help="the column to show, e.g. entry_time:vehicle:vehicle square, or ok")
     plot.add_argument("--kind", default="auto", choices=("auto", "heatmap", "scatter"), help="the kind of figure (default auto)")
     plot.add_argument("--output", help="the PNG file (default DIR/<metric>_by_<x>[_<y>].png)")
-    plot.set_defaults(handler=_plot_sweep)
-    args = parser.parse_args(argv)
+    return parser
+
+
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """Warnings at the terminal: one line each."""
+    print(f"uvms-pin: warning: {_one_line(message)}", file=sys.stderr)
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    if getattr(args, "debug", False):
+        return args.handler(args)
+    shown = warnings.showwarning
+    warnings.showwarning = _show_warning
     try:
         return args.handler(args)
     except UvmsPinError as exc:
-        print(f"uvms-pin: {type(exc).__name__}: {exc}", file=sys.stderr)
-        return 2
+        print(f"uvms-pin: {type(exc).__name__}: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_ERROR
+    except ImportError as exc:
+        print(f"uvms-pin: ImportError: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_FAILURE
+    except KeyboardInterrupt:
+        print("uvms-pin: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as exc:  # noqa: BLE001 - the terminal gets one line; --debug gives the traceback
+        print(f"uvms-pin: {type(exc).__name__}: {_one_line(exc)} (not an error uvms-pin expected: run again with --debug for the traceback, and report it)", file=sys.stderr)
+        return EXIT_FAILURE
+    finally:
+        warnings.showwarning = shown
 
 
 if __name__ == "__main__":

@@ -63,6 +63,7 @@ from .regions import Box, RegionSet
 from .regions.objective import axis_indices, check_gain
 from .robot import Robot
 from .terms import Terms
+from .validation import boolean
 
 __all__ = ["Controller", "RegionController", "RestReport"]
 
@@ -143,7 +144,7 @@ class RegionController:
         self._stacks = (self.vehicle_regions.quadratic_stack, self.end_effector_regions.quadratic_stack)
         self._law = None
         self.integral_gain, self.integral_limit = self._integral(integral_gain, integral_limit)
-        if check_reachability:
+        if boolean(check_reachability, field="check_reachability", source="RegionController", error=GainError):
             self.check_reachability()
 
     @property

@@ -36,11 +36,13 @@ from scipy.interpolate import PchipInterpolator
 
 from .errors import DescriptionError, ModelFileNotFoundError, ParameterError
 from .kernels import Flow
-from .validation import number, vector
+from .validation import choice, integer, matrix, number, suggestion, vector
 
 __all__ = ["Current", "Uniform", "GaussMarkov", "Process", "Profile", "from_table", "CURRENT_KEYS"]
 
 _ZERO3 = np.zeros(3)
+#: The most draws of each process a Gauss-Markov current makes (24 MB each of its two tables).
+_MAX_DRAWS = 1e6
 
 
 class Current(ABC):
@@ -115,9 +117,7 @@ class Uniform(Current):
             self.velocities = vector(velocity, 3, field="velocity", source=where, error=ParameterError)[None]
         else:
             self.times = _increasing(vector(times, np.size(times), field="times", source=where, error=ParameterError), "times", where)
-            self.velocities = np.asarray(velocity, dtype=float)
-            if self.velocities.shape != (self.times.size, 3) or not np.all(np.isfinite(self.velocities)):
-                raise ParameterError(f"must be {self.times.size} finite (x, y, z) rows, one per time", source=where, field="velocity", value=velocity)
+            self.velocities = matrix(velocity, (self.times.size, 3), field="velocity", source=where, error=ParameterError)
 
     def _uniform_rows(self, t, m):
         if self.times is not None:
@@ -225,10 +225,19 @@ class GaussMarkov(Current):
     uniform = True
 
     def __init__(self, speed=Process(0.0, 0.0, 1.0), horizontal_angle=Process(0.0, -np.pi, np.pi), vertical_angle=Process(0.0, -np.pi / 2, np.pi / 2), *, seed: int = 0, step: float = 1.0, duration: float = 3600.0):
-        self.processes = tuple(p.checked(name) for p, name in ((speed, "speed"), (horizontal_angle, "horizontal_angle"), (vertical_angle, "vertical_angle")))
+        named = ((speed, "speed"), (horizontal_angle, "horizontal_angle"), (vertical_angle, "vertical_angle"))
+        for process, name in named:
+            if not isinstance(process, Process):
+                raise ParameterError("must be a uvms_pin.currents.Process", source="GaussMarkov", field=name, value=process)
+        self.processes = tuple(process.checked(name) for process, name in named)
         self.step = number(step, field="step", source="GaussMarkov", error=ParameterError, positive=True)
         self.duration = number(duration, field="duration", source="GaussMarkov", error=ParameterError, positive=True)
-        self.seed = int(seed)
+        self.seed = integer(seed, field="seed", source="GaussMarkov", error=ParameterError, minimum=0)
+        if self.duration / self.step > _MAX_DRAWS:
+            raise ParameterError(
+                f"asks for {self.duration / self.step:.3g} draws of each process ({self.duration:g} s every {self.step:g} s), more than "
+                f"{_MAX_DRAWS:.0e}: lengthen step or shorten duration", source="GaussMarkov", field="duration", value=self.duration,
+            )
         for name, process in zip(("speed", "horizontal_angle", "vertical_angle"), self.processes):
             if process.mu * self.step >= 1:
                 raise ParameterError(f"mu = {process.mu:g} 1/s must be below 1 / step = {1 / self.step:g} 1/s", source="GaussMarkov", field=f"{name}.mu", value=process.mu)
@@ -267,6 +276,8 @@ class GaussMarkov(Current):
         Raises:
             DescriptionError: no such block, or a value that is not a number.
         """
+        if not isinstance(text, str):
+            raise DescriptionError("must be the SDF's text (a string)", source=source, field="<sdf>", value=type(text).__name__)
         try:
             root = ET.fromstring(text)
         except ET.ParseError as exc:
@@ -316,9 +327,7 @@ class Profile(Current):
         where = "Profile"
         depths = vector(depths, np.size(depths), field="depths", source=where, error=ParameterError)
         self.depths = _increasing(depths, "depths", where)
-        self.velocities = np.asarray(velocities, dtype=float)
-        if self.velocities.shape != (self.depths.size, 3) or not np.all(np.isfinite(self.velocities)):
-            raise ParameterError(f"must be {self.depths.size} finite (north, east, down) rows, one per depth", source=where, field="velocities", value=velocities)
+        self.velocities = matrix(velocities, (self.depths.size, 3), field="velocities", source=where, error=ParameterError)
 
     def velocity(self, t, position):
         z = position[2]
@@ -382,18 +391,16 @@ def from_table(table: dict, source: str = "current") -> Current:
     Raises:
         ParameterError: an unknown type or key, or a bad value.
     """
-    from difflib import get_close_matches
-
+    if not isinstance(table, dict):
+        raise ParameterError("must be a table", source=source, field="current", value=table)
     table = dict(table)
-    kind = table.pop("type", "uniform")
-    keys = _TABLE_KEYS
-    if kind not in keys:
-        raise ParameterError(f"must be one of {', '.join(keys)}", source=source, field="current.type", value=kind)
+    kind = choice(table.pop("type", "uniform"), tuple(_TABLE_KEYS), field="current.type", source=source, error=ParameterError)
     for key in table:
-        if key not in keys[kind]:
-            close = get_close_matches(key, keys[kind], n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ParameterError(f"is not a key of a {kind} current (keys: {', '.join(sorted(keys[kind]))}){hint}", source=source, field=f"current.{key}", value=table[key])
+        if key not in _TABLE_KEYS[kind]:
+            raise ParameterError(
+                f"is not a key of a {kind} current (keys: {', '.join(sorted(_TABLE_KEYS[kind]))}){suggestion(key, sorted(_TABLE_KEYS[kind]))}",
+                source=source, field=f"current.{key}", value=table[key],
+            )
     if kind == "uniform":
         return Uniform(table.get("velocity"), table.get("times"))
     if kind == "profile":

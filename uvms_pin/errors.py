@@ -30,6 +30,8 @@ __all__ = [
     "SimulationError",
     "AllocationError",
     "StudyError",
+    "ResultError",
+    "UsageError",
 ]
 
 
@@ -59,7 +61,7 @@ class UvmsPinError(Exception):
 
 
 def _short_repr(value) -> str:
-    text = repr(value)
+    text = " ".join(repr(value).split())
     return text if len(text) <= 120 else text[:117] + "..."
 
 
@@ -117,3 +119,15 @@ class AllocationError(UvmsPinError, RuntimeError):
 
 class StudyError(UvmsPinError, ValueError):
     """A sweep spec has an unknown key or a bad distribution, or a sweep's arguments are malformed."""
+
+
+class ResultError(UvmsPinError, ValueError):
+    """A result file is damaged or is not one :meth:`SimulationResult.save
+    <uvms_pin.result.SimulationResult.save>` wrote (not a zip archive, a key
+    missing, shapes that disagree, bad JSON), or a result does not fit the
+    robot it is drawn with."""
+
+
+class UsageError(UvmsPinError, ValueError):
+    """A command-line argument or an output path that cannot be used (a duration that is not
+    > 0, an output directory that is a file): found before any work starts."""

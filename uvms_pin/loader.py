@@ -25,30 +25,54 @@ rewrites two kinds of joint as ``fixed`` (``robot.notes`` lists them):
 * a joint named by a thruster plugin's ``<jointName>`` is a thruster
   (:mod:`uvms_pin.actuation.uuv_thruster_plugin`): its link stays a frame,
   and :attr:`Robot.thrusters <uvms_pin.robot.Robot.thrusters>` holds it.
+
+The whole description is checked first, on its XML (:mod:`uvms_pin.urdf_checks`:
+the tree, the joints' axes and limits, the inertias, ``<mimic>`` refused),
+and once the hydrodynamic block is read, that every moving part has mass
+or added mass. Pinocchio's own parse errors are raised with the file's
+name, and what urdfdom (its URDF parser) writes to the terminal is caught
+and put into the error, or into a warning that says where it came from.
+Joint ``<dynamics damping friction>`` is not modelled (the joints are
+frictionless): a warning and ``robot.notes`` say which joints have it.
 """
 
 from __future__ import annotations
 
-import io
+import os
+import sys
+import tempfile
+import threading
 import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import yourdfpy
 
 from .actuation.uuv_thruster_plugin import read_thruster_plugins
 from .conventions import FLU_TO_FRD, gravity_in_earth
-from .errors import DescriptionError, ModelFileNotFoundError, ParameterError, UnknownLinkError
+from .errors import DescriptionError, ModelFileNotFoundError, UnknownLinkError
 from .hydrodynamics.body import HydrodynamicBody
 from .hydrodynamics.model import HydrodynamicModel
 from .hydrodynamics.uuv_plugin import UUV_DEFAULT_FLUID_DENSITY, read_uuv_plugin
-from .resources import bundled_model
-from .validation import warn
+from .resources import bundled_model, bundled_models
+from .urdf_checks import check_moving_mass, check_urdf, joint_axis, link_masses, number_text, vector_text
+from .validation import string, suggestion, warn
 
-__all__ = ["load", "load_string", "load_description", "DEFAULT_MODEL", "FRAME_CONVENTIONS", "read_description", "model_path", "frame_convention_of", "root_link"]
+__all__ = [
+    "load",
+    "load_string",
+    "load_description",
+    "DEFAULT_MODEL",
+    "FRAME_CONVENTIONS",
+    "read_description",
+    "parse_urdf",
+    "model_path",
+    "frame_convention_of",
+    "root_link",
+]
 
 #: The bundled model that ``load()`` returns.
 DEFAULT_MODEL = "odin_arm"
@@ -58,7 +82,13 @@ FRD_SUFFIX = "_frd"
 
 
 def model_path(path) -> Path:
-    """A model file: ``path`` itself if it exists, else the bundled model of that name (``"odin_arm"``)."""
+    """A model file: ``path`` itself if it exists, else the bundled model of that name (``"odin_arm"``).
+
+    Raises:
+        DescriptionError: ``path`` is not a path or a name (a string).
+    """
+    if not isinstance(path, (str, os.PathLike)) or not str(path).strip():
+        raise DescriptionError("must be a URDF or xacro file, or a bundled model's name", source="load", field="path", value=path)
     path = Path(path)
     if path.is_file():
         return path
@@ -75,7 +105,8 @@ def read_description(path, packages: Mapping[str, str] | None = None, xacro_args
     """
     path = Path(path)
     if not path.is_file():
-        raise ModelFileNotFoundError("no such file", source=path, field="path", value=str(path))
+        names = f" (bundled models: {', '.join(bundled_models())}){suggestion(path.stem, bundled_models())}" if path.parent == Path(".") else ""
+        raise ModelFileNotFoundError(f"no such file{names}", source=path, field="path", value=str(path))
     if path.suffix == ".xacro":
         from .xacro_input import expand
 
@@ -145,31 +176,33 @@ def load_string(
     """
     from .robot import Robot
 
+    source = str(source)
+    if not isinstance(urdf, str):
+        raise DescriptionError("must be the URDF's text (a string)", source=source, field="urdf", value=type(urdf).__name__)
+    if end_effector is not None:
+        string(end_effector, field="end_effector", source=source, error=DescriptionError)
+    package_dirs, notes = _strings(package_dirs, "package_dirs", source), _strings(notes, "notes", source)
     original = urdf
-    try:
-        root = ET.fromstring(urdf.encode())
-    except ET.ParseError as exc:
-        raise DescriptionError(f"is not a valid URDF ({exc})", source=source, field="<robot>", value=None) from None
+    root = parse_urdf(urdf, source)
     convention = frame_convention_of(root, frame_convention, source)
     plugins, model_notes = _fix_joints(root, source)
     vehicle = root_link(root)
+    masses = link_masses(root, source)
+    model_notes += _frictionless_joint_notes(root, source)
     if convention == "flu":
         root = _with_frd_root(root)
     urdf = ET.tostring(root, encoding="unicode")
-    try:
-        description = yourdfpy.URDF.load(io.BytesIO(urdf.encode()), build_scene_graph=False, load_meshes=False)
-    except Exception as exc:  # noqa: BLE001 - any parser failure is a malformed file
-        raise DescriptionError(f"is not a valid URDF ({exc})", source=source, field="<robot>", value=None) from None
-    link_masses = _link_masses(description, source)
-    model = pin.buildModelFromXML(urdf, pin.JointModelFreeFlyer())
+    model = _pinocchio_model(urdf, source)
     model.gravity = gravity_in_earth()
     _warn_zero_efforts(model, source)
-    block = read_uuv_plugin(root, source, link_masses, convention)
+    block = read_uuv_plugin(root, source, masses, convention)
     if block is None and not extra_bodies:
         warn(f"{source}: no UUV hydrodynamic block: the model has no added mass, damping or buoyancy")
     block_bodies = block.bodies if block else ()
+    extra_bodies = _extra_bodies(extra_bodies, source)
     _check_no_overlap(block_bodies, extra_bodies, source)
-    bodies = block_bodies + tuple(extra_bodies)
+    bodies = block_bodies + extra_bodies
+    check_moving_mass(root, bodies, source)
     density = block.fluid_density if block else UUV_DEFAULT_FLUID_DENSITY
     frame = _end_effector_frame(model, end_effector or _default_end_effector(root, vehicle, source), source, convention)
     rebuild = {
@@ -185,7 +218,7 @@ def load_string(
         model,
         HydrodynamicModel(model, bodies, density),
         frame,
-        name=description.robot.name,
+        name=root.get("name"),
         source=source,
         urdf=urdf,
         frame_convention=convention,
@@ -194,6 +227,82 @@ def load_string(
         description=rebuild,
         thrusters=_placed_thrusters(model, plugins, source),
     )
+
+
+def _pinocchio_model(urdf: str, source: str) -> pin.Model:
+    """Pinocchio's model of a checked URDF text, with the free-flyer root joint.
+
+    urdfdom, which Pinocchio reads URDF with, writes its complaints to the
+    process's standard error (file descriptor 2) rather than raising them:
+    they are caught here, and go into the error if Pinocchio fails, or into a
+    warning (naming the file and urdfdom) if it does not.
+
+    Raises:
+        DescriptionError: Pinocchio could not read the description.
+    """
+    with _native_stderr() as said:
+        try:
+            model, failure = pin.buildModelFromXML(urdf, pin.JointModelFreeFlyer()), None
+        except (ValueError, RuntimeError) as exc:
+            model, failure = None, exc
+    message = _urdfdom_message(said[0] if said else "")
+    if failure is not None:
+        raise DescriptionError(f"Pinocchio could not read it ({message or failure})", source=source, field="<robot>", value=None)
+    if message:
+        warn(f"{source}: urdfdom (Pinocchio's URDF parser) said: {message}")
+    return model
+
+
+def _urdfdom_message(text: str) -> str:
+    """urdfdom's lines in one: ``Error:`` prefixes and the C++ file positions (``at line 176 in joint.cpp``) left out."""
+    lines = (line.strip().removeprefix("Error:").strip() for line in text.splitlines())
+    return "; ".join(line for line in lines if line and not line.startswith("at line "))
+
+
+#: File descriptor 2 belongs to the whole process: one capture at a time.
+_STDERR_LOCK = threading.Lock()
+
+
+@contextmanager
+def _native_stderr():
+    """What native code writes to file descriptor 2 inside the block: a list that holds the text once it ends.
+
+    The descriptor is the process's, so captures are serialised, and what
+    another thread writes to stderr meanwhile (a few milliseconds) is caught
+    too. Where descriptor 2 cannot be redirected (it is closed), nothing is
+    caught and the list stays empty.
+    """
+    said: list[str] = []
+    with _STDERR_LOCK:
+        try:
+            sys.stderr.flush()
+            saved = os.dup(2)
+        except (OSError, ValueError):
+            yield said
+            return
+        with tempfile.TemporaryFile() as capture:
+            os.dup2(capture.fileno(), 2)
+            try:
+                yield said
+            finally:
+                os.dup2(saved, 2)
+                os.close(saved)
+                capture.seek(0)
+                said.append(capture.read().decode(errors="replace"))
+
+
+def parse_urdf(text: str, source: str) -> ET.Element:
+    """The ``<robot>`` element of URDF text, checked whole (:func:`uvms_pin.urdf_checks.check_urdf`).
+
+    Raises:
+        DescriptionError: text that is not XML, or a description that fails a check.
+    """
+    try:
+        root = ET.fromstring(text.encode())
+    except ET.ParseError as exc:
+        raise DescriptionError(f"is not a valid URDF ({exc})", source=source, field="<robot>", value=None) from None
+    check_urdf(root, source)
+    return root
 
 
 def load_description(description: Mapping):
@@ -218,6 +327,8 @@ def load_description(description: Mapping):
     scales = values.pop("perturbation", None)
     if scales is not None and (not isinstance(scales, Mapping) or set(scales) != {"added_mass", "damping", "volume"}):
         raise DescriptionError("must map added_mass, damping and volume to their scales", source="load_description", field="perturbation", value=scales)
+    if not isinstance(values["extra_bodies"], list):
+        raise DescriptionError("must be a list of bodies (HydrodynamicBody.to_dict)", source="load_description", field="extra_bodies", value=values["extra_bodies"])
     values["extra_bodies"] = [HydrodynamicBody.from_dict(body) for body in values["extra_bodies"]]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
@@ -257,14 +368,20 @@ def _with_frd_root(root: ET.Element) -> ET.Element:
     return root
 
 
-def _link_masses(description: yourdfpy.URDF, source: str) -> dict[str, float]:
-    masses = {}
-    for link in description.robot.links:
-        mass = 0.0 if link.inertial is None else float(link.inertial.mass)
-        if not np.isfinite(mass) or mass < 0:
-            raise ParameterError("must be a finite mass >= 0 kg", source=source, field=f"link '{link.name}' <inertial><mass>", value=mass)
-        masses[link.name] = mass
-    return masses
+def _strings(values, field: str, source: str) -> tuple[str, ...]:
+    """A list of strings (directories, notes), checked: a single string is not a list of them."""
+    if isinstance(values, (str, bytes, Mapping)) or not isinstance(values, Sequence) or not all(isinstance(v, (str, os.PathLike)) for v in values):
+        raise DescriptionError("must be a list of strings", source=source, field=field, value=values)
+    return tuple(str(value) for value in values)
+
+
+def _extra_bodies(extra_bodies, source: str) -> tuple:
+    if isinstance(extra_bodies, (str, bytes, Mapping)) or not isinstance(extra_bodies, Sequence):
+        raise DescriptionError("must be a list of HydrodynamicBody", source=source, field="extra_bodies", value=type(extra_bodies).__name__)
+    for body in extra_bodies:
+        if not isinstance(body, HydrodynamicBody):
+            raise DescriptionError("must be a list of HydrodynamicBody", source=source, field="extra_bodies", value=type(body).__name__)
+    return tuple(extra_bodies)
 
 
 def _check_no_overlap(block_bodies, extra_bodies, source: str):
@@ -366,33 +483,16 @@ def _locked_position(joint: ET.Element, source: str) -> float | None:
     limit = joint.find("limit")
     if joint.get("type") not in ("revolute", "prismatic") or limit is None or None in (limit.get("lower"), limit.get("upper")):
         return None
-    lower, upper = (_number(limit.get(key), source, f"joint '{joint.get('name')}' <limit {key}>") for key in ("lower", "upper"))
+    lower, upper = (number_text(limit.get(key), source, f"joint '{joint.get('name')}' <limit {key}>") for key in ("lower", "upper"))
     return lower if lower == upper else None
-
-
-def _number(text: str, source: str, field: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise DescriptionError("is not a number", source=source, field=field, value=text) from None
-    if not np.isfinite(value):
-        raise DescriptionError("must be finite", source=source, field=field, value=text)
-    return value
-
-
-def _vector(text: str, source: str, field: str) -> np.ndarray:
-    values = text.split()
-    if len(values) != 3:
-        raise DescriptionError("must be three numbers", source=source, field=field, value=text)
-    return np.array([_number(value, source, field) for value in values])
 
 
 def _origin(joint: ET.Element, source: str) -> pin.SE3:
     origin = joint.find("origin")
     get = (lambda key: "0 0 0") if origin is None else (lambda key: origin.get(key, "0 0 0"))
     name = joint.get("name")
-    rpy = _vector(get("rpy"), source, f"joint '{name}' <origin rpy>")
-    return pin.SE3(pin.rpy.rpyToMatrix(rpy), _vector(get("xyz"), source, f"joint '{name}' <origin xyz>"))
+    rpy = vector_text(get("rpy"), source, f"joint '{name}' <origin rpy>")
+    return pin.SE3(pin.rpy.rpyToMatrix(rpy), vector_text(get("xyz"), source, f"joint '{name}' <origin xyz>"))
 
 
 def _set_origin(joint: ET.Element, pose: pin.SE3):
@@ -405,9 +505,7 @@ def _set_origin(joint: ET.Element, pose: pin.SE3):
 
 def _joint_motion(joint: ET.Element, position: float, source: str) -> pin.SE3:
     """The child's pose in the joint frame at ``position`` (rad or m) along the joint's axis."""
-    axis_element = joint.find("axis")
-    axis = _vector("1 0 0" if axis_element is None else axis_element.get("xyz", "1 0 0"), source, f"joint '{joint.get('name')}' <axis xyz>")
-    axis = axis / np.linalg.norm(axis)
+    axis = joint_axis(joint, source)
     if joint.get("type") == "prismatic":
         return pin.SE3(np.eye(3), position * axis)
     return pin.SE3(pin.exp3(position * axis), np.zeros(3))
@@ -420,6 +518,17 @@ def _fixed_joint_notes(locked: list[str], thruster_joints: list[str]) -> tuple[s
     if thruster_joints:
         notes.append(f"thruster joints are fixed frames, not degrees of freedom: {', '.join(thruster_joints)}")
     return tuple(notes)
+
+
+def _frictionless_joint_notes(root: ET.Element, source: str) -> tuple[str, ...]:
+    """A warning, and the note, that the joints with ``<dynamics damping friction>`` are frictionless here."""
+    named = [joint.get("name") for joint in root.findall("joint") if joint.get("type") != "fixed" and joint.find("dynamics") is not None]
+    if not named:
+        return ()
+    note = (f"joint damping and friction (<dynamics>) are not modelled, the joints are frictionless: {', '.join(named)} "
+            "(a controller's K_v can stand in for the damping)")
+    warn(f"{source}: {note}")
+    return (note,)
 
 
 def _placed_thrusters(model: pin.Model, plugins, source: str) -> tuple:

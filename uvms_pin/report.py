@@ -10,7 +10,7 @@ import numpy as np
 
 from .controller import is_stall
 
-__all__ = ["summary", "region_verdict", "describe_current", "describe_actuation"]
+__all__ = ["summary", "region_verdict", "describe_current", "describe_actuation", "describe_joint_limits"]
 
 
 def _length(value: float, unit: str) -> str:
@@ -43,6 +43,12 @@ def summary(result) -> str:
         f"  simulated {result.t[-1]:g} s in {result.wall_time:.2f} s ({result.real_time_factor:.0f}x real time), "
         f"{result.n_rhs} right-hand-side evaluations",
     ]
+    if result.partial:
+        lines.append(f"  PARTIAL: interrupted (Ctrl-C) at t = {meta.get('interrupted_at', result.t[-1]):.6g} s of {meta.get('t_final', float('nan')):g} s")
+    if meta.get("stiff"):
+        lines.append(
+            f"  stiff: {meta['stiff']:.0f} right-hand sides per simulated second with {meta.get('method')}; "
+            "an implicit method (method = 'Radau', 'BDF' or 'LSODA') is likely much faster")
     if meta.get("current"):
         lines.append(f"  current: {describe_current(meta['current'], result.current)}")
     if result.actuators:
@@ -65,6 +71,8 @@ def summary(result) -> str:
             f"  {record.key:<44}{_time(result.entry_times.get(record.key, float('nan'))):>12}   inside for {inside.mean() * duration:.1f} s, "
             f"deepest {record.distance.max():.4f} m, {'INSIDE' if inside[-1] else 'clear'} at the end"
         )
+    if meta.get("joint_limits"):
+        lines.append(f"  joint limits: {describe_joint_limits(meta['joint_limits'])}")
     rest = "never" if np.isnan(result.rest_time) else f"from {result.rest_time:.1f} s"
     lines.append(f"  at rest (|zeta| < {rest_speed:g}): {rest}; final |zeta| = {final_speed:.3g}")
     monitors = result.monitors
@@ -107,6 +115,19 @@ def describe_actuation(description: dict, result) -> str:
         text + f"saturated in {100 * saturated:.3g} % of the samples (first at {first:.3g} s, about {saturated * duration:.3g} s in all); "
         f"largest thrust {worst:.4g} N, unrealised body wrench up to {unrealised.max():.4g} (N, N m)"
     )
+
+
+def describe_joint_limits(report: dict) -> str:
+    """``metadata["joint_limits"]`` (:func:`uvms_pin.limits.excursions`) in words: every joint within
+    its limits, or which left them, when and by how much (reported, not enforced)."""
+    left = {joint: entry for joint, entry in report.items() if entry["first_outside"] is not None}
+    if not left:
+        return "every joint stayed within its limits"
+    words = "; ".join(
+        f"{joint} left [{entry['lower']:g}, {entry['upper']:g}] {entry['unit']} at {entry['first_outside']:.2f} s, by up to {entry['largest_excess']:.3g} {entry['unit']}"
+        for joint, entry in left.items()
+    )
+    return f"{words} (reported, not enforced: docs/architecture.md)"
 
 
 def _time(value: float) -> str:

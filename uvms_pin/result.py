@@ -6,18 +6,30 @@ and distance at each sample (:class:`RegionRecord`), and the robot's
 description, from which :meth:`SimulationResult.robot` rebuilds the robot.
 Plots (:mod:`uvms_pin.plotting`), the summary (:mod:`uvms_pin.report`) and
 the views (:mod:`uvms_pin.viz`) read nothing else.
+
+A saved result is read defensively (:meth:`SimulationResult.load`): the
+file must be a zip archive holding the arrays and the JSON record that
+:meth:`SimulationResult.save` writes, with shapes that agree with each
+other; anything else is a :class:`~uvms_pin.errors.ResultError` naming the
+file and the key. A run stopped by Ctrl-C is kept as a *partial* result
+(:attr:`SimulationResult.partial`).
 """
 
 from __future__ import annotations
 
 import json
+import os
+import zipfile
+import zlib
 from dataclasses import dataclass, field
+from numbers import Real
 from pathlib import Path
 
 import numpy as np
 
-from .errors import ModelFileNotFoundError
+from .errors import ModelFileNotFoundError, ResultError
 from .regions import Drawable
+from .validation import output_file
 
 __all__ = ["SimulationResult", "RegionRecord", "CURRENT_MONITORS"]
 
@@ -141,8 +153,12 @@ class SimulationResult:
     def save(self, path) -> Path:
         """Write the result to ``path`` (``.npz``): arrays ``t q eta p_e zeta tau V``,
         ``monitor:<name>``, ``distance:<point>:<region>``, ``actuator:<name>``,
-        and a JSON ``info`` record."""
-        path = Path(path).with_suffix(".npz")  # numpy would add it anyway
+        and a JSON ``info`` record.
+
+        Raises:
+            UsageError: a path that cannot be written (checked before writing).
+        """
+        path = output_file(path, field="path", source="SimulationResult.save").with_suffix(".npz")  # numpy would add it anyway
         info = {
             "entry_times": self.entry_times,
             "rest_time": self.rest_time,
@@ -161,19 +177,30 @@ class SimulationResult:
 
     @classmethod
     def load(cls, path) -> SimulationResult:
-        """Read a result written by :meth:`save`."""
+        """Read a result written by :meth:`save`, checked as it is read (module docstring).
+
+        Raises:
+            ModelFileNotFoundError: no such file.
+            ResultError: not a zip archive (a truncated file, or not an
+                ``.npz``), a key missing or unreadable, an ``info`` record that
+                is not the JSON :meth:`save` writes, or arrays whose shapes
+                disagree; the message names the file and the key.
+        """
+        if not isinstance(path, (str, os.PathLike)):
+            raise ResultError("must be a result file's path", source="SimulationResult.load", field="path", value=path)
         path = Path(path)
         if not path.is_file():
             raise ModelFileNotFoundError("no such result file", source=path, field="path", value=str(path))
+        if not zipfile.is_zipfile(path):
+            raise ResultError("is not a result file: not a zip archive (truncated, or not written by SimulationResult.save)", source=path, field="file", value=None)
         with np.load(path, allow_pickle=False) as archive:
-            info = json.loads(str(archive["info"]))
-            arrays = {name: archive[name] for name in cls._ARRAYS}
-            monitors = {key.split(":", 1)[1]: archive[key] for key in archive.files if key.startswith("monitor:")}
-            actuators = {key.split(":", 1)[1]: archive[key] for key in archive.files if key.startswith("actuator:")}
-            regions = [
-                RegionRecord.from_dict(record, archive[f"distance:{record['point']}:{record['name']}"]) for record in info["regions"]
-            ]
-        return cls(
+            read = _ArchiveReader(path, archive)
+            info = read.info()
+            arrays = {name: read.array(name) for name in cls._ARRAYS}
+            monitors = read.series("monitor:")
+            actuators = read.series("actuator:")
+            regions = [read.region(i, record) for i, record in enumerate(info["regions"])]
+        result = cls(
             **arrays,
             monitors=monitors,
             entry_times={k: float(v) for k, v in info["entry_times"].items()},
@@ -185,6 +212,28 @@ class SimulationResult:
             model=info["model"],
             actuators=actuators,
         )
+        _check_shapes(result, path)
+        return result
+
+    @property
+    def partial(self) -> bool:
+        """True for a run stopped before its end (by Ctrl-C): ``metadata["interrupted_at"]`` says when."""
+        return bool(self.metadata.get("partial", False))
+
+    def check_robot(self, robot, source: str):
+        """Refuse a robot this result's configurations do not fit (a view, a page).
+
+        Raises:
+            ResultError: ``robot`` has another ``nq`` or ``nv``, or a sample's
+                configuration is not one of its (a quaternion off unit norm).
+        """
+        nq, nv = self.q.shape[1], self.zeta.shape[1]
+        if (robot.nq, robot.nv) != (nq, nv):
+            raise ResultError(f"has nq = {robot.nq} and nv = {robot.nv}; the result's q has {nq} columns and its zeta {nv}", source=source, field="robot", value=robot.name)
+        norms = np.einsum("ij,ij->i", self.q[:, 3:7], self.q[:, 3:7])
+        bad = np.flatnonzero(np.abs(norms - 1.0) > 1e-6)
+        if bad.size:
+            raise ResultError(f"sample {bad[0]} has a quaternion of norm {np.sqrt(norms[bad[0]]):.6g}: not a configuration", source=source, field="q", value=self.q[bad[0]])
 
     @property
     def current(self) -> np.ndarray | None:
@@ -197,3 +246,92 @@ class SimulationResult:
     def real_time_factor(self) -> float:
         """Simulated time per wall-clock time."""
         return (self.t[-1] - self.t[0]) / self.wall_time if self.wall_time > 0 else float("inf")
+
+
+#: The JSON record's keys and the types their values must have.
+_INFO = {"entry_times": dict, "rest_time": Real, "n_rhs": int, "wall_time": Real, "metadata": dict, "regions": list, "model": (dict, type(None))}
+_REGION_KEYS = {"point", "name", "repulsive", "uses_attitude", "drawables"}
+_DRAWABLE_KEYS = {"kind", "indices", "center", "size", "repulsive"}
+
+
+class _ArchiveReader:
+    """The members of a result archive, each read with a :class:`~uvms_pin.errors.ResultError` that names it."""
+
+    def __init__(self, path: Path, archive):
+        self.path, self.archive = path, archive
+
+    def error(self, key: str, reason: str, value=None) -> ResultError:
+        return ResultError(reason, source=self.path, field=key, value=value)
+
+    def raw(self, key: str) -> np.ndarray:
+        if key not in self.archive.files:
+            raise self.error(key, f"is missing (the archive holds {', '.join(self.archive.files) or 'nothing'}): not a complete result file")
+        try:
+            return self.archive[key]
+        except ValueError as exc:
+            raise self.error(key, f"cannot be read ({exc}); uvms-pin never reads pickled objects") from None
+        except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as exc:
+            raise self.error(key, f"cannot be read: the archive is damaged ({exc})") from None
+
+    def array(self, key: str) -> np.ndarray:
+        values = self.raw(key)
+        if values.dtype.kind not in "fiub":
+            raise self.error(key, f"must hold numbers, not {values.dtype}")
+        return values.astype(float)
+
+    def series(self, prefix: str) -> dict[str, np.ndarray]:
+        return {key.split(":", 1)[1]: self.array(key) for key in self.archive.files if key.startswith(prefix)}
+
+    def info(self) -> dict:
+        raw = self.raw("info")
+        try:
+            info = json.loads(str(raw[()]) if raw.ndim == 0 else "")
+        except ValueError as exc:
+            raise self.error("info", f"is not the JSON record SimulationResult.save writes ({exc})") from None
+        if not isinstance(info, dict):
+            raise self.error("info", "must be a JSON object", type(info).__name__)
+        for key, kind in _INFO.items():
+            if key not in info:
+                raise self.error(f"info.{key}", "is missing")
+            if isinstance(info[key], bool) or not isinstance(info[key], kind):
+                raise self.error(f"info.{key}", "has the wrong type", info[key])
+        for region, time in info["entry_times"].items():
+            if isinstance(time, bool) or not isinstance(time, Real):
+                raise self.error(f"info.entry_times[{region!r}]", "must be a time (s) or NaN", time)
+        return info
+
+    def region(self, index: int, record) -> RegionRecord:
+        key = f"info.regions[{index}]"
+        if not isinstance(record, dict) or not _REGION_KEYS <= set(record) or not isinstance(record["drawables"], list):
+            raise self.error(key, f"must hold {', '.join(sorted(_REGION_KEYS))}", record)
+        for drawable in record["drawables"]:
+            if not isinstance(drawable, dict) or not _DRAWABLE_KEYS <= set(drawable):
+                raise self.error(f"{key}.drawables", f"must each hold {', '.join(sorted(_DRAWABLE_KEYS))}", drawable)
+        try:
+            return RegionRecord.from_dict(record, self.array(f"distance:{record['point']}:{record['name']}"))
+        except (TypeError, ValueError) as exc:
+            raise self.error(key, f"cannot be read ({exc})", record) from None
+
+
+def _check_shapes(result: SimulationResult, path: Path):
+    """The arrays of a loaded result agree with each other: N samples of each, 7 + ... columns."""
+    t = result.t
+    if t.ndim != 1 or t.size < 1 or not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
+        raise ResultError("must be one or more finite, non-decreasing times", source=path, field="t", value=None)
+    n, nq, nv = t.size, result.q.shape[-1], result.zeta.shape[-1]
+    expected = {"q": (n, nq), "eta": (n, 6), "p_e": (n, 6), "zeta": (n, nv), "tau": (n, nv), "V": (n,)}
+    expected.update({f"monitor:{name}": (n,) for name in result.monitors})
+    expected.update({f"distance:{record.key}": (n,) for record in result.regions})
+    found = {"q": result.q, "eta": result.eta, "p_e": result.p_e, "zeta": result.zeta, "tau": result.tau, "V": result.V}
+    found.update({f"monitor:{name}": values for name, values in result.monitors.items()})
+    found.update({f"distance:{record.key}": record.distance for record in result.regions})
+    for key, shape in expected.items():
+        if found[key].shape != shape:
+            raise ResultError(f"has shape {found[key].shape}, expected {shape} ({n} samples)", source=path, field=key, value=None)
+    if nq < 7 or nv < 6:
+        raise ResultError(f"has {nq} columns: a configuration holds at least the vehicle's 7", source=path, field="q", value=None)
+    if not np.all(np.isfinite(result.q)):
+        raise ResultError("has a NaN or infinite entry", source=path, field="q", value=None)
+    for name, values in result.actuators.items():
+        if values.shape[:1] != (n,):
+            raise ResultError(f"has {values.shape[:1]} rows, expected {n}", source=path, field=f"actuator:{name}", value=None)

@@ -40,9 +40,19 @@ from .conventions import STANDARD_GRAVITY, euler_from_rotation
 from .currents import Current
 from .errors import ParameterError, StateError
 from .hydrodynamics.model import HydrodynamicModel
-from .kernels import STATE_FIRST, STATE_OK, STATE_Q_NOT_FINITE, STATE_QUATERNION, bind, state_status
+from .kernels import (
+    POSITION_LIMIT,
+    STATE_FAR,
+    STATE_FIRST,
+    STATE_OK,
+    STATE_Q_NOT_FINITE,
+    STATE_QUATERNION,
+    all_finite,
+    bind,
+    state_status,
+)
 from .terms import Terms
-from .validation import number, vector
+from .validation import boolean, number, vector
 
 __all__ = ["Robot", "RobotData", "QUATERNION_TOLERANCE"]
 
@@ -64,6 +74,20 @@ def _taken(value, length: int, field: str, where: str, keep) -> np.ndarray:
     if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (length,) and value.flags.c_contiguous:
         return value.copy() if keep == _COPY else value
     return vector(value, length, field=field, source=where)
+
+
+def _overflow_checked():
+    """numpy quiet about overflow and NaN in the block: :func:`_finite` then names the input at fault."""
+    return np.errstate(over="ignore", invalid="ignore")
+
+
+def _finite(result, where: str, what: str, **inputs):
+    """``result`` (an array or a number) if every entry is finite; else a StateError naming the
+    largest of ``inputs``, the state or force that made it overflow."""
+    if all_finite(np.ravel(result)):
+        return result
+    name, value = max(inputs.items(), key=lambda item: float(np.max(np.abs(item[1]))))
+    raise StateError(f"is too large: {what} would not be finite (double precision ends near 1.8e308)", source=where, field=name, value=value)
 
 
 class RobotData:
@@ -242,7 +266,8 @@ class Robot:
         """Copies of ``q`` (nq,) and up to two (nv,) vectors, checked in one compiled pass.
 
         Raises:
-            StateError: wrong shape or type, a NaN or infinite entry, or a
+            StateError: wrong shape or type, a NaN or infinite entry, a
+                position beyond :data:`~uvms_pin.kernels.POSITION_LIMIT`, or a
                 quaternion ``q[3:7]`` that is not of unit norm.
         """
         zero = self.data.zero_v
@@ -258,6 +283,11 @@ class Robot:
     def _raise_state(status, where, q, first, second):
         if status == STATE_Q_NOT_FINITE:
             raise StateError("has a NaN or infinite entry", source=where, field="q", value=q)
+        if status == STATE_FAR:
+            raise StateError(
+                f"puts the vehicle {np.abs(q[:3]).max():.3g} m from the origin, beyond the {POSITION_LIMIT:g} m within which the "
+                "dynamics keep their precision (uvms_pin/kernels/checks.py)", source=where, field="q", value=q,
+            )
         if status == STATE_QUATERNION:
             norm = np.linalg.norm(q[3:7])
             raise StateError(f"quaternion q[3:7] has norm {norm:.9g}; it must be a unit quaternion", source=where, field="q", value=q)
@@ -283,6 +313,8 @@ class Robot:
         Raises:
             StateError: a bad state.
         """
+        if type(copy) is not bool:
+            boolean(copy, field="copy", source="Robot.evaluate")
         return self._evaluate(q, zeta, t, current, "Robot.evaluate", _COPY if copy else _FREEZE)
 
     def _evaluate(self, q, zeta, t, current, where, keep=_BORROW) -> Terms:
@@ -356,19 +388,23 @@ class Robot:
     # -- getters over the evaluation -------------------------------------------
     def end_effector(self, q) -> np.ndarray:
         """End-effector pose ``p_e = [x_e y_e z_e phi_e theta_e psi_e]`` (m, rad), earth frame."""
-        return self._evaluate(q, None, 0.0, None, "Robot.end_effector").p_e.copy()
+        terms = self._evaluate(q, None, 0.0, None, "Robot.end_effector")
+        return _finite(terms.p_e.copy(), "Robot.end_effector", "p_e", q=terms.q)
 
     def jacobian(self, q) -> np.ndarray:
         """The (12, nv) Jacobian ``J`` of paper eq. (4) (:meth:`~uvms_pin.terms.Terms.task_space`)."""
-        return self._evaluate(q, None, 0.0, None, "Robot.jacobian").J.copy()
+        terms = self._evaluate(q, None, 0.0, None, "Robot.jacobian")
+        return _finite(terms.J.copy(), "Robot.jacobian", "J", q=terms.q)
 
     def mass_matrix(self, q) -> np.ndarray:
         """Generalized inertia ``M(q)`` (nv, nv) of eq. (6), rigid plus added mass (kg, kg m, kg m^2)."""
-        return self._evaluate(q, None, 0.0, None, "Robot.mass_matrix").M.copy()
+        terms = self._evaluate(q, None, 0.0, None, "Robot.mass_matrix")
+        return _finite(terms.M.copy(), "Robot.mass_matrix", "M(q)", q=terms.q)
 
     def bias_forces(self, q, zeta, *, current=None, t: float = 0.0) -> np.ndarray:
         """``n(q, zeta) = C zeta + D zeta + g`` (nv,), computed directly (no C matrix)."""
-        return self._evaluate(q, zeta, t, current, "Robot.bias_forces").n.copy()
+        terms = self._evaluate(q, zeta, t, current, "Robot.bias_forces")
+        return _finite(terms.n.copy(), "Robot.bias_forces", "n(q, zeta)", q=terms.q, zeta=terms.zeta)
 
     def forward_dynamics(self, q, zeta, tau, *, current=None, t: float = 0.0) -> np.ndarray:
         """Acceleration ``zeta_dot`` (nv,) from eq. (6): a Cholesky solve with the total M.
@@ -381,21 +417,32 @@ class Robot:
             current: an ocean current, or None for still water.
             t: time (s), for a time-varying current.
         """
-        return self._evaluate(q, zeta, t, current, "Robot.forward_dynamics").acceleration(tau)
+        where = "Robot.forward_dynamics"
+        terms = self._evaluate(q, zeta, t, current, where)
+        return _finite(terms.acceleration(tau), where, "zeta_dot", q=terms.q, zeta=terms.zeta, tau=tau)
 
     def inverse_dynamics(self, q, zeta, zeta_dot, *, current=None, t: float = 0.0) -> np.ndarray:
         """Generalized force ``tau`` (nv,) that produces ``zeta_dot`` at ``(q, zeta)`` (eq. 6)."""
         where = "Robot.inverse_dynamics"
         terms = self._evaluate(q, zeta, t, current, where)
-        return terms.M @ vector(zeta_dot, self.nv, field="zeta_dot", source=where) + terms.n
+        zeta_dot = vector(zeta_dot, self.nv, field="zeta_dot", source=where)
+        with _overflow_checked():
+            tau = terms.M @ zeta_dot + terms.n
+        return _finite(tau, where, "tau", q=terms.q, zeta=terms.zeta, zeta_dot=zeta_dot)
 
     def coriolis_matrix(self, q, zeta) -> np.ndarray:
         """``C(q, zeta)`` (nv, nv) (:meth:`~uvms_pin.terms.Terms.coriolis_matrix`); ``dM/dt - 2C`` is skew-symmetric."""
-        return self._evaluate(q, zeta, 0.0, None, "Robot.coriolis_matrix").coriolis_matrix().copy()
+        terms = self._evaluate(q, zeta, 0.0, None, "Robot.coriolis_matrix")
+        with _overflow_checked():
+            C = terms.coriolis_matrix().copy()
+        return _finite(C, "Robot.coriolis_matrix", "C(q, zeta)", q=terms.q, zeta=terms.zeta)
 
     def damping_matrix(self, q, zeta) -> np.ndarray:
         """``D(q, zeta)`` (nv, nv): linear plus quadratic hydrodynamic damping, ``zeta^T D zeta >= 0``."""
-        return self._evaluate(q, zeta, 0.0, None, "Robot.damping_matrix").damping_matrix().copy()
+        terms = self._evaluate(q, zeta, 0.0, None, "Robot.damping_matrix")
+        with _overflow_checked():
+            D = terms.damping_matrix().copy()
+        return _finite(D, "Robot.damping_matrix", "D(q, zeta)", q=terms.q, zeta=terms.zeta)
 
     def restoring_forces(self, q) -> np.ndarray:
         """``g(eta, q)`` (nv,): gravity on the dry mass and buoyancy at each centre of buoyancy.
@@ -404,19 +451,24 @@ class Robot:
         gravity and buoyancy forces mapped through each body's Jacobian
         (N, N m).
         """
-        return self._evaluate(q, None, 0.0, None, "Robot.restoring_forces").g.copy()
+        terms = self._evaluate(q, None, 0.0, None, "Robot.restoring_forces")
+        return _finite(terms.g.copy(), "Robot.restoring_forces", "g(eta, q)", q=terms.q)
 
     # -- energy and momentum -------------------------------------------------
     def kinetic_energy(self, q, zeta) -> float:
         """``T = 1/2 zeta^T M(q) zeta`` (J): bodies plus the fluid they entrain."""
-        return self._evaluate(q, zeta, 0.0, None, "Robot.kinetic_energy").kinetic_energy
+        terms = self._evaluate(q, zeta, 0.0, None, "Robot.kinetic_energy")
+        with _overflow_checked():
+            energy = terms.kinetic_energy
+        return _finite(energy, "Robot.kinetic_energy", "T", q=terms.q, zeta=terms.zeta)
 
     def potential_energy(self, q) -> float:
         """``U(q)`` (J) of gravity on the dry mass and of buoyancy, zero at depth 0."""
         q = self._state("Robot.potential_energy", q)[0]
         data, fluid = self.data, self.hydrodynamics.fluid_model
         data.owner = None
-        return pin.computePotentialEnergy(self.model, data.rigid, q) + pin.computePotentialEnergy(fluid, data.fluid, q)
+        energy = pin.computePotentialEnergy(self.model, data.rigid, q) + pin.computePotentialEnergy(fluid, data.fluid, q)
+        return _finite(energy, "Robot.potential_energy", "U(q)", q=q)
 
     def momentum_in_earth(self, q, zeta) -> np.ndarray:
         """Total momentum of the bodies and the entrained fluid, in the earth frame.
@@ -429,8 +481,9 @@ class Robot:
             ``[linear (kg m/s); angular (kg m^2/s)]``.
         """
         terms = self._evaluate(q, zeta, 0.0, None, "Robot.momentum_in_earth")
-        body = pin.Force(terms.M[:6] @ terms.zeta)
-        return pin.XYZQUATToSE3(terms.q[:7]).act(body).vector
+        with _overflow_checked():
+            body = pin.Force(terms.M[:6] @ terms.zeta)
+        return _finite(pin.XYZQUATToSE3(terms.q[:7]).act(body).vector, "Robot.momentum_in_earth", "the momentum", q=terms.q, zeta=terms.zeta)
 
     def _thruster_summary(self) -> str:
         if not self.thrusters:

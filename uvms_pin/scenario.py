@@ -67,24 +67,27 @@ from __future__ import annotations
 
 import copy
 import json
+import os
 import re
 import sys
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from .assembly import assemble
+from . import limits
+from .assembly import ARM_HYDRODYNAMICS, assemble
 from .controller import RegionController
 from .currents import CURRENT_KEYS, from_table
 from .errors import ModelFileNotFoundError, ScenarioError, UvmsPinError
-from .loader import load, model_path
+from .loader import FRAME_CONVENTIONS, load, model_path
 from .regions import Box, Ellipsoid, HalfSpace, Intersection, Region, RepulsiveSphere, Sphere
-from .resources import bundled
-from .simulation import DEFAULT_ATOL, DEFAULT_RTOL, SimulationResult, simulate
-from .validation import TableReader, choice, suggestion, vector
+from .resources import bundled, bundled_scenarios
+from .simulation import DEFAULT_ATOL, DEFAULT_RTOL, METHODS, SimulationInterrupted, SimulationResult, simulate
+from .validation import TableReader, number, suggestion
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -151,10 +154,23 @@ class Scenario:
     options: dict = field(default_factory=dict)
 
     def run(self, duration: float | None = None, progress: bool | None = None) -> SimulationResult:
-        """Simulate the scenario (its own duration unless one is given)."""
-        result = simulate(
-            self.robot, self.controller, self.q0, self.zeta0, duration or self.duration, progress=progress, **self.options
-        )
+        """Simulate the scenario, for its own duration unless one (s, > 0) is given.
+
+        Raises:
+            ScenarioError: a ``duration`` that is not a number > 0.
+            SimulationInterrupted: Ctrl-C; its result is this scenario's, partial.
+        """
+        if duration is not None:
+            duration = number(duration, field="duration", source=f"{self.name}.run", error=ScenarioError, positive=True)
+        try:
+            result = simulate(self.robot, self.controller, self.q0, self.zeta0, self.duration if duration is None else duration, progress=progress, **self.options)
+        except SimulationInterrupted as stopped:
+            self._describe(stopped.result)
+            raise
+        return self._describe(result)
+
+    def _describe(self, result: SimulationResult) -> SimulationResult:
+        """``result`` with the scenario's name, description and file in its metadata."""
         result.metadata.update(scenario=self.name, description=self.description, source=str(self.source.resolve()))
         return result
 
@@ -197,15 +213,22 @@ def scenario_document(path, overrides=None) -> tuple[Path, dict]:
         ModelFileNotFoundError: no such file.
         ScenarioError: the file is not TOML, or an override names no key of it.
     """
+    if not isinstance(path, (str, os.PathLike)) or not str(path).strip():
+        raise ScenarioError("must be a scenario file or the name of a bundled one", source="load_scenario", field="path", value=path)
     path = Path(path)
-    if not path.is_file() and path.parent == Path(".") and not path.suffix:
-        path = bundled("scenarios", f"{path.name}.toml")  # a bundled scenario by name
+    if not path.is_file() and path.parent == Path(".") and path.suffix in ("", ".toml"):
+        path = bundled("scenarios", f"{path.stem}.toml")  # a bundled scenario by name, with or without .toml
     if not path.is_file():
-        raise ModelFileNotFoundError("no such scenario file", source=path, field="path", value=str(path))
+        names = bundled_scenarios()
+        raise ModelFileNotFoundError(
+            f"no such scenario file (bundled scenarios: {', '.join(names)}){suggestion(path.stem, names)}", source=path, field="path", value=str(path)
+        )
     try:
         document = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"is not valid TOML ({exc})", source=path, field="file", value=None) from None
+    if overrides is not None and not isinstance(overrides, Mapping):
+        raise ScenarioError("must map dotted keys to values, e.g. {'controller.damping': [20.0, 0.1]}", source=path, field="overrides", value=overrides)
     if overrides:
         document = copy.deepcopy(document)
         keys = override_keys(document)
@@ -266,21 +289,22 @@ def _build(path: Path, document: dict, robot_cache) -> Scenario:
     robot = nominal if all(scale == 1.0 for scale in scales.values()) else nominal.perturbed(**scales)
     initial = _reader(path, document.get("initial", {}), "initial", _INITIAL_KEYS)
     q0 = robot.configuration(initial.vector("eta", 6, required=True), initial.vector("joints", robot.n_joints, np.zeros(robot.n_joints)))
+    limits.check_within(robot, q0, source=path, field="initial.joints", error=ScenarioError)
     zeta0 = initial.vector("zeta", robot.nv, np.zeros(robot.nv))
     controller = _controller(path, document, robot, nominal)
     simulation = _reader(path, document.get("simulation", {}), "simulation", _SIMULATION_KEYS)
     options = {
         "rtol": simulation.number("rtol", DEFAULT_RTOL, positive=True),
         "atol": simulation.number("atol", DEFAULT_ATOL, positive=True),
-        "method": str(simulation.get("method", "DOP853")),
+        "method": simulation.choice("method", METHODS, "DOP853"),
         "sample_rate": simulation.number("sample_rate", 10.0, positive=True),
         "rest_speed": simulation.number("rest_speed", 1e-3, positive=True),
         "current": _current(path, document),
         "actuation": _actuation(path, document, robot),
     }
     return Scenario(
-        name=str(header.get("name", path.stem)),
-        description=str(header.get("description", "")),
+        name=header.string("name", path.stem),
+        description=header.string("description", "", empty=True),
         source=path,
         robot=robot,
         controller=controller,
@@ -304,15 +328,16 @@ def _cached_model(path: Path, table: TableReader, robot_cache):
 
 def _model(path: Path, table: TableReader):
     """The robot of the [model] table: a vehicle file, with an arm mounted on it if one is named."""
-    vehicle = str(table.get("vehicle", required=True))
+    vehicle = table.string("vehicle", required=True)
     local = path.parent / vehicle
     vehicle_path = local if local.is_file() else model_path(vehicle)
-    convention = str(table.get("frame_convention", "auto"))
+    convention = table.choice("frame_convention", FRAME_CONVENTIONS, "auto")
+    end_effector = table.string("end_effector")
     try:
         if table.get("arm") is None:
-            return load(vehicle_path, end_effector=table.get("end_effector"), frame_convention=convention)
+            return load(vehicle_path, end_effector=end_effector, frame_convention=convention)
         mount = pin.SE3(pin.rpy.rpyToMatrix(table.vector("mount_rpy", 3, np.zeros(3))), table.vector("mount_xyz", 3, np.zeros(3)))
-        arm = str(table.get("arm"))
+        arm = table.string("arm")
         local_arm = path.parent / arm
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # the defaults are kept in robot.notes
@@ -320,13 +345,15 @@ def _model(path: Path, table: TableReader):
                 vehicle_path,
                 local_arm if local_arm.is_file() else arm,
                 mount=mount,
-                mount_link=table.get("mount_link"),
-                hydrodynamics=str(table.get("arm_hydrodynamics", "collision")),
-                prefix=str(table.get("prefix", "arm_")),
-                end_effector=table.get("end_effector"),
+                mount_link=table.string("mount_link"),
+                hydrodynamics=table.choice("arm_hydrodynamics", ARM_HYDRODYNAMICS, "collision"),
+                prefix=table.string("prefix", "arm_", empty=True),
+                end_effector=end_effector,
                 frame_convention=convention,
             )
-    except ModelFileNotFoundError:
+    except ModelFileNotFoundError as exc:
+        raise ModelFileNotFoundError(f"names {exc.source}, which does not exist: {exc.reason}", source=path, field="model", value=vehicle) from None
+    except ScenarioError:
         raise
     except UvmsPinError as exc:
         raise ScenarioError(f"{exc}", source=path, field="model", value=vehicle) from None
@@ -361,9 +388,9 @@ def _actuation(path: Path, document: dict, robot):
     from .actuation import ALLOCATORS, Actuation
 
     table = _reader(path, document["actuation"], "actuation", _ACTUATION_KEYS)
-    allocator = str(table.get("allocator", "bounded_least_squares"))
+    allocator = table.choice("allocator", ALLOCATORS, "bounded_least_squares")
     try:
-        return Actuation(robot, choice(allocator, ALLOCATORS, field="actuation.allocator", source=str(path), error=ScenarioError))
+        return Actuation(robot, allocator)
     except ScenarioError:
         raise
     except UvmsPinError as exc:
@@ -380,7 +407,8 @@ def _current(path: Path, document: dict):
     try:
         return from_table(table, source=str(path))
     except UvmsPinError as exc:
-        raise ScenarioError(exc.reason, source=path, field=exc.field, value=exc.value) from None
+        field = exc.field if str(exc.field).startswith("current.") else f"current.{exc.field}"
+        raise ScenarioError(exc.reason, source=path, field=field, value=exc.value) from None
 
 
 def _list(path: Path, document: dict, section: str) -> list:

@@ -281,7 +281,7 @@ class Terms:
                 status = STATE_OK if all_finite(tau) else -1
                 zeta_dot = cholesky_solve(self._M, tau - self._n) if status == STATE_OK else None
         except np.linalg.LinAlgError as exc:
-            raise StateError(f"M(q) is not positive definite ({exc})", source=self._source, field="q", value=self._q) from None
+            raise StateError(f"is not positive definite at q = {np.round(self._q, 6).tolist()} ({exc})", source=self._source, field="M(q)") from None
         if status != STATE_OK:
             raise StateError("has a NaN or infinite entry", source=self._source, field="tau", value=tau)
         return zeta_dot

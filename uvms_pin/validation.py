@@ -12,6 +12,7 @@ boolean where a number is due, a wrong shape or a NaN is refused.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import warnings
 from numbers import Real
@@ -19,9 +20,23 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import StateError
+from .errors import StateError, UsageError
 
-__all__ = ["vector", "matrix", "number", "integer", "boolean", "choice", "suggestion", "TableReader", "warn", "user_stacklevel"]
+__all__ = [
+    "vector",
+    "matrix",
+    "number",
+    "integer",
+    "boolean",
+    "string",
+    "choice",
+    "suggestion",
+    "output_file",
+    "output_directory",
+    "TableReader",
+    "warn",
+    "user_stacklevel",
+]
 
 _PACKAGE = str(Path(__file__).resolve().parent)
 
@@ -99,6 +114,15 @@ def boolean(value, *, field: str, source: str, error=StateError) -> bool:
     return bool(value)
 
 
+def string(value, *, field: str, source: str, error=StateError, empty: bool = False) -> str:
+    """A string (not None, a number or a list); a blank one only with ``empty``."""
+    if not isinstance(value, str):
+        raise error(f"must be a string, not {type(value).__name__}", source=source, field=field, value=value)
+    if not empty and not value.strip():
+        raise error("must not be empty", source=source, field=field, value=value)
+    return value
+
+
 def choice(value, options, *, field: str, source: str, error=StateError):
     """One of ``options``; a mistyped one is told the closest match."""
     if isinstance(value, str) and value in options:
@@ -112,6 +136,45 @@ def suggestion(value, options) -> str:
 
     close = get_close_matches(str(value), [str(o) for o in options], n=1)
     return f"; did you mean {close[0]!r}?" if close else ""
+
+
+def output_file(path, *, field: str, source: str) -> Path:
+    """A file that can be written: in a directory that exists and takes files, and not itself a directory.
+
+    Raises:
+        UsageError: not a path, a directory, or in a directory that is missing or read-only.
+    """
+    if not isinstance(path, (str, os.PathLike)) or not str(path).strip():
+        raise UsageError("must be a file path", source=source, field=field, value=path)
+    path = Path(path)
+    if path.is_dir():
+        raise UsageError("is a directory, not a file", source=source, field=field, value=str(path))
+    folder = path.parent
+    if not folder.is_dir():
+        raise UsageError(f"is in {str(folder)!r}, which is not a directory", source=source, field=field, value=str(path))
+    if not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise UsageError("cannot be written (no permission)", source=source, field=field, value=str(path))
+    return path
+
+
+def output_directory(path, *, field: str, source: str) -> Path:
+    """A directory to write into, made (with its parents) if it does not exist.
+
+    Raises:
+        UsageError: not a path, an existing file, or a directory that cannot be made or written.
+    """
+    if not isinstance(path, (str, os.PathLike)) or not str(path).strip():
+        raise UsageError("must be a directory path", source=source, field=field, value=path)
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise UsageError("is a file, not a directory", source=source, field=field, value=str(path))
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"cannot be made ({exc.strerror})", source=source, field=field, value=str(path)) from None
+    if not os.access(path, os.W_OK):
+        raise UsageError("cannot be written (no permission)", source=source, field=field, value=str(path))
+    return path
 
 
 class TableReader:
@@ -173,16 +236,31 @@ class TableReader:
         """True or False (:func:`boolean`)."""
         return boolean(self.get(name, default), field=self.key(name), source=self.source, error=self.error_class)
 
+    def string(self, name, default=None, required=False, empty=False) -> str | None:
+        """A string (:func:`string`); ``default`` (which may be None) if the key is absent."""
+        if name not in self.table and not required:
+            return default
+        return string(self.get(name, default, required), field=self.key(name), source=self.source, error=self.error_class, empty=empty)
 
-def user_stacklevel() -> int:
+    def choice(self, name, options, default) -> str:
+        """One of ``options`` (:func:`choice`), ``default`` if absent."""
+        return choice(self.get(name, default), options, field=self.key(name), source=self.source, error=self.error_class)
+
+
+def user_stacklevel(skip: tuple[str, ...] = ()) -> int:
     """The ``stacklevel`` that makes a warning issued by the caller point at the
-    first frame outside uvms-pin: the user's own call."""
+    first frame outside uvms-pin (and outside the directories ``skip``): the user's own call.
+
+    ``skip`` lets a warning raised from a callback (a right-hand side that
+    scipy calls) pass over the library that called it back.
+    """
+    prefixes = (_PACKAGE, *skip)
     frame, level = sys._getframe(1), 1
-    while frame is not None and frame.f_code.co_filename.startswith(_PACKAGE):
+    while frame is not None and frame.f_code.co_filename.startswith(prefixes):
         frame, level = frame.f_back, level + 1
     return level
 
 
-def warn(message: str, category=UserWarning):
+def warn(message: str, category=UserWarning, *, skip: tuple[str, ...] = ()):
     """``warnings.warn`` at the user's call (see :func:`user_stacklevel`)."""
-    warnings.warn(message, category, stacklevel=user_stacklevel())
+    warnings.warn(message, category, stacklevel=user_stacklevel(skip))

@@ -72,11 +72,15 @@ class Actuation:
             built with :meth:`Allocator.for_robot`.
 
     Raises:
-        ParameterError: the robot has no thrusters, or an allocator built for
-            another number of thrusters.
+        ParameterError: not a robot, a robot without thrusters, or an
+            allocator built for another number of thrusters.
     """
 
     def __init__(self, robot, allocator: Allocator | str = "bounded_least_squares"):
+        from ..robot import Robot  # the model layer imports this one (the thruster matrix)
+
+        if not isinstance(robot, Robot):
+            raise ParameterError("must be a uvms_pin Robot", source="Actuation", field="robot", value=type(robot).__name__)
         self.robot = robot
         self.thrusters = robot.thrusters
         if not self.thrusters:

@@ -39,7 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import DescriptionError, ParameterError, UnknownLinkError
+from ..errors import DescriptionError, UnknownLinkError
+from ..urdf_checks import joint_axis
 from ..validation import warn
 from ..xml_tags import TagReader, check_tags
 from .conversion import THRUST_CONVERSIONS, ThrustConversion
@@ -170,16 +171,7 @@ def _thrust_axis(joint: ET.Element, link: str, source: str, where: str) -> np.nd
         raise DescriptionError(f"does not carry the thruster link '{link}' (its child is {carried!r})", source=source, field=field, value=joint.get("name"))
     if joint.get("type") not in _THRUSTER_JOINT_TYPES:
         raise DescriptionError(f"is a {joint.get('type')} joint; a thruster joint is {', '.join(_THRUSTER_JOINT_TYPES)}", source=source, field=field, value=joint.get("name"))
-    element = joint.find("axis")
-    text = "1 0 0" if element is None or joint.get("type") == "fixed" else element.get("xyz", "1 0 0")
-    try:
-        axis = np.array([float(token) for token in text.split()])
-    except ValueError:
-        axis = np.zeros(0)
-    norm = np.linalg.norm(axis) if axis.shape == (3,) and np.all(np.isfinite(axis)) else 0.0
-    if norm == 0.0:
-        raise ParameterError("must be three numbers, not all zero", source=source, field=f"joint '{joint.get('name')}' <axis xyz>", value=text)
-    return axis / norm
+    return np.array([1.0, 0.0, 0.0]) if joint.get("type") == "fixed" else joint_axis(joint, source)
 
 
 def _family_member(element: ET.Element, tag: str, family: dict, source: str, where: str):

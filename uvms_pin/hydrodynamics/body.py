@@ -57,13 +57,17 @@ class HydrodynamicBody:
 
     def __post_init__(self):
         set_ = object.__setattr__
+        if not isinstance(self.link, str) or not self.link:
+            raise ParameterError("must be a link's name (a string)", source=self.source, field="link", value=self.link)
+        if not isinstance(self.placement, pin.SE3):
+            raise self._error("placement", type(self.placement).__name__, "must be a pinocchio.SE3")
         set_(self, "added_mass", self._matrix("added_mass", self.added_mass))
         set_(self, "linear_damping", self._matrix("linear_damping", self.linear_damping))
         set_(self, "quadratic_damping", self._array("quadratic_damping", self.quadratic_damping, (6,)))
         set_(self, "center_of_buoyancy", self._array("center_of_buoyancy", self.center_of_buoyancy, (3,)))
         self._check_added_mass()
         self._check_damping()
-        if not np.isfinite(self.volume) or self.volume < 0:
+        if isinstance(self.volume, bool) or not isinstance(self.volume, (int, float, np.number)) or not np.isfinite(self.volume) or self.volume < 0:
             raise self._error("volume", self.volume, "must be a finite volume >= 0 m^3")
 
     # -- validation -------------------------------------------------------
@@ -121,9 +125,21 @@ class HydrodynamicBody:
 
     @classmethod
     def from_dict(cls, data: dict) -> HydrodynamicBody:
-        """A body from :meth:`to_dict`'s data (checked like any other)."""
+        """A body from :meth:`to_dict`'s data (checked like any other).
+
+        Raises:
+            ParameterError: data that is not what :meth:`to_dict` writes.
+        """
+        keys = {"link", "added_mass", "linear_damping", "quadratic_damping", "volume", "center_of_buoyancy", "placement", "source"}
+        if not isinstance(data, dict) or set(data) != keys:
+            found = sorted(data) if isinstance(data, dict) else type(data).__name__
+            raise ParameterError(f"must hold exactly the keys {', '.join(sorted(keys))}", source="HydrodynamicBody.from_dict", field="data", value=found)
         values = dict(data)
-        values["placement"] = pin.SE3(np.asarray(values["placement"], dtype=float))
+        pose = matrix(values["placement"], (4, 4), field="placement", source="HydrodynamicBody.from_dict", error=ParameterError)
+        rotation = pose[:3, :3]
+        if not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-9) or not np.allclose(pose[3], [0, 0, 0, 1]):
+            raise ParameterError("must be a rigid transform (4x4 homogeneous, orthonormal rotation)", source="HydrodynamicBody.from_dict", field="placement", value=pose.tolist())
+        values["placement"] = pin.SE3(pose)
         return cls(**values)
 
     # -- derived ----------------------------------------------------------

@@ -37,7 +37,17 @@ types (float64, C-contiguous, the same ranks), which the model guarantees.
 import numpy as np
 from numba import typeof
 
-from .checks import STATE_FIRST, STATE_OK, STATE_Q_NOT_FINITE, STATE_QUATERNION, STATE_SECOND, all_finite, state_status
+from .checks import (
+    POSITION_LIMIT,
+    STATE_FAR,
+    STATE_FIRST,
+    STATE_OK,
+    STATE_Q_NOT_FINITE,
+    STATE_QUATERNION,
+    STATE_SECOND,
+    all_finite,
+    state_status,
+)
 from .dynamics import cholesky_solve, forward
 from .fluid import Flow, FluidModel, fluid_terms
 from .kinematics import task_space_positions
@@ -50,6 +60,8 @@ __all__ = [
     "STATE_QUATERNION",
     "STATE_FIRST",
     "STATE_SECOND",
+    "STATE_FAR",
+    "POSITION_LIMIT",
     "all_finite",
     "state_status",
     "FluidModel",

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import RegionError
 from ..validation import number, vector
-from .objective import Objective
+from .objective import Objective, check_name
 
 __all__ = ["Region", "Drawable", "as_point", "check_margin"]
 
@@ -68,7 +68,7 @@ class Region(ABC):
     """
 
     def __init__(self, name: str, objectives: tuple[Objective, ...], boundary: tuple[Objective, ...] | None = None):
-        self.name = name
+        self.name = check_name(name, "region")
         self.objectives = tuple(objectives)
         self.boundary = self.objectives if boundary is None else tuple(boundary)
 

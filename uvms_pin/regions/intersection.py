@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import minimize
 
-from ..errors import UnreachableRegionError
+from ..errors import RegionError, UnreachableRegionError
 from .base import Region
 
 __all__ = ["Intersection"]
@@ -31,10 +31,16 @@ class Intersection(Region):
         name: label.
 
     Raises:
+        RegionError: no parts, or a part that is not a region.
         UnreachableRegionError: the parts have no common point.
     """
 
     def __init__(self, *regions: Region, name: str = "intersection"):
+        if not regions:
+            raise RegionError("needs at least one region to intersect", source=str(name), field="parts", value=[])
+        for i, part in enumerate(regions):
+            if not isinstance(part, Region):
+                raise RegionError("must be a region", source=str(name), field=f"parts[{i}]", value=type(part).__name__)
         self.parts = regions
         super().__init__(name, tuple(objective for region in regions for objective in region.objectives))
         self._check_not_empty()

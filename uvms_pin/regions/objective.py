@@ -25,7 +25,7 @@ from ..errors import GainError, RegionError
 from ..kernels.potentials import DISTANCE, PAPER, distance_excess
 from ..validation import choice
 
-__all__ = ["AXES", "SHAPES", "Objective", "QuadraticObjective", "FunctionObjective", "axis_indices"]
+__all__ = ["AXES", "SHAPES", "Objective", "QuadraticObjective", "FunctionObjective", "axis_indices", "check_gain", "check_name"]
 
 #: The potential shapes (:mod:`uvms_pin.kernels.potentials`): the paper's ``k/2 max(0, f)^2``,
 #: or ``k/2 e^2`` with ``e`` the distance outside the boundary.
@@ -39,8 +39,10 @@ def axis_indices(axes: Sequence[str], source: str = "region") -> tuple[int, ...]
     """Indices of named axes in the 6-vector, e.g. ``("x", "z") -> (0, 2)``.
 
     Raises:
-        RegionError: an unknown or repeated axis name.
+        RegionError: not a list of names, or an unknown or repeated axis name.
     """
+    if isinstance(axes, (str, bytes)) or not isinstance(axes, Sequence):
+        raise RegionError(f"must be a list of axis names, e.g. ['x', 'z'] (axes: {', '.join(AXES)})", source=source, field="axes", value=axes)
     axes = tuple(axes)
     for axis in axes:
         if axis not in AXES:
@@ -50,12 +52,25 @@ def axis_indices(axes: Sequence[str], source: str = "region") -> tuple[int, ...]
     return tuple(AXES.index(axis) for axis in axes)
 
 
+def check_name(name, source: str) -> str:
+    """A region's or an objective's name: a non-empty string (it keys results and reports).
+
+    Raises:
+        RegionError: anything else.
+    """
+    if not isinstance(name, str) or not name.strip():
+        raise RegionError("must be a name (a non-empty string)", source=source, field="name", value=name)
+    return name
+
+
 def check_gain(gain: float, source: str, field: str = "gain") -> float:
     """A positive, finite gain as a float.
 
     Raises:
-        GainError: the gain is not a positive finite number.
+        GainError: the gain is not a positive finite number (a boolean is not one).
     """
+    if isinstance(gain, (bool, np.bool_, str, bytes)):
+        raise GainError("must be a positive number", source=source, field=field, value=gain)
     try:
         value = float(gain)
     except (TypeError, ValueError):
@@ -78,7 +93,7 @@ class Objective(ABC):
     shape = "paper"
 
     def __init__(self, name: str, indices: tuple[int, ...], gain: float):
-        self.name = name
+        self.name = check_name(name, "objective")
         self.indices = indices
         self.gain = check_gain(gain, name)
 

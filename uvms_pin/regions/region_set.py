@@ -40,12 +40,17 @@ class RegionSet:
             secondary) or ``"end_effector"`` (on ``p_e``; the paper's primary).
 
     Raises:
-        RegionError: an unknown point, or two objectives with one name.
+        RegionError: an unknown point, an entry that is not a region, or two objectives with one name.
     """
 
     def __init__(self, regions: Sequence[Region], point: str):
         if point not in POINTS:
             raise RegionError(f"must be one of {', '.join(POINTS)}", source="RegionSet", field="point", value=point)
+        if isinstance(regions, (str, bytes, dict)) or not isinstance(regions, Sequence):
+            raise RegionError("must be a list of regions", source="RegionSet", field=point, value=regions)
+        for i, region in enumerate(regions):
+            if not isinstance(region, Region):
+                raise RegionError("must be a region (uvms_pin.regions)", source="RegionSet", field=f"{point}[{i}]", value=type(region).__name__)
         self.regions, self.point = tuple(regions), point
         self.objectives = tuple(objective for region in self.regions for objective in region.objectives)
         names = [objective.name for objective in self.objectives]

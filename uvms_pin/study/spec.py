@@ -42,6 +42,7 @@ import hashlib
 import itertools
 import json
 import math
+import os
 import sys
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
@@ -260,6 +261,8 @@ def _document(spec) -> tuple[str, dict, Path]:
     """The spec's source name, its tables, and the folder its scenario path is relative to."""
     if isinstance(spec, Mapping):
         return "<sweep spec>", dict(spec), Path.cwd()
+    if not isinstance(spec, (str, os.PathLike)):
+        raise StudyError("must be a sweep spec file, or its tables as a mapping", source="read_spec", field="spec", value=type(spec).__name__)
     path = Path(spec)
     if not path.is_file():
         raise ModelFileNotFoundError("no such sweep spec", source=path, field="path", value=str(path))

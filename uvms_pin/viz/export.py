@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import contextlib
 import io
+import signal
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
 
+from ..validation import number, output_file
 from .viewer import Viewer
 
 __all__ = ["scene", "export_html", "view", "default_speed", "motion_end", "REPLAY_SECONDS"]
@@ -31,22 +34,23 @@ def scene(result, robot=None, viewer=None, arrows: bool = True) -> Viewer:
         arrows: draw the control force and the buoyancy arrows.
 
     Raises:
-        StateError: ``robot`` does not fit the result.
+        ResultError: ``robot`` (or the one the result describes) does not fit the result.
     """
     robot = result.robot() if robot is None else robot
-    if robot.nq != result.q.shape[1]:
-        from ..errors import StateError
-
-        raise StateError(f"has nq = {robot.nq}, the result's q has {result.q.shape[1]} columns", source="viz.scene", field="robot", value=robot.name)
+    result.check_robot(robot, "viz.scene")
     with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL
         shown = Viewer(robot, viewer)
-    middle = 0.5 * (result.eta[:, :3].min(axis=0) + result.eta[:, :3].max(axis=0))
-    span = float(np.ptp(np.r_[result.eta[:, :3], result.p_e[:, :3]], axis=0).max())
-    shown.draw_regions(result.regions, fill=middle, extent=max(2.0, span))
-    shown.draw_paths(result)
-    if arrows:
-        shown.add_arrows(current=result.current is not None)
-    shown.set_camera(middle, distance=max(3.0, 1.2 * span))
+    try:
+        middle = 0.5 * (result.eta[:, :3].min(axis=0) + result.eta[:, :3].max(axis=0))
+        span = float(np.ptp(np.r_[result.eta[:, :3], result.p_e[:, :3]], axis=0).max())
+        shown.draw_regions(result.regions, fill=middle, extent=max(2.0, span))
+        shown.draw_paths(result)
+        if arrows:
+            shown.add_arrows(current=result.current is not None)
+        shown.set_camera(middle, distance=max(3.0, 1.2 * span))
+    except BaseException:
+        shown.close()  # the server is a process of its own: never leave it behind
+        raise
     return shown
 
 
@@ -60,17 +64,27 @@ def export_html(result, path, robot=None, speed: float | None = None, arrows: bo
         speed: playback speed (times real time); by default real time, or
             faster for long runs (see :data:`REPLAY_SECONDS`).
         arrows: draw the control force and buoyancy arrows.
+
+    Raises:
+        UsageError: a ``path`` that cannot be written (checked first).
+        ResultError: ``robot`` does not fit the result.
     """
-    speed = speed or default_speed(result)
+    path = output_file(path, field="path", source="export_html")
+    speed = default_speed(result) if speed is None else _speed(speed, "export_html")
     shown = scene(result, robot, arrows=arrows)
     try:
         shown.animate(result, speed=speed, until=motion_end(result))
         html = shown.meshcat.static_html()
     finally:
         shown.close()
-    path = Path(path)
     path.write_text(html)
     return path
+
+
+def _speed(speed, source: str) -> float:
+    from ..errors import UsageError
+
+    return number(speed, field="speed", source=source, error=UsageError, positive=True)
 
 
 def motion_end(result) -> float:
@@ -86,13 +100,23 @@ def default_speed(result) -> float:
 def view(result, robot=None, speed: float = 1.0, block: bool = False) -> Viewer:
     """Play ``result`` in a live meshcat viewer (a server on localhost); print its URL.
 
-    With ``block``, wait until interrupted (Ctrl-C), then stop the server.
+    With ``block``, wait until stopped, by Ctrl-C (SIGINT) or SIGTERM alike,
+    then stop the server: the meshcat server is a process of its own, and
+    it must not outlive the view.
+
+    Raises:
+        UsageError: a ``speed`` that is not > 0.
+        ResultError: ``robot`` does not fit the result.
     """
-    shown = scene(result, robot)
-    shown.animate(result, speed=speed, until=motion_end(result))
-    print(f"meshcat viewer: {shown.meshcat.url()}  (playing at {speed:g}x real time)")
-    if block:
+    speed = _speed(speed, "view")
+    if not block:
+        shown = _playing(result, robot, speed)
+        print(f"meshcat viewer: {shown.meshcat.url()}  (playing at {speed:g}x real time)", flush=True)
+        return shown
+    with _terminate_as_interrupt():
+        shown = _playing(result, robot, speed)
         try:
+            print(f"meshcat viewer: {shown.meshcat.url()}  (playing at {speed:g}x real time; Ctrl-C (or SIGTERM) stops it)", flush=True)
             while True:
                 time.sleep(1.0)
         except KeyboardInterrupt:
@@ -100,3 +124,32 @@ def view(result, robot=None, speed: float = 1.0, block: bool = False) -> Viewer:
         finally:
             shown.close()
     return shown
+
+
+def _playing(result, robot, speed: float) -> Viewer:
+    """A scene of ``result`` with its animation loaded; its server stopped if that fails."""
+    shown = scene(result, robot)
+    try:
+        shown.animate(result, speed=speed, until=motion_end(result))
+    except BaseException:
+        shown.close()
+        raise
+    return shown
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    """SIGTERM raises KeyboardInterrupt inside the block (in the main thread), as Ctrl-C does,
+    so that the ``finally`` that stops the server runs."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)

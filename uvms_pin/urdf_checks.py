@@ -1,0 +1,364 @@
+"""A URDF checked whole, on its XML, before Pinocchio reads it.
+
+Pinocchio reads URDF through urdfdom, which takes some descriptions it
+should refuse and reads others wrongly without a word: an inertia written
+``nan`` makes the whole ``<inertial>`` vanish (the link becomes massless), a
+negative or impossible inertia is taken as it is, and with two roots or a
+closed loop the only message is "not a valid URDF model", with no file
+named. The loader (:func:`uvms_pin.loader.load_string`) therefore checks the
+description here first, one concept per function:
+
+* the document (:func:`check_document`): a ``<robot name>`` with links, each
+  link and joint named once;
+* the tree (:func:`check_tree`): every joint names a parent and a child that
+  exist, no link has two parents, there is one root, and every link hangs
+  from it (a closed loop leaves links that do not);
+* each joint (:func:`check_joint`): a known type, a finite origin, a finite
+  and non-zero axis for the types that have one, limits that are numbers
+  with ``lower <= upper`` and ``effort, velocity >= 0``; a ``<mimic>`` tag
+  is refused (:func:`check_no_mimic` says why);
+* each inertia (:func:`check_inertial`): a finite mass ``>= 0`` and a
+  finite, positive semi-definite inertia matrix whose principal moments
+  satisfy the triangle inequality ``I1 + I2 >= I3``;
+* every moving part (:func:`check_moving_mass`, once the hydrodynamic block
+  is read): what a joint moves has mass or added mass, else ``M(q)`` is
+  singular.
+
+Every failure names the file, the element (``joint 'arm_joint_1' <axis
+xyz>``) and the value: :class:`~uvms_pin.errors.DescriptionError` for the
+structure, :class:`~uvms_pin.errors.UnknownLinkError` for a link that does
+not exist, :class:`~uvms_pin.errors.ParameterError` for a value.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import DescriptionError, ParameterError, UnknownLinkError
+
+__all__ = [
+    "JOINT_TYPES",
+    "check_urdf",
+    "check_document",
+    "check_tree",
+    "check_joint",
+    "check_no_mimic",
+    "joint_axis",
+    "check_inertial",
+    "check_moving_mass",
+    "link_masses",
+    "number_text",
+    "vector_text",
+]
+
+#: URDF's joint types, and those of them that move along or about an ``<axis>``.
+JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+_AXIS_TYPES = ("revolute", "continuous", "prismatic", "planar")
+#: Published inertias are rounded: a principal moment may fall short of positive, or of the
+#: triangle inequality, by this fraction of the largest moment (a thin disc written to four
+#: digits misses ``I1 + I2 = I3`` by about 1e-4 of it) before it counts as impossible.
+_INERTIA_ROUNDING = 1e-3
+_INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+
+# -- numbers in attributes ---------------------------------------------------------------
+def number_text(text, source: str, field: str) -> float:
+    """A finite number written in an attribute.
+
+    Raises:
+        ParameterError: not a number, or NaN or infinite.
+    """
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise ParameterError("is not a number", source=source, field=field, value=text) from None
+    if not np.isfinite(value):
+        raise ParameterError("must be finite", source=source, field=field, value=text)
+    return value
+
+
+def vector_text(text, source: str, field: str) -> np.ndarray:
+    """Three finite numbers written in an attribute (``xyz``, ``rpy``).
+
+    Raises:
+        ParameterError: not three numbers, or one of them NaN or infinite.
+    """
+    values = str(text).split()
+    if len(values) != 3:
+        raise ParameterError("must be three numbers", source=source, field=field, value=text)
+    return np.array([number_text(value, source, field) for value in values])
+
+
+def _origin(element: ET.Element, source: str, where: str):
+    """Check the ``<origin xyz rpy>`` of ``element``, if it has one."""
+    origin = element.find("origin")
+    if origin is not None:
+        for key in ("xyz", "rpy"):
+            vector_text(origin.get(key, "0 0 0"), source, f"{where} <origin {key}>")
+
+
+# -- the whole description ---------------------------------------------------------------
+def check_urdf(root: ET.Element, source: str):
+    """Every check of this module that needs only the XML (all but :func:`check_moving_mass`).
+
+    Raises:
+        DescriptionError: the first problem found (a subclass names its kind).
+    """
+    check_document(root, source)
+    check_tree(root, source)
+    for joint in root.findall("joint"):
+        check_joint(joint, source)
+    for link in root.findall("link"):
+        check_inertial(link, source)
+        for part in (*link.findall("visual"), *link.findall("collision")):
+            _origin(part, source, f"link '{link.get('name')}' <{part.tag}>")
+
+
+def check_document(root: ET.Element, source: str):
+    """A ``<robot>`` element with a name and at least one link; links and joints each named once.
+
+    Raises:
+        DescriptionError: another root element, no name, no link, or a name given twice.
+    """
+    if root.tag != "robot":
+        raise DescriptionError("must be the document's root element (a URDF is a <robot>)", source=source, field="<robot>", value=f"<{root.tag}>")
+    if not (root.get("name") or "").strip():
+        raise DescriptionError("is required (the robot's name)", source=source, field="<robot name>", value=root.get("name"))
+    if not root.findall("link"):
+        raise DescriptionError("has no <link>: a URDF describes at least the vehicle's body", source=source, field="<robot>", value=root.get("name"))
+    for tag in ("link", "joint"):
+        names = [element.get("name") for element in root.findall(tag)]
+        for name in names:
+            if not (name or "").strip():
+                raise DescriptionError("is required", source=source, field=f"<{tag} name>", value=name)
+            if names.count(name) > 1:
+                raise DescriptionError(f"names two <{tag}> elements", source=source, field=f"<{tag} name>", value=name)
+
+
+def check_tree(root: ET.Element, source: str):
+    """The links form one tree: joints between existing links, one parent each, one root, no loop.
+
+    Raises:
+        UnknownLinkError: a joint's parent or child that is not a link.
+        DescriptionError: a joint without its parent or child, a link with
+            two parents, no root or several, or links in a closed loop.
+    """
+    links = [link.get("name") for link in root.findall("link")]
+    parents = {}
+    for joint in root.findall("joint"):
+        parent, child = (_end(joint, tag, links, source) for tag in ("parent", "child"))
+        if child in parents:
+            raise DescriptionError(
+                f"is the child of joints '{parents[child][1]}' and '{joint.get('name')}': a link has one parent in a tree",
+                source=source, field=f"joint '{joint.get('name')}' <child link>", value=child,
+            )
+        parents[child] = (parent, joint.get("name"))
+    roots = [link for link in links if link not in parents]
+    if len(roots) > 1:
+        raise DescriptionError(f"has {len(roots)} root links (links no joint has as its child): a URDF is one tree; join them with joints", source=source, field="<robot> root links", value=roots)
+    reached = _below(roots[0], parents) if roots else set()
+    looped = [link for link in links if link not in reached]
+    if looped:
+        raise DescriptionError(
+            "form a closed loop (each link of it is the child of the next): a URDF is a tree",
+            source=source, field="<robot> joints", value=_cycle(looped[0], parents),
+        )
+
+
+def _cycle(link: str, parents: dict) -> list[str]:
+    """The joints of the loop met going up from ``link`` (a link no root reaches), from each link's ``(parent, joint)``."""
+    path = []
+    while link not in path:
+        path.append(link)
+        link = parents[link][0]
+    return [parents[member][1] for member in path[path.index(link):]]
+
+
+def _end(joint: ET.Element, tag: str, links, source: str) -> str:
+    """The link a joint's ``<parent>`` or ``<child>`` names."""
+    element = joint.find(tag)
+    field = f"joint '{joint.get('name')}' <{tag} link>"
+    name = None if element is None else element.get("link")
+    if name is None:
+        raise DescriptionError("is required", source=source, field=field, value=None)
+    if name not in links:
+        raise UnknownLinkError(f"is not a link of this description (links: {', '.join(links)})", source=source, field=field, value=name)
+    return name
+
+
+def _below(root: str, parents: dict) -> set[str]:
+    """The links that hang from ``root`` (itself included), from each link's ``(parent, joint)``."""
+    children: dict[str, list[str]] = {}
+    for child, (parent, _) in parents.items():
+        children.setdefault(parent, []).append(child)
+    reached, todo = set(), [root]
+    while todo:
+        link = todo.pop()
+        reached.add(link)
+        todo.extend(children.get(link, []))
+    return reached
+
+
+# -- joints ----------------------------------------------------------------------------
+def check_joint(joint: ET.Element, source: str):
+    """A known type, a finite origin, a finite non-zero axis where the type has one, and numeric limits.
+
+    Raises:
+        DescriptionError: an unknown type or a ``<mimic>`` tag.
+        ParameterError: an origin or axis that is not three finite numbers,
+            a zero axis, or a limit that is not a number, ``lower > upper``,
+            or a negative effort or velocity.
+    """
+    name = joint.get("name")
+    where = f"joint '{name}'"
+    kind = joint.get("type")
+    if kind not in JOINT_TYPES:
+        raise DescriptionError(f"must be one of {', '.join(JOINT_TYPES)}", source=source, field=f"{where} <joint type>", value=kind)
+    check_no_mimic(joint, source)
+    _origin(joint, source, where)
+    if kind in _AXIS_TYPES:
+        joint_axis(joint, source)
+    limit = joint.find("limit")
+    if limit is not None:
+        _check_limit(limit, source, where)
+
+
+def joint_axis(joint: ET.Element, source: str) -> np.ndarray:
+    """A joint's unit axis (3,) in the joint frame: its ``<axis xyz>``, or URDF's default ``1 0 0``.
+
+    Raises:
+        ParameterError: not three finite numbers, or all zero (the axis is the
+            direction the joint moves along or about).
+    """
+    element = joint.find("axis")
+    text = "1 0 0" if element is None else element.get("xyz", "1 0 0")
+    field = f"joint '{joint.get('name')}' <axis xyz>"
+    axis = vector_text(text, source, field)
+    norm = np.linalg.norm(axis)
+    if not norm > 0:
+        raise ParameterError("must be three numbers, not all zero: it is the direction the joint moves along or about", source=source, field=field, value=text)
+    return axis / norm
+
+
+def _check_limit(limit: ET.Element, source: str, where: str):
+    values = {key: number_text(limit.get(key), source, f"{where} <limit {key}>") for key in ("lower", "upper", "effort", "velocity") if limit.get(key) is not None}
+    for key in ("effort", "velocity"):
+        if values.get(key, 0.0) < 0:
+            raise ParameterError("must be >= 0", source=source, field=f"{where} <limit {key}>", value=limit.get(key))
+    if values.get("lower", 0.0) > values.get("upper", 0.0):
+        raise ParameterError(f"is above upper = {values.get('upper', 0.0):g} (an unwritten bound is 0 in URDF)", source=source, field=f"{where} <limit lower>", value=limit.get("lower"))
+
+
+def check_no_mimic(joint: ET.Element, source: str):
+    """Refuse a ``<mimic>`` joint: uvms-pin neither ignores one nor can support it yet.
+
+    Pinocchio builds mimic joints (``buildModelFromXML(..., mimic=True)``),
+    and its CRBA, RNEA, generalized gravity and joint Jacobians hold on them
+    (checked against the model without the mimic, reduced by the mimic's
+    constraint). But uvms-pin also needs ``computeCoriolisMatrix``, which on
+    a mimic model (Pinocchio 4.1) gives a ``C`` with ``C zeta != n - g`` and
+    ``dM/dt - 2C`` not skew-symmetric, and ``computePotentialEnergy`` and
+    ``aba``, which refuse mimic joints. Read without its ``<mimic>`` tag, the
+    joint would be an independent degree of freedom: a different robot.
+
+    Raises:
+        DescriptionError: the joint has a ``<mimic>`` tag.
+    """
+    mimic = joint.find("mimic")
+    if mimic is not None:
+        raise DescriptionError(
+            f"is not supported: Pinocchio {pin.__version__}'s mimic joints lack the Coriolis matrix and the potential energy uvms-pin needs "
+            "(and ignoring the tag would make the joint an independent degree of freedom); make it a joint of its own, or fixed",
+            source=source, field=f"joint '{joint.get('name')}' <mimic joint>", value=mimic.get("joint"),
+        )
+
+
+# -- inertias ------------------------------------------------------------------------------
+def check_inertial(link: ET.Element, source: str) -> float:
+    """A link's dry mass (kg), 0 without an ``<inertial>``, once its inertia is checked.
+
+    Raises:
+        ParameterError: a mass that is not a finite number ``>= 0``, an
+            inertia entry that is not a finite number, an inertia matrix that
+            is not positive semi-definite or whose principal moments break
+            the triangle inequality (beyond rounding, ``_INERTIA_ROUNDING``).
+    """
+    inertial = link.find("inertial")
+    if inertial is None:
+        return 0.0
+    where = f"link '{link.get('name')}'"
+    _origin(inertial, source, f"{where} <inertial>")
+    mass_element = inertial.find("mass")
+    mass = _mass(None if mass_element is None else mass_element.get("value"), source, f"{where} <inertial><mass>")
+    element = inertial.find("inertia")
+    if element is None:
+        return mass
+    entries = {key: number_text(element.get(key, "0"), source, f"{where} <inertia {key}>") for key in _INERTIA_KEYS}
+    moments = np.linalg.eigvalsh(
+        [[entries["ixx"], entries["ixy"], entries["ixz"]], [entries["ixy"], entries["iyy"], entries["iyz"]], [entries["ixz"], entries["iyz"], entries["izz"]]]
+    )
+    tolerance = _INERTIA_ROUNDING * max(abs(moments).max(), np.finfo(float).tiny)
+    text = " ".join(f"{key}={element.get(key, '0')}" for key in _INERTIA_KEYS)
+    if moments[0] < -tolerance:
+        raise ParameterError(f"is not positive semi-definite (principal moments {_moments(moments)} kg m^2)", source=source, field=f"{where} <inertia>", value=text)
+    if moments[0] + moments[1] < moments[2] - tolerance:
+        raise ParameterError(
+            f"is not the inertia of a body: its principal moments {_moments(moments)} kg m^2 break the triangle inequality I1 + I2 >= I3",
+            source=source, field=f"{where} <inertia>", value=text,
+        )
+    return mass
+
+
+def _mass(text, source: str, field: str) -> float:
+    try:
+        mass = float(text)
+    except (TypeError, ValueError):
+        raise ParameterError("is not a number", source=source, field=field, value=text) from None
+    if not (np.isfinite(mass) and mass >= 0):
+        raise ParameterError("must be a finite mass >= 0 kg", source=source, field=field, value=mass)
+    return mass
+
+
+def _moments(moments) -> str:
+    return "[" + ", ".join(f"{value:.6g}" for value in moments) + "]"
+
+
+def link_masses(root: ET.Element, source: str) -> dict[str, float]:
+    """Every link's dry mass (kg), by name (:func:`check_inertial` on each)."""
+    return {link.get("name"): check_inertial(link, source) for link in root.findall("link")}
+
+
+# -- what the joints move ----------------------------------------------------------------
+def check_moving_mass(root: ET.Element, bodies, source: str):
+    """Every moving part has mass or added mass, so that ``M(q)`` can be positive definite.
+
+    The free-flyer moves the whole description, and each joint that is not
+    fixed moves the links below it. With neither a dry mass nor an added
+    mass among them, that part has no inertia and ``M`` is singular.
+
+    Args:
+        root: the description, with locked and thruster joints already fixed.
+        bodies: the :class:`~uvms_pin.hydrodynamics.HydrodynamicBody` s (added mass).
+        source: the file, for messages.
+
+    Raises:
+        DescriptionError: naming the joint and the links it moves.
+    """
+    masses = link_masses(root, source)
+    inert = {link for link, mass in masses.items() if mass == 0.0}
+    inert -= {body.link for body in bodies if np.any(body.added_mass != 0.0)}
+    joints = root.findall("joint")
+    parents = {joint.find("child").get("link"): (joint.find("parent").get("link"), joint.get("name")) for joint in joints}
+    root_link = next(link for link in masses if link not in parents)
+    parts = [(root_link, "the free-flyer (the vehicle's 6 DoF)")]
+    parts += [(joint.find("child").get("link"), f"joint '{joint.get('name')}'") for joint in joints if joint.get("type") != "fixed"]
+    for link, mover in parts:
+        moved = _below(link, parents)
+        if moved <= inert:
+            raise DescriptionError(
+                "moves links that have neither mass nor added mass, so M(q) would be singular: give one an <inertial> or a hydrodynamic entry",
+                source=source, field=mover, value=sorted(moved),
+            )
