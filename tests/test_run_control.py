@@ -203,3 +203,20 @@ def test_export_html_checks_its_path_first(tmp_path):
     result = load_scenario("paper_circle").run(duration=0.5, progress=False)
     with pytest.raises(errors.UsageError, match=r"export_html: path = .*: is in .*missing.*, which is not a directory"):
         export_html(result, Path(tmp_path) / "missing" / "replay.html")
+
+
+def test_region_verdicts_in_plain_words():
+    from uvms_pin.report import region_verdict
+    from uvms_pin.result import RegionRecord
+
+    def record(*distances):
+        return RegionRecord("vehicle", "square", False, False, (), np.array(distances))
+
+    nan = float("nan")
+    assert region_verdict(record(0.5, 0.0), 3.0, at_rest=True) == "inside at the end"
+    assert region_verdict(record(0.5, 0.0, 0.0308), 3.0, at_rest=True) == "entered, then left: ends 3.08 cm outside"
+    assert region_verdict(record(0.5, 0.001), nan, at_rest=True) == "not entered: converged to within 0.1 cm of its boundary"
+    assert region_verdict(record(0.5, 0.2), nan, at_rest=False) == "not entered: ends 0.2 m outside, still moving"
+    # a run stopped by Ctrl-C has converged to nothing: it says where the point was when it stopped
+    assert region_verdict(record(0.5, 0.2), nan, at_rest=True, stopped=True) == "not entered; 0.2 m outside when the run was stopped"
+    assert region_verdict(record(0.5, 0.0), 1.0, at_rest=False, stopped=True) == "entered; inside when the run was stopped"

@@ -19,10 +19,20 @@ def _length(value: float, unit: str) -> str:
     return f"{value:.3g} {unit}"
 
 
-def region_verdict(record, entered: float, at_rest: bool) -> str:
-    """A goal region's outcome in plain words (``docs/paper_runs.md`` explains the slow last approach)."""
+def region_verdict(record, entered: float, at_rest: bool, stopped: bool = False) -> str:
+    """A goal region's outcome in plain words (``docs/paper_runs.md`` explains the slow last approach).
+
+    Args:
+        record: the region's :class:`~uvms_pin.result.RegionRecord`.
+        entered: when it was first entered (s), NaN if never.
+        at_rest: whether the run ended at rest.
+        stopped: whether the run was stopped before its end (a partial result): nothing converged then.
+    """
     final = float(record.distance[-1])
     unit = "rad" if record.uses_attitude else "m"
+    if stopped:
+        state = "inside" if final == 0.0 else f"{_length(final, unit)} outside"
+        return f"{'entered; ' if np.isfinite(entered) else 'not entered; '}{state} when the run was stopped"
     if final == 0.0:
         return "inside at the end"
     where = f"ends {_length(final, unit)} outside"
@@ -62,7 +72,7 @@ def summary(result) -> str:
         lines.append(f"  {'region':<44}{'entered at':>12}   outcome")
     for record in goals:
         entered = result.entry_times.get(record.key, float("nan"))
-        lines.append(f"  {record.key:<44}{_time(entered):>12}   {region_verdict(record, entered, at_rest)}")
+        lines.append(f"  {record.key:<44}{_time(entered):>12}   {region_verdict(record, entered, at_rest, result.partial)}")
     if obstacles:
         lines.append(f"  {'keep-out region':<44}{'entered at':>12}")
     for record in obstacles:

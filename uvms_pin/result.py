@@ -316,8 +316,8 @@ class _ArchiveReader:
 def _check_shapes(result: SimulationResult, path: Path):
     """The arrays of a loaded result agree with each other: N samples of each, 7 + ... columns."""
     t = result.t
-    if t.ndim != 1 or t.size < 1 or not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
-        raise ResultError("must be one or more finite, non-decreasing times", source=path, field="t", value=None)
+    if t.ndim != 1 or t.size < 1 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        raise ResultError("must be one or more finite, increasing times", source=path, field="t", value=None)
     n, nq, nv = t.size, result.q.shape[-1], result.zeta.shape[-1]
     expected = {"q": (n, nq), "eta": (n, 6), "p_e": (n, 6), "zeta": (n, nv), "tau": (n, nv), "V": (n,)}
     expected.update({f"monitor:{name}": (n,) for name in result.monitors})

@@ -166,12 +166,14 @@ class Viewer:
         currents = result.current
         end = result.t[-1] if until is None else min(until, result.t[-1])
         times = np.arange(result.t[0], end + 1e-9, speed / fps)
+        last = len(result.t) - 1  # one sample (a run stopped at its start) makes one frame
         for frame, t in enumerate(times):
-            k = min(int(np.searchsorted(result.t, t, side="right")) - 1, len(result.t) - 2)
-            u = float(np.clip((t - result.t[k]) / (result.t[k + 1] - result.t[k]), 0.0, 1.0))
-            q = pin.interpolate(self.robot.model, result.q[k], result.q[k + 1], u)
-            tau = (1 - u) * result.tau[k] + u * result.tau[k + 1]
-            water = None if currents is None else (1 - u) * currents[k] + u * currents[k + 1]
+            k = max(0, min(int(np.searchsorted(result.t, t, side="right")) - 1, last - 1))
+            after = min(k + 1, last)
+            u = float(np.clip((t - result.t[k]) / (result.t[after] - result.t[k]), 0.0, 1.0)) if after > k else 0.0
+            q = pin.interpolate(self.robot.model, result.q[k], result.q[after], u)
+            tau = (1 - u) * result.tau[k] + u * result.tau[after]
+            water = None if currents is None else (1 - u) * currents[k] + u * currents[after]
             with animation.at_frame(self.meshcat, frame) as target:
                 self._show(target, q, tau, water)
         self.meshcat.set_animation(animation, play=play, repetitions=1)
