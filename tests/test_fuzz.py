@@ -25,7 +25,8 @@ from uvms_pin import errors
 from uvms_pin.actuation import Actuation, PseudoInverseClipping
 from uvms_pin.cli import main
 from uvms_pin.currents import GaussMarkov, Profile, Uniform, from_table
-from uvms_pin.regions import Box, Intersection, Sphere
+from uvms_pin.regions import Box, CustomRegion, Ellipsoid, Intersection, Sphere
+from uvms_pin.report import summary
 from uvms_pin.scenario import load_scenario
 from uvms_pin.study import read_spec
 
@@ -117,6 +118,23 @@ def test_what_urdfdom_says_of_a_file_pinocchio_reads_is_a_warning(capfd):
     with pytest.warns(UserWarning, match=r"variant.urdf: urdfdom \(Pinocchio's URDF parser\) said: radius \[wide\] is not a valid float"):
         uvms_pin.load_string(text, source="variant.urdf")
     assert capfd.readouterr().err == ""
+
+
+def test_the_reason_mimic_joints_are_refused_still_holds():
+    """Pinocchio builds mimic joints, but its Coriolis matrix is wrong on them and its potential
+    energy refuses them (uvms_pin/urdf_checks.py, check_no_mimic). When this fails, Pinocchio has
+    fixed them: support mimic joints then, after the property tests pass on a mimic model."""
+    text = URDF_CASES["mimic_joint"][0].replace('<mimic joint="arm_joint_1"/>', '<mimic joint="arm_joint_1" multiplier="0.5" offset="0.1"/>')
+    model = pin.buildModelFromXML(text, pin.JointModelFreeFlyer(), True)
+    data = model.createData()
+    q = pin.neutral(model)
+    q[7] = 0.3
+    v = np.random.default_rng(0).normal(size=model.nv)
+    bias = pin.rnea(model, data, q, v, np.zeros(model.nv)) - pin.computeGeneralizedGravity(model, data, q)
+    C = pin.computeCoriolisMatrix(model, data, q, v)
+    assert np.abs(C @ v - bias).max() > 1e-3  # C v is not the Coriolis force (1e-13 without the mimic)
+    with pytest.raises(RuntimeError, match="does not support Joint Mimic"):
+        pin.computePotentialEnergy(model, data, q)
 
 
 def test_joint_friction_is_reported_as_not_modelled():
@@ -282,6 +300,21 @@ PART_CASES = {
     "actuation_allocator_mistyped": (lambda r: Actuation(r, "bounded_least_square"), errors.ParameterError, "did you mean 'bounded_least_squares'"),
     "actuation_command_a_string": (lambda r: Actuation(r).command("full ahead"), errors.StateError, "tau = 'full ahead'"),
     "allocator_matrix_a_string": (lambda r: PseudoInverseClipping("B", [0], [1]), errors.ParameterError, "matrix = 'B'"),
+    "ellipsoid_semi_axes_a_string": (lambda r: Ellipsoid([0.0, 0.0], "round", ("x", "z")), errors.RegionError, "semi_axes = 'round'"),
+    "custom_region_function_not_callable": (lambda r: CustomRegion("x**2 - 1", lambda y: 2 * y, ("x",), [[0.0]]), errors.RegionError, "function = 'str'"),
+    "setpoint_of_a_string": (
+        lambda r: uvms_pin.RegionController.setpoint(r, vehicle="home", end_effector=np.zeros(6), axes=("x", "z"), gains=(1, 1), damping=(1, 1)),
+        errors.RegionError, "vehicle = 'home'",
+    ),
+    "reachability_from_no_start": (
+        lambda r: uvms_pin.RegionController(r, vehicle=[], end_effector=[], damping=(1, 1), check_reachability=False).check_reachability(starts=0),
+        errors.GainError, "starts = 0",
+    ),
+    "rest_report_of_a_string": (
+        lambda r: uvms_pin.RegionController(r, vehicle=[], end_effector=[], damping=(1, 1), check_reachability=False).rest_report("at rest"),
+        errors.GainError, "terms = 'str'",
+    ),
+    "summary_of_a_dict": (lambda r: summary({"t": [0.0]}), errors.ResultError, "result = 'dict'"),
 }
 
 
@@ -433,7 +466,13 @@ def test_a_result_does_not_fit_another_robot(saved):
 
 
 def test_a_result_is_saved_only_where_it_can_be(saved, tmp_path):
+    from uvms_pin.plotting import save_figures
+
     result, _ = saved
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    with pytest.raises(errors.UsageError, match="save_figures: directory = .*: is a file, not a directory"):
+        save_figures(result, a_file)
     with pytest.raises(errors.UsageError, match="path = .*: is in .*nowhere.*, which is not a directory"):
         result.save(tmp_path / "nowhere" / "result.npz")
     with pytest.raises(errors.UsageError, match="path = .*: is a directory, not a file"):

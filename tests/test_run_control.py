@@ -175,16 +175,19 @@ def test_the_viewer_stops_its_server_on_sigterm(tmp_path):
         [sys.executable, "-m", "uvms_pin.cli", "view", str(path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(REPO)},
     )
+    servers = []
     try:
         line = view.stdout.readline()
-        assert line.startswith("meshcat viewer: http://127.0.0.1:") and "Ctrl-C (or SIGTERM) stops it" in line, line + view.stderr.read()
         servers = psutil.Process(view.pid).children(recursive=True)
+        assert line.startswith("meshcat viewer: http://127.0.0.1:") and "Ctrl-C (or SIGTERM) stops it" in line, line + view.stderr.read()
         assert servers  # meshcat's server, a process of its own
     finally:
         view.send_signal(signal.SIGTERM)
         view.wait(timeout=60)
-    assert view.returncode == 0
     _, alive = psutil.wait_procs(servers, timeout=10)
+    for server in alive:  # never leave one behind, even when the test fails
+        server.kill()
+    assert view.returncode == 0
     assert not alive  # the server went with the view: the next view does not need another port
 
 

@@ -11,7 +11,7 @@ from .controller import Controller, RegionController
 from .loader import load, load_description, load_string
 from .result import RegionRecord, SimulationResult
 from .robot import Robot, RobotData
-from .simulation import simulate
+from .simulation import SimulationInterrupted, simulate
 from .terms import FluidWrenches, Terms
 
 __version__ = "0.1.0"
@@ -28,6 +28,7 @@ __all__ = [
     "Controller",
     "RegionController",
     "simulate",
+    "SimulationInterrupted",
     "SimulationResult",
     "RegionRecord",
     "regions",

@@ -63,7 +63,7 @@ from .regions import Box, RegionSet
 from .regions.objective import axis_indices, check_gain
 from .robot import Robot
 from .terms import Terms
-from .validation import boolean
+from .validation import boolean, integer, vector
 
 __all__ = ["Controller", "RegionController", "RestReport"]
 
@@ -312,6 +312,8 @@ class RegionController:
             the potentials cancel through ``J^T`` while a potential is still
             nonzero (erratum 4).
         """
+        if not isinstance(terms, Terms):
+            raise GainError("must be an evaluation of the model (robot.evaluate(q, zeta))", source="RegionController.rest_report", field="terms", value=type(terms).__name__)
         gradient = np.r_[self.vehicle_regions.gradient(terms.eta), self.end_effector_regions.gradient(terms.p_e)]
         norm, residual = float(np.linalg.norm(gradient)), float(np.linalg.norm(terms.J.T @ gradient))
         return RestReport(
@@ -331,7 +333,8 @@ class RegionController:
         through eq. 4), from the region centres with a few seeded random arms.
         """
         robot = self.robot
-        rng = np.random.default_rng(seed)
+        starts = integer(starts, field="starts", source="RegionController.check_reachability", error=GainError, minimum=1)
+        rng = np.random.default_rng(integer(seed, field="seed", source="RegionController.check_reachability", error=GainError, minimum=0))
         eta_centre = self._centre_pose()
         best = None
         for k in range(starts):
@@ -387,9 +390,11 @@ class RegionController:
             gains: ``(K_pV, K_pM)``.
             damping: as for the constructor.
         """
-        indices = list(axis_indices(axes, "setpoint"))
-        eta_goal = np.asarray(vehicle, float)[indices]
-        p_e_goal = np.asarray(end_effector, float)[indices]
+        where = "RegionController.setpoint"
+        indices = list(axis_indices(axes, where))
+        eta_goal = vector(vehicle, 6, field="vehicle", source=where, error=RegionError)[indices]
+        p_e_goal = vector(end_effector, 6, field="end_effector", source=where, error=RegionError)[indices]
+        gains = vector(gains, 2, field="gains", source=where, error=GainError)
         vehicle_box = Box(eta_goal, np.zeros(len(indices)), axes, gains[0], "vehicle setpoint")
         end_effector_box = Box(p_e_goal, np.zeros(len(indices)), axes, gains[1], "end-effector setpoint")
         return cls(robot, vehicle=[vehicle_box], end_effector=[end_effector_box], damping=damping, **options)

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .regions import AXES
+from .validation import output_directory
 
 __all__ = ["plot_positions", "plot_paths", "plot_lyapunov", "save_figures"]
 
@@ -173,10 +174,13 @@ def plot_lyapunov(result, path=None):
 
 
 def save_figures(result, directory) -> list[Path]:
-    """Positions, paths (x-z, and x-y when the run leaves the plane) and V(t) as PNG files."""
+    """Positions, paths (x-z, and x-y when the run leaves the plane) and V(t) as PNG files.
+
+    Raises:
+        UsageError: a ``directory`` that is a file, or cannot be made or written.
+    """
     plt = _pyplot()
-    directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
+    directory = output_directory(directory, field="directory", source="save_figures")
     written = [directory / "positions.png", directory / "paths_xz.png", directory / "lyapunov.png"]
     figures = [
         plot_positions(result, written[0]),

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from .controller import is_stall
+from .errors import ResultError
 
 __all__ = ["summary", "region_verdict", "describe_current", "describe_actuation", "describe_joint_limits"]
 
@@ -44,7 +45,15 @@ def region_verdict(record, entered: float, at_rest: bool, stopped: bool = False)
 
 
 def summary(result) -> str:
-    """The run's summary: one line per region, then rest, stalls and ``V``."""
+    """The run's summary: one line per region, then rest, stalls and ``V``.
+
+    Raises:
+        ResultError: ``result`` is not a :class:`~uvms_pin.result.SimulationResult`.
+    """
+    from .result import SimulationResult
+
+    if not isinstance(result, SimulationResult):
+        raise ResultError("must be a SimulationResult (simulate's, or SimulationResult.load's)", source="summary", field="result", value=type(result).__name__)
     meta = result.metadata
     duration = result.t[-1] - result.t[0]
     title = meta.get("scenario", meta.get("robot", "run"))

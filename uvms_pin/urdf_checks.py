@@ -270,8 +270,8 @@ def check_no_mimic(joint: ET.Element, source: str):
     mimic = joint.find("mimic")
     if mimic is not None:
         raise DescriptionError(
-            f"is not supported: Pinocchio {pin.__version__}'s mimic joints lack the Coriolis matrix and the potential energy uvms-pin needs "
-            "(and ignoring the tag would make the joint an independent degree of freedom); make it a joint of its own, or fixed",
+            f"is not supported: on mimic joints Pinocchio {pin.__version__}'s Coriolis matrix is wrong (C zeta != n - g) and its potential "
+            "energy refuses them, and ignoring the tag would make the joint an independent degree of freedom; make it a joint of its own, or fixed",
             source=source, field=f"joint '{joint.get('name')}' <mimic joint>", value=mimic.get("joint"),
         )
 

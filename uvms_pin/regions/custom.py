@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ..errors import RegionError
 from .base import Drawable, Region
 from .objective import FunctionObjective, axis_indices
 
@@ -23,10 +24,14 @@ class CustomRegion(Region):
         name: label.
 
     Raises:
-        RegionError: the gradient disagrees with finite differences.
+        RegionError: a function or gradient that is not callable, or a
+            gradient that disagrees with finite differences.
     """
 
     def __init__(self, function, gradient, axes, samples, gain: float = 1.0, name: str = "custom"):
+        for field, value in (("function", function), ("gradient", gradient)):
+            if not callable(value):
+                raise RegionError("must be a function of the chosen components", source=str(name), field=field, value=type(value).__name__)
         self.indices = axis_indices(axes, name)
         super().__init__(name, (FunctionObjective(name, self.indices, gain, function, gradient, samples),))
 

@@ -33,7 +33,10 @@ class Ellipsoid(Region):
         indices = axis_indices(axes, name)
         n = len(indices)
         self.center, self.indices = as_point(center, n, name, "center"), indices
-        S = np.asarray(semi_axes, dtype=float)
+        S = np.asarray(semi_axes) if not isinstance(semi_axes, (str, bytes, dict)) else np.zeros(0, dtype=object)
+        if S.dtype.kind not in "iuf" or S.ndim > 2:
+            raise RegionError(f"must be {n} semi-axis lengths or an invertible {n}x{n} matrix", source=name, field="semi_axes", value=semi_axes)
+        S = S.astype(float)
         if S.ndim <= 1:
             lengths = as_point(S, n, name, "semi_axes")
             if np.any(lengths <= 0):
