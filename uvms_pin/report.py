@@ -9,8 +9,9 @@ from __future__ import annotations
 import numpy as np
 
 from .controller import is_stall
+from .errors import ResultError
 
-__all__ = ["summary", "region_verdict", "describe_current", "describe_actuation"]
+__all__ = ["summary", "region_verdict", "describe_current", "describe_actuation", "describe_joint_limits"]
 
 
 def _length(value: float, unit: str) -> str:
@@ -19,10 +20,20 @@ def _length(value: float, unit: str) -> str:
     return f"{value:.3g} {unit}"
 
 
-def region_verdict(record, entered: float, at_rest: bool) -> str:
-    """A goal region's outcome in plain words (``docs/paper_runs.md`` explains the slow last approach)."""
+def region_verdict(record, entered: float, at_rest: bool, stopped: bool = False) -> str:
+    """A goal region's outcome in plain words (``docs/paper_runs.md`` explains the slow last approach).
+
+    Args:
+        record: the region's :class:`~uvms_pin.result.RegionRecord`.
+        entered: when it was first entered (s), NaN if never.
+        at_rest: whether the run ended at rest.
+        stopped: whether the run was stopped before its end (a partial result): nothing converged then.
+    """
     final = float(record.distance[-1])
     unit = "rad" if record.uses_attitude else "m"
+    if stopped:
+        state = "inside" if final == 0.0 else f"{_length(final, unit)} outside"
+        return f"{'entered; ' if np.isfinite(entered) else 'not entered; '}{state} when the run was stopped"
     if final == 0.0:
         return "inside at the end"
     where = f"ends {_length(final, unit)} outside"
@@ -34,7 +45,15 @@ def region_verdict(record, entered: float, at_rest: bool) -> str:
 
 
 def summary(result) -> str:
-    """The run's summary: one line per region, then rest, stalls and ``V``."""
+    """The run's summary: one line per region, then rest, stalls and ``V``.
+
+    Raises:
+        ResultError: ``result`` is not a :class:`~uvms_pin.result.SimulationResult`.
+    """
+    from .result import SimulationResult
+
+    if not isinstance(result, SimulationResult):
+        raise ResultError("must be a SimulationResult (simulate's, or SimulationResult.load's)", source="summary", field="result", value=type(result).__name__)
     meta = result.metadata
     duration = result.t[-1] - result.t[0]
     title = meta.get("scenario", meta.get("robot", "run"))
@@ -43,6 +62,12 @@ def summary(result) -> str:
         f"  simulated {result.t[-1]:g} s in {result.wall_time:.2f} s ({result.real_time_factor:.0f}x real time), "
         f"{result.n_rhs} right-hand-side evaluations",
     ]
+    if result.partial:
+        lines.append(f"  PARTIAL: interrupted (Ctrl-C) at t = {meta.get('interrupted_at', result.t[-1]):.6g} s of {meta.get('t_final', float('nan')):g} s")
+    if meta.get("stiff"):
+        lines.append(
+            f"  stiff: {meta['stiff']:.0f} right-hand sides per simulated second with {meta.get('method')}; "
+            "an implicit method (method = 'Radau', 'BDF' or 'LSODA') is likely much faster")
     if meta.get("current"):
         lines.append(f"  current: {describe_current(meta['current'], result.current)}")
     if result.actuators:
@@ -56,7 +81,7 @@ def summary(result) -> str:
         lines.append(f"  {'region':<44}{'entered at':>12}   outcome")
     for record in goals:
         entered = result.entry_times.get(record.key, float("nan"))
-        lines.append(f"  {record.key:<44}{_time(entered):>12}   {region_verdict(record, entered, at_rest)}")
+        lines.append(f"  {record.key:<44}{_time(entered):>12}   {region_verdict(record, entered, at_rest, result.partial)}")
     if obstacles:
         lines.append(f"  {'keep-out region':<44}{'entered at':>12}")
     for record in obstacles:
@@ -65,6 +90,8 @@ def summary(result) -> str:
             f"  {record.key:<44}{_time(result.entry_times.get(record.key, float('nan'))):>12}   inside for {inside.mean() * duration:.1f} s, "
             f"deepest {record.distance.max():.4f} m, {'INSIDE' if inside[-1] else 'clear'} at the end"
         )
+    if meta.get("joint_limits"):
+        lines.append(f"  joint limits: {describe_joint_limits(meta['joint_limits'])}")
     rest = "never" if np.isnan(result.rest_time) else f"from {result.rest_time:.1f} s"
     lines.append(f"  at rest (|zeta| < {rest_speed:g}): {rest}; final |zeta| = {final_speed:.3g}")
     monitors = result.monitors
@@ -107,6 +134,19 @@ def describe_actuation(description: dict, result) -> str:
         text + f"saturated in {100 * saturated:.3g} % of the samples (first at {first:.3g} s, about {saturated * duration:.3g} s in all); "
         f"largest thrust {worst:.4g} N, unrealised body wrench up to {unrealised.max():.4g} (N, N m)"
     )
+
+
+def describe_joint_limits(report: dict) -> str:
+    """``metadata["joint_limits"]`` (:func:`uvms_pin.limits.excursions`) in words: every joint within
+    its limits, or which left them, when and by how much (reported, not enforced)."""
+    left = {joint: entry for joint, entry in report.items() if entry["first_outside"] is not None}
+    if not left:
+        return "every joint stayed within its limits"
+    words = "; ".join(
+        f"{joint} left [{entry['lower']:g}, {entry['upper']:g}] {entry['unit']} at {entry['first_outside']:.2f} s, by up to {entry['largest_excess']:.3g} {entry['unit']}"
+        for joint, entry in left.items()
+    )
+    return f"{words} (reported, not enforced: docs/architecture.md)"
 
 
 def _time(value: float) -> str:
