@@ -32,6 +32,8 @@ getters below (``mass_matrix``, ``forward_dynamics``...) are thin calls over it.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -82,7 +84,7 @@ def _overflow_checked():
 def _finite(result, where: str, what: str, **inputs):
     """``result`` (an array or a number) if every entry is finite; else a StateError naming the
     largest of ``inputs``, the state or force that made it overflow."""
-    if all_finite(np.ravel(result)):
+    if math.isfinite(result) if isinstance(result, float) else all_finite(result.reshape(-1)):
         return result
     name, value = max(inputs.items(), key=lambda item: float(np.max(np.abs(item[1]))))
     raise StateError(f"is too large: {what} would not be finite (double precision ends near 1.8e308)", source=where, field=name, value=value)
