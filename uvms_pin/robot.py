@@ -417,9 +417,11 @@ class Robot:
             current: an ocean current, or None for still water.
             t: time (s), for a time-varying current.
         """
-        where = "Robot.forward_dynamics"
-        terms = self._evaluate(q, zeta, t, current, where)
-        return _finite(terms.acceleration(tau), where, "zeta_dot", q=terms.q, zeta=terms.zeta, tau=tau)
+        terms = self._evaluate(q, zeta, t, current, "Robot.forward_dynamics")
+        zeta_dot = terms.acceleration(tau)
+        if all_finite(zeta_dot):  # the common case without :func:`_finite`'s call (the benchmarked getter)
+            return zeta_dot
+        return _finite(zeta_dot, "Robot.forward_dynamics", "zeta_dot", q=terms.q, zeta=terms.zeta, tau=tau)
 
     def inverse_dynamics(self, q, zeta, zeta_dot, *, current=None, t: float = 0.0) -> np.ndarray:
         """Generalized force ``tau`` (nv,) that produces ``zeta_dot`` at ``(q, zeta)`` (eq. 6)."""
