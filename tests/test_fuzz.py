@@ -12,6 +12,8 @@ from __future__ import annotations
 import io
 import json
 import re
+import subprocess
+import sys
 import warnings
 import zipfile
 
@@ -541,6 +543,15 @@ def test_list_and_version(capsys):
     with pytest.raises(SystemExit) as caught:
         main(["--version"])
     assert caught.value.code == 0 and capsys.readouterr().out.strip() == f"uvms-pin {uvms_pin.__version__}"
+
+
+def test_a_closed_pipe_ends_the_listing_quietly():
+    """``uvms-pin list | head``: the reader is gone before the first write; no traceback, exit 128 + SIGPIPE."""
+    command = [sys.executable, "-c", "import sys; from uvms_pin.cli import main; sys.exit(main(['list']))"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    process.stdout.close()
+    _, stderr = process.communicate(timeout=120)
+    assert (process.returncode, stderr.decode()) == (141, "")
 
 
 def test_warnings_are_one_line_at_the_terminal(tmp_path, capsys):

@@ -27,6 +27,7 @@ At the terminal:
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 import warnings
@@ -36,8 +37,8 @@ from .errors import UsageError, UvmsPinError
 
 __all__ = ["main"]
 
-#: Exit statuses: a typed error, another failure, an interruption (128 + SIGINT).
-EXIT_ERROR, EXIT_FAILURE, EXIT_INTERRUPTED = 2, 1, 130
+#: Exit statuses: a typed error, another failure, an interruption (128 + SIGINT), a closed pipe (128 + SIGPIPE).
+EXIT_ERROR, EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_PIPE = 2, 1, 130, 141
 
 
 def _positive(value, option: str, command: str) -> float | None:
@@ -214,6 +215,13 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
     print(f"uvms-pin: warning: {_one_line(message)}", file=sys.stderr)
 
 
+def _silence_stdout():
+    """Point stdout at /dev/null, so that the interpreter's last flush into a closed pipe says nothing."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     if getattr(args, "debug", False):
@@ -231,6 +239,9 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("uvms-pin: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:  # the reader went away (``uvms-pin list | head``): stop quietly, as a shell tool does
+        _silence_stdout()
+        return EXIT_PIPE
     except Exception as exc:  # noqa: BLE001 - the terminal gets one line; --debug gives the traceback
         print(f"uvms-pin: {type(exc).__name__}: {_one_line(exc)} (not an error uvms-pin expected: run again with --debug for the traceback, and report it)", file=sys.stderr)
         return EXIT_FAILURE
