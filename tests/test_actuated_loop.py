@@ -118,3 +118,38 @@ def test_a_robot_without_thrusters_has_no_actuation():
 
     with pytest.raises(errors.ParameterError, match="Actuation: robot = 'ball': has no thrusters"):
         uvms_pin.simulate(neutral_ball(), None, None, None, 1.0, actuation="bounded_least_squares")
+
+
+def test_the_power_balance_uses_the_force_the_plant_received():
+    """Saturated, with lagging rotors: V's rate is ``zeta . (tau - n) + ...`` with the applied tau, not the requested one.
+
+    Integrated with the trapezoid rule at 400 Hz, the recorded rate must give back V's change. The
+    rule's error is at most h^2 T max|V''| / 12, about 0.02 J here (h = 2.5 ms, T = 2.5 s,
+    |V''| up to about 1.6e4 W/s in the first tenth of a second); the requested force, up to
+    775 N away from the applied one, would miss by hundreds of joules.
+    """
+    from scipy.integrate import cumulative_trapezoid
+
+    scenario = load_scenario("paper_square_thrusters")
+    options = {**scenario.options, "sample_rate": 400.0}
+    result = uvms_pin.simulate(scenario.robot, scenario.controller, scenario.q0, scenario.zeta0, 2.5, **options)
+    assert result.actuators["saturated"].mean() > 0.5  # the run is saturated most of the time
+    requested = [scenario.controller.torque(scenario.robot.evaluate(q, zeta)) for q, zeta in zip(result.q[::100], result.zeta[::100])]
+    assert np.abs(np.array(requested) - result.tau[::100]).max() > 100.0  # so the two forces are far apart
+    integrated = result.V[0] + cumulative_trapezoid(result.monitors["dV/dt predicted"], result.t, initial=0.0)
+    np.testing.assert_allclose(integrated, result.V, atol=0.05)
+
+
+def test_a_record_without_tau_is_called_as_before():
+    """The keyword is optional: a controller whose ``record`` takes only the evaluation still gets it alone."""
+    robot = load_scenario("paper_square").robot
+
+    class Recorded:
+        def torque(self, terms):
+            return terms.g
+
+        def record(self, terms):
+            return {"depth": float(terms.eta[2])}
+
+    result = uvms_pin.simulate(robot, Recorded(), robot.configuration([0, 0, 2.0, 0, 0, 0], np.zeros(robot.n_joints)), None, 1.0)
+    np.testing.assert_allclose(result.monitors["depth"], 2.0, atol=1e-6)

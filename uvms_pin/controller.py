@@ -8,7 +8,10 @@
 and optionally
 
 * ``record(terms) -> dict[str, float]``: values kept at each sample of a
-  run (``"V"``, the Lyapunov function, among them, if it has one);
+  run (``"V"``, the Lyapunov function, among them, if it has one). A
+  ``record`` that takes a keyword ``tau`` is given the force the plant
+  received at that sample (nv,): through thrusters, under saturation or a
+  rotor's lag, that is not the one ``torque`` asked for;
 * ``initial_state() -> (k,)`` and ``state_rate(terms, state) -> (k,)``: a
   state of the controller's own (an integrator), integrated with the
   plant's. A controller with one takes it as a second argument:
@@ -63,7 +66,7 @@ from .regions import Box, RegionSet
 from .regions.objective import axis_indices, check_gain
 from .robot import Robot
 from .terms import Terms
-from .validation import boolean, integer, vector
+from .validation import boolean, integer, plain_vector, vector
 
 __all__ = ["Controller", "RegionController", "RestReport"]
 
@@ -257,22 +260,30 @@ class RegionController:
         """The predicted ``dV/dt = -zeta^T (K_v + D) zeta`` (eq. 30), W."""
         return float(-(terms.zeta @ (self.damping * terms.zeta)) - terms.damping_power)
 
-    def record(self, terms: Terms, state=None) -> dict[str, float]:
+    def record(self, terms: Terms, state=None, *, tau=None) -> dict[str, float]:
         """What a run keeps at each sample.
 
         * ``V`` (eq. 25, with the regions' own potential shapes) and
           ``dV/dt predicted``: the power balance
-          ``zeta . (tau - n) + 1/2 zeta^T (dM/dt) zeta + dP/dt``, which is
-          eq. (30) in still water without integral action and stays exact in
-          a current, under saturation or with integral action, where V may rise;
+          ``zeta . (tau - n) + 1/2 zeta^T (dM/dt) zeta + dP/dt`` with the
+          force ``tau`` the plant received, which is eq. (30) in still water
+          without integral action and stays exact in a current, under
+          saturation or with integral action, where V may rise;
         * ``|grad P|`` and ``|J^T grad P|`` (erratum 4);
         * each objective's ``f`` and potential, and with integral action each
           component ``z:<i>`` of the integral.
+
+        Args:
+            terms: the evaluation at the sample.
+            state: the integral ``z`` (12,) with integral action.
+            tau: the generalized force (nv,) (N, N m) the plant received
+                (:func:`~uvms_pin.simulate` gives it); this law's own
+                :meth:`torque` if omitted.
         """
         P_V, gradient_V, f_V = self.vehicle_regions.evaluate(terms.eta)
         P_M, gradient_M, f_M = self.end_effector_regions.evaluate(terms.p_e)
         gradient = np.concatenate((gradient_V, gradient_M))
-        tau = self.torque(terms, state)
+        tau = self.torque(terms, state) if tau is None else plain_vector(tau, terms.robot.nv, field="tau", source="RegionController.record")
         values = {
             "V": terms.kinetic_energy + P_V + P_M,
             "dV/dt predicted": float(terms.zeta @ (tau - terms.n) + terms.mass_rate_power + gradient @ (terms.J @ terms.zeta)),

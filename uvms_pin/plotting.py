@@ -153,7 +153,9 @@ def plot_paths(result, path=None, plane=("x", "z")):
 
 
 def plot_lyapunov(result, path=None):
-    """``V(t)`` and the measured ``dV/dt`` against the predicted ``-zeta^T (K_v + D) zeta``."""
+    """``V(t)`` and the measured ``dV/dt`` against the predicted one: the power balance of
+    :meth:`~uvms_pin.controller.RegionController.record`, ``-zeta^T (K_v + D) zeta`` (eq. 30)
+    in still water with the paper's law."""
     plt = _pyplot()
     figure, (top, bottom) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     top.semilogy(result.t, np.maximum(result.V, 1e-300), color="k", lw=1.4)
@@ -163,7 +165,7 @@ def plot_lyapunov(result, path=None):
     measured = np.gradient(result.V, result.t)
     bottom.plot(result.t, measured, color="k", lw=1.2, label="dV/dt from V(t)")
     if "dV/dt predicted" in result.monitors:
-        bottom.plot(result.t, result.monitors["dV/dt predicted"], color=_END_EFFECTOR, lw=1.0, ls="--", label="-zeta^T (K_v + D) zeta")
+        bottom.plot(result.t, result.monitors["dV/dt predicted"], color=_END_EFFECTOR, lw=1.0, ls="--", label="power balance (eq. 30 in still water)")
     bottom.set_yscale("symlog", linthresh=1e-4)
     bottom.set_xlabel("time (s)")
     bottom.set_ylabel("dV/dt (W)")

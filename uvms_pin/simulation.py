@@ -41,6 +41,7 @@ Around the integration, and never inside the right-hand side:
 
 from __future__ import annotations
 
+import inspect
 import os
 import signal
 import sys
@@ -676,6 +677,7 @@ def _record(run, t, q, states, entry, rest_time, wall, options) -> SimulationRes
     robot, controller = run.robot, run.controller
     nv = robot.nv
     record = getattr(controller, "record", None)
+    told = record is not None and _takes_keyword(record, "tau")
     eta, p_e, tau, records, actuated = [], [], [], [], []
     for tk, qk, yk in zip(t, q, states):
         terms = robot.evaluate(qk, yk[:nv], t=float(tk), current=run.current)
@@ -688,7 +690,7 @@ def _record(run, t, q, states, entry, rest_time, wall, options) -> SimulationRes
         else:
             actuated.append(run.actuate(terms, y))
             tau.append(actuated[-1].applied)
-        values = record(*arguments) if record else {}
+        values = (record(*arguments, tau=tau[-1]) if told else record(*arguments)) if record else {}
         if run.current is not None:
             values.update(zip(CURRENT_MONITORS, run.current.velocity(float(tk), terms.eta[:3])))
         records.append(values)
@@ -718,6 +720,15 @@ def _record(run, t, q, states, entry, rest_time, wall, options) -> SimulationRes
         model=robot.description,
         actuators=_actuator_series(run.actuation, actuated, states[:, run.rotors.start - nv : run.rotors.stop - nv]),
     )
+
+
+def _takes_keyword(function, name: str) -> bool:
+    """True when ``function`` accepts the keyword argument ``name`` (the optional ``record(..., tau=)``)."""
+    try:
+        parameters = inspect.signature(function).parameters
+    except (TypeError, ValueError):  # a builtin without a signature
+        return False
+    return name in parameters and parameters[name].kind in (inspect.Parameter.KEYWORD_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
 
 
 def _actuator_series(actuation, actuated, rotors) -> dict:

@@ -8,7 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import RegionError
-from ..kernels import QuadraticStack, quadratic_potentials
+from ..kernels import QuadraticStack, bind, quadratic_potentials
+from ..validation import plain_vector
 from .base import Region
 from .objective import SHAPES, FunctionObjective, QuadraticObjective
 
@@ -71,16 +72,22 @@ class RegionSet:
         self._order = np.argsort([self.objectives.index(o) for o in quadratic + self.function_objectives])
         self._values = np.zeros(len(quadratic))
         self._gradient = np.zeros(6)
+        self._x = np.zeros(6)  # the point, copied into one buffer of the bound kernel's type
+        self._potentials = None  # :func:`quadratic_potentials` bound to these types on first use
 
     @property
     def uses_attitude(self) -> bool:
         """True if any objective depends on an Euler angle."""
         return any(region.uses_attitude for region in self.regions)
 
-    def evaluate(self, x) -> tuple[float, np.ndarray, np.ndarray]:
-        """Potential ``P(x)`` (J), its gradient (6,) and every objective's ``f``, in order."""
-        x = np.asarray(x, dtype=float)
-        P = quadratic_potentials(x, self.quadratic_stack, self._values, self._gradient)
+    def evaluate(self, point) -> tuple[float, np.ndarray, np.ndarray]:
+        """Potential ``P(x)`` (J), its gradient (6,) and every objective's ``f``, in order, at ``point`` (6,)."""
+        x = self._x
+        x[:] = plain_vector(point, 6, field="x", source=f"RegionSet({self.point}).evaluate")
+        if self._potentials is None:
+            self._potentials = bind(quadratic_potentials, x, self.quadratic_stack, self._values, self._gradient)
+        P = self._potentials(x, self.quadratic_stack, self._values, self._gradient)
+        x = x.copy()  # the user functions get their own
         gradient = self._gradient.copy()
         values = [self._values]
         for objective in self.function_objectives:
