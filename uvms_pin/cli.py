@@ -57,7 +57,7 @@ def _run(args) -> int:
     duration = _positive(args.duration, "--duration", "run")
     html = None if args.html is None else output_file(args.html, field="--html", source="uvms-pin run")
     scenario = load_scenario(args.scenario)
-    out = output_directory(args.out or Path("out") / scenario.name, field="--out", source="uvms-pin run")
+    out = output_directory(Path("out") / scenario.name if args.out is None else args.out, field="--out", source="uvms-pin run")
     try:
         result = scenario.run(duration=duration)
     except SimulationInterrupted as stopped:
@@ -131,7 +131,7 @@ def _sweep(args) -> int:
     from .study import sweep
     from .validation import output_directory
 
-    out = output_directory(args.out or Path("out") / Path(args.spec).stem, field="--out", source="uvms-pin sweep")
+    out = output_directory(Path("out") / Path(args.spec).stem if args.out is None else args.out, field="--out", source="uvms-pin sweep")
     try:
         table = sweep(args.spec, workers=args.workers, scheduler=args.scheduler, out=out)
     except KeyboardInterrupt:

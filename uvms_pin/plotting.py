@@ -15,8 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import UsageError
 from .regions import AXES
-from .validation import output_directory
+from .validation import choice, figure_file, output_directory
 
 __all__ = ["plot_positions", "plot_paths", "plot_lyapunov", "save_figures"]
 
@@ -30,6 +31,15 @@ def _pyplot():
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ImportError("figures need matplotlib: pip install 'uvms-pin[plot]'") from exc
     return plt
+
+
+def _checked(result, path, source: str):
+    """The figure's file, checked before anything is drawn (None: no file), for a result that is one."""
+    from .result import SimulationResult
+
+    if not isinstance(result, SimulationResult):
+        raise UsageError("must be a SimulationResult (SimulationResult.load reads a saved one)", source=source, field="result", value=type(result).__name__)
+    return None if path is None else figure_file(path, field="path", source=source)
 
 
 def _finish(figure, path):
@@ -61,6 +71,7 @@ def _bounds(result, point, index):
 
 def plot_positions(result, path=None):
     """Vehicle and end-effector positions against time, with the region bounds (Figs. 5, 7)."""
+    path = _checked(result, path, "plot_positions")
     plt = _pyplot()
     axes_used = _position_axes(result)
     figure, grid = plt.subplots(len(axes_used), 2, figsize=(10, 2.6 * len(axes_used)), sharex=True, squeeze=False)
@@ -127,9 +138,16 @@ def _draw_current(ax, result, plane):
 
 
 def plot_paths(result, path=None, plane=("x", "z")):
-    """Paths of the vehicle and the end effector in a plane, with the regions (Figs. 6, 8, 9)."""
+    """Paths of the vehicle and the end effector in a plane, with the regions (Figs. 6, 8, 9).
+
+    Args:
+        plane: two of ``"x"``, ``"y"``, ``"z"`` (earth frame, NED): the page's horizontal and vertical axes.
+    """
+    path = _checked(result, path, "plot_paths")
+    if not isinstance(plane, (tuple, list)) or len(plane) != 2 or plane[0] == plane[1]:
+        raise UsageError("must be two different axes, e.g. ('x', 'z')", source="plot_paths", field="plane", value=plane)
+    i, j = (AXES.index(choice(axis, AXES[:3], field="plane", source="plot_paths", error=UsageError)) for axis in plane)
     plt = _pyplot()
-    i, j = AXES.index(plane[0]), AXES.index(plane[1])
     figure, ax = plt.subplots(figsize=(6.2, 6.0))
     for region in result.regions:
         for drawable in region.drawables:
@@ -156,13 +174,14 @@ def plot_lyapunov(result, path=None):
     """``V(t)`` and the measured ``dV/dt`` against the predicted one: the power balance of
     :meth:`~uvms_pin.controller.RegionController.record`, ``-zeta^T (K_v + D) zeta`` (eq. 30)
     in still water with the paper's law."""
+    path = _checked(result, path, "plot_lyapunov")
     plt = _pyplot()
     figure, (top, bottom) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     top.semilogy(result.t, np.maximum(result.V, 1e-300), color="k", lw=1.4)
     top.set_ylabel("V (J)")
     top.grid(alpha=0.3, which="both")
     top.set_title("Lyapunov function (eq. 25) and its rate (eq. 30)")
-    measured = np.gradient(result.V, result.t)
+    measured = np.gradient(result.V, result.t) if result.t.size > 1 else np.full(result.t.size, np.nan)  # one sample: no rate
     bottom.plot(result.t, measured, color="k", lw=1.2, label="dV/dt from V(t)")
     if "dV/dt predicted" in result.monitors:
         bottom.plot(result.t, result.monitors["dV/dt predicted"], color=_END_EFFECTOR, lw=1.0, ls="--", label="power balance (eq. 30 in still water)")

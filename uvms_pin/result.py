@@ -252,6 +252,18 @@ class SimulationResult:
 _INFO = {"entry_times": dict, "rest_time": Real, "n_rhs": int, "wall_time": Real, "metadata": dict, "regions": list, "model": (dict, type(None))}
 _REGION_KEYS = {"point", "name", "repulsive", "uses_attitude", "drawables"}
 _DRAWABLE_KEYS = {"kind", "indices", "center", "size", "repulsive"}
+#: A drawable's ``size`` by kind, for ``k`` indices: its shape, and whether its entries must be > 0.
+_DRAWABLE_SIZES = {"sphere": (lambda k: (1,), True), "box": (lambda k: (k,), True), "ellipsoid": (lambda k: (k, k), False), "halfspace": (lambda k: (k,), False)}
+_POINTS = ("vehicle", "end_effector")
+_NONE = type(None)
+#: The metadata keys uvms-pin writes and reads back (the summary, the plots), and their types; others are kept as they are.
+_METADATA = {
+    "robot": str, "scenario": str, "description": str, "method": str,
+    "t_final": Real, "rtol": Real, "atol": Real, "sample_rate": Real, "rest_speed": Real, "max_speed": Real,
+    "stiff": Real, "interrupted_at": Real, "partial": bool,
+    "current": (dict, _NONE), "actuation": (dict, _NONE), "joint_limits": (dict, _NONE),
+}
+_JOINT_LIMIT = {"lower": Real, "upper": Real, "unit": str, "first_outside": (Real, _NONE), "largest_excess": Real}
 
 
 class _ArchiveReader:
@@ -275,7 +287,7 @@ class _ArchiveReader:
 
     def array(self, key: str) -> np.ndarray:
         values = self.raw(key)
-        if values.dtype.kind not in "fiub":
+        if values.dtype.kind not in "fiu":
             raise self.error(key, f"must hold numbers, not {values.dtype}")
         return values.astype(float)
 
@@ -298,19 +310,55 @@ class _ArchiveReader:
         for region, time in info["entry_times"].items():
             if isinstance(time, bool) or not isinstance(time, Real):
                 raise self.error(f"info.entry_times[{region!r}]", "must be a time (s) or NaN", time)
+        self.metadata(info["metadata"])
         return info
+
+    def metadata(self, metadata: dict):
+        """The metadata keys uvms-pin reads back, each of its type (:data:`_METADATA`)."""
+        for key, kind in _METADATA.items():
+            if key in metadata and not _of_type(metadata[key], kind):
+                raise self.error(f"info.metadata.{key}", "has the wrong type", metadata[key])
+        for joint, entry in (metadata.get("joint_limits") or {}).items():
+            if not isinstance(entry, dict) or not all(name in entry and _of_type(entry[name], kind) for name, kind in _JOINT_LIMIT.items()):
+                raise self.error(f"info.metadata.joint_limits[{joint!r}]", f"must hold {', '.join(_JOINT_LIMIT)}", entry)
 
     def region(self, index: int, record) -> RegionRecord:
         key = f"info.regions[{index}]"
         if not isinstance(record, dict) or not _REGION_KEYS <= set(record) or not isinstance(record["drawables"], list):
             raise self.error(key, f"must hold {', '.join(sorted(_REGION_KEYS))}", record)
+        if record["point"] not in _POINTS or not isinstance(record["name"], str):
+            raise self.error(f"{key}.point", f"must be one of {', '.join(_POINTS)}, with a name (a string)", record["point"])
         for drawable in record["drawables"]:
             if not isinstance(drawable, dict) or not _DRAWABLE_KEYS <= set(drawable):
                 raise self.error(f"{key}.drawables", f"must each hold {', '.join(sorted(_DRAWABLE_KEYS))}", drawable)
+            self.drawable(f"{key}.drawables", drawable)
         try:
             return RegionRecord.from_dict(record, self.array(f"distance:{record['point']}:{record['name']}"))
         except (TypeError, ValueError) as exc:
             raise self.error(key, f"cannot be read ({exc})", record) from None
+
+    def drawable(self, key: str, drawable: dict):
+        """A primitive the plots and views can draw: a known kind, axes 0-5, a centre and a size that fit them."""
+        kind, indices = drawable["kind"], drawable["indices"]
+        if kind not in _DRAWABLE_SIZES:
+            raise self.error(f"{key}.kind", f"must be one of {', '.join(_DRAWABLE_SIZES)}", kind)
+        if not isinstance(indices, list) or not indices or len(set(map(repr, indices))) != len(indices) or not all(
+            type(i) is int and 0 <= i < 6 for i in indices
+        ):
+            raise self.error(f"{key}.indices", "must be distinct axes 0-5 (x y z phi theta psi)", indices)
+        shape, positive = _DRAWABLE_SIZES[kind]
+        for name, expected in (("center", (len(indices),)), ("size", shape(len(indices)))):
+            try:
+                values = np.asarray(drawable[name], dtype=float)
+            except (TypeError, ValueError):
+                values = np.full(0, np.nan)
+            if values.shape != expected or not np.all(np.isfinite(values)) or (name == "size" and positive and np.any(values <= 0)):
+                raise self.error(f"{key}.{name}", f"must be {expected} finite numbers{' > 0' if name == 'size' and positive else ''} for a {kind}", drawable[name])
+
+
+def _of_type(value, kind) -> bool:
+    """``isinstance``, with a bool not counted as a number."""
+    return isinstance(value, kind) and not (isinstance(value, bool) and kind in (Real, (Real, _NONE)))
 
 
 def _check_shapes(result: SimulationResult, path: Path):
@@ -330,8 +378,9 @@ def _check_shapes(result: SimulationResult, path: Path):
             raise ResultError(f"has shape {found[key].shape}, expected {shape} ({n} samples)", source=path, field=key, value=None)
     if nq < 7 or nv < 6:
         raise ResultError(f"has {nq} columns: a configuration holds at least the vehicle's 7", source=path, field="q", value=None)
-    if not np.all(np.isfinite(result.q)):
-        raise ResultError("has a NaN or infinite entry", source=path, field="q", value=None)
+    for key in ("q", "eta", "p_e", "zeta", "tau"):  # simulate refuses a run whose series would not be finite
+        if not np.all(np.isfinite(found[key])):
+            raise ResultError("has a NaN or infinite entry", source=path, field=key, value=None)
     for name, values in result.actuators.items():
         if values.shape[:1] != (n,):
             raise ResultError(f"has {values.shape[:1]} rows, expected {n}", source=path, field=f"actuator:{name}", value=None)

@@ -66,6 +66,7 @@ one; the values are checked by the same readers as the file's own.
 from __future__ import annotations
 
 import copy
+import inspect
 import json
 import os
 import re
@@ -82,7 +83,7 @@ from . import limits
 from .assembly import ARM_HYDRODYNAMICS, assemble
 from .controller import RegionController
 from .currents import CURRENT_KEYS, from_table
-from .errors import ModelFileNotFoundError, ScenarioError, UvmsPinError
+from .errors import ModelFileNotFoundError, ScenarioError, StateError, UvmsPinError
 from .loader import FRAME_CONVENTIONS, load, model_path
 from .regions import Box, Ellipsoid, HalfSpace, Intersection, Region, RepulsiveSphere, Sphere
 from .resources import bundled, bundled_scenarios
@@ -101,6 +102,8 @@ _SCENARIO_KEYS = {"name", "description", "duration"}
 #: The [model] keys that scale the plant's hydrodynamics (Robot.perturbed), by its argument.
 _SCALE_KEYS = {"added_mass": "added_mass_scale", "damping": "damping_scale", "volume": "volume_scale"}
 _MODEL_KEYS = {"vehicle", "arm", "mount_link", "mount_xyz", "mount_rpy", "prefix", "end_effector", "arm_hydrodynamics", "frame_convention", *_SCALE_KEYS.values()}
+#: The [model] keys that only mean something with an arm.
+_ARM_KEYS = {"mount_link", "mount_xyz", "mount_rpy", "prefix", "arm_hydrodynamics"}
 _INITIAL_KEYS = {"eta", "joints", "zeta"}
 _CONTROLLER_KEYS = {"damping", "gravity_compensation", "check_reachability", "integral_gain", "integral_limit"}
 _SIMULATION_KEYS = {"rtol", "atol", "method", "sample_rate", "rest_speed"}
@@ -223,10 +226,7 @@ def scenario_document(path, overrides=None) -> tuple[Path, dict]:
         raise ModelFileNotFoundError(
             f"no such scenario file (bundled scenarios: {', '.join(names)}){suggestion(path.stem, names)}", source=path, field="path", value=str(path)
         )
-    try:
-        document = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"is not valid TOML ({exc})", source=path, field="file", value=None) from None
+    document = toml_document(path, ScenarioError)
     if overrides is not None and not isinstance(overrides, Mapping):
         raise ScenarioError("must map dotted keys to values, e.g. {'controller.damping': [20.0, 0.1]}", source=path, field="overrides", value=overrides)
     if overrides:
@@ -235,6 +235,22 @@ def scenario_document(path, overrides=None) -> tuple[Path, dict]:
         for key, value in overrides.items():
             _override(path, document, keys, key, value)
     return path, document
+
+
+def toml_document(path: Path, error=ScenarioError) -> dict:
+    """The TOML document (a dict) of the file at ``path``.
+
+    Raises:
+        error: the file is not UTF-8 text, not valid TOML, or cannot be read.
+    """
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as exc:
+        raise error(f"is not UTF-8 text (byte {exc.start}: {exc.reason}); TOML files are UTF-8", source=path, field="file", value=None) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"is not valid TOML ({exc})", source=path, field="file", value=None) from None
+    except OSError as exc:
+        raise error(f"cannot be read ({exc.strerror})", source=path, field="file", value=None) from None
 
 
 def override_keys(document: dict) -> list[str]:
@@ -250,6 +266,7 @@ def _region_keys(entries: list, prefix: str) -> list[str]:
     keys = []
     for i, entry in enumerate(entries):
         kind = entry.get("type") if isinstance(entry, dict) else None
+        kind = kind if isinstance(kind, str) else None  # a bad type is the region reader's to report
         keys += [f"{prefix}.{i}.{name}" for name in sorted(REGION_TYPES.get(kind, (None, ()))[1])]
         if kind == "intersection" and isinstance(entry.get("parts"), list):
             keys += _region_keys(entry["parts"], f"{prefix}.{i}.parts")
@@ -291,10 +308,12 @@ def _build(path: Path, document: dict, robot_cache) -> Scenario:
     q0 = robot.configuration(initial.vector("eta", 6, required=True), initial.vector("joints", robot.n_joints, np.zeros(robot.n_joints)))
     limits.check_within(robot, q0, source=path, field="initial.joints", error=ScenarioError)
     zeta0 = initial.vector("zeta", robot.nv, np.zeros(robot.nv))
+    if robot is not nominal:
+        _check_perturbed(path, robot, q0, zeta0, scales)
     controller = _controller(path, document, robot, nominal)
     simulation = _reader(path, document.get("simulation", {}), "simulation", _SIMULATION_KEYS)
     options = {
-        "rtol": simulation.number("rtol", DEFAULT_RTOL, positive=True),
+        "rtol": _tolerance(path, simulation),
         "atol": simulation.number("atol", DEFAULT_ATOL, positive=True),
         "method": simulation.choice("method", METHODS, "DOP853"),
         "sample_rate": simulation.number("sample_rate", 10.0, positive=True),
@@ -303,7 +322,7 @@ def _build(path: Path, document: dict, robot_cache) -> Scenario:
         "actuation": _actuation(path, document, robot),
     }
     return Scenario(
-        name=header.string("name", path.stem),
+        name=_name(path, header),
         description=header.string("description", "", empty=True),
         source=path,
         robot=robot,
@@ -313,6 +332,31 @@ def _build(path: Path, document: dict, robot_cache) -> Scenario:
         duration=header.number("duration", required=True, positive=True),
         options=options,
     )
+
+
+def _check_perturbed(path: Path, robot, q0, zeta0, scales: dict):
+    """Refuse scales that leave the plant without finite dynamics at the start (the key of the largest one named)."""
+    try:
+        robot.forward_dynamics(q0, zeta0, np.zeros(robot.nv))
+    except StateError as exc:
+        name = max(scales, key=lambda name: abs(np.log(scales[name])))
+        raise ScenarioError(f"leaves the model without finite dynamics at the start ({exc.reason})", source=path, field=f"model.{_SCALE_KEYS[name]}", value=scales[name]) from None
+
+
+def _tolerance(path: Path, simulation: TableReader) -> float:
+    """``rtol``: positive and below 1 (a relative error of 100 % or more controls nothing)."""
+    rtol = simulation.number("rtol", DEFAULT_RTOL, positive=True)
+    if rtol >= 1.0:
+        raise ScenarioError("must be below 1: it is the relative error allowed per step (the default is 1e-8)", source=path, field="simulation.rtol", value=rtol)
+    return rtol
+
+
+def _name(path: Path, header: TableReader) -> str:
+    """The scenario's name: a plain name, since the CLI's default output folder is ``out/<name>``."""
+    name = header.string("name", path.stem)
+    if name in (".", "..") or any(separator in name for separator in ("/", "\\", "\0")):
+        raise ScenarioError("must be a plain name (no path separator): it names the output folder out/<name>", source=path, field="scenario.name", value=name)
+    return name
 
 
 def _cached_model(path: Path, table: TableReader, robot_cache):
@@ -333,6 +377,10 @@ def _model(path: Path, table: TableReader):
     vehicle_path = local if local.is_file() else model_path(vehicle)
     convention = table.choice("frame_convention", FRAME_CONVENTIONS, "auto")
     end_effector = table.string("end_effector")
+    if table.get("arm") is None:
+        alone = sorted(_ARM_KEYS & set(table.table))
+        if alone:
+            raise ScenarioError("needs model.arm: it places an arm, and this model has none", source=path, field=f"model.{alone[0]}", value=table.table[alone[0]])
     try:
         if table.get("arm") is None:
             return load(vehicle_path, end_effector=end_effector, frame_convention=convention)
@@ -377,6 +425,8 @@ def _controller(path: Path, document: dict, robot, nominal) -> RegionController:
             integral_gain=table.get("integral_gain"),
             integral_limit=table.get("integral_limit"),
         )
+    except ScenarioError:
+        raise
     except UvmsPinError as exc:
         raise ScenarioError(exc.reason, source=path, field=f"controller.{exc.field}", value=exc.value) from None
 
@@ -422,19 +472,33 @@ def _region(path: Path, entry, where: str) -> Region:
     if not isinstance(entry, dict):
         raise ScenarioError("must be a table", source=path, field=where, value=entry)
     kind = entry.get("type")
-    if kind not in REGION_TYPES:
+    if not isinstance(kind, str) or kind not in REGION_TYPES:
         raise ScenarioError(f"must be one of {', '.join(REGION_TYPES)}", source=path, field=f"{where}.type", value=kind)
     cls, keys = REGION_TYPES[kind]
     reader = _reader(path, {k: v for k, v in entry.items() if k != "type"}, where, keys)
     arguments = dict(reader.table)
+    if kind == "intersection":
+        parts = arguments.get("parts", [])
+        if not isinstance(parts, list):
+            raise ScenarioError("must be an array of region tables", source=path, field=f"{where}.parts", value=parts)
+        regions = [_region(path, part, f"{where}.parts[{i}]") for i, part in enumerate(parts)]
+        cls, arguments = Intersection, {"regions": regions, "name": arguments.get("name", "intersection")}
+    missing = sorted(_required(cls) - set(arguments))
+    if missing:
+        raise ScenarioError(f"is missing {', '.join(missing)} (a {kind} region needs {', '.join(sorted(_required(cls)))})", source=path, field=where, value=entry)
     try:
-        if kind == "intersection":
-            parts = arguments.get("parts", [])
-            return Intersection(*[_region(path, part, f"{where}.parts[{i}]") for i, part in enumerate(parts)], name=arguments.get("name", "intersection"))
+        if cls is Intersection:
+            return Intersection(*arguments["regions"], name=arguments["name"])
         return cls(**arguments)
-    except ScenarioError:
-        raise
     except UvmsPinError as exc:
         raise ScenarioError(exc.reason, source=path, field=f"{where}.{exc.field}", value=exc.value) from None
-    except TypeError as exc:
-        raise ScenarioError(f"is missing a key ({exc})", source=path, field=where, value=entry) from None
+    except TypeError as exc:  # a value of a type the region's own checks did not foresee
+        raise ScenarioError(f"has a value of the wrong type ({exc})", source=path, field=where, value=entry) from None
+
+
+def _required(cls) -> set[str]:
+    """The arguments a region class cannot do without (those with no default)."""
+    if cls is Intersection:
+        return {"regions"}
+    parameters = inspect.signature(cls).parameters.values()
+    return {p.name for p in parameters if p.default is inspect.Parameter.empty and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}

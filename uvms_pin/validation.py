@@ -33,6 +33,7 @@ __all__ = [
     "suggestion",
     "output_file",
     "output_directory",
+    "figure_file",
     "TableReader",
     "warn",
     "user_stacklevel",
@@ -187,6 +188,22 @@ def output_directory(path, *, field: str, source: str) -> Path:
         raise UsageError(f"cannot be made ({exc.strerror})", source=source, field=field, value=str(path)) from None
     if not os.access(path, os.W_OK):
         raise UsageError("cannot be written (no permission)", source=source, field=field, value=str(path))
+    return path
+
+
+#: The figure formats matplotlib's Agg backend writes, by suffix.
+FIGURE_FORMATS = ("png", "pdf", "svg", "svgz", "eps", "ps", "jpg", "jpeg", "tif", "tiff", "webp", "pgf", "raw", "rgba")
+
+
+def figure_file(path, *, field: str, source: str) -> Path:
+    """A file a figure can be written to (:func:`output_file`) whose suffix names a format matplotlib writes.
+
+    Raises:
+        UsageError: as :func:`output_file`, or a suffix that is no figure format.
+    """
+    path = output_file(path, field=field, source=source)
+    if path.suffix.lower().lstrip(".") not in FIGURE_FORMATS:
+        raise UsageError(f"must end in a figure format: .{', .'.join(FIGURE_FORMATS[:4])}, ...", source=source, field=field, value=str(path))
     return path
 
 

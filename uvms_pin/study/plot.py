@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import ModelFileNotFoundError, StudyError
 from ..plotting import _pyplot
-from ..validation import choice, suggestion
+from ..validation import choice, figure_file, suggestion
 
 __all__ = ["plot_sweep", "save_sweep_plot", "read_table", "sweep_column", "KINDS", "HEATMAP_LIMIT"]
 
@@ -39,7 +39,10 @@ def read_table(source):
     path = path / "runs.parquet" if path.is_dir() else path
     if not path.is_file():
         raise ModelFileNotFoundError("no sweep table here (runs.parquet)", source=path, field="path", value=str(path))
-    return pd.read_parquet(path)
+    try:
+        return pd.read_parquet(path)
+    except (OSError, ValueError) as exc:  # pyarrow's ArrowInvalid is a ValueError
+        raise StudyError(f"is not a sweep table (a parquet file written by uvms-pin sweep): {exc}", source=path, field="file", value=None) from None
 
 
 def sweep_column(table, name: str, field: str) -> np.ndarray:
@@ -78,6 +81,7 @@ def plot_sweep(table, x: str, metric: str, y: str | None = None, kind: str = "au
         The matplotlib figure.
     """
     table = read_table(table)
+    path = None if path is None else figure_file(path, field="path", source="plot_sweep")
     kind = choice(kind, KINDS, field="kind", source="plot_sweep", error=StudyError)
     if kind == "heatmap" and y is None:
         raise StudyError("needs a y key", source="plot_sweep", field="kind", value=kind)

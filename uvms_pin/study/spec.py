@@ -43,7 +43,6 @@ import itertools
 import json
 import math
 import os
-import sys
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -53,20 +52,21 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ModelFileNotFoundError, StudyError
-from ..scenario import override_keys, scenario_document
+from ..scenario import override_keys, scenario_document, toml_document
 from ..validation import TableReader, suggestion
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
-
-__all__ = ["SweepSpec", "Run", "read_spec", "Distribution", "Uniform", "LogUniform", "Normal", "Choice", "DISTRIBUTIONS"]
+__all__ = ["SweepSpec", "Run", "read_spec", "Distribution", "Uniform", "LogUniform", "Normal", "Choice", "DISTRIBUTIONS", "MAX_RUNS"]
 
 _SECTIONS = {"sweep", "fixed", "cases", "grid", "random"}
 _SWEEP_KEYS = {"scenario", "duration", "samples", "seed", "save_results"}
 #: The scenario key that [sweep] duration sets.
 _DURATION = "scenario.duration"
+#: The most runs one spec may ask for. At the measured 0.6-0.7 s of CPU per 60 s run
+#: (docs/studies.md), 100,000 runs are 17-19 worker-hours, and their list of runs alone
+#: some hundred MB on the client: a larger study is several sweeps.
+MAX_RUNS = 100_000
+#: The integers a table column holds (pyarrow's int64).
+_INT64 = 2**63
 
 
 # -- distributions ------------------------------------------------------------
@@ -266,10 +266,7 @@ def _document(spec) -> tuple[str, dict, Path]:
     path = Path(spec)
     if not path.is_file():
         raise ModelFileNotFoundError("no such sweep spec", source=path, field="path", value=str(path))
-    try:
-        return str(path), tomllib.loads(path.read_text()), path.parent
-    except tomllib.TOMLDecodeError as exc:
-        raise StudyError(f"is not valid TOML ({exc})", source=path, field="file", value=None) from None
+    return str(path), toml_document(path, StudyError), path.parent
 
 
 def _quoted(key) -> str:
@@ -306,6 +303,13 @@ def _check_runs(source: str, spec: SweepSpec):
         raise StudyError("asks for random samples, but the [random] table is empty", source=source, field="sweep.samples", value=spec.samples)
     if not (spec.cases or spec.grid or spec.samples):
         raise StudyError("is 0 and there is no [grid] or [cases]: the sweep has no runs", source=source, field="sweep.samples", value=spec.samples)
+    count = max(spec.samples, 1) * math.prod(len(values) for values in spec.grid.values()) * (len(next(iter(spec.cases.values()))) if spec.cases else 1)
+    if count > MAX_RUNS:
+        field = "sweep.samples" if spec.samples > 1 else ("grid" if spec.grid else "cases")
+        raise StudyError(
+            f"makes {count:,} runs, more than the {MAX_RUNS:,} one spec may ask for (about {count * 0.65 / 3600:,.0f} worker-hours at the "
+            "measured 0.65 s per 60 s run): split the study into several sweeps", source=source, field=field, value=spec.samples if field == "sweep.samples" else count,
+        )
 
 
 def _fixed(source: str, table: dict, duration) -> dict:
@@ -329,7 +333,8 @@ def _values(source: str, field: str, values) -> list:
     kinds = {_kind(value) for value in values}
     if None in kinds or len(kinds) > 1:
         raise StudyError(
-            "must all be of one kind: numbers, strings, booleans, or lists of numbers (or of strings)", source=source, field=field, value=values
+            "must all be of one kind: finite numbers (integers within 64 bits), strings, booleans, or lists of numbers (or of strings)",
+            source=source, field=field, value=values,
         )
     return values
 
@@ -338,7 +343,9 @@ def _kind(value) -> str | None:
     """The column kind of a value, or None for one a table cannot hold."""
     if isinstance(value, bool):
         return "boolean"
-    if isinstance(value, (int, float)):
+    if isinstance(value, int):
+        return "number" if -_INT64 <= value < _INT64 else None
+    if isinstance(value, float):
         return "number" if math.isfinite(value) else None
     if isinstance(value, str):
         return "string"
@@ -367,6 +374,10 @@ def _distribution(source: str, field: str, entry) -> Distribution:
     if np.any(first > second) or not np.any(first < second) or (name == "loguniform" and np.any(first <= 0)):
         bound = "0 < low <= high" if name == "loguniform" else "low <= high"
         raise StudyError(f"must be [low, high] with {bound}, not all equal", source=source, field=field, value=arguments)
+    with np.errstate(over="ignore", invalid="ignore"):
+        spread = np.log(second / first) if name == "loguniform" else second - first
+    if not np.all(np.isfinite(spread)):
+        raise StudyError("has a range (high - low) too large for a double", source=source, field=field, value=arguments)
     return DISTRIBUTIONS[name](first, second)
 
 

@@ -23,15 +23,17 @@ import sys
 from contextlib import contextmanager
 
 from ..errors import StudyError
-from ..validation import integer
+from ..validation import integer, string
 from .run import run_case, status_of
 from .spec import SweepSpec, read_spec
 from .store import RunStore
 
-__all__ = ["sweep", "ALLOWED_FAILURES", "require_study"]
+__all__ = ["sweep", "ALLOWED_FAILURES", "MAX_WORKERS_PER_CORE", "require_study"]
 
 #: How many workers one run may take down with it before the local cluster gives up on it.
 ALLOWED_FAILURES = 3
+#: The most local worker processes per core (:func:`sweep`).
+MAX_WORKERS_PER_CORE = 4
 
 
 def require_study():
@@ -71,6 +73,7 @@ def sweep(spec, *, workers: int | None = None, scheduler: str | None = None, out
         ModelFileNotFoundError, ScenarioError: no such spec or scenario, or a malformed scenario.
     """
     require_study()
+    workers = _checked_cluster(workers, scheduler)
     plan = spec if isinstance(spec, SweepSpec) else read_spec(spec)
     store = RunStore(plan, out)
     todo = store.missing()
@@ -93,6 +96,29 @@ def _plural(count: int, word: str) -> str:
     return f"{count} {word}{'' if count == 1 else 's'}"
 
 
+def _checked_cluster(workers, scheduler) -> int | None:
+    """``workers`` checked (with ``scheduler``) before anything runs, even when no run is left to make.
+
+    A local cluster takes at most :data:`MAX_WORKERS_PER_CORE` processes per core: each holds a
+    robot (about 300 MB, docs/studies.md), and beyond the cores they only take turns.
+    """
+    if scheduler is not None:
+        if workers is not None:
+            raise StudyError("give workers (a local cluster) or scheduler (an existing one), not both", source="sweep", field="workers", value=workers)
+        string(scheduler, field="scheduler", source="sweep", error=StudyError)
+        return None
+    if workers is None:
+        return None
+    cores = os.cpu_count() or 1
+    workers = integer(workers, field="workers", source="sweep", error=StudyError, minimum=1)
+    if workers > MAX_WORKERS_PER_CORE * cores:
+        raise StudyError(
+            f"is more than {MAX_WORKERS_PER_CORE} processes for each of this machine's {cores} cores (about 300 MB each, and beyond the "
+            "cores they only take turns); for more, run a cluster and pass its scheduler", source="sweep", field="workers", value=workers,
+        )
+    return workers
+
+
 @contextmanager
 def _client(workers, scheduler):
     """A ``distributed.Client`` of an existing scheduler, or of a new local cluster (closed at the end)."""
@@ -100,8 +126,6 @@ def _client(workers, scheduler):
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
-        if workers is not None:
-            raise StudyError("give workers (a local cluster) or scheduler (an existing one), not both", source="sweep", field="workers", value=workers)
         try:
             client = Client(scheduler)
         except (OSError, TimeoutError, ValueError) as exc:
@@ -109,7 +133,7 @@ def _client(workers, scheduler):
         with client:
             yield client
         return
-    n = (os.cpu_count() or 1) if workers is None else integer(workers, field="workers", source="sweep", error=StudyError, minimum=1)
+    n = (os.cpu_count() or 1) if workers is None else workers
     with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True)
     with cluster, Client(cluster) as client:
