@@ -228,6 +228,11 @@ def test_plot_sweep_checks_its_output_and_its_table(tmp_path, capsys):
     assert main([*command, "--output", str(tmp_path / "x.txt")]) == 2
     assert "plot_sweep: path = " in capsys.readouterr().err
     assert main([*command, "--output", str(tmp_path / "x.png")]) == 0 and (tmp_path / "x.png").is_file()
+    capsys.readouterr()
+    assert main([*command, "--y", "controller.damping[0]"]) == 2
+    assert "plot_sweep: y = 'controller.damping[0]': is the x key too" in capsys.readouterr().err
+    assert main(["plot-sweep", str(tmp_path), "--x", "n_rhs[0]", "--metric", "n_rhs"]) == 2
+    assert "plot_sweep: x = 'n_rhs[0]': holds one number per run" in capsys.readouterr().err
     (tmp_path / "runs.parquet").write_text("not parquet")
     assert main(command) == 2
     assert "runs.parquet: file: is not a sweep table" in capsys.readouterr().err

@@ -61,6 +61,8 @@ def sweep_column(table, name: str, field: str) -> np.ndarray:
     vectors = values.dtype == object and len(values) and isinstance(values[0], (list, tuple, np.ndarray))
     if vectors and key == name:
         raise StudyError(f"holds vectors: pick one entry, e.g. {name}[0]", source="plot_sweep", field=field, value=name)
+    if key != name and not vectors:
+        raise StudyError(f"holds one number per run, not vectors: name it {key} (without [{match.group(2)}])", source="plot_sweep", field=field, value=name)
     try:
         return np.array([entry[int(match.group(2))] for entry in values] if vectors else values, dtype=float)
     except (TypeError, ValueError, IndexError):
@@ -85,6 +87,8 @@ def plot_sweep(table, x: str, metric: str, y: str | None = None, kind: str = "au
     kind = choice(kind, KINDS, field="kind", source="plot_sweep", error=StudyError)
     if kind == "heatmap" and y is None:
         raise StudyError("needs a y key", source="plot_sweep", field="kind", value=kind)
+    if y is not None and y == x:
+        raise StudyError("is the x key too: give two different keys (or no y)", source="plot_sweep", field="y", value=y)
     xs, values = sweep_column(table, x, "x"), sweep_column(table, metric, "metric")
     ys = None if y is None else sweep_column(table, y, "y")
     if kind == "auto":
