@@ -236,3 +236,19 @@ def test_plot_sweep_checks_its_output_and_its_table(tmp_path, capsys):
     (tmp_path / "runs.parquet").write_text("not parquet")
     assert main(command) == 2
     assert "runs.parquet: file: is not a sweep table" in capsys.readouterr().err
+
+
+def test_a_command_that_fails_leaves_no_empty_folder(tmp_path, capsys):
+    """The output folder is checked before the run and made only when there is something to write."""
+    out = tmp_path / "new" / "run"
+    assert main(["run", "paper_square", "--duration", "1e12", "--out", str(out)]) == 2  # refused: too many samples
+    assert "SimulationError" in capsys.readouterr().err and not (tmp_path / "new").exists()
+    spec = tmp_path / "spec.toml"
+    spec.write_text('[sweep]\nscenario = "paper_square"\n\n[grid]\n"controller.dampin" = [[20.0, 0.1]]\n')
+    assert main(["sweep", str(spec), "--out", str(out)]) == 2
+    assert "StudyError" in capsys.readouterr().err and not (tmp_path / "new").exists()
+    locked = tmp_path / "locked"
+    locked.mkdir(mode=0o500)
+    if not __import__("os").access(locked, __import__("os").W_OK):  # root can write anywhere
+        assert main(["run", "paper_square", "--duration", "0.1", "--out", str(locked / "x")]) == 2
+        assert "cannot be made in" in capsys.readouterr().err

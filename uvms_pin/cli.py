@@ -57,15 +57,17 @@ def _run(args) -> int:
     duration = _positive(args.duration, "--duration", "run")
     html = None if args.html is None else output_file(args.html, field="--html", source="uvms-pin run")
     scenario = load_scenario(args.scenario)
-    out = output_directory(Path("out") / scenario.name if args.out is None else args.out, field="--out", source="uvms-pin run")
+    out = output_directory(Path("out") / scenario.name if args.out is None else args.out, field="--out", source="uvms-pin run", make=False)
     try:
         result = scenario.run(duration=duration)
     except SimulationInterrupted as stopped:
+        output_directory(out, field="--out", source="uvms-pin run")
         path = stopped.result.save(out / "result.npz")
         (out / "summary.txt").write_text(summary(stopped.result) + "\n")
         meta = stopped.result.metadata
         print(f"uvms-pin: interrupted at t = {meta['interrupted_at']:.6g} s of {meta['t_final']:g} s; the partial result is in {path}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    output_directory(out, field="--out", source="uvms-pin run")
     written = [result.save(out / "result.npz")]
     text = summary(result)
     (out / "summary.txt").write_text(text + "\n")
@@ -131,7 +133,7 @@ def _sweep(args) -> int:
     from .study import sweep
     from .validation import output_directory
 
-    out = output_directory(Path("out") / Path(args.spec).stem if args.out is None else args.out, field="--out", source="uvms-pin sweep")
+    out = output_directory(Path("out") / Path(args.spec).stem if args.out is None else args.out, field="--out", source="uvms-pin sweep", make=False)
     try:
         table = sweep(args.spec, workers=args.workers, scheduler=args.scheduler, out=out)
     except KeyboardInterrupt:

@@ -171,8 +171,12 @@ def output_file(path, *, field: str, source: str) -> Path:
     return path
 
 
-def output_directory(path, *, field: str, source: str) -> Path:
+def output_directory(path, *, field: str, source: str, make: bool = True) -> Path:
     """A directory to write into, made (with its parents) if it does not exist.
+
+    Args:
+        make: False to check only that it could be made (a folder that exists, or an existing
+            ancestor that takes new folders), so that a command that fails later leaves nothing.
 
     Raises:
         UsageError: not a path, an existing file, or a directory that cannot be made or written.
@@ -182,6 +186,11 @@ def output_directory(path, *, field: str, source: str) -> Path:
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise UsageError("is a file, not a directory", source=source, field=field, value=str(path))
+    if not make:
+        ancestor = next(folder for folder in (path.absolute(), *path.absolute().parents) if folder.exists())
+        if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK):
+            raise UsageError(f"cannot be made in {str(ancestor)!r} (not a writable directory)", source=source, field=field, value=str(path))
+        return path
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
