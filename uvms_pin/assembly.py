@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .errors import DescriptionError, UnknownLinkError, UnknownModelError
+from .errors import DescriptionError, ParameterError, UnknownLinkError, UnknownModelError
 from .hydrodynamics import shapes
 from .hydrodynamics.body import HydrodynamicBody
 from .hydrodynamics.uuv_plugin import UUV_DEFAULT_FLUID_DENSITY, fluid_density, uuv_plugins
@@ -111,8 +111,7 @@ def assemble(
         DescriptionError: clashing names, or an unknown ``hydrodynamics``.
     """
     choice(hydrodynamics, ARM_HYDRODYNAMICS, field="hydrodynamics", source="assemble", error=DescriptionError)
-    if mount is not None and not isinstance(mount, pin.SE3):
-        raise DescriptionError("must be a pinocchio.SE3 (the arm's root in the mount link's frame), or None", source="assemble", field="mount", value=type(mount).__name__)
+    _check_mount(mount)
     string(prefix, field="prefix", source="assemble", error=DescriptionError, empty=True)
     for name, value in (("mount_link", mount_link), ("end_effector", end_effector)):
         if value is not None:
@@ -129,9 +128,7 @@ def assemble(
         raise UnknownLinkError(f"is not a link of the vehicle (links: {', '.join(sorted(vehicle_links))})", source=str(vehicle), field="mount_link", value=mount_link)
     arm_links = [link.get("name") for link in arm_root.findall("link")]
     arm_base, arm_tip = root_link(arm_root), _tip(arm_root) if end_effector is None else None
-    clash = sorted(vehicle_links & {prefix + name for name in arm_links})
-    if clash:
-        raise DescriptionError("are both vehicle and arm links; choose another prefix", source=source, field="links", value=clash)
+    _check_prefix(vehicle_root, arm_root, prefix, source)
     _rename(arm_root, prefix)
     _merge(vehicle_root, arm_root, mount_link, prefix + arm_base, mount or pin.SE3.Identity())
     bodies, notes = [], [f"arm {arm_source} mounted on '{mount_link}' with prefix '{prefix}'"]
@@ -147,6 +144,43 @@ def assemble(
     return load_string(
         urdf, source=source, end_effector=end_effector, frame_convention=convention, extra_bodies=bodies, package_dirs=package_dirs, notes=notes
     )
+
+
+#: How far ``R^T R`` of a mount's rotation may be from the identity: a rotation typed to about
+#: seven digits passes; a scaled or sheared matrix (which would become some unrelated rpy) does not.
+_ORTHONORMAL_TOLERANCE = 1e-6
+
+
+def _check_mount(mount):
+    """A mount that is None or a rigid pose: a finite translation and a proper rotation (orthonormal, det +1).
+
+    Raises:
+        DescriptionError: on ``mount``.
+    """
+    if mount is None:
+        return
+    if not isinstance(mount, pin.SE3):
+        raise DescriptionError("must be a pinocchio.SE3 (the arm's root in the mount link's frame), or None", source="assemble", field="mount", value=type(mount).__name__)
+    rotation, translation = np.asarray(mount.rotation), np.asarray(mount.translation)
+    if not (np.all(np.isfinite(rotation)) and np.all(np.isfinite(translation))):
+        raise DescriptionError("has a NaN or infinite entry", source="assemble", field="mount", value=mount.homogeneous.tolist())
+    if np.abs(rotation.T @ rotation - np.eye(3)).max() > _ORTHONORMAL_TOLERANCE or np.linalg.det(rotation) < 0:
+        raise DescriptionError("has a rotation that is not a rotation matrix (R^T R = I, det R = +1)", source="assemble", field="mount.rotation", value=rotation.tolist())
+
+
+def _check_prefix(vehicle: ET.Element, arm: ET.Element, prefix: str, source: str):
+    """Refuse a ``prefix`` that makes an arm link, joint or material name one of the vehicle's.
+
+    Raises:
+        DescriptionError: naming the clashing names.
+    """
+    for tag in ("link", "joint", "material"):
+        clash = sorted({e.get("name") for e in vehicle.findall(tag)} & {prefix + e.get("name") for e in arm.findall(tag) if e.get("name")})
+        if clash:
+            raise DescriptionError(
+                f"makes arm {tag} names the vehicle's own ({', '.join(clash)}); choose another prefix",
+                source=source, field="prefix", value=prefix,
+            )
 
 
 def _tip(arm: ET.Element) -> str:
@@ -231,16 +265,19 @@ def _collision_defaults(arm_text, prefix, package_dirs, density, covered, source
 
 def _shape_body(link, geometry, origin: pin.SE3, package_dirs, density, source):
     if geometry.sphere is not None:
-        r = float(geometry.sphere.radius)
+        r = _collision_size(link, "sphere radius", geometry.sphere.radius, source)
         return _body(link, shapes.sphere(r, density), origin, source), f"sphere r = {r:.4g} m"
     if geometry.cylinder is not None:
-        r, length = float(geometry.cylinder.radius), float(geometry.cylinder.length)
+        r = _collision_size(link, "cylinder radius", geometry.cylinder.radius, source)
+        length = _collision_size(link, "cylinder length", geometry.cylinder.length, source)
         return _body(link, shapes.cylinder(r, length, "k", density), origin, source), f"cylinder r = {r:.4g} m, L = {length:.4g} m"
     if geometry.box is not None:
         size, centre, what = np.asarray(geometry.box.size, float), np.zeros(3), "box"
     else:
         size, centre, closed = _mesh_box(geometry.mesh, package_dirs, source)
         what = f"bounding box of mesh {Path(geometry.mesh.filename).name}"
+    for extent in size:
+        _collision_size(link, f"{what} size", extent, source)
     axis = int(np.argmax(size))
     others = np.delete(size, axis)
     r = float(np.sqrt(others.prod() / np.pi))
@@ -253,6 +290,19 @@ def _shape_body(link, geometry, origin: pin.SE3, package_dirs, density, source):
         body = dataclasses.replace(body, volume=volume, center_of_buoyancy=origin.act(centroid))
         return body, f"{text}; closed mesh: V = {volume:.3g} m^3 at its centroid"
     return body, f"{text}, V = {body.volume:.3g} m^3"
+
+
+def _collision_size(link: str, what: str, size, source: str) -> float:
+    """A collision size (m) the defaults are built from: finite, >= 0 and at most
+    :data:`~uvms_pin.hydrodynamics.shapes.LARGEST_SIZE` (larger ones overflow the added mass).
+
+    Raises:
+        ParameterError: naming the link and the size.
+    """
+    size = float(size)
+    if not 0 <= size <= shapes.LARGEST_SIZE:
+        raise ParameterError(f"must be in [0, {shapes.LARGEST_SIZE:g}] m to give default hydrodynamics", source=source, field=f"link '{link}' <collision> {what}", value=size)
+    return size
 
 
 def _body(link, coefficients, frame: pin.SE3, source) -> HydrodynamicBody:

@@ -28,6 +28,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from .errors import StateError
+from .validation import matrix, number, vector
+
 __all__ = [
     "STANDARD_GRAVITY",
     "gravity_in_earth",
@@ -55,6 +58,7 @@ def gravity_in_earth(g: float = STANDARD_GRAVITY) -> pin.Motion:
     Returns:
         ``pin.Motion`` with linear part ``[0, 0, g]`` (down) and no angular part.
     """
+    g = number(g, field="g", source="gravity_in_earth", error=StateError)
     return pin.Motion(np.array([0.0, 0.0, g]), np.zeros(3))
 
 
@@ -67,7 +71,11 @@ def rotation_body_to_earth(euler: np.ndarray) -> np.ndarray:
     Returns:
         (3, 3) matrix with ``v_earth = R @ v_body``.
     """
-    return pin.rpy.rpyToMatrix(np.asarray(euler, dtype=float))
+    try:
+        return pin.rpy.rpyToMatrix(np.asarray(euler, dtype=float))
+    except (TypeError, ValueError):
+        pass
+    return pin.rpy.rpyToMatrix(vector(euler, 3, field="euler", source="rotation_body_to_earth"))
 
 
 def euler_from_rotation(rotation: np.ndarray) -> np.ndarray:
@@ -76,7 +84,11 @@ def euler_from_rotation(rotation: np.ndarray) -> np.ndarray:
     ``theta`` is returned in ``[-pi/2, pi/2]``; ``phi`` and ``psi`` in
     ``[-pi, pi]``.
     """
-    return pin.rpy.matrixToRpy(rotation)
+    try:
+        return pin.rpy.matrixToRpy(rotation)
+    except (TypeError, ValueError):  # checked (and made float) only once Pinocchio has refused it: no cost on the hot path (Terms.task_space)
+        pass
+    return pin.rpy.matrixToRpy(matrix(rotation, (3, 3), field="rotation", source="euler_from_rotation"))
 
 
 def euler_rate_matrix(euler: np.ndarray) -> np.ndarray:
@@ -89,4 +101,8 @@ def euler_rate_matrix(euler: np.ndarray) -> np.ndarray:
         (3, 3) matrix with ``d/dt [phi theta psi] = T @ [p q r]``, where
         ``[p q r]`` is the angular velocity in the body frame.
     """
-    return pin.rpy.computeRpyJacobianInverse(np.asarray(euler, dtype=float), pin.LOCAL)
+    try:
+        return pin.rpy.computeRpyJacobianInverse(np.asarray(euler, dtype=float), pin.LOCAL)
+    except (TypeError, ValueError):
+        pass
+    return pin.rpy.computeRpyJacobianInverse(vector(euler, 3, field="euler", source="euler_rate_matrix"), pin.LOCAL)

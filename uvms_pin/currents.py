@@ -25,6 +25,7 @@ how each body sees the current, are in :mod:`uvms_pin.kernels.fluid` and
 
 from __future__ import annotations
 
+import os
 import xml.etree.ElementTree as ET
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
@@ -36,11 +37,14 @@ from scipy.interpolate import PchipInterpolator
 
 from .errors import DescriptionError, ModelFileNotFoundError, ParameterError
 from .kernels import Flow
-from .validation import choice, integer, matrix, number, suggestion, vector
+from .validation import choice, integer, matrix, number, plain_vector, suggestion, vector
 
 __all__ = ["Current", "Uniform", "GaussMarkov", "Process", "Profile", "from_table", "CURRENT_KEYS"]
 
 _ZERO3 = np.zeros(3)
+#: The shape, and the unit, of what each method of a current returns.
+_OUTPUT_SHAPES = {"velocity": (3,), "time_rate": (3,), "gradient": (3, 3)}
+_OUTPUT_UNITS = {"velocity": "m/s, NED", "time_rate": "m/s^2, NED", "gradient": "1/s, G[i, j] = d v_i / d x_j"}
 #: The most draws of each process a Gauss-Markov current makes (24 MB each of its two tables).
 _MAX_DRAWS = 1e6
 
@@ -80,14 +84,36 @@ class Current(ABC):
             velocity, rate, gradient = self._uniform_rows(t, m)
         else:
             centres = terms.body_positions
-            velocity = np.array([self.velocity(t, p) for p in centres], dtype=float).reshape(m, 3)
-            rate = np.array([self.time_rate(t, p) for p in centres], dtype=float).reshape(m, 3)
-            gradient = np.array([self.gradient(t, p) for p in centres], dtype=float).reshape(m, 3, 3)
+            velocity, rate, gradient = (self._outputs(method, [getattr(self, method)(t, p) for p in centres], m) for method in _OUTPUT_SHAPES)
         return Flow(rotation, velocity, rate, gradient)
 
     def _uniform_rows(self, t, m):
         """The velocity, time rate and gradient at ``t``, one row per body (C-contiguous, as the kernels read them)."""
-        return tuple(np.tile(np.asarray(a, dtype=float), (m, 1, 1)[: 1 + np.ndim(a)]) for a in (self.velocity(t, None), self.time_rate(t, None), self.gradient(t, None)))
+        return tuple(np.tile(self._outputs(method, getattr(self, method)(t, None)), (m, 1, 1)[: 1 + len(shape)]) for method, shape in _OUTPUT_SHAPES.items())
+
+    def _outputs(self, method: str, values, m: int | None = None) -> np.ndarray:
+        """What ``method`` (``velocity``, ``time_rate`` or ``gradient``) returned, as a float array of its shape
+        (``values`` is one return value, or with ``m`` a list of ``m``, one per body).
+
+        The compiled kernels read the rows without bounds checks, so a
+        subclass that returns the wrong shape is refused here.
+
+        Raises:
+            ParameterError: naming the current's class and the method.
+        """
+        shape = _OUTPUT_SHAPES[method] if m is None else (m, *_OUTPUT_SHAPES[method])
+        try:
+            array = np.array(values, dtype=float)
+        except (TypeError, ValueError):
+            array = None
+        if array is not None and m == 0:
+            return array.reshape(shape)
+        if array is None or array.shape != shape:
+            value = values if m is None else next((v for v in values if np.shape(v) != _OUTPUT_SHAPES[method]), values[0])
+            raise ParameterError(
+                f"must return a float array of shape {_OUTPUT_SHAPES[method]} ({_OUTPUT_UNITS[method]})", source=type(self).__name__, field=f"{method}(t, position)", value=value,
+            )
+        return array
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"
@@ -330,12 +356,12 @@ class Profile(Current):
         self.velocities = matrix(velocities, (self.depths.size, 3), field="velocities", source=where, error=ParameterError)
 
     def velocity(self, t, position):
-        z = position[2]
+        z = plain_vector(position, 3, field="position", source="Profile.velocity")[2]
         return np.array([np.interp(z, self.depths, self.velocities[:, i]) for i in range(3)])
 
     def gradient(self, t, position):
         G = np.zeros((3, 3))
-        z = position[2]
+        z = plain_vector(position, 3, field="position", source="Profile.gradient")[2]
         if self.depths.size >= 2 and self.depths[0] <= z < self.depths[-1]:
             k = int(np.searchsorted(self.depths, z, side="right") - 1)
             G[:, 2] = (self.velocities[k + 1] - self.velocities[k]) / (self.depths[k + 1] - self.depths[k])
@@ -351,11 +377,17 @@ class Profile(Current):
             ModelFileNotFoundError: no such file.
             ParameterError: a row that is not three numbers, or depths that do not increase.
         """
+        if not isinstance(path, (str, os.PathLike)) or not str(path).strip():
+            raise ParameterError("must be the path of a DAVE current CSV file", source="Profile.read_dave", field="path", value=path)
         path = Path(path)
         if not path.is_file():
             raise ModelFileNotFoundError("no such file", source=path, field="path", value=str(path))
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError as exc:
+            raise ParameterError(f"is not UTF-8 text (byte {exc.start}): a DAVE current table is a CSV text file", source=path, field="path", value=str(path)) from None
         rows = []
-        for number_, line in enumerate(path.read_text().splitlines()[3:], start=4):
+        for number_, line in enumerate(text.splitlines()[3:], start=4):
             if not line.strip():
                 continue
             try:
@@ -363,6 +395,8 @@ class Profile(Current):
             except ValueError:
                 raise ParameterError("must be three numbers: north, east, depth", source=path, field=f"line {number_}", value=line) from None
             rows.append((depth, north, east))
+        if not rows:
+            raise ParameterError("has no data rows (after the three header lines, one 'north, east, depth' row per depth)", source=path, field="path", value=str(path))
         table = np.array(rows, dtype=float).reshape(-1, 3)
         return cls(table[:, 0], np.c_[table[:, 1], table[:, 2], np.zeros(len(table))])
 

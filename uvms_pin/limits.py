@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import StateError
+from .validation import samples, vector
 
 __all__ = ["JointLimit", "joint_limits", "check_within", "excursions"]
 
@@ -61,7 +62,15 @@ class JointLimit:
 
 def joint_limits(robot) -> tuple[JointLimit, ...]:
     """The limits of the robot's joints that have them, read from the description Pinocchio read
-    (:attr:`Robot.urdf <uvms_pin.robot.Robot.urdf>`), in the order of the joints in ``q``."""
+    (:attr:`Robot.urdf <uvms_pin.robot.Robot.urdf>`), in the order of the joints in ``q``.
+
+    Raises:
+        StateError: ``robot`` is not a :class:`~uvms_pin.robot.Robot`.
+    """
+    from .robot import Robot
+
+    if not isinstance(robot, Robot):
+        raise StateError("must be a uvms_pin Robot", source="joint_limits", field="robot", value=type(robot).__name__)
     if not robot.urdf:
         return ()
     limits = []
@@ -79,9 +88,12 @@ def check_within(robot, q, *, source: str, field: str, error=StateError):
     """Refuse a configuration ``q`` (nq,) with a joint outside its limits.
 
     Raises:
-        error: naming ``field``, the joint, its position and its limits.
+        error: ``q`` that is not nq finite numbers, or a joint outside its
+            limits (naming ``field``, the joint, its position and its limits).
     """
-    for limit in joint_limits(robot):
+    found = joint_limits(robot)
+    q = vector(q, robot.nq, field=field, source=source, error=error)
+    for limit in found:
         position = float(q[limit.index])
         if limit.excess(position) > 0:
             raise error(
@@ -98,9 +110,15 @@ def excursions(robot, t, q) -> dict:
         ``{joint: {"lower", "upper", "first_outside", "largest_excess"}}``
         (rad or m; ``first_outside`` in s, None if the joint stayed within
         its limits), JSON-able, for ``metadata["joint_limits"]``.
+
+    Raises:
+        StateError: ``t`` not a vector of numbers, or ``q`` not (N, nq) numbers.
     """
+    found = joint_limits(robot)
+    t = samples(t, (np.size(t),), field="t", source="excursions")
+    q = samples(q, (t.size, robot.nq), field="q", source="excursions")
     report = {}
-    for limit in joint_limits(robot):
+    for limit in found:
         excess = limit.excess(q[:, limit.index])
         outside = np.flatnonzero(excess > 0)
         report[limit.joint] = {

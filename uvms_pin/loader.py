@@ -39,6 +39,7 @@ frictionless): a warning and ``robot.notes`` say which joints have it.
 from __future__ import annotations
 
 import os
+import re
 import sys
 import tempfile
 import threading
@@ -111,7 +112,10 @@ def read_description(path, packages: Mapping[str, str] | None = None, xacro_args
         from .xacro_input import expand
 
         return expand(path, packages or {}, xacro_args or {})
-    return path.read_text()
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise DescriptionError(f"is not UTF-8 text (byte {exc.start}): a URDF is an XML text file", source=path, field="path", value=str(path)) from None
 
 
 def load(
@@ -248,9 +252,16 @@ def _pinocchio_model(urdf: str, source: str) -> pin.Model:
     message = _urdfdom_message(said[0] if said else "")
     if failure is not None:
         raise DescriptionError(f"Pinocchio could not read it ({message or failure})", source=source, field="<robot>", value=None)
+    if _DROPPED.search(message):
+        raise DescriptionError(f"urdfdom (Pinocchio's URDF parser) dropped part of it, so the model would not be the one checked ({message})", source=source, field="<robot>", value=None)
     if message:
         warn(f"{source}: urdfdom (Pinocchio's URDF parser) said: {message}")
     return model
+
+
+#: What urdfdom says when it leaves a link's ``<inertial>`` out and goes on (a bad ``<origin>``,
+#: ``<axis>`` or ``<limit>`` fails the whole model instead; a bad ``<visual>`` only loses a drawing).
+_DROPPED = re.compile(r"could not parse inertial|inertial:", re.IGNORECASE)
 
 
 def _urdfdom_message(text: str) -> str:
@@ -301,8 +312,29 @@ def parse_urdf(text: str, source: str) -> ET.Element:
         root = ET.fromstring(text.encode())
     except ET.ParseError as exc:
         raise DescriptionError(f"is not a valid URDF ({exc})", source=source, field="<robot>", value=None) from None
+    _check_depth(root, source)
     check_urdf(root, source)
     return root
+
+
+#: The deepest nesting of elements taken. A URDF nests about six levels (``<robot><gazebo><plugin>
+#: <link><hydrodynamic_model><type>``); Python's XML writer, which the loader rewrites the
+#: description with, recurses once per level and stops near a thousand.
+_MAX_DEPTH = 100
+
+
+def _check_depth(root: ET.Element, source: str):
+    """Refuse elements nested deeper than ``_MAX_DEPTH`` (walked without recursion).
+
+    Raises:
+        DescriptionError: naming the depth.
+    """
+    level = [root]
+    for _ in range(_MAX_DEPTH + 1):
+        level = [child for element in level for child in element]
+        if not level:
+            return
+    raise DescriptionError(f"nests elements more than {_MAX_DEPTH} deep: a URDF nests about six", source=source, field="<robot>", value=None)
 
 
 def load_description(description: Mapping):

@@ -32,6 +32,7 @@ not exist, :class:`~uvms_pin.errors.ParameterError` for a value.
 
 from __future__ import annotations
 
+import re
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -52,6 +53,8 @@ __all__ = [
     "link_masses",
     "number_text",
     "vector_text",
+    "LARGEST_MASS",
+    "LARGEST_INERTIA",
 ]
 
 #: URDF's joint types, and those of them that move along or about an ``<axis>``.
@@ -62,31 +65,45 @@ _AXIS_TYPES = ("revolute", "continuous", "prismatic", "planar")
 #: digits misses ``I1 + I2 = I3`` by about 1e-4 of it) before it counts as impossible.
 _INERTIA_ROUNDING = 1e-3
 _INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+#: The largest link mass (kg) and inertia entry (kg m^2) taken: a thousand times the largest ship
+#: (about 6.6e8 kg), and that mass at 1 km. Far larger finite values (1e300) make M(q) overflow,
+#: which would otherwise surface later as "M(q) is not positive definite".
+LARGEST_MASS = 1e12
+LARGEST_INERTIA = 1e18
 
 
 # -- numbers in attributes ---------------------------------------------------------------
+#: A number as urdfdom reads one (urdfdom_headers ``urdf_model/utils.h`` ``strToDouble``: a
+#: classic-locale ``std::istream >> double`` that must reach the end of the text): leading
+#: C whitespace, a sign, ASCII decimal digits, an optional exponent, and nothing after. Python's
+#: ``float`` also takes trailing spaces, ``0_45``, non-ASCII digits, ``nan`` and ``inf``, which
+#: urdfdom refuses, and it then drops the whole ``<inertial>`` with only a message.
+_URDFDOM_NUMBER = re.compile(r"[ \t\n\v\f\r]*[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+
+
 def number_text(text, source: str, field: str) -> float:
-    """A finite number written in an attribute.
+    """A finite number written in an attribute, read as urdfdom reads it (``_URDFDOM_NUMBER``).
 
     Raises:
-        ParameterError: not a number, or NaN or infinite.
+        ParameterError: not a number as urdfdom writes one, or too large for a double.
     """
-    try:
-        value = float(text)
-    except (TypeError, ValueError):
-        raise ParameterError("is not a number", source=source, field=field, value=text) from None
+    if not isinstance(text, str) or not _URDFDOM_NUMBER.fullmatch(text):
+        reason = "is missing" if text is None else "is not a number as URDF writes one (ASCII digits, '.', an exponent, no spaces after)"
+        raise ParameterError(reason, source=source, field=field, value=text)
+    value = float(text)
     if not np.isfinite(value):
-        raise ParameterError("must be finite", source=source, field=field, value=text)
+        raise ParameterError("must be finite (it is too large for a double)", source=source, field=field, value=text)
     return value
 
 
 def vector_text(text, source: str, field: str) -> np.ndarray:
-    """Three finite numbers written in an attribute (``xyz``, ``rpy``).
+    """Three finite numbers written in an attribute (``xyz``, ``rpy``), separated by spaces
+    (urdfdom's ``Vector3::init`` splits on ``" "`` only).
 
     Raises:
         ParameterError: not three numbers, or one of them NaN or infinite.
     """
-    values = str(text).split()
+    values = [piece for piece in str(text).split(" ") if piece]
     if len(values) != 3:
         raise ParameterError("must be three numbers", source=source, field=field, value=text)
     return np.array([number_text(value, source, field) for value in values])
@@ -240,6 +257,8 @@ def joint_axis(joint: ET.Element, source: str) -> np.ndarray:
     norm = np.linalg.norm(axis)
     if not norm > 0:
         raise ParameterError("must be three numbers, not all zero: it is the direction the joint moves along or about", source=source, field=field, value=text)
+    if not np.isfinite(norm):
+        raise ParameterError("is too long: its length overflows (write it as a unit vector)", source=source, field=field, value=text)
     return axis / norm
 
 
@@ -296,12 +315,15 @@ def check_inertial(link: ET.Element, source: str) -> float:
     element = inertial.find("inertia")
     if element is None:
         return mass
-    entries = {key: number_text(element.get(key, "0"), source, f"{where} <inertia {key}>") for key in _INERTIA_KEYS}
+    entries = {key: number_text(element.get(key), source, f"{where} <inertia {key}>") for key in _INERTIA_KEYS}  # urdfdom needs all six
+    for key, entry in entries.items():
+        if abs(entry) > LARGEST_INERTIA:
+            raise ParameterError(f"is above {LARGEST_INERTIA:g} kg m^2 in size, beyond any vehicle or arm (products in M(q) would overflow)", source=source, field=f"{where} <inertia {key}>", value=element.get(key))
     moments = np.linalg.eigvalsh(
         [[entries["ixx"], entries["ixy"], entries["ixz"]], [entries["ixy"], entries["iyy"], entries["iyz"]], [entries["ixz"], entries["iyz"], entries["izz"]]]
     )
     tolerance = _INERTIA_ROUNDING * max(abs(moments).max(), np.finfo(float).tiny)
-    text = " ".join(f"{key}={element.get(key, '0')}" for key in _INERTIA_KEYS)
+    text = " ".join(f"{key}={element.get(key)}" for key in _INERTIA_KEYS)
     if moments[0] < -tolerance:
         raise ParameterError(f"is not positive semi-definite (principal moments {_moments(moments)} kg m^2)", source=source, field=f"{where} <inertia>", value=text)
     if moments[0] + moments[1] < moments[2] - tolerance:
@@ -313,12 +335,11 @@ def check_inertial(link: ET.Element, source: str) -> float:
 
 
 def _mass(text, source: str, field: str) -> float:
-    try:
-        mass = float(text)
-    except (TypeError, ValueError):
-        raise ParameterError("is not a number", source=source, field=field, value=text) from None
-    if not (np.isfinite(mass) and mass >= 0):
+    mass = number_text(text, source, field)
+    if not mass >= 0:
         raise ParameterError("must be a finite mass >= 0 kg", source=source, field=field, value=mass)
+    if mass > LARGEST_MASS:
+        raise ParameterError(f"is above {LARGEST_MASS:g} kg, beyond any vehicle or arm (products in M(q) would overflow)", source=source, field=field, value=text)
     return mass
 
 

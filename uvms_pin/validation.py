@@ -36,6 +36,7 @@ __all__ = [
     "TableReader",
     "warn",
     "user_stacklevel",
+    "samples",
 ]
 
 _PACKAGE = str(Path(__file__).resolve().parent)
@@ -43,7 +44,7 @@ _PACKAGE = str(Path(__file__).resolve().parent)
 _FLOAT, _UNIT_STRIDE = np.dtype(np.float64), (8,)
 
 
-def _array(value, shape, *, field, source, error, what: str) -> np.ndarray:
+def _array(value, shape, *, field, source, error, what: str, finite: bool = True) -> np.ndarray:
     if value is None:
         raise error(f"is missing: expected {what}", source=source, field=field, value=value)
     if isinstance(value, (str, bytes, dict, set)):
@@ -60,7 +61,7 @@ def _array(value, shape, *, field, source, error, what: str) -> np.ndarray:
             raise error(f"has {raw.shape[0]} values, expected {shape[0]}", source=source, field=field, value=value)
         raise error(f"has shape {raw.shape}, expected {tuple(shape)}", source=source, field=field, value=value)
     array = np.array(raw, dtype=float)
-    if not np.all(np.isfinite(array)):
+    if finite and not np.all(np.isfinite(array)):
         raise error("has a NaN or infinite entry", source=source, field=field, value=value)
     return array
 
@@ -277,3 +278,9 @@ def user_stacklevel(skip: tuple[str, ...] = ()) -> int:
 def warn(message: str, category=UserWarning, *, skip: tuple[str, ...] = ()):
     """``warnings.warn`` at the user's call (see :func:`user_stacklevel`)."""
     warnings.warn(message, category, stacklevel=user_stacklevel(skip))
+
+
+def samples(value, shape: tuple[int, ...], *, field: str, source: str, error=StateError) -> np.ndarray:
+    """A float array of ``shape`` (a new array) that may hold NaN or infinities: a run's
+    recorded samples, which the caller reports on before it refuses a diverged run itself."""
+    return _array(value, shape, field=field, source=source, error=error, what=f"an array of shape {tuple(shape)} of numbers", finite=False)

@@ -15,17 +15,20 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from .errors import ParameterError, UnknownTagError
+from .errors import DescriptionError, ParameterError, UnknownTagError
 
 __all__ = ["TagReader", "check_tags"]
 
 
-def check_tags(element: ET.Element, allowed, source: str, where: str):
-    """Refuse any child of ``element`` whose tag is not in ``allowed``.
+def check_tags(element: ET.Element, allowed, source: str, where: str, repeatable=()):
+    """Refuse any child of ``element`` whose tag is not in ``allowed``, and a second child
+    with the same tag unless the tag is ``repeatable`` (only one of two values would be read).
 
     Raises:
         UnknownTagError: naming the file, the place and the tag.
+        DescriptionError: a tag given twice, naming it.
     """
+    seen = set()
     for child in element:
         if child.tag not in allowed:
             raise UnknownTagError(
@@ -34,6 +37,9 @@ def check_tags(element: ET.Element, allowed, source: str, where: str):
                 field=f"{where} tag",
                 value=f"<{child.tag}>",
             )
+        if child.tag in seen and child.tag not in repeatable:
+            raise DescriptionError("is given twice: a tag here holds one value", source=source, field=f"{where} tag", value=f"<{child.tag}>")
+        seen.add(child.tag)
 
 
 class TagReader:

@@ -35,6 +35,7 @@ one) takes no part: the pseudo-inverses are taken over the others.
 
 from __future__ import annotations
 
+import inspect
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
@@ -42,7 +43,7 @@ import numpy as np
 
 from ..errors import AllocationError, ParameterError, StateError
 from ..validation import matrix as checked_matrix
-from ..validation import vector
+from ..validation import samples, suggestion, vector
 
 __all__ = ["Allocation", "Allocator", "PseudoInverseClipping", "DirectionPreservingScaling", "BoundedLeastSquares", "ALLOCATORS"]
 
@@ -86,7 +87,13 @@ class Allocator(ABC):
 
     def __init__(self, matrix, lower, upper):
         where = type(self).__name__
-        m = np.shape(matrix)[1] if np.ndim(matrix) == 2 else 0
+        try:
+            shape = np.shape(matrix)
+        except ValueError:  # ragged rows
+            shape = ()
+        if len(shape) != 2 or isinstance(matrix, (str, bytes)):
+            raise ParameterError("must be a (6, m) matrix of numbers, one column per thruster, with rows of equal length", source=where, field="matrix", value=matrix)
+        m = shape[1]
         self.matrix = checked_matrix(matrix, (6, m), field="matrix", source=where, error=ParameterError)
         if m == 0:
             raise ParameterError("has no columns: there are no thrusters to allocate to", source=where, field="matrix", value=np.shape(matrix))
@@ -98,9 +105,15 @@ class Allocator(ABC):
         self.active = self.upper > self.lower
 
     def _limits(self, values, m: int, name: str) -> np.ndarray:
-        array = np.array(values, dtype=float) if np.shape(values) == (m,) else None
-        if array is None or np.any(np.isnan(array)):
+        try:
+            fits = np.shape(values) == (m,)
+        except ValueError:  # ragged
+            fits = False
+        if not fits:
             raise ParameterError(f"must be {m} thrust limits (N), numbers or +-inf", source=type(self).__name__, field=name, value=values)
+        array = samples(values, (m,), field=name, source=type(self).__name__, error=ParameterError)  # +-inf: no limit
+        if np.any(np.isnan(array)):
+            raise ParameterError(f"must be {m} thrust limits (N), numbers or +-inf, not NaN", source=type(self).__name__, field=name, value=values)
         array.setflags(write=False)
         return array
 
@@ -109,9 +122,24 @@ class Allocator(ABC):
         """The allocator for a robot's thrusters: its thruster matrix, and each thruster's
         :attr:`~uvms_pin.actuation.Thruster.thrust_range` as limits.
 
+        Args:
+            robot: a :class:`~uvms_pin.robot.Robot` with thrusters.
+            options: the allocator's own keywords (``wrench_weights`` of :class:`BoundedLeastSquares`).
+
         Raises:
-            ParameterError: the robot has no thrusters.
+            ParameterError: not a robot, a robot without thrusters, or a keyword the allocator does not take.
         """
+        from ..robot import Robot
+
+        if not isinstance(robot, Robot):
+            raise ParameterError("must be a uvms_pin Robot", source=cls.__name__, field="robot", value=type(robot).__name__)
+        keywords = [name for name in inspect.signature(cls).parameters if name not in ("matrix", "lower", "upper")]
+        for key in options:
+            if key not in keywords:
+                raise ParameterError(
+                    f"is not a keyword of {cls.__name__} (keywords: {', '.join(keywords) or 'none'}){suggestion(key, keywords)}",
+                    source=f"{cls.__name__}.for_robot", field=key, value=options[key],
+                )
         if not robot.thrusters:
             raise ParameterError("has no thrusters (no thruster plugin in its description)", source=cls.__name__, field="robot", value=robot.name)
         ranges = np.array([thruster.thrust_range for thruster in robot.thrusters])

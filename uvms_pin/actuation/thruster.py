@@ -20,13 +20,14 @@ map from thrusts to the body wrench ``[F; M]``.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
 from ..errors import ParameterError
-from ..validation import number, vector
+from ..validation import integer, number, string, vector
 from .conversion import ThrustConversion
 from .rotor import RotorDynamics
 
@@ -84,8 +85,13 @@ class Thruster:
     source: str = "<memory>"
 
     def __post_init__(self):
+        string(self.name, field="thruster name", source=self.source, error=ParameterError)
         where = f"thruster '{self.name}'"
         set_ = object.__setattr__
+        set_(self, "thruster_id", integer(self.thruster_id, field=f"{where} <thrusterID>", source=self.source, error=ParameterError))
+        for name, kind in (("dynamics", RotorDynamics), ("conversion", ThrustConversion)):
+            if not isinstance(getattr(self, name), kind):
+                raise ParameterError(f"must be a {kind.__name__}", source=self.source, field=f"{where} {name}", value=type(getattr(self, name)).__name__)
         for name in ("position", "direction"):
             value = vector(getattr(self, name), 3, field=f"{where} {name}", source=self.source, error=ParameterError)
             value.setflags(write=False)
@@ -104,8 +110,11 @@ class Thruster:
             set_(self, name, value)
 
     def _interval(self, name: str, low_tag: str, high_tag: str) -> tuple[float, float]:
-        low, high = getattr(self, name)
         where = f"thruster '{self.name}'"
+        pair = getattr(self, name)
+        if isinstance(pair, (str, bytes, dict)) or not isinstance(pair, Sequence) or len(pair) != 2:
+            raise ParameterError(f"must be a pair (min, max) ({low_tag}, {high_tag})", source=self.source, field=f"{where} {name}", value=pair)
+        low, high = pair
         low = number(low, field=f"{where} {low_tag}", source=self.source, error=ParameterError, finite=False)
         high = number(high, field=f"{where} {high_tag}", source=self.source, error=ParameterError, finite=False)
         if low > high:

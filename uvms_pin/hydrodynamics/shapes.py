@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
+    "LARGEST_SIZE",
     "ShapeCoefficients",
     "sphere",
     "cylinder",
@@ -55,6 +56,11 @@ class ShapeCoefficients:
     added_mass: np.ndarray
     quadratic_damping: np.ndarray
     volume: float
+
+
+#: The largest size (m) a shape may have: ten kilometres, beyond any vehicle or arm link.
+#: Far larger finite sizes (1e200 m) overflow its added inertia (``rho r^2 L^3``) and drag.
+LARGEST_SIZE = 1e4
 
 
 def sphere(radius: float, density: float) -> ShapeCoefficients:

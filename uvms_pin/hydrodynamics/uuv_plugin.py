@@ -81,6 +81,11 @@ __all__ = ["HydrodynamicBlock", "read_uuv_plugin", "uuv_plugins", "fluid_density
 
 #: UUV Simulator's default fluid density (kg/m^3), sea water.
 UUV_DEFAULT_FLUID_DENSITY = 1028.0
+#: The densest fluid taken (kg/m^3): seven times mercury's. Far larger finite values (1e300)
+#: overflow the buoyancy and added mass, which would surface later as a bad mass matrix.
+LARGEST_FLUID_DENSITY = 1e5
+#: The largest volume taken (m^3): a cube of :data:`~uvms_pin.hydrodynamics.shapes.LARGEST_SIZE`.
+LARGEST_VOLUME = shapes.LARGEST_SIZE**3
 
 _TOP_LEVEL_TAGS = {"fluid_density", "link", "flow_velocity_topic", "use_global_current", "debug"}
 _LINK_TAGS = {"volume", "center_of_buoyancy", "neutrally_buoyant", "hydrodynamic_model", "box"}
@@ -128,6 +133,8 @@ def fluid_density(plugin: ET.Element, source: str) -> float:
     density = TagReader(source, "<plugin>").scalar(plugin, "fluid_density", UUV_DEFAULT_FLUID_DENSITY)
     if density <= 0:
         raise ParameterError("must be > 0 kg/m^3", source=source, field="<fluid_density>", value=density)
+    if density > LARGEST_FLUID_DENSITY:
+        raise ParameterError(f"must be <= {LARGEST_FLUID_DENSITY:g} kg/m^3: no fluid is denser (buoyancy and added mass would overflow)", source=source, field="<fluid_density>", value=density)
     return density
 
 
@@ -160,7 +167,7 @@ def read_uuv_plugin(
     if len(plugins) > 1:
         raise DescriptionError("a URDF may hold one UUV hydrodynamic block", source=source, field="<plugin>", value=len(plugins))
     plugin = plugins[0]
-    check_tags(plugin, _TOP_LEVEL_TAGS, source, "<plugin>")
+    check_tags(plugin, _TOP_LEVEL_TAGS, source, "<plugin>", repeatable={"link"})
     _warn_currents(plugin, source)
     density = fluid_density(plugin, source)
     bodies, notes = [], []
@@ -274,9 +281,16 @@ def _box_extents(element, source: str, where: str) -> np.ndarray | None:
     reader = TagReader(source, box_where)
     extents = np.array([reader.scalar(box, tag) for tag in _BOX_TAGS])
     for tag, extent in zip(_BOX_TAGS, extents):
-        if extent <= 0:
-            raise reader.error(tag, float(extent), "must be > 0 m")
+        _check_size(reader, tag, float(extent))
     return extents
+
+
+def _check_size(reader: TagReader, tag: str, size: float):
+    """A shape's size (m): > 0, and at most :data:`~uvms_pin.hydrodynamics.shapes.LARGEST_SIZE`."""
+    if size <= 0:
+        raise reader.error(tag, size, "must be > 0 m")
+    if size > shapes.LARGEST_SIZE:
+        raise reader.error(tag, size, f"must be <= {shapes.LARGEST_SIZE:g} m, beyond any vehicle (its added mass and drag would overflow)")
 
 
 #: Published added-mass tables are rounded (RexROV's has 10.774 against 10.775): an
@@ -344,13 +358,11 @@ def _shape(kind, model, reader: _Reader, density, box) -> tuple[shapes.ShapeCoef
         return taken[tag]
 
     radius = size("radius")
-    if radius <= 0:
-        raise reader.error("radius", radius, "must be > 0 m")
+    _check_size(reader, "radius", radius)
     if kind == "sphere":
         return shapes.sphere(radius, density), _box_note(kind, taken)
     length = size("length")
-    if length <= 0:
-        raise reader.error("length", length, "must be > 0 m")
+    _check_size(reader, "length", length)
     if kind == "spheroid" and box is None and reader.text(model, "axis") is None:
         axis = "i"  # UUV Simulator's spheroid has no <axis>: it lies along the link's x axis
     else:
@@ -376,6 +388,8 @@ def _volume(element, reader: _Reader, density, mass, geometric_volume) -> float:
     volume = geometric_volume if given is None else float(given[0])
     if volume is not None and volume < 0:
         raise reader.error("volume", volume, "must be >= 0 m^3")
+    if volume is not None and volume > LARGEST_VOLUME:
+        raise reader.error("volume", volume, f"must be <= {LARGEST_VOLUME:g} m^3, beyond any vehicle (its buoyancy would overflow)")
     if not reader.boolean(element, "neutrally_buoyant"):
         return 0.0 if volume is None else volume
     neutral = mass / density

@@ -11,8 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..validation import number, output_file
-from .viewer import Viewer
+from ..errors import ResultError, UsageError
+from ..validation import boolean, number, output_file
+from .viewer import Viewer, _meshcat
 
 __all__ = ["scene", "export_html", "view", "default_speed", "motion_end", "REPLAY_SECONDS"]
 
@@ -34,8 +35,14 @@ def scene(result, robot=None, viewer=None, arrows: bool = True) -> Viewer:
         arrows: draw the control force and the buoyancy arrows.
 
     Raises:
-        ResultError: ``robot`` (or the one the result describes) does not fit the result.
+        ResultError: ``result`` is not a result, or ``robot`` (or the one the
+            result describes) is not a robot or does not fit the result.
+        UsageError: ``viewer`` is not a ``meshcat.Visualizer``, or ``arrows`` not true or false.
     """
+    _check_result(result, robot, "viz.scene")
+    if viewer is not None and not isinstance(viewer, _meshcat().Visualizer):
+        raise UsageError("must be a meshcat.Visualizer, or None for a new one", source="viz.scene", field="viewer", value=type(viewer).__name__)
+    boolean(arrows, field="arrows", source="viz.scene", error=UsageError)
     robot = result.robot() if robot is None else robot
     result.check_robot(robot, "viz.scene")
     with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL
@@ -70,6 +77,7 @@ def export_html(result, path, robot=None, speed: float | None = None, arrows: bo
         ResultError: ``robot`` does not fit the result.
     """
     path = output_file(path, field="path", source="export_html")
+    _check_result(result, robot, "export_html")
     speed = default_speed(result) if speed is None else _speed(speed, "export_html")
     shown = scene(result, robot, arrows=arrows)
     try:
@@ -82,9 +90,23 @@ def export_html(result, path, robot=None, speed: float | None = None, arrows: bo
 
 
 def _speed(speed, source: str) -> float:
-    from ..errors import UsageError
-
     return number(speed, field="speed", source=source, error=UsageError, positive=True)
+
+
+def _check_result(result, robot, source: str):
+    """Refuse a ``result`` that is not a :class:`~uvms_pin.result.SimulationResult`, and a ``robot``
+    that is neither None nor a :class:`~uvms_pin.robot.Robot` (a model name is not one: load it first).
+
+    Raises:
+        ResultError: naming ``result`` or ``robot``.
+    """
+    from ..result import SimulationResult
+    from ..robot import Robot
+
+    if not isinstance(result, SimulationResult):
+        raise ResultError("must be a SimulationResult (uvms_pin.simulate's, or SimulationResult.load's)", source=source, field="result", value=type(result).__name__)
+    if robot is not None and not isinstance(robot, Robot):
+        raise ResultError("must be a uvms_pin Robot (uvms_pin.load(name) gives one), or None for the result's own", source=source, field="robot", value=robot)
 
 
 def motion_end(result) -> float:
