@@ -37,7 +37,7 @@ from scipy.interpolate import PchipInterpolator
 
 from .errors import DescriptionError, ModelFileNotFoundError, ParameterError
 from .kernels import Flow
-from .validation import choice, integer, matrix, number, plain_vector, suggestion, vector
+from .validation import choice, integer, keywords, matrix, number, plain_vector, suggestion, vector
 
 __all__ = ["Current", "Uniform", "GaussMarkov", "Process", "Profile", "from_table", "CURRENT_KEYS"]
 
@@ -304,6 +304,7 @@ class GaussMarkov(Current):
         """
         if not isinstance(text, str):
             raise DescriptionError("must be the SDF's text (a string)", source=source, field="<sdf>", value=type(text).__name__)
+        keywords(options, ("seed", "step", "duration"), source="GaussMarkov.from_sdf", error=ParameterError)
         try:
             root = ET.fromstring(text)
         except ET.ParseError as exc:
@@ -351,6 +352,9 @@ class Profile(Current):
 
     def __init__(self, depths, velocities):
         where = "Profile"
+        for name, value in (("depths", depths), ("velocities", velocities)):
+            if value is None:
+                raise ParameterError("is required", source=where, field=name, value=None)
         depths = vector(depths, np.size(depths), field="depths", source=where, error=ParameterError)
         self.depths = _increasing(depths, "depths", where)
         self.velocities = matrix(velocities, (self.depths.size, 3), field="velocities", source=where, error=ParameterError)

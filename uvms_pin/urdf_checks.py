@@ -53,6 +53,7 @@ __all__ = [
     "link_masses",
     "number_text",
     "vector_text",
+    "PLAIN_NUMBER",
     "LARGEST_MASS",
     "LARGEST_INERTIA",
 ]
@@ -73,12 +74,14 @@ LARGEST_INERTIA = 1e18
 
 
 # -- numbers in attributes ---------------------------------------------------------------
+#: One number as C++ writes it: a sign, ASCII decimal digits with an optional point, an optional
+#: exponent. Python's ``float`` also takes ``0_45`` (45), non-ASCII digits, ``nan`` and ``inf``.
+PLAIN_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 #: A number as urdfdom reads one (urdfdom_headers ``urdf_model/utils.h`` ``strToDouble``: a
-#: classic-locale ``std::istream >> double`` that must reach the end of the text): leading
-#: C whitespace, a sign, ASCII decimal digits, an optional exponent, and nothing after. Python's
-#: ``float`` also takes trailing spaces, ``0_45``, non-ASCII digits, ``nan`` and ``inf``, which
-#: urdfdom refuses, and it then drops the whole ``<inertial>`` with only a message.
-_URDFDOM_NUMBER = re.compile(r"[ \t\n\v\f\r]*[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+#: classic-locale ``std::istream >> double`` that must reach the end of the text): leading C
+#: whitespace, then :data:`PLAIN_NUMBER` and nothing after. What it refuses in an ``<inertial>``,
+#: it drops whole with only a message, so the loader must refuse it too.
+_URDFDOM_NUMBER = re.compile(r"[ \t\n\v\f\r]*" + PLAIN_NUMBER.pattern)
 
 
 def number_text(text, source: str, field: str) -> float:

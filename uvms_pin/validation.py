@@ -37,6 +37,7 @@ __all__ = [
     "warn",
     "user_stacklevel",
     "samples",
+    "keywords",
 ]
 
 _PACKAGE = str(Path(__file__).resolve().parent)
@@ -104,7 +105,7 @@ def number(value, *, field: str, source: str, error=StateError, minimum=None, po
         raise error(f"must be a number, not {type(value).__name__}", source=source, field=field, value=value)
     result = float(value)
     if math.isnan(result) or (finite and math.isinf(result)):
-        raise error("must be a finite number", source=source, field=field, value=value)
+        raise error("must be a finite number" if finite else "must be a number or +-inf, not NaN", source=source, field=field, value=value)
     if positive and not result > 0:
         raise error("must be > 0", source=source, field=field, value=value)
     if minimum is not None and result < minimum:
@@ -284,3 +285,13 @@ def samples(value, shape: tuple[int, ...], *, field: str, source: str, error=Sta
     """A float array of ``shape`` (a new array) that may hold NaN or infinities: a run's
     recorded samples, which the caller reports on before it refuses a diverged run itself."""
     return _array(value, shape, field=field, source=source, error=error, what=f"an array of shape {tuple(shape)} of numbers", finite=False)
+
+
+def keywords(options, allowed, *, source: str, error=StateError) -> dict:
+    """``options`` (a ``**options`` dict) if every key is in ``allowed``; an unknown one is an error
+    that lists the allowed keywords and suggests the closest (not Python's raw ``TypeError``)."""
+    allowed = list(allowed)
+    for key, value in options.items():
+        if key not in allowed:
+            raise error(f"is not a keyword here (keywords: {', '.join(allowed) or 'none'}){suggestion(key, allowed)}", source=source, field=key, value=value)
+    return options

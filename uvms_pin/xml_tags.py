@@ -16,6 +16,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from .errors import DescriptionError, ParameterError, UnknownTagError
+from .urdf_checks import PLAIN_NUMBER
 
 __all__ = ["TagReader", "check_tags"]
 
@@ -68,10 +69,14 @@ class TagReader:
         text = self.text(element, tag)
         if text is None:
             return None
+        tokens = text.split()
         try:
-            array = np.array([float(token) for token in text.split()])
+            array = np.array([float(token) for token in tokens])
         except ValueError:
             raise self.error(tag, text, "is not a list of numbers") from None
+        odd = next((token for token, value in zip(tokens, array) if np.isfinite(value) and not PLAIN_NUMBER.fullmatch(token)), None)
+        if odd is not None:  # Python reads "0_45" as 45 and takes non-ASCII digits; a C++ reader would not
+            raise self.error(tag, text, f"is not a list of numbers as C++ writes them ({odd!r}: ASCII digits, '.', an exponent)")
         if sizes is not None and array.size not in sizes:
             raise self.error(tag, text, f"has {array.size} values, expected {' or '.join(map(str, sizes))}")
         if not np.all(np.isfinite(array)):

@@ -42,8 +42,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import AllocationError, ParameterError, StateError
+from ..validation import keywords, samples, vector
 from ..validation import matrix as checked_matrix
-from ..validation import samples, suggestion, vector
 
 __all__ = ["Allocation", "Allocator", "PseudoInverseClipping", "DirectionPreservingScaling", "BoundedLeastSquares", "ALLOCATORS"]
 
@@ -133,13 +133,8 @@ class Allocator(ABC):
 
         if not isinstance(robot, Robot):
             raise ParameterError("must be a uvms_pin Robot", source=cls.__name__, field="robot", value=type(robot).__name__)
-        keywords = [name for name in inspect.signature(cls).parameters if name not in ("matrix", "lower", "upper")]
-        for key in options:
-            if key not in keywords:
-                raise ParameterError(
-                    f"is not a keyword of {cls.__name__} (keywords: {', '.join(keywords) or 'none'}){suggestion(key, keywords)}",
-                    source=f"{cls.__name__}.for_robot", field=key, value=options[key],
-                )
+        allowed = [name for name in inspect.signature(cls).parameters if name not in ("matrix", "lower", "upper")]
+        keywords(options, allowed, source=f"{cls.__name__}.for_robot", error=ParameterError)
         if not robot.thrusters:
             raise ParameterError("has no thrusters (no thruster plugin in its description)", source=cls.__name__, field="robot", value=robot.name)
         ranges = np.array([thruster.thrust_range for thruster in robot.thrusters])

@@ -206,6 +206,14 @@ def thruster_matrix(thrusters) -> np.ndarray:
     thrust configuration matrix ``T`` of ``tau = T K u`` (Fossen, *Guidance and
     Control of Ocean Vehicles*, 1994). UUV Simulator's thruster manager builds
     the same columns in the FLU base link.
+
+    Args:
+        thrusters: a sequence of :class:`Thruster` s (``robot.thrusters``).
+
+    Raises:
+        ParameterError: not a sequence of thrusters.
     """
+    if not isinstance(thrusters, Sequence) or not all(isinstance(thruster, Thruster) for thruster in thrusters):
+        raise ParameterError("must be a sequence of Thruster (robot.thrusters)", source="thruster_matrix", field="thrusters", value=thrusters)
     columns = [thruster.unit_wrench for thruster in thrusters]
     return np.array(columns, dtype=float).reshape(len(columns), 6).T.copy()
