@@ -257,7 +257,8 @@ def joint_axis(joint: ET.Element, source: str) -> np.ndarray:
     text = "1 0 0" if element is None else element.get("xyz", "1 0 0")
     field = f"joint '{joint.get('name')}' <axis xyz>"
     axis = vector_text(text, source, field)
-    norm = np.linalg.norm(axis)
+    with np.errstate(over="ignore"):  # a length that overflows is refused below
+        norm = np.linalg.norm(axis)
     if not norm > 0:
         raise ParameterError("must be three numbers, not all zero: it is the direction the joint moves along or about", source=source, field=field, value=text)
     if not np.isfinite(norm):
