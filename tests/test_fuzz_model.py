@@ -163,6 +163,16 @@ def test_deeply_nested_xml_is_refused():
         load_variant(text)
 
 
+def test_a_xacro_package_without_a_directory_is_said_once(tmp_path):
+    pytest.importorskip("xacro")
+    path = tmp_path / "find.xacro"
+    path.write_text('<robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="x"><link name="$(find nopkg)/a"/></robot>')
+    with pytest.raises(errors.DescriptionError) as caught:
+        uvms_pin.load(path)
+    message = str(caught.value)
+    assert message.startswith(f"{path}: packages = 'nopkg': $(find nopkg) names a package") and message.count("names a package") == 1 and "<class" not in message
+
+
 DAVE_HEADER = "north,east,depth\n# stratified current\n# m/s, m/s, m\n"
 
 

@@ -57,6 +57,9 @@ def gravity_in_earth(g: float = STANDARD_GRAVITY) -> pin.Motion:
 
     Returns:
         ``pin.Motion`` with linear part ``[0, 0, g]`` (down) and no angular part.
+
+    Raises:
+        StateError: ``g`` is not a finite number.
     """
     g = number(g, field="g", source="gravity_in_earth", error=StateError)
     return pin.Motion(np.array([0.0, 0.0, g]), np.zeros(3))
@@ -70,6 +73,9 @@ def rotation_body_to_earth(euler: np.ndarray) -> np.ndarray:
 
     Returns:
         (3, 3) matrix with ``v_earth = R @ v_body``.
+
+    Raises:
+        StateError: ``euler`` is not three numbers (checked only once Pinocchio refuses it).
     """
     try:
         return pin.rpy.rpyToMatrix(np.asarray(euler, dtype=float))
@@ -83,10 +89,14 @@ def euler_from_rotation(rotation: np.ndarray) -> np.ndarray:
 
     ``theta`` is returned in ``[-pi/2, pi/2]``; ``phi`` and ``psi`` in
     ``[-pi, pi]``.
+
+    Raises:
+        StateError: ``rotation`` is not a 3x3 matrix of numbers (checked only once Pinocchio
+            refuses it, so the map costs nothing more on the hot path, ``Terms.task_space``).
     """
     try:
         return pin.rpy.matrixToRpy(rotation)
-    except (TypeError, ValueError):  # checked (and made float) only once Pinocchio has refused it: no cost on the hot path (Terms.task_space)
+    except (TypeError, ValueError):
         pass
     return pin.rpy.matrixToRpy(matrix(rotation, (3, 3), field="rotation", source="euler_from_rotation"))
 
@@ -100,6 +110,9 @@ def euler_rate_matrix(euler: np.ndarray) -> np.ndarray:
     Returns:
         (3, 3) matrix with ``d/dt [phi theta psi] = T @ [p q r]``, where
         ``[p q r]`` is the angular velocity in the body frame.
+
+    Raises:
+        StateError: ``euler`` is not three numbers (checked only once Pinocchio refuses it).
     """
     try:
         return pin.rpy.computeRpyJacobianInverse(np.asarray(euler, dtype=float), pin.LOCAL)

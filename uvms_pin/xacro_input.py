@@ -68,6 +68,8 @@ def expand(path: Path, packages: Mapping[str, str], arguments: Mapping[str, str]
         raise
     except xacro.XacroException as exc:
         inner = getattr(exc, "exc", None)
+        if isinstance(inner, DescriptionError):  # ours, from $(find ...): xacro wraps it and repeats its text
+            raise inner from None
         if inner is not None and type(inner).__name__ == "ArgException":
             name = inner.args[0]
             raise DescriptionError(f"is used but not set; pass xacro_args={{'{name}': ...}}", source=path, field=f"xacro argument '{name}'", value=None) from None
