@@ -37,11 +37,12 @@ from scipy.interpolate import PchipInterpolator
 
 from .errors import DescriptionError, ModelFileNotFoundError, ParameterError
 from .kernels import Flow
-from .validation import choice, integer, keywords, matrix, number, plain_vector, suggestion, vector
+from .validation import choice, integer, keywords, matrix, number, suggestion, vector
 
 __all__ = ["Current", "Uniform", "GaussMarkov", "Process", "Profile", "from_table", "CURRENT_KEYS"]
 
 _ZERO3 = np.zeros(3)
+_FLOAT = np.dtype(np.float64)
 #: The shape, and the unit, of what each method of a current returns.
 _OUTPUT_SHAPES = {"velocity": (3,), "time_rate": (3,), "gradient": (3, 3)}
 _OUTPUT_UNITS = {"velocity": "m/s, NED", "time_rate": "m/s^2, NED", "gradient": "1/s, G[i, j] = d v_i / d x_j"}
@@ -102,8 +103,10 @@ class Current(ABC):
             ParameterError: naming the current's class and the method.
         """
         shape = _OUTPUT_SHAPES[method] if m is None else (m, *_OUTPUT_SHAPES[method])
+        if type(values) is np.ndarray and values.dtype == _FLOAT and values.shape == shape:
+            return values  # the common case of a uniform current, converted by nothing
         try:
-            array = np.array(values, dtype=float)
+            array = np.asarray(values, dtype=float)
         except (TypeError, ValueError):
             array = None
         if array is not None and m == 0:
@@ -360,12 +363,12 @@ class Profile(Current):
         self.velocities = matrix(velocities, (self.depths.size, 3), field="velocities", source=where, error=ParameterError)
 
     def velocity(self, t, position):
-        z = plain_vector(position, 3, field="position", source="Profile.velocity")[2]
+        z = _depth(position, "Profile.velocity")
         return np.array([np.interp(z, self.depths, self.velocities[:, i]) for i in range(3)])
 
     def gradient(self, t, position):
         G = np.zeros((3, 3))
-        z = plain_vector(position, 3, field="position", source="Profile.gradient")[2]
+        z = _depth(position, "Profile.gradient")
         if self.depths.size >= 2 and self.depths[0] <= z < self.depths[-1]:
             k = int(np.searchsorted(self.depths, z, side="right") - 1)
             G[:, 2] = (self.velocities[k + 1] - self.velocities[k]) / (self.depths[k + 1] - self.depths[k])
@@ -409,6 +412,16 @@ class Profile(Current):
 
     def __repr__(self):
         return f"Profile({self.depths.size} depths from {self.depths[0]:g} to {self.depths[-1]:g} m)"
+
+
+def _depth(position, source: str) -> float:
+    """The depth ``z`` (m) of an earth position (3,); the position checked only if it cannot be read
+    (this runs once per body at every evaluation)."""
+    try:
+        return float(position[2])
+    except (TypeError, IndexError, ValueError):
+        pass
+    return vector(position, 3, field="position", source=source)[2]
 
 
 def _increasing(values: np.ndarray, field: str, source: str) -> np.ndarray:
