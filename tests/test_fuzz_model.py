@@ -72,12 +72,6 @@ URDF_CASES = {
 }
 
 
-@pytest.mark.parametrize("text,error,field", URDF_CASES.values(), ids=URDF_CASES.keys())
-def test_urdf_numbers_are_read_as_urdfdom_reads_them(text, error, field):
-    with pytest.raises(error, match=r"variant\.urdf: " + field):
-        load_variant(text)
-
-
 def test_what_urdfdom_would_drop_from_an_inertial_is_an_error(monkeypatch):
     # the loader's own check let through: urdfdom's "could not parse inertial" is then an error, not a warning
     monkeypatch.setattr(urdf_checks, "_URDFDOM_NUMBER", re.compile(r".*", re.DOTALL))
@@ -99,7 +93,7 @@ def test_the_bundled_models_still_load():
             assert uvms_pin.load(name).nv >= 6
 
 
-# -- values whose products overflow, refused at load (findings B4, D4) ----------------------------------
+# -- values whose products overflow, refused at load (findings B4, D4): ParameterError -------------------
 SIZE_CASES = {
     "mass_1e300": (variant(LINK_2_MASS, '<mass value="1e300"/>'), r"link 'arm_link_2' <inertial><mass> = '1e300': is above"),
     "inertia_1e300": (variant(HULL_INERTIA, HULL_INERTIA.replace('"4.805"', '"1e300"')), r"link 'base_link' <inertia ixx> = '1e300'"),
@@ -112,12 +106,6 @@ SIZE_CASES = {
         r"joint 'thruster_0_joint' <axis xyz>",  # not "thruster ... direction = [0, 0, 0]"
     ),
 }
-
-
-@pytest.mark.parametrize("text,field", SIZE_CASES.values(), ids=SIZE_CASES.keys())
-def test_sizes_that_overflow_are_refused_at_load(text, field):
-    with pytest.raises(errors.ParameterError, match=r"variant\.urdf: " + field):
-        load_variant(text)
 
 
 def test_a_huge_collision_size_is_refused_by_assemble(tmp_path):
@@ -134,7 +122,7 @@ def test_a_huge_collision_size_is_refused_by_assemble(tmp_path):
             uvms_pin.assemble("odin_arm", arm, mount_link="base_link")
 
 
-# -- the hydrodynamic block: a tag given twice (finding A7) ---------------------------------------------
+# -- the hydrodynamic block: a tag given twice (finding A7): DescriptionError -----------------------------
 DUPLICATE_CASES = {
     "second_volume": (variant(VOLUME, VOLUME + "<volume>5</volume>"), r"link 'base_link' tag = '<volume>': is given twice"),
     "second_fluid_density": (variant(DENSITY, DENSITY + DENSITY), r"<plugin> tag = '<fluid_density>': is given twice"),
@@ -143,9 +131,17 @@ DUPLICATE_CASES = {
 }
 
 
-@pytest.mark.parametrize("text,field", DUPLICATE_CASES.values(), ids=DUPLICATE_CASES.keys())
-def test_a_hydrodynamic_tag_given_twice_is_refused(text, field):
-    with pytest.raises(errors.DescriptionError, match=r"variant\.urdf: " + field):
+#: Every bad description of this file: (text, error, the message from the field on).
+DESCRIPTION_CASES = {
+    **{name: (text, errors.ParameterError, field) for name, (text, field) in SIZE_CASES.items()},
+    **{name: (text, errors.DescriptionError, field) for name, (text, field) in DUPLICATE_CASES.items()},
+    **URDF_CASES,
+}
+
+
+@pytest.mark.parametrize("text,error,field", DESCRIPTION_CASES.values(), ids=DESCRIPTION_CASES.keys())
+def test_a_bad_description_is_refused_at_load(text, error, field):
+    with pytest.raises(error, match=r"variant\.urdf: " + field):
         load_variant(text)
 
 
