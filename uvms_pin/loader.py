@@ -31,7 +31,9 @@ the tree, the joints' axes and limits, the inertias, ``<mimic>`` refused),
 and once the hydrodynamic block is read, that every moving part has mass
 or added mass. Pinocchio's own parse errors are raised with the file's
 name, and what urdfdom (its URDF parser) writes to the terminal is caught
-and put into the error, or into a warning that says where it came from.
+and put into the error, or into a warning that says where it came from;
+an ``<inertial>`` urdfdom says it dropped is an error, since the model
+would then not be the one checked.
 Joint ``<dynamics damping friction>`` is not modelled (the joints are
 frictionless): a warning and ``robot.notes`` say which joints have it.
 """

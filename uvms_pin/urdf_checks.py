@@ -24,6 +24,12 @@ description here first, one concept per function:
   is read): what a joint moves has mass or added mass, else ``M(q)`` is
   singular.
 
+Numbers are read as urdfdom reads them (:func:`number_text`), not as
+Python's ``float`` does: a value urdfdom would refuse is refused here, so
+that the model checked is the model Pinocchio builds. Masses and inertias
+have an upper bound (:data:`LARGEST_MASS`, :data:`LARGEST_INERTIA`) beyond
+which ``M(q)`` would overflow.
+
 Every failure names the file, the element (``joint 'arm_joint_1' <axis
 xyz>``) and the value: :class:`~uvms_pin.errors.DescriptionError` for the
 structure, :class:`~uvms_pin.errors.UnknownLinkError` for a link that does
