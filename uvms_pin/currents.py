@@ -25,6 +25,7 @@ how each body sees the current, are in :mod:`uvms_pin.kernels.fluid` and
 
 from __future__ import annotations
 
+import os
 import xml.etree.ElementTree as ET
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
@@ -36,11 +37,15 @@ from scipy.interpolate import PchipInterpolator
 
 from .errors import DescriptionError, ModelFileNotFoundError, ParameterError
 from .kernels import Flow
-from .validation import choice, integer, matrix, number, suggestion, vector
+from .validation import choice, integer, keywords, matrix, number, suggestion, vector
 
 __all__ = ["Current", "Uniform", "GaussMarkov", "Process", "Profile", "from_table", "CURRENT_KEYS"]
 
 _ZERO3 = np.zeros(3)
+_FLOAT = np.dtype(np.float64)
+#: The shape, and the unit, of what each method of a current returns.
+_OUTPUT_SHAPES = {"velocity": (3,), "time_rate": (3,), "gradient": (3, 3)}
+_OUTPUT_UNITS = {"velocity": "m/s, NED", "time_rate": "m/s^2, NED", "gradient": "1/s, G[i, j] = d v_i / d x_j"}
 #: The most draws of each process a Gauss-Markov current makes (24 MB each of its two tables).
 _MAX_DRAWS = 1e6
 
@@ -80,14 +85,38 @@ class Current(ABC):
             velocity, rate, gradient = self._uniform_rows(t, m)
         else:
             centres = terms.body_positions
-            velocity = np.array([self.velocity(t, p) for p in centres], dtype=float).reshape(m, 3)
-            rate = np.array([self.time_rate(t, p) for p in centres], dtype=float).reshape(m, 3)
-            gradient = np.array([self.gradient(t, p) for p in centres], dtype=float).reshape(m, 3, 3)
+            velocity, rate, gradient = (self._outputs(method, [getattr(self, method)(t, p) for p in centres], m) for method in _OUTPUT_SHAPES)
         return Flow(rotation, velocity, rate, gradient)
 
     def _uniform_rows(self, t, m):
         """The velocity, time rate and gradient at ``t``, one row per body (C-contiguous, as the kernels read them)."""
-        return tuple(np.tile(np.asarray(a, dtype=float), (m, 1, 1)[: 1 + np.ndim(a)]) for a in (self.velocity(t, None), self.time_rate(t, None), self.gradient(t, None)))
+        return tuple(np.tile(self._outputs(method, getattr(self, method)(t, None)), (m, 1, 1)[: 1 + len(shape)]) for method, shape in _OUTPUT_SHAPES.items())
+
+    def _outputs(self, method: str, values, m: int | None = None) -> np.ndarray:
+        """What ``method`` (``velocity``, ``time_rate`` or ``gradient``) returned, as a float array of its shape
+        (``values`` is one return value, or with ``m`` a list of ``m``, one per body).
+
+        The compiled kernels read the rows without bounds checks, so a
+        subclass that returns the wrong shape is refused here.
+
+        Raises:
+            ParameterError: naming the current's class and the method.
+        """
+        shape = _OUTPUT_SHAPES[method] if m is None else (m, *_OUTPUT_SHAPES[method])
+        if type(values) is np.ndarray and values.dtype == _FLOAT and values.shape == shape:
+            return values  # the common case of a uniform current, converted by nothing
+        try:
+            array = np.asarray(values, dtype=float)
+        except (TypeError, ValueError):
+            array = None
+        if array is not None and m == 0:
+            return array.reshape(shape)
+        if array is None or array.shape != shape:
+            value = values if m is None else next((v for v in values if np.shape(v) != _OUTPUT_SHAPES[method]), values[0])
+            raise ParameterError(
+                f"must return a float array of shape {_OUTPUT_SHAPES[method]} ({_OUTPUT_UNITS[method]})", source=type(self).__name__, field=f"{method}(t, position)", value=value,
+            )
+        return array
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"
@@ -278,6 +307,7 @@ class GaussMarkov(Current):
         """
         if not isinstance(text, str):
             raise DescriptionError("must be the SDF's text (a string)", source=source, field="<sdf>", value=type(text).__name__)
+        keywords(options, ("seed", "step", "duration"), source="GaussMarkov.from_sdf", error=ParameterError)
         try:
             root = ET.fromstring(text)
         except ET.ParseError as exc:
@@ -325,17 +355,20 @@ class Profile(Current):
 
     def __init__(self, depths, velocities):
         where = "Profile"
+        for name, value in (("depths", depths), ("velocities", velocities)):
+            if value is None:
+                raise ParameterError("is required", source=where, field=name, value=None)
         depths = vector(depths, np.size(depths), field="depths", source=where, error=ParameterError)
         self.depths = _increasing(depths, "depths", where)
         self.velocities = matrix(velocities, (self.depths.size, 3), field="velocities", source=where, error=ParameterError)
 
     def velocity(self, t, position):
-        z = position[2]
+        z = _depth(position, "Profile.velocity")
         return np.array([np.interp(z, self.depths, self.velocities[:, i]) for i in range(3)])
 
     def gradient(self, t, position):
         G = np.zeros((3, 3))
-        z = position[2]
+        z = _depth(position, "Profile.gradient")
         if self.depths.size >= 2 and self.depths[0] <= z < self.depths[-1]:
             k = int(np.searchsorted(self.depths, z, side="right") - 1)
             G[:, 2] = (self.velocities[k + 1] - self.velocities[k]) / (self.depths[k + 1] - self.depths[k])
@@ -351,11 +384,17 @@ class Profile(Current):
             ModelFileNotFoundError: no such file.
             ParameterError: a row that is not three numbers, or depths that do not increase.
         """
+        if not isinstance(path, (str, os.PathLike)) or not str(path).strip():
+            raise ParameterError("must be the path of a DAVE current CSV file", source="Profile.read_dave", field="path", value=path)
         path = Path(path)
         if not path.is_file():
             raise ModelFileNotFoundError("no such file", source=path, field="path", value=str(path))
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError as exc:
+            raise ParameterError(f"is not UTF-8 text (byte {exc.start}): a DAVE current table is a CSV text file", source=path, field="path", value=str(path)) from None
         rows = []
-        for number_, line in enumerate(path.read_text().splitlines()[3:], start=4):
+        for number_, line in enumerate(text.splitlines()[3:], start=4):
             if not line.strip():
                 continue
             try:
@@ -363,6 +402,8 @@ class Profile(Current):
             except ValueError:
                 raise ParameterError("must be three numbers: north, east, depth", source=path, field=f"line {number_}", value=line) from None
             rows.append((depth, north, east))
+        if not rows:
+            raise ParameterError("has no data rows (after the three header lines, one 'north, east, depth' row per depth)", source=path, field="path", value=str(path))
         table = np.array(rows, dtype=float).reshape(-1, 3)
         return cls(table[:, 0], np.c_[table[:, 1], table[:, 2], np.zeros(len(table))])
 
@@ -371,6 +412,16 @@ class Profile(Current):
 
     def __repr__(self):
         return f"Profile({self.depths.size} depths from {self.depths[0]:g} to {self.depths[-1]:g} m)"
+
+
+def _depth(position, source: str) -> float:
+    """The depth ``z`` (m) of an earth position (3,); the position checked only if it cannot be read
+    (this runs once per body at every evaluation)."""
+    try:
+        return float(position[2])
+    except (TypeError, IndexError, ValueError):
+        pass
+    return vector(position, 3, field="position", source=source)[2]
 
 
 def _increasing(values: np.ndarray, field: str, source: str) -> np.ndarray:

@@ -37,6 +37,8 @@ __all__ = [
     "TableReader",
     "warn",
     "user_stacklevel",
+    "samples",
+    "keywords",
 ]
 
 _PACKAGE = str(Path(__file__).resolve().parent)
@@ -44,7 +46,7 @@ _PACKAGE = str(Path(__file__).resolve().parent)
 _FLOAT, _UNIT_STRIDE = np.dtype(np.float64), (8,)
 
 
-def _array(value, shape, *, field, source, error, what: str) -> np.ndarray:
+def _array(value, shape, *, field, source, error, what: str, finite: bool = True) -> np.ndarray:
     if value is None:
         raise error(f"is missing: expected {what}", source=source, field=field, value=value)
     if isinstance(value, (str, bytes, dict, set)):
@@ -61,7 +63,7 @@ def _array(value, shape, *, field, source, error, what: str) -> np.ndarray:
             raise error(f"has {raw.shape[0]} values, expected {shape[0]}", source=source, field=field, value=value)
         raise error(f"has shape {raw.shape}, expected {tuple(shape)}", source=source, field=field, value=value)
     array = np.array(raw, dtype=float)
-    if not np.all(np.isfinite(array)):
+    if finite and not np.all(np.isfinite(array)):
         raise error("has a NaN or infinite entry", source=source, field=field, value=value)
     return array
 
@@ -104,7 +106,7 @@ def number(value, *, field: str, source: str, error=StateError, minimum=None, po
         raise error(f"must be a number, not {type(value).__name__}", source=source, field=field, value=value)
     result = float(value)
     if math.isnan(result) or (finite and math.isinf(result)):
-        raise error("must be a finite number", source=source, field=field, value=value)
+        raise error("must be a finite number" if finite else "must be a number or +-inf, not NaN", source=source, field=field, value=value)
     if positive and not result > 0:
         raise error("must be > 0", source=source, field=field, value=value)
     if minimum is not None and result < minimum:
@@ -303,3 +305,19 @@ def user_stacklevel(skip: tuple[str, ...] = ()) -> int:
 def warn(message: str, category=UserWarning, *, skip: tuple[str, ...] = ()):
     """``warnings.warn`` at the user's call (see :func:`user_stacklevel`)."""
     warnings.warn(message, category, stacklevel=user_stacklevel(skip))
+
+
+def samples(value, shape: tuple[int, ...], *, field: str, source: str, error=StateError) -> np.ndarray:
+    """A float array of ``shape`` (a new array) that may hold NaN or infinities: a run's
+    recorded samples, which the caller reports on before it refuses a diverged run itself."""
+    return _array(value, shape, field=field, source=source, error=error, what=f"an array of shape {tuple(shape)} of numbers", finite=False)
+
+
+def keywords(options, allowed, *, source: str, error=StateError) -> dict:
+    """``options`` (a ``**options`` dict) if every key is in ``allowed``; an unknown one is an error
+    that lists the allowed keywords and suggests the closest (not Python's raw ``TypeError``)."""
+    allowed = list(allowed)
+    for key, value in options.items():
+        if key not in allowed:
+            raise error(f"is not a keyword here (keywords: {', '.join(allowed) or 'none'}){suggestion(key, allowed)}", source=source, field=key, value=value)
+    return options

@@ -15,17 +15,21 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from .errors import ParameterError, UnknownTagError
+from .errors import DescriptionError, ParameterError, UnknownTagError
+from .urdf_checks import PLAIN_NUMBER
 
 __all__ = ["TagReader", "check_tags"]
 
 
-def check_tags(element: ET.Element, allowed, source: str, where: str):
-    """Refuse any child of ``element`` whose tag is not in ``allowed``.
+def check_tags(element: ET.Element, allowed, source: str, where: str, repeatable=()):
+    """Refuse any child of ``element`` whose tag is not in ``allowed``, and a second child
+    with the same tag unless the tag is ``repeatable`` (only one of two values would be read).
 
     Raises:
         UnknownTagError: naming the file, the place and the tag.
+        DescriptionError: a tag given twice, naming it.
     """
+    seen = set()
     for child in element:
         if child.tag not in allowed:
             raise UnknownTagError(
@@ -34,6 +38,9 @@ def check_tags(element: ET.Element, allowed, source: str, where: str):
                 field=f"{where} tag",
                 value=f"<{child.tag}>",
             )
+        if child.tag in seen and child.tag not in repeatable:
+            raise DescriptionError("is given twice: a tag here holds one value", source=source, field=f"{where} tag", value=f"<{child.tag}>")
+        seen.add(child.tag)
 
 
 class TagReader:
@@ -62,10 +69,14 @@ class TagReader:
         text = self.text(element, tag)
         if text is None:
             return None
+        tokens = text.split()
         try:
-            array = np.array([float(token) for token in text.split()])
+            array = np.array([float(token) for token in tokens])
         except ValueError:
             raise self.error(tag, text, "is not a list of numbers") from None
+        odd = next((token for token, value in zip(tokens, array) if np.isfinite(value) and not PLAIN_NUMBER.fullmatch(token)), None)
+        if odd is not None:  # Python reads "0_45" as 45 and takes non-ASCII digits; a C++ reader would not
+            raise self.error(tag, text, f"is not a list of numbers as C++ writes them ({odd!r}: ASCII digits, '.', an exponent)")
         if sizes is not None and array.size not in sizes:
             raise self.error(tag, text, f"has {array.size} values, expected {' or '.join(map(str, sizes))}")
         if not np.all(np.isfinite(array)):
