@@ -60,7 +60,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import least_squares
 
-from .errors import GainError, RegionError, UnreachableRegionError
+from .errors import GainError, RegionError, StateError, UnreachableRegionError
 from .kernels import bind, region_control
 from .regions import Box, RegionSet
 from .regions.objective import axis_indices, check_gain
@@ -167,6 +167,7 @@ class RegionController:
 
     @staticmethod
     def _damping(damping, nv: int) -> np.ndarray:
+        _refuse_booleans(damping, "damping")
         try:
             values = np.asarray(damping, dtype=float).reshape(-1)
         except (TypeError, ValueError):
@@ -185,6 +186,7 @@ class RegionController:
             if limit is not None:
                 raise GainError("needs integral_gain too", source="RegionController", field="integral_limit", value=limit)
             return None, None
+        _refuse_booleans(gain, "integral_gain")
         try:
             values = np.asarray(gain, dtype=float).reshape(-1)
         except (TypeError, ValueError):
@@ -205,7 +207,13 @@ class RegionController:
         return np.zeros(0 if self.integral_gain is None else 12)
 
     def state_rate(self, terms: Terms, state) -> np.ndarray:
-        """``z_dot = Gamma grad P``, zero for a component at its bound that would grow past it (projection)."""
+        """``z_dot = Gamma grad P``, zero for a component at its bound that would grow past it (projection).
+
+        Raises:
+            StateError: a controller without integral action (it has no state).
+        """
+        if self.integral_gain is None:
+            raise StateError("has no state to integrate: this controller has no integral action (integral_gain is None)", source="RegionController", field="state_rate", value=None)
         gradient = np.r_[self.vehicle_regions.gradient(terms.eta), self.end_effector_regions.gradient(terms.p_e)]
         rate = self.integral_gain * gradient
         winding_up = (np.abs(state) >= self.integral_limit) & (rate * state > 0)
@@ -228,9 +236,15 @@ class RegionController:
             terms: the evaluation.
             state: the integral ``z`` (12,) with integral action (zeros if omitted).
         """
-        eta, p_e, J = terms.task_space(self._attitude)
+        try:
+            eta, p_e, J = terms.task_space(self._attitude)
+        except AttributeError:
+            _evaluation(terms, "RegionController.torque")
+            raise
         extra = self._function_gradient(eta, p_e) if self._has_functions else self._zero_gradient
         if self.integral_gain is not None and state is not None:
+            if type(state) is not np.ndarray or state.shape != _STATE_SHAPE or state.dtype != _FLOAT:  # O(1): the integrator's own y slice passes
+                state = vector(state, 12, field="state", source="RegionController.torque")
             extra = extra + np.clip(state, -self.integral_limit, self.integral_limit)
         compensation = terms.g if self.gravity_compensation is True else self._compensation(terms)
         law, (vehicle, end_effector) = self._law, self._stacks
@@ -250,14 +264,17 @@ class RegionController:
     # -- analysis ------------------------------------------------------------
     def potential(self, terms: Terms) -> float:
         """``P_V + P_M`` (J) at an evaluation."""
+        _evaluation(terms, "RegionController.potential")
         return self.vehicle_regions.potential(terms.eta) + self.end_effector_regions.potential(terms.p_e)
 
     def lyapunov(self, terms: Terms) -> float:
         """``V = 1/2 zeta^T M zeta + P_V + P_M`` (eq. 25), J."""
+        _evaluation(terms, "RegionController.lyapunov")
         return terms.kinetic_energy + self.potential(terms)
 
     def lyapunov_rate(self, terms: Terms) -> float:
         """The predicted ``dV/dt = -zeta^T (K_v + D) zeta`` (eq. 30), W."""
+        _evaluation(terms, "RegionController.lyapunov_rate")
         return float(-(terms.zeta @ (self.damping * terms.zeta)) - terms.damping_power)
 
     def record(self, terms: Terms, state=None, *, tau=None) -> dict[str, float]:
@@ -280,6 +297,7 @@ class RegionController:
                 (:func:`~uvms_pin.simulate` gives it); this law's own
                 :meth:`torque` if omitted.
         """
+        _evaluation(terms, "RegionController.record")
         P_V, gradient_V, f_V = self.vehicle_regions.evaluate(terms.eta)
         P_M, gradient_M, f_M = self.end_effector_regions.evaluate(terms.p_e)
         gradient = np.concatenate((gradient_V, gradient_M))
@@ -306,12 +324,8 @@ class RegionController:
         """
         conditions = {}
         for region_set in self.region_sets:
-            pose = _pose_of(region_set.point)
             for region in region_set.regions:
-                sign = -1.0 if region.repulsive else 1.0
-                conditions[f"{region_set.point}:{region.name}"] = (
-                    lambda terms, region=region, pose=pose, sign=sign: sign * float(region.values(pose(terms)).max())
-                )
+                conditions[f"{region_set.point}:{region.name}"] = _entry_condition(region, region_set.point)
         return conditions
 
     def rest_report(self, terms: Terms) -> RestReport:
@@ -346,6 +360,8 @@ class RegionController:
         robot = self.robot
         starts = integer(starts, field="starts", source="RegionController.check_reachability", error=GainError, minimum=1)
         rng = np.random.default_rng(integer(seed, field="seed", source="RegionController.check_reachability", error=GainError, minimum=0))
+        if not (self.vehicle_regions.objectives or self.end_effector_regions.objectives):
+            return robot.neutral_configuration  # no region: every configuration reaches them all
         eta_centre = self._centre_pose()
         best = None
         for k in range(starts):
@@ -416,5 +432,31 @@ def is_stall(gradient_norm: float, residual_norm: float) -> bool:
     return gradient_norm > _STALL_GRADIENT and residual_norm < _STALL_RATIO * gradient_norm
 
 
-def _pose_of(point: str):
-    return (lambda terms: terms.eta) if point == "vehicle" else (lambda terms: terms.p_e)
+def _entry_condition(region, point: str) -> Callable[[Terms], float]:
+    """``max_j f_j`` of a goal region at the evaluation's ``eta`` or ``p_e`` (``point``); minus that for a repulsive one."""
+    sign, source = (-1.0 if region.repulsive else 1.0), f"entry condition {point}:{region.name}"
+
+    def condition(terms) -> float:
+        _evaluation(terms, source)
+        return sign * float(region.values(terms.eta if point == "vehicle" else terms.p_e).max())
+
+    return condition
+
+
+_STATE_SHAPE, _FLOAT = (12,), np.dtype(np.float64)
+
+
+def _evaluation(terms, source: str) -> None:
+    """Refuse an argument that is not an evaluation of the model (:class:`~uvms_pin.terms.Terms`)."""
+    if not isinstance(terms, Terms):
+        raise StateError("must be an evaluation of the model (robot.evaluate(q, zeta))", source=source, field="terms", value=type(terms).__name__)
+
+
+def _refuse_booleans(values, field: str) -> None:
+    """A gain given as booleans (``True`` is not 1.0 here: validation's rule)."""
+    try:
+        entries = np.asarray(values, dtype=object).reshape(-1)
+    except ValueError:  # ragged: the conversion to numbers refuses it by its own message
+        return
+    if any(isinstance(value, (bool, np.bool_)) for value in entries):
+        raise GainError("must be numbers, not booleans", source="RegionController", field=field, value=values)

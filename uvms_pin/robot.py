@@ -331,7 +331,7 @@ class Robot:
         status = check(q, zeta, data.zero_v, QUATERNION_TOLERANCE)
         if status != STATE_OK:
             self._raise_state(status, where, q, ("zeta", zeta), ("", None))
-        if type(t) is not float:
+        if type(t) is not float or t - t != 0.0:  # O(1): t - t is NaN for a NaN or infinite t
             t = number(t, field="t", source=where)
         if current is not None and not isinstance(current, Current):
             raise StateError("must be a uvms_pin.currents.Current, or None for still water", source=where, field="current", value=type(current).__name__)

@@ -48,6 +48,7 @@ import sys
 import threading
 import time
 from dataclasses import dataclass
+from numbers import Real
 from pathlib import Path
 
 import numpy as np
@@ -58,7 +59,7 @@ from scipy.integrate import solve_ivp
 from . import limits
 from .errors import SimulationError, StateError
 from .result import CURRENT_MONITORS, RegionRecord, SimulationResult
-from .validation import choice, number, warn
+from .validation import choice, number, vector, warn
 
 __all__ = [
     "simulate",
@@ -145,10 +146,11 @@ class _Integration:
     def __init__(self, robot, controller, q0, zeta0, rest_speed, max_speed, progress, current=None, actuation=None):
         self.robot, self.controller, self.current, self.actuation = robot, controller, current, actuation
         self.q_ref = q0
-        initial = getattr(controller, "initial_state", None)
-        state = np.zeros(0) if initial is None else np.asarray(initial(), dtype=float).reshape(-1)
+        state = _initial_state(controller)
         #: whether the controller has a state of its own
         self.stateful = state.size > 0
+        if self.stateful:
+            _check_stateful(controller)
         rotors = np.zeros(0 if actuation is None else actuation.state_size)  # the rotors start at rest
         nv = robot.nv
         self.control = slice(2 * nv, 2 * nv + state.size)
@@ -406,7 +408,7 @@ def _memory_budget() -> float:
 def _check_memory(run, start_terms, options, regions: int):
     """Refuse a run whose samples would not fit in memory, before anything is allocated."""
     record = getattr(run.controller, "record", None)
-    monitors = len(record(*run._arguments(start_terms, run.y0))) if record else 0
+    monitors = len(_checked_record(record(*run._arguments(start_terms, run.y0)))) if record else 0
     thrusters = 0 if run.actuation is None else len(run.actuation.thrusters)
     states = run.y0.size - 2 * run.robot.nv
     needed = sample_bytes(run.robot, options["t_final"], options["sample_rate"], states, monitors + 3 * (run.current is not None), regions, thrusters)
@@ -418,6 +420,56 @@ def _check_memory(run, start_terms, options, regions: int):
             f"them, more than the {_size(budget)} this machine can give a run: lower t_final or sample_rate",
             source="simulate", field="sample_rate", value=options["sample_rate"],
         )
+
+
+def _initial_state(controller) -> np.ndarray:
+    """The controller's own state at the start (k,), from its optional ``initial_state()``; empty without one."""
+    initial = getattr(controller, "initial_state", None)
+    if initial is None:
+        return np.zeros(0)
+    field = "controller.initial_state()"
+    if not callable(initial):
+        raise StateError("must be a method returning the controller's state (k,)", source="simulate", field=field, value=type(initial).__name__)
+    state = initial()
+    try:
+        length = len(state)
+    except TypeError:
+        raise StateError("must return a vector of numbers (k,)", source="simulate", field=field, value=state) from None
+    return vector(state, length, field=field, source="simulate")
+
+
+def _check_stateful(controller) -> None:
+    """A controller with a state needs ``state_rate(terms, state)`` and a ``torque(terms, state)`` that takes it."""
+    if not callable(getattr(controller, "state_rate", None)):
+        raise StateError("is missing: a controller with a state (initial_state()) must give its rate", source="simulate", field="controller.state_rate", value=None)
+    try:
+        inspect.signature(controller.torque).bind(None, None)
+    except TypeError:
+        raise StateError("must take the controller's state: torque(terms, state) (it has an initial_state())", source="simulate", field="controller.torque", value=str(inspect.signature(controller.torque))) from None
+    except ValueError:  # a builtin without a signature: it is called as it is
+        pass
+
+
+def _entry_conditions(controller) -> dict:
+    """The controller's optional ``entry_conditions()``: names to callables."""
+    conditions = getattr(controller, "entry_conditions", dict)()
+    if not isinstance(conditions, dict):
+        raise StateError("must return a dict of name -> condition(terms)", source="simulate", field="controller.entry_conditions()", value=type(conditions).__name__)
+    for name, condition in conditions.items():
+        if not isinstance(name, str) or not callable(condition):
+            raise StateError("must map names to functions condition(terms)", source="simulate", field=f"controller.entry_conditions()[{name!r}]", value=type(condition).__name__)
+    return conditions
+
+
+def _checked_record(values) -> dict:
+    """``record()``'s values at the start: a dict of names to numbers (each becomes a series)."""
+    field = "controller.record()"
+    if not isinstance(values, dict):
+        raise StateError("must return a dict of name -> number", source="simulate", field=field, value=type(values).__name__)
+    for name, value in values.items():
+        if not (isinstance(value, (Real, np.number)) or (isinstance(value, np.ndarray) and value.shape == () and value.dtype.kind in "biuf")):
+            raise StateError("must be a number (each value becomes a series of the result)", source="simulate", field=f"{field}[{name!r}]", value=value)
+    return values
 
 
 def _size(count: float) -> str:
@@ -499,7 +551,7 @@ def simulate(
     run = _Integration(robot, controller, q0, zeta0, rest_speed, max_speed, bar, current, actuation)
     conditions = {
         name: (lambda terms, condition=condition: condition(terms) + _ENTRY_MARGIN)
-        for name, condition in getattr(controller, "entry_conditions", dict)().items()
+        for name, condition in _entry_conditions(controller).items()
     }
     region_count = sum(len(region_set.regions) for region_set in getattr(controller, "region_sets", ()))
     _check_memory(run, start_terms, options, region_count)
@@ -662,7 +714,7 @@ def _options(robot, controller, t_final, rtol, atol, method, sample_rate, rest_s
         raise StateError(f"gives no sample after t = 0 in t_final = {duration:g} s: it must be at least 1 / t_final = {1 / duration:g} Hz", source=where, field="sample_rate", value=sample_rate)
     options = {
         "t_final": duration,
-        "rtol": number(rtol, field="rtol", source=where, positive=True),
+        "rtol": _relative_tolerance(rtol, where),
         "atol": number(atol, field="atol", source=where, positive=True),
         "method": choice(method, METHODS, field="method", source=where),
         "sample_rate": rate,
@@ -670,6 +722,14 @@ def _options(robot, controller, t_final, rtol, atol, method, sample_rate, rest_s
         "max_speed": number(max_speed, field="max_speed", source=where, positive=True),
     }
     return {"robot": robot.name, **options}
+
+
+def _relative_tolerance(rtol, where: str) -> float:
+    """``rtol`` in (0, 1): a relative error of 1 or more allows any answer (the run then "diverges" for no reason of its own)."""
+    value = number(rtol, field="rtol", source=where, positive=True)
+    if value >= 1.0:
+        raise StateError("must be < 1: a relative tolerance of 1 or more accepts any step (try 1e-6 to 1e-9)", source=where, field="rtol", value=rtol)
+    return value
 
 
 def _record(run, t, q, states, entry, rest_time, wall, options) -> SimulationResult:

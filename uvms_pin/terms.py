@@ -30,7 +30,7 @@ from .conventions import STANDARD_GRAVITY, euler_from_rotation, euler_rate_matri
 from .errors import StateError
 from .kernels import STATE_OK, all_finite, bind, cholesky_solve, forward, task_space_positions
 from .kernels.fluid import body_twists_reference, body_wrenches_reference, cross_star
-from .validation import plain_vector, vector
+from .validation import boolean, plain_vector, vector
 
 __all__ = ["Terms", "FluidWrenches"]
 
@@ -152,6 +152,8 @@ class Terms:
                 angles and their rows are then not computed (they are zero,
                 unless an earlier call computed them).
         """
+        if attitude is not True and attitude is not False:  # O(1); np.True_ is converted
+            attitude = boolean(attitude, field="attitude", source="Terms.task_space")
         task = self._task
         cached = task[1] or task[attitude]
         if cached is not None:

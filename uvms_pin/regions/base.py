@@ -7,11 +7,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import RegionError
-from ..validation import number, vector
+from ..errors import RegionError, StateError
+from ..kernels import all_finite
+from ..validation import matrix, number, plain_vector, vector
 from .objective import Objective, check_name
 
-__all__ = ["Region", "Drawable", "as_point", "check_margin"]
+__all__ = ["Region", "Drawable", "as_point", "check_margin", "check_size", "point", "points"]
+
+#: The largest size (m or rad) of a region: its square, which the objectives hold, must be a float (~1.3e154).
+_LARGEST_SIZE = float(np.sqrt(np.finfo(float).max))
 
 
 @dataclass(frozen=True)
@@ -50,6 +54,32 @@ def check_margin(margin, name: str, size: float, what: str) -> float:
     return value
 
 
+def check_size(value: float, name: str, field_name: str) -> float:
+    """A size (m or rad) whose square the objectives can hold: at most ~1.3e154.
+
+    Raises:
+        RegionError: a size whose square overflows a float.
+    """
+    if abs(value) > _LARGEST_SIZE:
+        raise RegionError(f"is too large: its square overflows a float (at most {_LARGEST_SIZE:.3g})", source=name, field=field_name, value=value)
+    return value
+
+
+def point(x, source: str) -> np.ndarray:
+    """The point ``x`` (6,) a region is asked about: finite (a NaN would read as 'outside, no pull'), else a StateError naming ``x``."""
+    x = plain_vector(x, 6, field="x", source=source)
+    if not all_finite(x):
+        raise StateError("has a NaN or infinite entry", source=source, field="x", value=x)
+    return x
+
+
+def points(x, source: str) -> np.ndarray:
+    """A point (6,) or points (N, 6), finite (see :func:`point`)."""
+    if np.ndim(x) == 2 and not isinstance(x, (str, bytes)):
+        return matrix(x, (len(x), 6), field="x", source=source)
+    return point(x, source)
+
+
 class Region(ABC):
     """A region: the intersection of its objectives ``f_j(x) <= 0``.
 
@@ -78,6 +108,7 @@ class Region(ABC):
 
     def values(self, x) -> np.ndarray:
         """``f_j(x)`` of every objective of the region itself (its boundary)."""
+        x = point(x, f"{self.name}.values")
         return np.array([objective.value(x) for objective in self.boundary])
 
     def contains(self, x) -> bool:
@@ -92,15 +123,18 @@ class Region(ABC):
         Args:
             x: a point (6,), or (N, 6) points for the (N,) distances of each.
         """
+        x = points(x, f"{self.name}.distance")
         distance = np.sqrt(sum(np.square(objective.excess(x)) for objective in self.boundary))
         return float(distance) if np.ndim(distance) == 0 else distance
 
     def potential(self, x) -> float:
         """Sum of the objectives' potentials (eqs. 13-14, or the distance shape)."""
+        x = point(x, f"{self.name}.potential")
         return sum(objective.potential(x) for objective in self.objectives)
 
     def potential_gradient(self, x) -> np.ndarray:
         """Gradient of :meth:`potential` (6,), eqs. (21)-(22)."""
+        x = point(x, f"{self.name}.potential_gradient")
         return sum((objective.potential_gradient(x) for objective in self.objectives), np.zeros(6))
 
     @property

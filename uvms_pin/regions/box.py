@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import RegionError
-from .base import Drawable, Region, as_point, check_margin
+from .base import Drawable, Region, as_point, check_margin, check_size
 from .objective import QuadraticObjective, axis_indices
 
 __all__ = ["Box"]
@@ -44,6 +44,7 @@ class Box(Region):
         self.half_widths = as_point(half_widths, len(indices), name, "half_widths")
         if np.any(self.half_widths < 0):
             raise RegionError("must be >= 0", source=name, field="half_widths", value=self.half_widths.tolist())
+        check_size(float(self.half_widths.max()), name, "half_widths")
         self.indices = indices
         self.margin = check_margin(margin, name, float(self.half_widths.min()), "smallest half-width")
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import RegionError
-from .base import Drawable, Region, as_point, check_margin
+from .base import Drawable, Region, as_point, check_margin, check_size
 from .objective import QuadraticObjective, axis_indices
 
 __all__ = ["Ellipsoid"]
@@ -33,7 +33,10 @@ class Ellipsoid(Region):
         indices = axis_indices(axes, name)
         n = len(indices)
         self.center, self.indices = as_point(center, n, name, "center"), indices
-        S = np.asarray(semi_axes) if not isinstance(semi_axes, (str, bytes, dict)) else np.zeros(0, dtype=object)
+        try:
+            S = np.asarray(semi_axes) if not isinstance(semi_axes, (str, bytes, dict)) else np.zeros(0, dtype=object)
+        except ValueError:  # ragged rows
+            S = np.zeros(0, dtype=object)
         if S.dtype.kind not in "iuf" or S.ndim > 2:
             raise RegionError(f"must be {n} semi-axis lengths or an invertible {n}x{n} matrix", source=name, field="semi_axes", value=semi_axes)
         S = S.astype(float)
@@ -45,6 +48,7 @@ class Ellipsoid(Region):
         elif S.shape != (n, n) or not np.all(np.isfinite(S)) or np.linalg.matrix_rank(S) < n:
             raise RegionError(f"must be an invertible {n}x{n} matrix", source=name, field="semi_axes", value=S.tolist())
         self.semi_axes = S
+        check_size(float(np.abs(S).max()), name, "semi_axes")  # W = (S S^T)^-1 holds its square
         shortest = float(np.linalg.svd(S, compute_uv=False).min())
         self.margin = check_margin(margin, name, shortest, "shortest semi-axis")
         if self.margin == shortest:

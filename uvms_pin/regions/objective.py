@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import GainError, RegionError
 from ..kernels.potentials import DISTANCE, PAPER, distance_excess
-from ..validation import choice
+from ..validation import choice, number
 
 __all__ = ["AXES", "SHAPES", "Objective", "QuadraticObjective", "FunctionObjective", "axis_indices", "check_gain", "check_name"]
 
@@ -203,7 +203,9 @@ class FunctionObjective(Objective):
         samples: points (in ``y``) where the gradient is checked.
 
     Raises:
-        RegionError: the gradient disagrees with finite differences.
+        RegionError: no finite sample point, an ``f`` that is not a finite
+            number there, or a gradient that is not finite or disagrees
+            with finite differences.
     """
 
     #: Step and tolerance of the gradient check: central differences are
@@ -213,19 +215,42 @@ class FunctionObjective(Objective):
     def __init__(self, name, indices, gain, function, gradient, samples):
         super().__init__(name, indices, gain)
         self.function, self.user_gradient = function, gradient
-        samples = np.atleast_2d(np.asarray(samples, dtype=float))
-        if samples.shape[1] != len(indices):
-            raise RegionError(f"has {samples.shape[1]} components, expected {len(indices)}", source=name, field="samples", value=samples.tolist())
-        for y in samples:
+        for y in self._samples(samples, len(indices)):
             self._check_gradient(y)
 
+    def _samples(self, samples, n: int) -> np.ndarray:
+        """The sample points (N, n), N >= 1, all finite: without one the gradient would go unchecked."""
+        reason = f"must be one or more points of {n} finite numbers"
+        if samples is None or isinstance(samples, (str, bytes, dict)):
+            raise RegionError(reason, source=self.name, field="samples", value=samples)
+        try:
+            points = np.atleast_2d(np.asarray(samples, dtype=float))
+        except (TypeError, ValueError):
+            raise RegionError(reason, source=self.name, field="samples", value=samples) from None
+        if points.ndim != 2 or points.shape[1] != n:
+            raise RegionError(f"has shape {points.shape}, expected (N, {n})", source=self.name, field="samples", value=points.tolist())
+        if points.shape[0] == 0 or not np.all(np.isfinite(points)):
+            raise RegionError(reason, source=self.name, field="samples", value=points.tolist())
+        return points
+
+    def _f(self, y) -> float:
+        """The user's ``f(y)``, which must be a finite number (a one-entry array is one)."""
+        value = self.function(y)
+        if isinstance(value, np.ndarray) and value.size == 1:
+            value = value.reshape(-1)[0]
+        return number(value, field="function", source=self.name, error=RegionError)
+
     def _check_gradient(self, y):
-        analytic = np.asarray(self.user_gradient(y), dtype=float)
+        try:
+            analytic = np.asarray(self.user_gradient(y), dtype=float)
+        except (TypeError, ValueError):
+            raise RegionError(f"must return {y.size} numbers", source=self.name, field="gradient", value=repr(self.user_gradient(y))) from None
         if analytic.shape != y.shape:
             raise RegionError(f"returned shape {analytic.shape}, expected {y.shape}", source=self.name, field="gradient", value=analytic.tolist())
-        numeric = np.array(
-            [(self.function(y + self.STEP * e) - self.function(y - self.STEP * e)) / (2 * self.STEP) for e in np.eye(y.size)]
-        )
+        if not np.all(np.isfinite(analytic)):
+            raise RegionError(f"is not finite at {y.tolist()}", source=self.name, field="gradient", value=analytic.tolist())
+        self._f(y)
+        numeric = np.array([(self._f(y + self.STEP * e) - self._f(y - self.STEP * e)) / (2 * self.STEP) for e in np.eye(y.size)])
         error = np.abs(analytic - numeric).max()
         if error > self.TOLERANCE * max(1.0, np.abs(numeric).max()):
             raise RegionError(

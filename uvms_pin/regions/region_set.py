@@ -7,10 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import RegionError
-from ..kernels import QuadraticStack, bind, quadratic_potentials
+from ..errors import RegionError, StateError
+from ..kernels import QuadraticStack, all_finite, bind, quadratic_potentials
 from ..validation import plain_vector
-from .base import Region
+from .base import Region, point
 from .objective import SHAPES, FunctionObjective, QuadraticObjective
 
 __all__ = ["RegionSet", "RegionReport", "POINTS"]
@@ -84,6 +84,8 @@ class RegionSet:
         """Potential ``P(x)`` (J), its gradient (6,) and every objective's ``f``, in order, at ``point`` (6,)."""
         x = self._x
         x[:] = plain_vector(point, 6, field="x", source=f"RegionSet({self.point}).evaluate")
+        if not all_finite(x):  # a NaN would read as potential 0, "not inside"
+            raise StateError("has a NaN or infinite entry", source=f"RegionSet({self.point}).evaluate", field="x", value=point)
         if self._potentials is None:
             self._potentials = bind(quadratic_potentials, x, self.quadratic_stack, self._values, self._gradient)
         P = self._potentials(x, self.quadratic_stack, self._values, self._gradient)
@@ -113,8 +115,10 @@ class RegionSet:
 
     def contains(self, x) -> bool:
         """True when ``x`` is in every region (their boundaries, margins aside)."""
+        x = point(x, f"RegionSet({self.point}).contains")
         return all(region.contains(x) for region in self.regions)
 
     def report(self, x) -> list[RegionReport]:
         """Inside or not, distance outside and potential, region by region."""
+        x = point(x, f"RegionSet({self.point}).report")
         return [RegionReport(r.name, r.contains(x), r.distance(x), r.potential(x)) for r in self.regions]

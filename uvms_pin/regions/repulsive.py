@@ -6,7 +6,7 @@ import numpy as np
 
 from ..errors import RegionError
 from ..validation import number
-from .base import Drawable, Region, as_point, check_margin
+from .base import Drawable, Region, as_point, check_margin, check_size
 from .objective import axis_indices
 from .sphere import sphere_objective
 
@@ -38,6 +38,7 @@ class RepulsiveSphere(Region):
         self.radius = number(radius, field="radius", source=name, error=RegionError, positive=True)
         self.indices = indices
         self.margin = check_margin(margin, name, np.inf, "radius")
+        check_size(self.radius + self.margin, name, "margin")  # the pushing sphere's radius
 
         def outside(radius):
             return (sphere_objective(name, indices, self.center, radius, gain, sign=-1.0, shape=potential),)

@@ -6,7 +6,7 @@ import numpy as np
 
 from ..errors import RegionError
 from ..validation import number
-from .base import Drawable, Region, as_point, check_margin
+from .base import Drawable, Region, as_point, check_margin, check_size
 from .objective import QuadraticObjective, axis_indices
 
 __all__ = ["Sphere", "sphere_objective"]
@@ -42,7 +42,7 @@ class Sphere(Region):
     def __init__(self, center, radius: float, axes=("x", "y", "z"), gain: float = 1.0, name: str = "sphere", *, margin: float = 0.0, potential: str = "paper"):
         indices = axis_indices(axes, name)
         self.center = as_point(center, len(indices), name, "center")
-        self.radius = number(radius, field="radius", source=name, error=RegionError, minimum=0.0)
+        self.radius = check_size(number(radius, field="radius", source=name, error=RegionError, minimum=0.0), name, "radius")
         self.indices = indices
         self.margin = check_margin(margin, name, self.radius, "radius")
 
