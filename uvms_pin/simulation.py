@@ -57,7 +57,7 @@ import scipy
 from scipy.integrate import solve_ivp
 
 from . import limits
-from .errors import SimulationError, StateError
+from .errors import GainError, SimulationError, StateError
 from .result import CURRENT_MONITORS, RegionRecord, SimulationResult
 from .validation import choice, number, vector, warn
 
@@ -422,6 +422,24 @@ def _check_memory(run, start_terms, options, regions: int):
         )
 
 
+def _blame_gains(controller, start_terms) -> None:
+    """After a failure at t = 0: name the region gain whose potential gradient overflows there, if one does.
+
+    Raises:
+        GainError: an objective's ``k max(0, f) df/dx`` is not finite at the start.
+    """
+    for region_set in getattr(controller, "region_sets", ()):
+        x = start_terms.eta if region_set.point == "vehicle" else start_terms.p_e
+        for objective in region_set.objectives:
+            with np.errstate(all="ignore"):
+                finite = np.all(np.isfinite(objective.potential_gradient(x)))
+            if not finite:
+                raise GainError(
+                    f"makes the potential gradient of {objective.name!r} overflow at the start (f = {objective.value(x):.3g}): the force would not be finite",
+                    source="simulate", field=f"{region_set.point}:{objective.name} gain", value=objective.gain,
+                ) from None
+
+
 def _initial_state(controller) -> np.ndarray:
     """The controller's own state at the start (k,), from its optional ``initial_state()``; empty without one."""
     initial = getattr(controller, "initial_state", None)
@@ -559,7 +577,11 @@ def simulate(
     names = list(conditions)
     # a region already reached at the start counts as entered at t = 0
     entry = {name: 0.0 if condition(start_terms) <= 0 else float("nan") for name, condition in conditions.items()}
-    run.rhs(0.0, run.y0)  # compiles the kernels on a first use, outside the timed integration
+    try:
+        run.rhs(0.0, run.y0)  # compiles the kernels on a first use, outside the timed integration
+    except SimulationError:
+        _blame_gains(controller, start_terms)
+        raise
     run.n_rhs = 0
     bar.restart()
     start = time.perf_counter()

@@ -234,10 +234,10 @@ class FunctionObjective(Objective):
         return points
 
     def _f(self, y) -> float:
-        """The user's ``f(y)``, which must be a finite number (a one-entry array is one)."""
+        """The user's ``f(y)``, which must be a finite number (a 0-d array is one)."""
         value = self.function(y)
-        if isinstance(value, np.ndarray) and value.size == 1:
-            value = value.reshape(-1)[0]
+        if isinstance(value, np.ndarray) and value.shape == ():
+            value = value[()]
         return number(value, field="function", source=self.name, error=RegionError)
 
     def _check_gradient(self, y):
