@@ -243,7 +243,7 @@ class RegionController:
             raise
         extra = self._function_gradient(eta, p_e) if self._has_functions else self._zero_gradient
         if self.integral_gain is not None and state is not None:
-            if type(state) is not np.ndarray or state.shape != _STATE_SHAPE or state.dtype != _FLOAT:  # O(1): the integrator's own y slice passes
+            if type(state) is not np.ndarray or state.shape != _STATE_SHAPE or state.dtype is not _FLOAT:  # O(1): the integrator's own y slice passes
                 state = vector(state, 12, field="state", source="RegionController.torque")
             extra = extra + np.clip(state, -self.integral_limit, self.integral_limit)
         compensation = terms.g if self.gravity_compensation is True else self._compensation(terms)
