@@ -114,8 +114,8 @@ class RegionController:
             ``z`` (N, or N m on attitude components); required with a gain.
 
     Raises:
-        GainError: a damping or integral gain that is not positive, or of the wrong size.
-        UnreachableRegionError: no configuration reaches every region.
+        GainError: a damping or integral gain that is not positive (booleans are not gains), or of the wrong size.
+        UnreachableRegionError: no configuration reaches every region (no regions at all are reached anywhere).
     """
 
     def __init__(
@@ -235,6 +235,9 @@ class RegionController:
         Args:
             terms: the evaluation.
             state: the integral ``z`` (12,) with integral action (zeros if omitted).
+
+        Raises:
+            StateError: ``terms`` is not an evaluation, or ``state`` is not 12 finite numbers.
         """
         try:
             eta, p_e, J = terms.task_space(self._attitude)

@@ -88,7 +88,9 @@ class Region(ABC):
     shrunk by it (its ``objectives``), while entering, containing and the
     distance refer to the region itself (its ``boundary``): the paper's
     theorem then holds for the shrunk region, whose boundary lies inside the
-    real one (docs/currents.md).
+    real one (docs/currents.md). Every method refuses a point ``x`` that is
+    not 6 finite numbers with a StateError naming ``x``: a NaN would read as
+    "outside, no pull".
 
     Attributes:
         name: label in reports and results.
