@@ -101,6 +101,8 @@ REGION_CASES = {
     "torque_state_of_three": (lambda r: _integral(r).torque(_terms(r), np.zeros(3)), errors.StateError, "RegionController.torque: state = "),
     "torque_state_of_one": (lambda r: _integral(r).torque(_terms(r), np.zeros(1)), errors.StateError, "RegionController.torque: state = "),
     "torque_state_a_string": (lambda r: _integral(r).torque(_terms(r), "abc"), errors.StateError, "RegionController.torque: state = 'abc'"),
+    "torque_state_without_integral_action": (lambda r: _controller(r).torque(_terms(r), np.zeros(12)), errors.StateError, "RegionController.torque: state = "),
+    "torque_state_a_string_without_integral_action": (lambda r: _controller(r).torque(_terms(r), "abc"), errors.StateError, "RegionController.torque: state = 'abc'"),
     "state_rate_without_integral_action": (lambda r: _controller(r).state_rate(_terms(r), np.zeros(12)), errors.StateError, "RegionController: state_rate"),
     "task_space_attitude_a_string": (lambda r: _terms(r).task_space("yes"), errors.StateError, "Terms.task_space: attitude = 'yes'"),
     "task_space_attitude_one": (lambda r: _terms(r).task_space(1), errors.StateError, "Terms.task_space: attitude = 1"),
@@ -212,6 +214,8 @@ def test_a_numpy_boolean_and_a_list_state_still_work(odin):
     controller = _integral(odin)
     state = np.linspace(-2.0, 2.0, 12)
     assert np.array_equal(controller.torque(terms, state.tolist()), controller.torque(terms, state))
+    plain = _controller(odin)  # its own empty initial state is one it takes
+    assert np.array_equal(plain.torque(terms, plain.initial_state()), plain.torque(terms))
 
 
 def test_a_custom_region_checks_its_gradient_at_finite_samples_only():

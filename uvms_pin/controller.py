@@ -245,10 +245,13 @@ class RegionController:
             _evaluation(terms, "RegionController.torque")
             raise
         extra = self._function_gradient(eta, p_e) if self._has_functions else self._zero_gradient
-        if self.integral_gain is not None and state is not None:
-            if type(state) is not np.ndarray or state.shape != _STATE_SHAPE or state.dtype is not _FLOAT:  # O(1): the integrator's own y slice passes
-                state = vector(state, 12, field="state", source="RegionController.torque")
-            extra = extra + np.clip(state, -self.integral_limit, self.integral_limit)
+        if state is not None:
+            if self.integral_gain is None:
+                _no_state(state, "RegionController.torque")
+            else:
+                if type(state) is not np.ndarray or state.shape != _STATE_SHAPE or state.dtype is not _FLOAT:  # O(1): the integrator's own y slice passes
+                    state = vector(state, 12, field="state", source="RegionController.torque")
+                extra = extra + np.clip(state, -self.integral_limit, self.integral_limit)
         compensation = terms.g if self.gravity_compensation is True else self._compensation(terms)
         law, (vehicle, end_effector) = self._law, self._stacks
         if law is None:  # the argument types are fixed by the robot and these options
@@ -453,6 +456,12 @@ def _evaluation(terms, source: str) -> None:
     """Refuse an argument that is not an evaluation of the model (:class:`~uvms_pin.terms.Terms`)."""
     if not isinstance(terms, Terms):
         raise StateError("must be an evaluation of the model (robot.evaluate(q, zeta))", source=source, field="terms", value=type(terms).__name__)
+
+
+def _no_state(state, source: str) -> None:
+    """A controller without integral action takes no state but its empty :meth:`~RegionController.initial_state`."""
+    if isinstance(state, (str, bytes, dict)) or np.size(state):
+        raise StateError("is given, but this controller has no integral action (integral_gain is None): it has no state", source=source, field="state", value=state)
 
 
 def _refuse_booleans(values, field: str) -> None:
