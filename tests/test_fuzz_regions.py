@@ -158,8 +158,9 @@ class _NoRate(_Free):
 
 
 SIMULATE_CASES = {
-    "initial_state_a_string": (_protocol(initial_state="abc"), errors.StateError, "simulate: controller.initial_state() = 'abc'"),
+    "initial_state_a_string": (_protocol(initial_state="abc"), errors.StateError, "simulate: controller.initial_state() = 'abc': must return a vector of numbers"),
     "initial_state_a_number": (_protocol(initial_state=3.0), errors.StateError, "simulate: controller.initial_state() = 3.0"),
+    "initial_state_a_0d_array": (_protocol(initial_state=np.array(1.0)), errors.StateError, "simulate: controller.initial_state() = array(1.): must return a vector"),
     "initial_state_a_matrix": (_protocol(initial_state=np.zeros((2, 2))), errors.StateError, "simulate: controller.initial_state() = "),
     "initial_state_nan": (_protocol(initial_state=[np.nan]), errors.StateError, "simulate: controller.initial_state() = [nan]"),
     "stateful_torque_takes_only_terms": (_TermsOnly(), errors.StateError, "simulate: controller.torque = '(terms)'"),

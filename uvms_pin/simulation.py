@@ -450,9 +450,11 @@ def _initial_state(controller) -> np.ndarray:
         raise StateError("must be a method returning the controller's state (k,)", source="simulate", field=field, value=type(initial).__name__)
     state = initial()
     try:
-        length = len(state)
-    except TypeError:
-        raise StateError("must return a vector of numbers (k,)", source="simulate", field=field, value=state) from None
+        length = None if isinstance(state, (str, bytes, dict)) else len(state)
+    except TypeError:  # a number, a 0-d array
+        length = None
+    if length is None:
+        raise StateError("must return a vector of numbers (k,)", source="simulate", field=field, value=state)
     return vector(state, length, field=field, source="simulate")
 
 
