@@ -314,7 +314,7 @@ PART_CASES = {
     ),
     "rest_report_of_a_string": (
         lambda r: uvms_pin.RegionController(r, vehicle=[], end_effector=[], damping=(1, 1), check_reachability=False).rest_report("at rest"),
-        errors.GainError, "terms = 'str'",
+        errors.StateError, "terms = 'str'",
     ),
     "summary_of_a_dict": (lambda r: summary({"t": [0.0]}), errors.ResultError, "result = 'dict'"),
 }

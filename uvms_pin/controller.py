@@ -342,9 +342,11 @@ class RegionController:
             "residual_norm", "stalled"}``: ``stalled`` is True when the pulls of
             the potentials cancel through ``J^T`` while a potential is still
             nonzero (erratum 4).
+
+        Raises:
+            StateError: ``terms`` is not an evaluation of the model.
         """
-        if not isinstance(terms, Terms):
-            raise GainError("must be an evaluation of the model (robot.evaluate(q, zeta))", source="RegionController.rest_report", field="terms", value=type(terms).__name__)
+        _evaluation(terms, "RegionController.rest_report")
         gradient = np.r_[self.vehicle_regions.gradient(terms.eta), self.end_effector_regions.gradient(terms.p_e)]
         norm, residual = float(np.linalg.norm(gradient)), float(np.linalg.norm(terms.J.T @ gradient))
         return RestReport(
