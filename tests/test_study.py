@@ -311,9 +311,15 @@ def _idle(client, timeout=60.0):
 
 def stopped_sweep(scheduler: str, tmp_path: Path, how: int) -> tuple[Path, int, str]:
     """A command-line sweep of 8 runs, sent ``how`` (a signal) once its first runs are written:
-    its spec, its exit code and what it wrote to stderr."""
+    its spec, its exit code and what it wrote to stderr.
+
+    Each run is 120 s simulated, about a second of CPU: when the first part is written, the
+    others still need seconds on the two workers, while the signal follows within 20 ms. With
+    40 s runs, a loaded machine's client once saw all eight in its first batch, and the sweep
+    ended before the signal came.
+    """
     path = tmp_path / "study.toml"
-    path.write_text('[sweep]\nscenario = "paper_square"\nduration = 40.0\nsamples = 8\nseed = 5\n\n[random]\n"model.damping_scale" = { uniform = [0.8, 1.2] }\n')
+    path.write_text('[sweep]\nscenario = "paper_square"\nduration = 120.0\nsamples = 8\nseed = 5\n\n[random]\n"model.damping_scale" = { uniform = [0.8, 1.2] }\n')
     out = tmp_path / "out"
     command = [sys.executable, "-m", "uvms_pin.cli", "sweep", str(path), "--out", str(out), "--scheduler", scheduler]
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": str(REPO)})
