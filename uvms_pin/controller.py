@@ -249,8 +249,7 @@ class RegionController:
             if self.integral_gain is None:
                 _no_state(state, "RegionController.torque")
             else:
-                if type(state) is not np.ndarray or state.shape != _STATE_SHAPE or state.dtype is not _FLOAT:  # O(1): the integrator's own y slice passes
-                    state = vector(state, 12, field="state", source="RegionController.torque")
+                state = plain_vector(state, 12, field="state", source="RegionController.torque")
                 extra = extra + np.clip(state, -self.integral_limit, self.integral_limit)
         compensation = terms.g if self.gravity_compensation is True else self._compensation(terms)
         law, (vehicle, end_effector) = self._law, self._stacks
@@ -449,9 +448,6 @@ def _entry_condition(region, point: str) -> Callable[[Terms], float]:
         return sign * float(region.values(terms.eta if point == "vehicle" else terms.p_e).max())
 
     return condition
-
-
-_STATE_SHAPE, _FLOAT = (12,), np.dtype(np.float64)
 
 
 def _evaluation(terms, source: str) -> None:

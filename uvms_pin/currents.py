@@ -276,12 +276,19 @@ class GaussMarkov(Current):
         #: (n, 3) the speed and the two angles at ``times``.
         self.states = np.column_stack([p.series(n, self.step, rng) for p in self.processes])
         self._states = PchipInterpolator(self.times, self.states, axis=0, extrapolate=False)
+        self._last = (None, None)  # (t, _at(t)): velocity and time_rate ask for the same t in turn
 
     def _at(self, t):
         """The speed and angles (3,) and their rates, held at the ends of the drawn span."""
+        last_t, last = self._last
+        if t == last_t:
+            return last
         if t <= 0.0 or t >= self.times[-1]:
-            return self.states[0 if t <= 0.0 else -1], _ZERO3
-        return self._states(t), self._states(t, 1)
+            at = self.states[0 if t <= 0.0 else -1], _ZERO3
+        else:
+            at = self._states(t), self._states(t, 1)
+        self._last = (t, at)  # one assignment: safe for threads that share the current
+        return at
 
     def velocity(self, t, position=None):
         (V, h, v), _ = self._at(t)

@@ -305,10 +305,10 @@ class _ArchiveReader:
         for key, kind in _INFO.items():
             if key not in info:
                 raise self.error(f"info.{key}", "is missing")
-            if isinstance(info[key], bool) or not isinstance(info[key], kind):
+            if not _of_type(info[key], kind):
                 raise self.error(f"info.{key}", "has the wrong type", info[key])
         for region, time in info["entry_times"].items():
-            if isinstance(time, bool) or not isinstance(time, Real):
+            if not _of_type(time, Real):
                 raise self.error(f"info.entry_times[{region!r}]", "must be a time (s) or NaN", time)
         self.metadata(info["metadata"])
         return info
@@ -357,8 +357,8 @@ class _ArchiveReader:
 
 
 def _of_type(value, kind) -> bool:
-    """``isinstance``, with a bool not counted as a number."""
-    return isinstance(value, kind) and not (isinstance(value, bool) and kind in (Real, (Real, _NONE)))
+    """``isinstance``, with a bool counted only where ``bool`` is the kind asked for (not as a number)."""
+    return isinstance(value, kind) and not (isinstance(value, bool) and kind is not bool)
 
 
 def _check_shapes(result: SimulationResult, path: Path):
@@ -367,19 +367,16 @@ def _check_shapes(result: SimulationResult, path: Path):
     if t.ndim != 1 or t.size < 1 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
         raise ResultError("must be one or more finite, increasing times", source=path, field="t", value=None)
     n, nq, nv = t.size, result.q.shape[-1], result.zeta.shape[-1]
-    expected = {"q": (n, nq), "eta": (n, 6), "p_e": (n, 6), "zeta": (n, nv), "tau": (n, nv), "V": (n,)}
-    expected.update({f"monitor:{name}": (n,) for name in result.monitors})
-    expected.update({f"distance:{record.key}": (n,) for record in result.regions})
-    found = {"q": result.q, "eta": result.eta, "p_e": result.p_e, "zeta": result.zeta, "tau": result.tau, "V": result.V}
-    found.update({f"monitor:{name}": values for name, values in result.monitors.items()})
-    found.update({f"distance:{record.key}": record.distance for record in result.regions})
-    for key, shape in expected.items():
-        if found[key].shape != shape:
-            raise ResultError(f"has shape {found[key].shape}, expected {shape} ({n} samples)", source=path, field=key, value=None)
+    arrays = {"q": (result.q, (n, nq)), "eta": (result.eta, (n, 6)), "p_e": (result.p_e, (n, 6)), "zeta": (result.zeta, (n, nv)), "tau": (result.tau, (n, nv)), "V": (result.V, (n,))}
+    arrays.update({f"monitor:{name}": (values, (n,)) for name, values in result.monitors.items()})
+    arrays.update({f"distance:{record.key}": (record.distance, (n,)) for record in result.regions})
+    for key, (values, shape) in arrays.items():
+        if values.shape != shape:
+            raise ResultError(f"has shape {values.shape}, expected {shape} ({n} samples)", source=path, field=key, value=None)
     if nq < 7 or nv < 6:
         raise ResultError(f"has {nq} columns: a configuration holds at least the vehicle's 7", source=path, field="q", value=None)
     for key in ("q", "eta", "p_e", "zeta", "tau"):  # simulate refuses a run whose series would not be finite
-        if not np.all(np.isfinite(found[key])):
+        if not np.all(np.isfinite(arrays[key][0])):
             raise ResultError("has a NaN or infinite entry", source=path, field=key, value=None)
     for name, values in result.actuators.items():
         if values.shape[:1] != (n,):

@@ -109,7 +109,6 @@ class RobotData:
         self.bound = {}
         self.state_check = None  # the state check bound on first use (uvms_pin.kernels.bind)
         self.zero_v = np.zeros(model.nv)
-        self.v_shape = (model.nv,)
         self.zero_v.setflags(write=False)
         # block 0 is the free-flyer root, whose LOCAL Jacobian is [I 0]: constant, zero rate
         # (writable like Pinocchio's own Jacobians, so that the kernels see one array type)

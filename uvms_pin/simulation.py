@@ -180,7 +180,7 @@ class _Integration:
 
     def torque(self, terms, y):
         """The controller's requested force at an evaluation (and its state, taken from ``y``)."""
-        return self.controller.torque(terms, y[self.control]) if self.stateful else self.controller.torque(terms)
+        return self.controller.torque(terms, y[self.control]) if self.stateful else self.controller.torque(terms)  # no tuple: the hot path
 
     def actuate(self, terms, y) -> Actuated:
         """What the actuators do at an evaluation: the request, the commands, the thrusts, the force applied."""
@@ -269,9 +269,8 @@ class _Progress:
 
     def __init__(self, t_final, mode, method):
         self.t_final, self.mode, self.method = t_final, mode, method
-        self.bar = None
-        self.calls, self.next_check, self.shown = 0, _CHECK_EVERY, 0.0
-        self.start = self.last_line = time.monotonic()
+        self.bar, self.shown = None, 0.0
+        self.restart()
         #: right-hand sides per simulated second when the run was found stiff (None: it was not)
         self.stiff = None
         if mode == "bar":

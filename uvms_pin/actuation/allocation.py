@@ -103,6 +103,9 @@ class Allocator(ABC):
             i = int(above[0])
             raise ParameterError(f"is above upper[{i}] = {self.upper[i]:g} N", source=where, field=f"lower[{i}]", value=float(self.lower[i]))
         self.active = self.upper > self.lower
+        span = np.where(np.isfinite(self.upper - self.lower), self.upper - self.lower, 1.0)
+        #: a thrust within round-off of a limit counts as at it (:attr:`Allocation.saturated`)
+        self._at_lower, self._at_upper = self.lower + _AT_LIMIT * span, self.upper - _AT_LIMIT * span
 
     def _limits(self, values, m: int, name: str) -> np.ndarray:
         try:
@@ -149,10 +152,7 @@ class Allocator(ABC):
         wrench = vector(wrench, 6, field="wrench", source=f"{type(self).__name__}.allocate", error=StateError)
         thrusts = np.clip(self._thrusts(wrench), self.lower, self.upper)
         realised = self.matrix @ thrusts
-        span = np.where(np.isfinite(self.upper - self.lower), self.upper - self.lower, 1.0)
-        saturated = self.active & (
-            (thrusts <= self.lower + _AT_LIMIT * span) | (thrusts >= self.upper - _AT_LIMIT * span)
-        )
+        saturated = self.active & ((thrusts <= self._at_lower) | (thrusts >= self._at_upper))
         return Allocation(thrusts, realised, wrench - realised, saturated)
 
     @abstractmethod

@@ -7,9 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import RegionError, StateError
-from ..kernels import QuadraticStack, all_finite, bind, quadratic_potentials
-from ..validation import plain_vector
+from ..errors import RegionError
+from ..kernels import QuadraticStack, bind, quadratic_potentials
 from .base import Region, point
 from .objective import SHAPES, FunctionObjective, QuadraticObjective
 
@@ -80,12 +79,10 @@ class RegionSet:
         """True if any objective depends on an Euler angle."""
         return any(region.uses_attitude for region in self.regions)
 
-    def evaluate(self, point) -> tuple[float, np.ndarray, np.ndarray]:
-        """Potential ``P(x)`` (J), its gradient (6,) and every objective's ``f``, in order, at ``point`` (6,)."""
+    def evaluate(self, x) -> tuple[float, np.ndarray, np.ndarray]:
+        """Potential ``P(x)`` (J), its gradient (6,) and every objective's ``f``, in order, at ``x`` (6,)."""
+        self._x[:] = point(x, f"RegionSet({self.point}).evaluate")  # a NaN would read as potential 0, "not inside"
         x = self._x
-        x[:] = plain_vector(point, 6, field="x", source=f"RegionSet({self.point}).evaluate")
-        if not all_finite(x):  # a NaN would read as potential 0, "not inside"
-            raise StateError("has a NaN or infinite entry", source=f"RegionSet({self.point}).evaluate", field="x", value=point)
         if self._potentials is None:
             self._potentials = bind(quadratic_potentials, x, self.quadratic_stack, self._values, self._gradient)
         P = self._potentials(x, self.quadratic_stack, self._values, self._gradient)
