@@ -59,19 +59,18 @@ def _run(args) -> int:
     scenario = load_scenario(args.scenario)
     out = output_directory(Path("out") / scenario.name if args.out is None else args.out, field="--out", source="uvms-pin run", make=False)
     try:
-        result = scenario.run(duration=duration)
+        result, interrupted = scenario.run(duration=duration), False
     except SimulationInterrupted as stopped:
-        output_directory(out, field="--out", source="uvms-pin run")
-        path = stopped.result.save(out / "result.npz")
-        (out / "summary.txt").write_text(summary(stopped.result) + "\n")
-        meta = stopped.result.metadata
-        print(f"uvms-pin: interrupted at t = {meta['interrupted_at']:.6g} s of {meta['t_final']:g} s; the partial result is in {path}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        result, interrupted = stopped.result, True
     output_directory(out, field="--out", source="uvms-pin run")
     written = [result.save(out / "result.npz")]
     text = summary(result)
     (out / "summary.txt").write_text(text + "\n")
     written.append(out / "summary.txt")
+    if interrupted:
+        meta = result.metadata
+        print(f"uvms-pin: interrupted at t = {meta['interrupted_at']:.6g} s of {meta['t_final']:g} s; the partial result is in {written[0]}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     if not args.no_figures:
         written += _figures(result, out)
     if html is not None:

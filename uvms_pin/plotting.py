@@ -124,7 +124,7 @@ def _draw_region(ax, drawable, plane):
 
 def _draw_current(ax, result, plane):
     """An arrow for the run's mean current at the vehicle (if it had one), from the vehicle's start."""
-    if result.current is None or max(plane) > 2:
+    if result.current is None:
         return
     mean = result.current.mean(axis=0)
     arrow = mean[list(plane)]

@@ -97,7 +97,6 @@ else:  # pragma: no cover
 
 __all__ = ["Scenario", "load_scenario", "scenario_document", "override_keys", "REGION_TYPES"]
 
-_SECTIONS = {"scenario", "model", "initial", "controller", "vehicle", "end_effector", "simulation", "current", "actuation"}
 _SCENARIO_KEYS = {"name", "description", "duration"}
 #: The [model] keys that scale the plant's hydrodynamics (Robot.perturbed), by its argument.
 _SCALE_KEYS = {"added_mass": "added_mass_scale", "damping": "damping_scale", "volume": "volume_scale"}
@@ -107,8 +106,8 @@ _ARM_KEYS = {"mount_link", "mount_xyz", "mount_rpy", "prefix", "arm_hydrodynamic
 _INITIAL_KEYS = {"eta", "joints", "zeta"}
 _CONTROLLER_KEYS = {"damping", "gravity_compensation", "check_reachability", "integral_gain", "integral_limit"}
 _SIMULATION_KEYS = {"rtol", "atol", "method", "sample_rate", "rest_speed"}
-#: The plain tables, with their keys, and the arrays of region tables.
 _ACTUATION_KEYS = {"allocator"}
+#: The plain tables, with their keys, and the arrays of region tables.
 _TABLES = {
     "scenario": _SCENARIO_KEYS,
     "model": _MODEL_KEYS,
@@ -119,6 +118,7 @@ _TABLES = {
     "current": CURRENT_KEYS,
 }
 _REGION_LISTS = ("vehicle", "end_effector")
+_SECTIONS = {*_TABLES, *_REGION_LISTS}
 
 #: Region type -> (class, the keys it takes besides ``type``).
 _SHAPING = {"margin", "potential"}
@@ -441,8 +441,6 @@ def _actuation(path: Path, document: dict, robot):
     allocator = table.choice("allocator", ALLOCATORS, "bounded_least_squares")
     try:
         return Actuation(robot, allocator)
-    except ScenarioError:
-        raise
     except UvmsPinError as exc:
         raise ScenarioError(exc.reason, source=path, field="actuation", value=exc.value) from None
 
@@ -482,14 +480,17 @@ def _region(path: Path, entry, where: str) -> Region:
         if not isinstance(parts, list):
             raise ScenarioError("must be an array of region tables", source=path, field=f"{where}.parts", value=parts)
         regions = [_region(path, part, f"{where}.parts[{i}]") for i, part in enumerate(parts)]
-        cls, arguments = Intersection, {"regions": regions, "name": arguments.get("name", "intersection")}
+        return _built(path, entry, where, lambda: Intersection(*regions, name=arguments.get("name", "intersection")))
     missing = sorted(_required(cls) - set(arguments))
     if missing:
         raise ScenarioError(f"is missing {', '.join(missing)} (a {kind} region needs {', '.join(sorted(_required(cls)))})", source=path, field=where, value=entry)
+    return _built(path, entry, where, lambda: cls(**arguments))
+
+
+def _built(path: Path, entry: dict, where: str, build) -> Region:
+    """``build()``: a region, its errors named by the scenario's table ``where``."""
     try:
-        if cls is Intersection:
-            return Intersection(*arguments["regions"], name=arguments["name"])
-        return cls(**arguments)
+        return build()
     except UvmsPinError as exc:
         raise ScenarioError(exc.reason, source=path, field=f"{where}.{exc.field}", value=exc.value) from None
     except TypeError as exc:  # a value of a type the region's own checks did not foresee
@@ -498,7 +499,5 @@ def _region(path: Path, entry, where: str) -> Region:
 
 def _required(cls) -> set[str]:
     """The arguments a region class cannot do without (those with no default)."""
-    if cls is Intersection:
-        return {"regions"}
     parameters = inspect.signature(cls).parameters.values()
     return {p.name for p in parameters if p.default is inspect.Parameter.empty and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ModelFileNotFoundError, StudyError
-from ..plotting import _pyplot
+from ..plotting import _finish, _pyplot
 from ..validation import choice, figure_file, suggestion
 
 __all__ = ["plot_sweep", "save_sweep_plot", "read_table", "sweep_column", "KINDS", "HEATMAP_LIMIT"]
@@ -100,9 +100,7 @@ def plot_sweep(table, x: str, metric: str, y: str | None = None, kind: str = "au
     ax.set_ylabel(metric if ys is None else y)
     missing = int(np.isnan(values).sum())
     ax.set_title(f"{metric}: {len(values)} runs" + (f" ({missing} without a value)" if missing else ""))
-    if path is not None:
-        figure.savefig(path, dpi=130, bbox_inches="tight")
-    return figure
+    return _finish(figure, path)
 
 
 def _heatmap(figure, ax, xs, ys, values, metric):
