@@ -113,6 +113,19 @@ def odin_text() -> str:
     return ODIN_URDF.read_text()
 
 
+#: The paper's square scenario, the base of the scenario variants.
+SQUARE_SCENARIO = REPO / "scenarios" / "paper_square.toml"
+
+
+def scenario_variant(tmp_path, old: str, new: str) -> Path:
+    """``bad.toml`` in ``tmp_path``: the square scenario with ``old``, which it must hold, replaced by ``new`` once."""
+    text = SQUARE_SCENARIO.read_text()
+    assert old in text, old
+    path = tmp_path / "bad.toml"
+    path.write_text(text.replace(old, new, 1))
+    return path
+
+
 def write_urdf(tmp_path, text, name="model.urdf") -> Path:
     path = tmp_path / name
     path.write_text(text)

@@ -41,9 +41,10 @@ AXIS = '<axis xyz="0 1 0"/>'
 LINK_2_MASS = '<mass value="0.45"/>'
 
 
-def odin_variant(old: str, new: str, count: int = 1) -> str:
-    assert old in ODIN, old
-    return ODIN.replace(old, new, count)
+def odin_variant(old: str, new: str, count: int = 1, *, text: str = ODIN) -> str:
+    """``text`` (ODIN's description by default) with ``old``, which it must hold, replaced by ``new``."""
+    assert old in text, old
+    return text.replace(old, new, count)
 
 
 def load_variant(text: str):

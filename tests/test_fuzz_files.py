@@ -10,6 +10,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import SQUARE_SCENARIO, scenario_variant
 from test_fuzz import _array_bytes, _info_of, _npy, _rewritten
 
 import uvms_pin
@@ -19,14 +20,7 @@ from uvms_pin.scenario import load_scenario
 from uvms_pin.study import read_spec, sweep
 from uvms_pin.study.spec import MAX_RUNS
 
-SQUARE = load_scenario("paper_square").source.read_text()
-
-
-def scenario_file(tmp_path, old: str, new: str) -> str:
-    assert old in SQUARE, old
-    path = tmp_path / "bad.toml"
-    path.write_text(SQUARE.replace(old, new, 1))
-    return str(path)
+SQUARE = SQUARE_SCENARIO.read_text()
 
 
 # -- scenarios -----------------------------------------------------------------------------------
@@ -45,7 +39,7 @@ SCENARIO_FILES = {
 @pytest.mark.parametrize("old,new,message", SCENARIO_FILES.values(), ids=SCENARIO_FILES.keys())
 def test_bad_scenario_file(tmp_path, old, new, message):
     with pytest.raises(errors.ScenarioError) as caught:
-        load_scenario(scenario_file(tmp_path, old, new))
+        load_scenario(scenario_variant(tmp_path, old, new))
     assert message in str(caught.value)
 
 

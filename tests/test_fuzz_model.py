@@ -15,7 +15,9 @@ import warnings
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import WORKCLASS_URDF, odin_text
+from conftest import WORKCLASS_URDF
+from test_fuzz import AXIS, HULL_INERTIA, LIMIT_1, LINK_2_MASS, ODIN, load_variant
+from test_fuzz import odin_variant as variant
 
 import uvms_pin
 from uvms_pin import conventions, errors, limits, urdf_checks
@@ -23,29 +25,13 @@ from uvms_pin.actuation import BoundedLeastSquares, PseudoInverseClipping, thrus
 from uvms_pin.currents import Current, GaussMarkov, Profile, Uniform, from_table
 from uvms_pin.viz import export_html, scene
 
-ODIN = odin_text()
 WORKCLASS = WORKCLASS_URDF.read_text()
-LINK_2_MASS = '<mass value="0.45"/>'
-HULL_INERTIA = '<inertia ixx="4.805" ixy="0" ixz="0" iyy="4.805" iyz="0" izz="4.805"/>'
-AXIS = '<axis xyz="0 1 0"/>'
 ORIGIN = '<origin xyz="0.20 0 0.20"'
-LIMIT_1 = '<limit lower="-3.14159" upper="3.14159" effort="20" velocity="2"/>'
 DENSITY = "<fluid_density>1000.0</fluid_density>"
 VOLUME = "<volume>0.12479</volume>"
 RADIUS = "<radius>0.02</radius>"
 THRUSTER_AXIS = '<joint name="thruster_0_joint" type="continuous">\n    <origin xyz="-0.890895 0.334385 0.528822" rpy="0 -1.3007938915 -0.9286896950"/>\n    <axis xyz="1 0 0"/>'
 SDF = "<world><plugin><constant_current><velocity><mean>0.2</mean></velocity></constant_current></plugin></world>"
-
-
-def variant(old: str, new: str, text: str = ODIN) -> str:
-    assert old in text, old
-    return text.replace(old, new, 1)
-
-
-def load_variant(text: str):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        return uvms_pin.load_string(text, source="variant.urdf")
 
 
 #: The first ``<hydrodynamic_model>`` of ODIN's block: its hull's (base_link).
@@ -102,7 +88,7 @@ SIZE_CASES = {
     "cylinder_radius_1e200": (variant(RADIUS, "<radius>1e200</radius>"), r"link 'arm_link_1' <hydrodynamic_model> <radius> = 1e\+200"),
     "joint_axis_whose_length_overflows": (variant(AXIS, '<axis xyz="1e300 1e300 0"/>'), r"joint 'arm_joint_1' <axis xyz> = '1e300 1e300 0': is too long"),
     "thruster_axis_whose_length_overflows": (
-        variant(THRUSTER_AXIS, THRUSTER_AXIS.replace('<axis xyz="1 0 0"/>', '<axis xyz="1e300 1e300 0"/>'), WORKCLASS),
+        variant(THRUSTER_AXIS, THRUSTER_AXIS.replace('<axis xyz="1 0 0"/>', '<axis xyz="1e300 1e300 0"/>'), text=WORKCLASS),
         r"joint 'thruster_0_joint' <axis xyz>",  # not "thruster ... direction = [0, 0, 0]"
     ),
 }

@@ -2,25 +2,14 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
+from conftest import scenario_variant as variant
 
 from uvms_pin import errors
 from uvms_pin.cli import main
 from uvms_pin.scenario import load_scenario
 from uvms_pin.simulation import SimulationResult
-
-SQUARE = Path(__file__).resolve().parents[1] / "scenarios" / "paper_square.toml"
-
-
-def variant(tmp_path, old, new):
-    text = SQUARE.read_text()
-    assert old in text
-    path = tmp_path / "bad.toml"
-    path.write_text(text.replace(old, new, 1))
-    return path
 
 
 def test_bundled_scenarios_load():
