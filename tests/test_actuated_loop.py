@@ -153,3 +153,22 @@ def test_a_record_without_tau_is_called_as_before():
 
     result = uvms_pin.simulate(robot, Recorded(), robot.configuration([0, 0, 2.0, 0, 0, 0], np.zeros(robot.n_joints)), None, 1.0)
     np.testing.assert_allclose(result.monitors["depth"], 2.0, atol=1e-6)
+
+
+@pytest.mark.parametrize("dynamics", ["FirstOrder", "ZeroOrder"])
+def test_the_right_hand_sides_response_is_the_three_public_calls(dynamics):
+    """``Actuation.respond`` (one check of each input) equals thrusts, generalized_force and state_rate, bit for bit."""
+    text = odin_text()
+    if dynamics == "ZeroOrder":
+        text = text.replace("<dynamics><type>FirstOrder</type><timeConstant>0.1</timeConstant></dynamics>", "<dynamics><type>ZeroOrder</type></dynamics>")
+    robot = uvms_pin.load_string(text, source=f"odin, {dynamics} rotors")
+    actuation = Actuation(robot, "pseudo_inverse_clipping")
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        state, commands, joints = rng.normal(0, 30, actuation.state_size), rng.normal(0, 60, len(robot.thrusters)), rng.normal(0, 5, robot.n_joints)
+        thrusts, applied, rate = actuation.respond(state, commands, joints)
+        expected = actuation.thrusts(state, commands)
+        np.testing.assert_array_equal(thrusts, expected)
+        np.testing.assert_array_equal(applied, actuation.generalized_force(expected, joints))
+        np.testing.assert_array_equal(rate, actuation.state_rate(state, commands))
+    assert (actuation.state_size > 0) == (dynamics == "FirstOrder")

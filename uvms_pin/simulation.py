@@ -192,9 +192,7 @@ class _Integration:
             requested = self.torque(terms, y)
             command = actuation.command(requested)
             commands, joints, saturated = command.commands, command.joint_torques, bool(command.allocation.saturated.any())
-        thrusts = actuation.thrusts(rotors, commands)
-        applied = actuation.generalized_force(thrusts, joints)
-        rate = actuation.state_rate(rotors, commands)
+        thrusts, applied, rate = actuation.respond(rotors, commands, joints)
         return Actuated(applied if requested is None else requested, np.asarray(commands, float), thrusts, applied, rate, saturated)
 
     def rhs(self, t, y):

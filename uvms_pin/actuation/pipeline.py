@@ -32,6 +32,7 @@ from itertools import pairwise
 import numpy as np
 
 from ..errors import ParameterError, StateError
+from ..kernels import all_finite
 from ..validation import choice, vector
 from .allocation import ALLOCATORS, Allocation, Allocator
 
@@ -165,6 +166,22 @@ class Actuation:
             rotor = state[states] if states.size else np.zeros(members.size)
             thrusts[members] = thruster.thrust(rotor, commands[members])
         return thrusts
+
+    def respond(self, state, commands, joint_torques) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(thrusts, generalized force, state rate)``: what :meth:`thrusts`, :meth:`generalized_force`
+        and :meth:`state_rate` give, each input checked once (the simulation's right-hand side)."""
+        where = "Actuation.thrusts"
+        state, commands = self._state(state, where), self._commands(commands, where)
+        joints = vector(joint_torques, self.robot.n_joints, field="joint_torques", source="Actuation.generalized_force")
+        thrusts, rate = np.empty(len(self.thrusters)), np.empty(self.state_size)
+        for thruster, members, states in self.groups:
+            if states.size:
+                thrusts[members], rate[states] = thruster.response(state[states], commands[members])
+            else:
+                thrusts[members] = thruster.thrust(np.zeros(members.size), commands[members])
+        if not all_finite(thrusts):  # refused as generalized_force refuses it
+            vector(thrusts, len(self.thrusters), field="thrusts", source="Actuation.generalized_force")
+        return thrusts, np.r_[self.matrix @ thrusts, joints], rate
 
     def generalized_force(self, thrusts, joint_torques) -> np.ndarray:
         """(nv,) ``[B f; joint torques]``: the thrusts' body wrench and the arm's torques."""

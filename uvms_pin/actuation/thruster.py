@@ -157,6 +157,12 @@ class Thruster:
         """The thrust (N) at rotor state ``state`` under ``command``, clamped to ``thrust_limits``."""
         return self._thrust_of_speed(self.rotor_speed(state, command))
 
+    def response(self, state, command):
+        """``(thrust(state, command), state_rate(state, command))``, the dynamics input worked out once."""
+        u = self.dynamics_input(command)
+        speed = _scaled(self.propeller_efficiency, self.dynamics.rotor_speed(state, u))
+        return self._thrust_of_speed(speed), self.dynamics.rate(state, u)
+
     def _thrust_of_speed(self, rotor_speed):
         return np.clip(_scaled(self.thrust_efficiency, self.conversion.thrust(rotor_speed)), *self.thrust_limits)
 
