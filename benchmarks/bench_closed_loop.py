@@ -86,7 +86,7 @@ def mujoco_wall(duration: float, repeats: int) -> float | None:
     def run():
         mujoco.mj_resetData(model, data)
         data.qvel[:3] = [0.2, 0.0, -0.1]
-        mujoco.mj_step(model, data, nstep=int(round(duration / model.opt.timestep)))
+        mujoco.mj_step(model, data, nstep=round(duration / model.opt.timestep))
 
     return median_wall(run, repeats)
 
@@ -107,8 +107,12 @@ def main(argv=None) -> dict:
 
     integration = _Integration(robot, scenario.controller, scenario.q0, scenario.zeta0, 1e-3, 1e3, None)
     state = np.r_[np.zeros(robot.nv), 0.1 * np.ones(robot.nv)]
-    in_current = _Integration(robot, scenario.controller, scenario.q0, scenario.zeta0, 1e-3, 1e3, None, Uniform([-0.2, 0.0, 0.0]))
-    actuated = _Integration(robot, scenario.controller, scenario.q0, scenario.zeta0, 1e-3, 1e3, None, None, Actuation(robot))
+    in_current = _Integration(
+        robot, scenario.controller, scenario.q0, scenario.zeta0, 1e-3, 1e3, None, Uniform([-0.2, 0.0, 0.0])
+    )
+    actuated = _Integration(
+        robot, scenario.controller, scenario.q0, scenario.zeta0, 1e-3, 1e3, None, None, Actuation(robot)
+    )
     rotors = np.r_[state, np.zeros(actuated.rotors.stop - state.size)]
     data = robot.model.createData()
     q, zeta, tau = scenario.q0, 0.1 * np.ones(robot.nv), np.ones(robot.nv)
@@ -124,31 +128,55 @@ def main(argv=None) -> dict:
     for _ in range(args.batches):
         for name, call in calls.items():
             times[name].append(timeit.timeit(call, number=1000) / 1000 * 1e6)
-    aba, rhs, rhs_current, rhs_thrusters = (float(np.median(times[name])) for name in ("aba", "rhs", "rhs in a current", "rhs with thrusters"))
+    aba, rhs, rhs_current, rhs_thrusters = (
+        float(np.median(times[name])) for name in ("aba", "rhs", "rhs in a current", "rhs with thrusters")
+    )
     saturated = load_scenario("paper_square_thrusters")
     saturated_runs = []
     saturated_wall = median_wall(lambda: saturated_runs.append(saturated.run(progress=False)), args.repeats)
 
-    print(f"paper_square, {scenario.duration:g} s simulated, rtol {run.metadata['rtol']:g}, atol {run.metadata['atol']:g}")
-    print(f"  wall time (median of {args.repeats}), integration plus recording the samples: {wall:.2f} s = "
-          f"{factor:.0f}x real time (target >= {TARGET_REAL_TIME_FACTOR:g}x: {'met' if factor >= TARGET_REAL_TIME_FACTOR else 'NOT met'})")
+    print(
+        f"paper_square, {scenario.duration:g} s simulated, rtol {run.metadata['rtol']:g}, atol {run.metadata['atol']:g}"
+    )
+    print(
+        f"  wall time (median of {args.repeats}), integration plus recording the samples: {wall:.2f} s = "
+        f"{factor:.0f}x real time (target >= {TARGET_REAL_TIME_FACTOR:g}x: {'met' if factor >= TARGET_REAL_TIME_FACTOR else 'NOT met'})"
+    )
     print(f"  of which the integration alone: {run.wall_time:.2f} s = {run.real_time_factor:.0f}x real time")
     print(f"  right-hand-side evaluations: {run.n_rhs}")
-    print(f"  one closed-loop right-hand side: {rhs:.1f} us = {rhs / aba:.1f}x pinocchio.aba ({aba:.2f} us) "
-          f"(target <= {TARGET_RHS_RATIO:g}x: {'met' if rhs / aba <= TARGET_RHS_RATIO else 'NOT met'})")
-    print(f"  the same in a uniform 0.2 m/s current: {rhs_current:.1f} us = {rhs_current / aba:.1f}x pinocchio.aba, "
-          f"{rhs_current / rhs:.2f}x the still-water one")
-    print(f"  the same through ODIN's eight thrusters (bounded least squares, first-order rotors): {rhs_thrusters:.1f} us = "
-          f"{rhs_thrusters / aba:.1f}x pinocchio.aba, {rhs_thrusters / rhs:.2f}x the direct one")
-    print(f"  paper_square_thrusters (saturated for {saturated_runs[-1].actuators['saturated'].mean() * saturated.duration:.1f} s): "
-          f"{saturated_wall:.2f} s = {saturated.duration / saturated_wall:.0f}x real time, {saturated_runs[-1].n_rhs} right-hand sides")
+    print(
+        f"  one closed-loop right-hand side: {rhs:.1f} us = {rhs / aba:.1f}x pinocchio.aba ({aba:.2f} us) "
+        f"(target <= {TARGET_RHS_RATIO:g}x: {'met' if rhs / aba <= TARGET_RHS_RATIO else 'NOT met'})"
+    )
+    print(
+        f"  the same in a uniform 0.2 m/s current: {rhs_current:.1f} us = {rhs_current / aba:.1f}x pinocchio.aba, "
+        f"{rhs_current / rhs:.2f}x the still-water one"
+    )
+    print(
+        f"  the same through ODIN's eight thrusters (bounded least squares, first-order rotors): {rhs_thrusters:.1f} us = "
+        f"{rhs_thrusters / aba:.1f}x pinocchio.aba, {rhs_thrusters / rhs:.2f}x the direct one"
+    )
+    print(
+        f"  paper_square_thrusters (saturated for {saturated_runs[-1].actuators['saturated'].mean() * saturated.duration:.1f} s): "
+        f"{saturated_wall:.2f} s = {saturated.duration / saturated_wall:.0f}x real time, {saturated_runs[-1].n_rhs} right-hand sides"
+    )
     peer = mujoco_wall(scenario.duration, args.repeats)
     if peer is None:
         print("  MuJoCo: not installed (pip install 'uvms-pin[bench]')")
     else:
-        print(f"  MuJoCo, same vehicle and arm, fluid model on, no controller, 1 ms steps: {peer:.2f} s "
-              f"= {scenario.duration / peer:.0f}x real time; uvms-pin / MuJoCo wall time = {wall / peer:.2f}")
-    return {"real_time_factor": factor, "n_rhs": run.n_rhs, "rhs_ratio": rhs / aba, "rhs_current_ratio": rhs_current / aba, "rhs_thrusters_ratio": rhs_thrusters / aba, "saturated_real_time_factor": saturated.duration / saturated_wall, "mujoco_wall": peer}
+        print(
+            f"  MuJoCo, same vehicle and arm, fluid model on, no controller, 1 ms steps: {peer:.2f} s "
+            f"= {scenario.duration / peer:.0f}x real time; uvms-pin / MuJoCo wall time = {wall / peer:.2f}"
+        )
+    return {
+        "real_time_factor": factor,
+        "n_rhs": run.n_rhs,
+        "rhs_ratio": rhs / aba,
+        "rhs_current_ratio": rhs_current / aba,
+        "rhs_thrusters_ratio": rhs_thrusters / aba,
+        "saturated_real_time_factor": saturated.duration / saturated_wall,
+        "mujoco_wall": peer,
+    }
 
 
 if __name__ == "__main__":

@@ -57,7 +57,9 @@ def warm_cluster(workers: int, stack: contextlib.ExitStack):
     from distributed import Client, LocalCluster
 
     start = time.perf_counter()
-    cluster = stack.enter_context(LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0"))
+    cluster = stack.enter_context(
+        LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
+    )
     client = stack.enter_context(Client(cluster))
     sweep(spec(2 * workers, seed=10_000), scheduler=cluster.scheduler_address, progress=False)
     return cluster, client, time.perf_counter() - start
@@ -79,7 +81,10 @@ def timed_sweep(cluster, client, runs: int, seed: int) -> dict:
 def measure(runs: int, repeats: int) -> dict:
     """Both clusters side by side, their sweeps interleaved so that the machine's other load falls on both alike."""
     figures = {1: {"sweeps": []}, 2: {"sweeps": []}}
-    with contextlib.redirect_stdout(io.StringIO()), contextlib.ExitStack() as stack:  # each sweep prints its dashboard's address
+    with (
+        contextlib.redirect_stdout(io.StringIO()),
+        contextlib.ExitStack() as stack,
+    ):  # each sweep prints its dashboard's address
         clusters = {workers: warm_cluster(workers, stack) for workers in figures}
         for repeat in range(repeats):
             for workers, (cluster, client, _) in clusters.items():
@@ -110,8 +115,12 @@ def main(argv=None) -> dict:
     efficiency = two["rate"] / (2 * one["rate"])
     memory = float(np.median(one["memory"] + two["memory"]))
     cpu = float(np.median([one["cpu"], two["cpu"]]))
-    print(f"{SCENARIO} shortened to {DURATION:g} s, {args.runs} runs per sweep, medians of {args.repeats} sweeps each, table written as it goes")
-    print(f"  load average over the last minute: {load:.2f} before, {os.getloadavg()[0]:.2f} after, on {os.cpu_count()} cores")
+    print(
+        f"{SCENARIO} shortened to {DURATION:g} s, {args.runs} runs per sweep, medians of {args.repeats} sweeps each, table written as it goes"
+    )
+    print(
+        f"  load average over the last minute: {load:.2f} before, {os.getloadavg()[0]:.2f} after, on {os.cpu_count()} cores"
+    )
     for workers, f in figures.items():
         print(
             f"  {workers} worker{'s' if workers > 1 else ''}: {f['rate']:.2f} runs/s ({', '.join(f'{r:.2f}' for r in f['rates'])}); "
@@ -128,7 +137,13 @@ def main(argv=None) -> dict:
             f"    on {workers} workers at {scaling:.0%} efficiency: {STUDY_RUNS * cpu / (workers * scaling) / 60:.0f} min, "
             f"{workers * memory / 1024:.1f} GB of worker memory"
         )
-    return {"rate_1": one["rate"], "rate_2": two["rate"], "efficiency": efficiency, "memory_mb": memory, "cpu_per_run": cpu}
+    return {
+        "rate_1": one["rate"],
+        "rate_2": two["rate"],
+        "efficiency": efficiency,
+        "memory_mb": memory,
+        "cpu_per_run": cpu,
+    }
 
 
 if __name__ == "__main__":

@@ -13,10 +13,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-from uvms_pin.plotting import plot_paths  # noqa: E402
-from uvms_pin.scenario import load_scenario  # noqa: E402
-from uvms_pin.viz import export_html  # noqa: E402
-from uvms_pin.viz.browser import screenshot  # noqa: E402
+from uvms_pin.plotting import plot_paths
+from uvms_pin.scenario import load_scenario
+from uvms_pin.viz import export_html
+from uvms_pin.viz.browser import screenshot
 
 IMAGES = Path(__file__).resolve().parent / "images"
 

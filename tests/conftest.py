@@ -81,7 +81,9 @@ def load_model(name: str):
     if name == "workclass_bravo":
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # the collision defaults, listed in robot.notes
-            return uvms_pin.assemble("workclass_rov", "bravo7_no_ee", mount=BRAVO_MOUNT, prefix="bravo_", end_effector="contact_point")
+            return uvms_pin.assemble(
+                "workclass_rov", "bravo7_no_ee", mount=BRAVO_MOUNT, prefix="bravo_", end_effector="contact_point"
+            )
     raise KeyError(name)
 
 
@@ -134,11 +136,11 @@ def write_urdf(tmp_path, text, name="model.urdf") -> Path:
 
 def replace_block(text: str, link: str, new_block: str) -> str:
     """Replace the hydrodynamic <link name=...> entry of ``link`` in a URDF text."""
-    pattern = re.compile(rf'<link name="{link}">\s*<(volume|center_of_buoyancy).*?</link>', re.S)
+    pattern = re.compile(rf'<link name="{link}">\s*<(volume|center_of_buoyancy).*?</link>', re.DOTALL)
     assert pattern.search(text), link
     return pattern.sub(new_block, text, count=1)
 
 
 def strip_hydrodynamics(text: str) -> str:
     """The description without its UUV hydrodynamic block (its thruster plugins stay)."""
-    return re.sub(r"<gazebo>\s*<plugin name=\"uuv_plugin\".*?</gazebo>", "", text, count=1, flags=re.S)
+    return re.sub(r"<gazebo>\s*<plugin name=\"uuv_plugin\".*?</gazebo>", "", text, count=1, flags=re.DOTALL)

@@ -16,8 +16,15 @@ from uvms_pin.simulation import SimulationResult
 
 def ideal_thrusters():
     """ODIN with rotors that follow their command at once, and thrusters and joints without limits."""
-    text = odin_text().replace("<dynamics><type>FirstOrder</type><timeConstant>0.1</timeConstant></dynamics>", "<dynamics><type>ZeroOrder</type></dynamics>")
-    text = text.replace("<thrustMin>-100</thrustMin>", "").replace("<thrustMax>100</thrustMax>", "").replace('effort="20"', 'effort="1e9"')
+    text = odin_text().replace(
+        "<dynamics><type>FirstOrder</type><timeConstant>0.1</timeConstant></dynamics>",
+        "<dynamics><type>ZeroOrder</type></dynamics>",
+    )
+    text = (
+        text.replace("<thrustMin>-100</thrustMin>", "")
+        .replace("<thrustMax>100</thrustMax>", "")
+        .replace('effort="20"', 'effort="1e9"')
+    )
     assert "FirstOrder" not in text and "thrustMax" not in text and 'effort="20"' not in text
     return uvms_pin.load_string(text, source="odin with ideal thrusters")
 
@@ -26,10 +33,17 @@ def test_ideal_thrusters_apply_the_controllers_force():
     """Eight thrusters span the six body directions: without limits or lag the loop is the direct one."""
     robot = ideal_thrusters()
     square = load_scenario("paper_square")
-    controller = uvms_pin.RegionController(robot, vehicle=square.controller.vehicle_regions, end_effector=square.controller.end_effector_regions, damping=(35.0, 0.1))
+    controller = uvms_pin.RegionController(
+        robot,
+        vehicle=square.controller.vehicle_regions,
+        end_effector=square.controller.end_effector_regions,
+        damping=(35.0, 0.1),
+    )
     options = {"sample_rate": 2.0, "rtol": 1e-10, "atol": 1e-11}
     direct = uvms_pin.simulate(robot, controller, square.q0, None, 30.0, **options)
-    actuated = uvms_pin.simulate(robot, controller, square.q0, None, 30.0, actuation=Actuation(robot, "pseudo_inverse_clipping"), **options)
+    actuated = uvms_pin.simulate(
+        robot, controller, square.q0, None, 30.0, actuation=Actuation(robot, "pseudo_inverse_clipping"), **options
+    )
     # the same ODE up to round-off in the allocation: the paths agree to the integration's accuracy
     np.testing.assert_allclose(actuated.eta, direct.eta, atol=1e-7)
     np.testing.assert_allclose(actuated.tau, direct.tau, rtol=1e-6, atol=1e-6)
@@ -56,9 +70,21 @@ def test_a_first_order_rotor_lags_its_command():
     thruster = robot.thrusters[0]
     tau, k = thruster.dynamics.time_constant, thruster.conversion.rotor_constant
     u = 200.0  # rad/s: 40 N at steady state, within the +-100 N range
-    result = uvms_pin.simulate(robot, HoldCommand(robot, u), None, None, 0.5, actuation=Actuation(robot), sample_rate=200.0, rtol=1e-11, atol=1e-12)
+    result = uvms_pin.simulate(
+        robot,
+        HoldCommand(robot, u),
+        None,
+        None,
+        0.5,
+        actuation=Actuation(robot),
+        sample_rate=200.0,
+        rtol=1e-11,
+        atol=1e-12,
+    )
     expected = k * (u * (1 - np.exp(-result.t / tau))) ** 2
-    np.testing.assert_allclose(result.actuators["thrusts"], np.repeat(expected[:, None], len(robot.thrusters), axis=1), rtol=1e-7, atol=1e-9)
+    np.testing.assert_allclose(
+        result.actuators["thrusts"], np.repeat(expected[:, None], len(robot.thrusters), axis=1), rtol=1e-7, atol=1e-9
+    )
     np.testing.assert_allclose(result.actuators["commands"], u)
 
 
@@ -99,9 +125,14 @@ def test_an_actuated_result_round_trips(tmp_path):
 
 def test_bad_actuation_options(tmp_path):
     robot = uvms_pin.load("workclass_rov")
-    with pytest.raises(errors.StateError, match="simulate: actuation = 'dict': must be an Actuation, the name of an allocator, or None"):
+    with pytest.raises(
+        errors.StateError, match="simulate: actuation = 'dict': must be an Actuation, the name of an allocator, or None"
+    ):
         uvms_pin.simulate(robot, None, None, None, 1.0, actuation={"allocator": "x"})
-    with pytest.raises(errors.ParameterError, match="allocator = 'least_squares': must be one of .*did you mean 'bounded_least_squares'"):
+    with pytest.raises(
+        errors.ParameterError,
+        match="allocator = 'least_squares': must be one of .*did you mean 'bounded_least_squares'",
+    ):
         uvms_pin.simulate(robot, None, None, None, 1.0, actuation="least_squares")
     text = (load_scenario("paper_square_thrusters").source).read_text()
     path = tmp_path / "bad.toml"
@@ -134,7 +165,10 @@ def test_the_power_balance_uses_the_force_the_plant_received():
     options = {**scenario.options, "sample_rate": 400.0}
     result = uvms_pin.simulate(scenario.robot, scenario.controller, scenario.q0, scenario.zeta0, 2.5, **options)
     assert result.actuators["saturated"].mean() > 0.5  # the run is saturated most of the time
-    requested = [scenario.controller.torque(scenario.robot.evaluate(q, zeta)) for q, zeta in zip(result.q[::100], result.zeta[::100])]
+    requested = [
+        scenario.controller.torque(scenario.robot.evaluate(q, zeta))
+        for q, zeta in zip(result.q[::100], result.zeta[::100])
+    ]
     assert np.abs(np.array(requested) - result.tau[::100]).max() > 100.0  # so the two forces are far apart
     integrated = result.V[0] + cumulative_trapezoid(result.monitors["dV/dt predicted"], result.t, initial=0.0)
     np.testing.assert_allclose(integrated, result.V, atol=0.05)
@@ -151,7 +185,9 @@ def test_a_record_without_tau_is_called_as_before():
         def record(self, terms):
             return {"depth": float(terms.eta[2])}
 
-    result = uvms_pin.simulate(robot, Recorded(), robot.configuration([0, 0, 2.0, 0, 0, 0], np.zeros(robot.n_joints)), None, 1.0)
+    result = uvms_pin.simulate(
+        robot, Recorded(), robot.configuration([0, 0, 2.0, 0, 0, 0], np.zeros(robot.n_joints)), None, 1.0
+    )
     np.testing.assert_allclose(result.monitors["depth"], 2.0, atol=1e-6)
 
 
@@ -160,12 +196,19 @@ def test_the_right_hand_sides_response_is_the_three_public_calls(dynamics):
     """``Actuation.respond`` (one check of each input) equals thrusts, generalized_force and state_rate, bit for bit."""
     text = odin_text()
     if dynamics == "ZeroOrder":
-        text = text.replace("<dynamics><type>FirstOrder</type><timeConstant>0.1</timeConstant></dynamics>", "<dynamics><type>ZeroOrder</type></dynamics>")
+        text = text.replace(
+            "<dynamics><type>FirstOrder</type><timeConstant>0.1</timeConstant></dynamics>",
+            "<dynamics><type>ZeroOrder</type></dynamics>",
+        )
     robot = uvms_pin.load_string(text, source=f"odin, {dynamics} rotors")
     actuation = Actuation(robot, "pseudo_inverse_clipping")
     rng = np.random.default_rng(3)
     for _ in range(20):
-        state, commands, joints = rng.normal(0, 30, actuation.state_size), rng.normal(0, 60, len(robot.thrusters)), rng.normal(0, 5, robot.n_joints)
+        state, commands, joints = (
+            rng.normal(0, 30, actuation.state_size),
+            rng.normal(0, 60, len(robot.thrusters)),
+            rng.normal(0, 5, robot.n_joints),
+        )
         thrusts, applied, rate = actuation.respond(state, commands, joints)
         expected = actuation.thrusts(state, commands)
         np.testing.assert_array_equal(thrusts, expected)

@@ -26,7 +26,15 @@ from uvms_pin.actuation import (
 )
 
 ALL = (PseudoInverseClipping, DirectionPreservingScaling, BoundedLeastSquares)
-TAM = Path(__file__).resolve().parent / "data" / "uuv_simulator" / "uuv_thruster_manager" / "config" / "rexrov" / "TAM.yaml"
+TAM = (
+    Path(__file__).resolve().parent
+    / "data"
+    / "uuv_simulator"
+    / "uuv_thruster_manager"
+    / "config"
+    / "rexrov"
+    / "TAM.yaml"
+)
 
 
 @pytest.fixture
@@ -145,7 +153,9 @@ def test_pseudo_inverse_clipping_is_uuv_simulators_thruster_manager():
     for tau_flu in ([800, 0, 0, 0, 0, 0], [3000, -1500, 2500, 300, -800, 1200], [0, 0, 0, 0, 0, 2000]):
         expected = np.clip(np.linalg.pinv(tam) @ tau_flu, -2000, 2000)
         # TAM.yaml's entries below 1e-3 are zeroed: the thrusts agree to ~1e-3 of their size
-        np.testing.assert_allclose(allocator.allocate(flip @ tau_flu).thrusts, expected, rtol=0, atol=2e-3 * max(1.0, np.abs(expected).max()))
+        np.testing.assert_allclose(
+            allocator.allocate(flip @ tau_flu).thrusts, expected, rtol=0, atol=2e-3 * max(1.0, np.abs(expected).max())
+        )
 
 
 def test_odin_saturates_on_the_paper_square_runs_first_command(odin):
@@ -169,7 +179,9 @@ def test_actuation_allocates_clips_the_arm_and_inverts_the_thrusters(odin, rng):
     state = actuation.steady_state(command.commands)
     np.testing.assert_allclose(actuation.state_rate(state, command.commands), 0.0, atol=1e-9)
     np.testing.assert_allclose(actuation.thrusts(state, command.commands), command.thrusts, rtol=1e-10, atol=1e-10)
-    np.testing.assert_allclose(actuation.generalized_force(command.thrusts, command.joint_torques), command.tau, atol=1e-12)
+    np.testing.assert_allclose(
+        actuation.generalized_force(command.thrusts, command.joint_torques), command.tau, atol=1e-12
+    )
     # from rest the rotors lag: nothing yet, and a spin-up towards the commands
     rest = np.zeros(actuation.state_size)
     np.testing.assert_array_equal(actuation.thrusts(rest, command.commands), 0.0)
@@ -182,13 +194,41 @@ def test_actuation_takes_an_allocator_by_name(odin, name):
 
 
 BAD_ALLOCATORS = {
-    "lower_above_upper": (lambda B: BoundedLeastSquares(B, [1, -1], [0, 1]), errors.ParameterError, r"BoundedLeastSquares: lower\[0\] = 1.0: is above upper\[0\] = 0 N"),
-    "limits_of_the_wrong_size": (lambda B: PseudoInverseClipping(B, [-1], [1]), errors.ParameterError, r"PseudoInverseClipping: lower = \[-1\]: must be 2 thrust limits"),
-    "range_without_zero": (lambda B: DirectionPreservingScaling(B, [1, -1], [2, 1]), errors.ParameterError, r"limits\[0\] = \(1.0, 2.0\): must contain 0 for a pseudo-inverse allocation"),
-    "no_thrusters": (lambda B: PseudoInverseClipping(np.zeros((6, 0)), [], []), errors.ParameterError, r"matrix = \(6, 0\): has no columns"),
-    "wrench_of_the_wrong_size": (lambda B: PseudoInverseClipping(B, [-1, -1], [1, 1]).allocate([1, 2, 3]), errors.StateError, r"PseudoInverseClipping.allocate: wrench = \[1, 2, 3\]: has 3 values, expected 6"),
-    "nan_wrench": (lambda B: BoundedLeastSquares(B, [-1, -1], [1, 1]).allocate([np.nan, 0, 0, 0, 0, 0]), errors.StateError, r"wrench = .*: has a NaN or infinite entry"),
-    "non_positive_weight": (lambda B: BoundedLeastSquares(B, [-1, -1], [1, 1], wrench_weights=[1, 1, 0, 1, 1, 1]), errors.ParameterError, r"wrench_weights = .*: must all be > 0"),
+    "lower_above_upper": (
+        lambda B: BoundedLeastSquares(B, [1, -1], [0, 1]),
+        errors.ParameterError,
+        r"BoundedLeastSquares: lower\[0\] = 1.0: is above upper\[0\] = 0 N",
+    ),
+    "limits_of_the_wrong_size": (
+        lambda B: PseudoInverseClipping(B, [-1], [1]),
+        errors.ParameterError,
+        r"PseudoInverseClipping: lower = \[-1\]: must be 2 thrust limits",
+    ),
+    "range_without_zero": (
+        lambda B: DirectionPreservingScaling(B, [1, -1], [2, 1]),
+        errors.ParameterError,
+        r"limits\[0\] = \(1.0, 2.0\): must contain 0 for a pseudo-inverse allocation",
+    ),
+    "no_thrusters": (
+        lambda B: PseudoInverseClipping(np.zeros((6, 0)), [], []),
+        errors.ParameterError,
+        r"matrix = \(6, 0\): has no columns",
+    ),
+    "wrench_of_the_wrong_size": (
+        lambda B: PseudoInverseClipping(B, [-1, -1], [1, 1]).allocate([1, 2, 3]),
+        errors.StateError,
+        r"PseudoInverseClipping.allocate: wrench = \[1, 2, 3\]: has 3 values, expected 6",
+    ),
+    "nan_wrench": (
+        lambda B: BoundedLeastSquares(B, [-1, -1], [1, 1]).allocate([np.nan, 0, 0, 0, 0, 0]),
+        errors.StateError,
+        r"wrench = .*: has a NaN or infinite entry",
+    ),
+    "non_positive_weight": (
+        lambda B: BoundedLeastSquares(B, [-1, -1], [1, 1], wrench_weights=[1, 1, 0, 1, 1, 1]),
+        errors.ParameterError,
+        r"wrench_weights = .*: must all be > 0",
+    ),
 }
 
 
@@ -202,9 +242,15 @@ def test_actuation_needs_thrusters_and_a_known_allocator(odin):
     bare = uvms_pin.Robot(odin.model, odin.hydrodynamics, odin.end_effector_frame, name="bare")
     with pytest.raises(errors.ParameterError, match=r"Actuation: robot = 'bare': has no thrusters"):
         Actuation(bare)
-    with pytest.raises(errors.ParameterError, match=r"Actuation: allocator = 'least_squares': must be one of .*; did you mean 'bounded_least_squares'"):
+    with pytest.raises(
+        errors.ParameterError,
+        match=r"Actuation: allocator = 'least_squares': must be one of .*; did you mean 'bounded_least_squares'",
+    ):
         Actuation(odin, "least_squares")
-    with pytest.raises(errors.ParameterError, match=r"Actuation: allocator = \(6, 2\): must be an Allocator for this robot's 8 thrusters"):
+    with pytest.raises(
+        errors.ParameterError,
+        match=r"Actuation: allocator = \(6, 2\): must be an Allocator for this robot's 8 thrusters",
+    ):
         Actuation(odin, PseudoInverseClipping(np.eye(6, 2), [-1, -1], [1, 1]))
     with pytest.raises(errors.StateError, match=r"Actuation.command: tau = .*: has 6 values, expected 8"):
         Actuation(odin).command(np.zeros(6))

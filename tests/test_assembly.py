@@ -33,7 +33,9 @@ ARM = """<robot name="stick">
 @pytest.fixture(scope="module")
 def workclass_bravo():
     with pytest.warns(UserWarning, match="default hydrodynamics from collision geometry for 9 arm bodies"):
-        return uvms_pin.assemble(WORKCLASS, "bravo7_no_ee", mount=FORWARD, prefix="bravo_", end_effector="contact_point")
+        return uvms_pin.assemble(
+            WORKCLASS, "bravo7_no_ee", mount=FORWARD, prefix="bravo_", end_effector="contact_point"
+        )
 
 
 def test_assembled_robot_is_an_ordinary_robot(workclass_bravo, rng):
@@ -45,10 +47,14 @@ def test_assembled_robot_is_an_ordinary_robot(workclass_bravo, rng):
     M = robot.mass_matrix(q)
     assert np.linalg.eigvalsh(M).min() > 0
     h = 1e-6
-    numeric = (np.r_[robot.eta(robot.integrate(q, zeta, h)), robot.end_effector(robot.integrate(q, zeta, h))]
-               - np.r_[robot.eta(robot.integrate(q, zeta, -h)), robot.end_effector(robot.integrate(q, zeta, -h))]) / (2 * h)
+    numeric = (
+        np.r_[robot.eta(robot.integrate(q, zeta, h)), robot.end_effector(robot.integrate(q, zeta, h))]
+        - np.r_[robot.eta(robot.integrate(q, zeta, -h)), robot.end_effector(robot.integrate(q, zeta, -h))]
+    ) / (2 * h)
     np.testing.assert_allclose(robot.jacobian(q) @ zeta, numeric, rtol=1e-6, atol=1e-7)
-    S = (robot.mass_matrix(robot.integrate(q, zeta, 1e-5)) - robot.mass_matrix(robot.integrate(q, zeta, -1e-5))) / 2e-5 - 2 * robot.coriolis_matrix(q, zeta)
+    S = (
+        robot.mass_matrix(robot.integrate(q, zeta, 1e-5)) - robot.mass_matrix(robot.integrate(q, zeta, -1e-5))
+    ) / 2e-5 - 2 * robot.coriolis_matrix(q, zeta)
     assert np.abs(S + S.T).max() < 1e-5 * np.abs(S).max()
 
 
@@ -66,7 +72,10 @@ def test_controller_and_simulation_work_unchanged(workclass_bravo):
     q0 = robot.configuration([0, 0, 10, 0, 0, 0])
     goal = robot.end_effector(q0)[:3] + [0.2, 0.1, 0.1]
     controller = uvms_pin.RegionController(
-        robot, vehicle=[Sphere([0, 0, 10], 1.0, gain=20.0, name="hold")], end_effector=[Sphere(goal, 0.2, gain=20.0, name="reach")], damping=(2000.0, 10.0)
+        robot,
+        vehicle=[Sphere([0, 0, 10], 1.0, gain=20.0, name="hold")],
+        end_effector=[Sphere(goal, 0.2, gain=20.0, name="reach")],
+        damping=(2000.0, 10.0),
     )
     result = uvms_pin.simulate(robot, controller, q0, None, 20.0, method="LSODA", sample_rate=2)
     assert np.diff(result.V).max() < 1e-6 and np.isfinite(result.V).all()
@@ -75,7 +84,12 @@ def test_controller_and_simulation_work_unchanged(workclass_bravo):
 def test_cylinder_and_box_defaults_follow_the_documented_formulas(tmp_path):
     arm = write_urdf(tmp_path, ARM, "stick.urdf")
     with pytest.warns(UserWarning):
-        robot = uvms_pin.assemble(REPO / "urdf" / "odin_arm" / "odin_arm.urdf", arm, mount=pin.SE3(np.eye(3), np.array([0, 0, 0.31])), prefix="stick_")
+        robot = uvms_pin.assemble(
+            REPO / "urdf" / "odin_arm" / "odin_arm.urdf",
+            arm,
+            mount=pin.SE3(np.eye(3), np.array([0, 0, 0.31])),
+            prefix="stick_",
+        )
     bodies = {b.link: b for b in robot.hydrodynamics.bodies}
     stick = shapes.cylinder(0.03, 0.5, "k", 1000.0)  # ODIN's water
     np.testing.assert_allclose(bodies["stick_stick"].added_mass, stick.added_mass)
@@ -83,7 +97,9 @@ def test_cylinder_and_box_defaults_follow_the_documented_formulas(tmp_path):
     # a 0.1 x 0.08 x 0.06 box: a cylinder along x with the same cross-section, so the same volume
     base = bodies["stick_base"]
     assert base.volume == pytest.approx(0.1 * 0.08 * 0.06)
-    np.testing.assert_allclose(base.added_mass, shapes.cylinder(np.sqrt(0.08 * 0.06 / np.pi), 0.1, "i", 1000.0).added_mass)
+    np.testing.assert_allclose(
+        base.added_mass, shapes.cylinder(np.sqrt(0.08 * 0.06 / np.pi), 0.1, "i", 1000.0).added_mass
+    )
     assert robot.model.frames[robot.end_effector_frame].name == "stick_stick"
 
 
@@ -91,13 +107,17 @@ def test_no_default_hydrodynamics_when_asked(tmp_path):
     arm = write_urdf(tmp_path, ARM, "stick.urdf")
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        robot = uvms_pin.assemble(REPO / "urdf" / "odin_arm" / "odin_arm.urdf", arm, hydrodynamics="none", prefix="stick_")
+        robot = uvms_pin.assemble(
+            REPO / "urdf" / "odin_arm" / "odin_arm.urdf", arm, hydrodynamics="none", prefix="stick_"
+        )
     assert not any(b.link.startswith("stick_") for b in robot.hydrodynamics.bodies)
 
 
 def test_arm_with_its_own_hydrodynamic_block(tmp_path):
-    block = ('<gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so"><link name="stick">'
-             "<volume>0.002</volume><hydrodynamic_model><type>fossen</type></hydrodynamic_model></link></plugin></gazebo></robot>")
+    block = (
+        '<gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so"><link name="stick">'
+        "<volume>0.002</volume><hydrodynamic_model><type>fossen</type></hydrodynamic_model></link></plugin></gazebo></robot>"
+    )
     arm = write_urdf(tmp_path, ARM.replace("</robot>", block), "stick.urdf")
     with pytest.warns(UserWarning):
         robot = uvms_pin.assemble(REPO / "urdf" / "odin_arm" / "odin_arm.urdf", arm, prefix="stick_")
@@ -107,24 +127,38 @@ def test_arm_with_its_own_hydrodynamic_block(tmp_path):
 
 
 def test_unknown_arm_name_lists_the_available_ones():
-    with pytest.raises(errors.UnknownModelError, match=r"assemble: arm = 'bravo9': is neither a URDF file nor an example-robot-data robot \(names: .*bravo7_no_ee.*ur5.*z1"):
+    with pytest.raises(
+        errors.UnknownModelError,
+        match=r"assemble: arm = 'bravo9': is neither a URDF file nor an example-robot-data robot \(names: .*bravo7_no_ee.*ur5.*z1",
+    ):
         uvms_pin.assemble(WORKCLASS, "bravo9")
 
 
 def test_mount_link_that_does_not_exist():
-    with pytest.raises(errors.UnknownLinkError, match=r"workclass_rov.urdf: mount_link = 'front_plate': is not a link of the vehicle \(links: base_link, thruster_0, .*thruster_7\)"):
+    with pytest.raises(
+        errors.UnknownLinkError,
+        match=r"workclass_rov.urdf: mount_link = 'front_plate': is not a link of the vehicle \(links: base_link, thruster_0, .*thruster_7\)",
+    ):
         uvms_pin.assemble(WORKCLASS, "bravo7_no_ee", mount_link="front_plate")
 
 
 def test_hydrodynamic_block_for_a_link_absent_from_the_assembled_model(tmp_path):
     entry = '<link name="oberon7/link1"><volume>0.01</volume><hydrodynamic_model><type>fossen</type></hydrodynamic_model></link>\n    </plugin>'
     vehicle = write_urdf(tmp_path, WORKCLASS.read_text().replace("</plugin>", entry, 1), "rov.urdf")
-    with pytest.raises(errors.UnknownLinkError, match=r"rov.urdf\+example-robot-data:bravo7_no_ee: <plugin><link name> = 'oberon7/link1': is not a link of this model \(links: .*bravo_link1"):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            uvms_pin.assemble(vehicle, "bravo7_no_ee", prefix="bravo_", end_effector="contact_point")
+    with (
+        pytest.raises(
+            errors.UnknownLinkError,
+            match=r"rov.urdf\+example-robot-data:bravo7_no_ee: <plugin><link name> = 'oberon7/link1': is not a link of this model \(links: .*bravo_link1",
+        ),
+        warnings.catch_warnings(),
+    ):
+        warnings.simplefilter("ignore")
+        uvms_pin.assemble(vehicle, "bravo7_no_ee", prefix="bravo_", end_effector="contact_point")
 
 
 def test_arm_with_several_tips_needs_an_end_effector():
-    with pytest.raises(errors.DescriptionError, match=r"end_effector = \['contact_point', 'end_effector_ball'\]: the arm has several tips"):
+    with pytest.raises(
+        errors.DescriptionError,
+        match=r"end_effector = \['contact_point', 'end_effector_ball'\]: the arm has several tips",
+    ):
         uvms_pin.assemble(WORKCLASS, "bravo7_no_ee")

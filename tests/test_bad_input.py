@@ -52,14 +52,24 @@ def test_hydrodynamic_block_for_a_link_that_does_not_exist(tmp_path):
 #: One bad value each: (what the file says, what the variant says instead, error, message).
 DAMPING = "<linear_damping>-20 -20 -20 -5 -5 -5</linear_damping>"
 BAD_VALUES = {
-    "unknown_tag_in_link": ("<volume>0.12479</volume>", "<volumen>0.12479</volumen>", errors.UnknownTagError, r"model.urdf: link 'base_link' tag = '<volumen>'"),
+    "unknown_tag_in_link": (
+        "<volume>0.12479</volume>",
+        "<volumen>0.12479</volumen>",
+        errors.UnknownTagError,
+        r"model.urdf: link 'base_link' tag = '<volumen>'",
+    ),
     "unknown_tag_in_hydrodynamic_model": (
         "<type>fossen</type>",
         "<type>fossen</type><scaling_added_mass>1.0</scaling_added_mass>",
         errors.UnknownTagError,
         r"link 'base_link' <hydrodynamic_model type=fossen> tag = '<scaling_added_mass>'",
     ),
-    "unknown_model_type": ("<type>fossen</type>", "<type>box</type>", errors.ParameterError, r"<type> = 'box': must be one of fossen, sphere, cylinder, spheroid"),
+    "unknown_model_type": (
+        "<type>fossen</type>",
+        "<type>box</type>",
+        errors.ParameterError,
+        r"<type> = 'box': must be one of fossen, sphere, cylinder, spheroid",
+    ),
     "negative_volume": (
         "<volume>0.12479</volume>",
         "<volume>-0.12479</volume>",
@@ -78,7 +88,12 @@ BAD_VALUES = {
         errors.ParameterError,
         r"<linear_damping> = '-20 -20 -20 -5 -5': has 5 values, expected 6 or 36",
     ),
-    "not_a_number": ("<volume>0.12479</volume>", "<volume>0.12q</volume>", errors.ParameterError, r"link 'base_link' <volume> = '0.12q': is not a list of numbers"),
+    "not_a_number": (
+        "<volume>0.12479</volume>",
+        "<volume>0.12q</volume>",
+        errors.ParameterError,
+        r"link 'base_link' <volume> = '0.12q': is not a list of numbers",
+    ),
     "positive_damping_is_a_sign_error": (
         DAMPING,
         "<linear_damping>20 -20 -20 -5 -5 -5</linear_damping>",
@@ -102,7 +117,10 @@ def test_bad_value(tmp_path, old, new, error, message):
 
 def test_added_mass_not_positive_semi_definite(tmp_path):
     indefinite = HULL_ADDED_MASS.replace("0 0 62.39 0 0 0", "0 0 -62.39 0 0 0")
-    with pytest.raises(errors.ParameterError, match=r"link 'base_link' <added_mass> = .*not positive semi-definite \(smallest eigenvalue -62.39\)"):
+    with pytest.raises(
+        errors.ParameterError,
+        match=r"link 'base_link' <added_mass> = .*not positive semi-definite \(smallest eigenvalue -62.39\)",
+    ):
         load_variant(tmp_path, HULL_ADDED_MASS, indefinite)
 
 
@@ -115,7 +133,11 @@ def test_added_mass_not_symmetric(tmp_path):
 def test_quadratic_damping_off_diagonal_is_refused(tmp_path):
     full = " ".join(["-1"] * 36)
     with pytest.raises(errors.ParameterError, match="<quadratic_damping>.*off-diagonal entries"):
-        load_variant(tmp_path, "<quadratic_damping>-75.48 -75.48 -75.48 -1 -1 -1</quadratic_damping>", f"<quadratic_damping>{full}</quadratic_damping>")
+        load_variant(
+            tmp_path,
+            "<quadratic_damping>-75.48 -75.48 -75.48 -1 -1 -1</quadratic_damping>",
+            f"<quadratic_damping>{full}</quadratic_damping>",
+        )
 
 
 def test_duplicate_link_entry(tmp_path):
@@ -149,7 +171,9 @@ def test_nan_in_state(odin, index, field):
     q, zeta, tau = odin.configuration(np.zeros(6)), np.zeros(odin.nv), np.zeros(odin.nv)
     target = {"q": q, "zeta": zeta, "tau": tau}[field]
     target[3 if index is None else index] = np.nan
-    with pytest.raises(errors.StateError, match=rf"Robot.forward_dynamics: {field} = .*nan.*: has a NaN or infinite entry"):
+    with pytest.raises(
+        errors.StateError, match=rf"Robot.forward_dynamics: {field} = .*nan.*: has a NaN or infinite entry"
+    ):
         odin.forward_dynamics(q, zeta, tau)
 
 
@@ -161,15 +185,25 @@ def test_non_unit_quaternion(odin):
 
 
 def test_neutral_buoyancy_override_is_reported(tmp_path):
-    with pytest.warns(UserWarning, match=r"link 'base_link' <volume> 0.12479 m\^3 is overridden by <neutrally_buoyant>: V = m / rho = 0.125 m\^3"):
-        robot = load_variant(tmp_path, "<neutrally_buoyant>0</neutrally_buoyant>", "<neutrally_buoyant>1</neutrally_buoyant>")
+    with pytest.warns(
+        UserWarning,
+        match=r"link 'base_link' <volume> 0.12479 m\^3 is overridden by <neutrally_buoyant>: V = m / rho = 0.125 m\^3",
+    ):
+        robot = load_variant(
+            tmp_path, "<neutrally_buoyant>0</neutrally_buoyant>", "<neutrally_buoyant>1</neutrally_buoyant>"
+        )
     assert robot.hydrodynamics.bodies[0].volume == pytest.approx(0.125)
 
 
 def test_currents_are_reported_as_unused(tmp_path):
     density = "<fluid_density>1000.0</fluid_density>"
-    with pytest.warns(UserWarning, match=r"<plugin> <flow_velocity_topic> is not read: uvms-pin takes the current from simulate\(..., current=...\)"):
-        load_variant(tmp_path, density, density + "<flow_velocity_topic>hydrodynamics/current_velocity</flow_velocity_topic>")
+    with pytest.warns(
+        UserWarning,
+        match=r"<plugin> <flow_velocity_topic> is not read: uvms-pin takes the current from simulate\(..., current=...\)",
+    ):
+        load_variant(
+            tmp_path, density, density + "<flow_velocity_topic>hydrodynamics/current_velocity</flow_velocity_topic>"
+        )
 
 
 def test_replace_block_helper_targets_the_plugin_entry():

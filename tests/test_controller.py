@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from conftest import REPO, random_state
@@ -14,7 +16,10 @@ from uvms_pin.report import summary
 
 
 def controller_3d(robot, **options):
-    vehicle = [Sphere([3, 2, 4], 1.0, ("x", "y", "z"), 0.5, "vehicle sphere"), Box([0, 0], [0.2, 0.2], ("phi", "theta"), 50.0, "level")]
+    vehicle = [
+        Sphere([3, 2, 4], 1.0, ("x", "y", "z"), 0.5, "vehicle sphere"),
+        Box([0, 0], [0.2, 0.2], ("phi", "theta"), 50.0, "level"),
+    ]
     end_effector = [Sphere([3.4, 2.3, 4.5], 0.1, ("x", "y", "z"), 50.0, "end-effector sphere")]
     return uvms_pin.RegionController(robot, vehicle=vehicle, end_effector=end_effector, damping=(60.0, 0.5), **options)
 
@@ -46,7 +51,9 @@ def test_regions_go_by_keyword_only(odin):
     vehicle, end_effector = [Sphere([3, 2, 4], 1.0, name="v")], [Sphere([3.4, 2.3, 4.5], 0.1, name="e")]
     with pytest.raises(TypeError):
         uvms_pin.RegionController(odin, end_effector, vehicle, (60.0, 0.5))  # the old positional order
-    controller = uvms_pin.RegionController(odin, vehicle=vehicle, end_effector=end_effector, damping=(60.0, 0.5), check_reachability=False)
+    controller = uvms_pin.RegionController(
+        odin, vehicle=vehicle, end_effector=end_effector, damping=(60.0, 0.5), check_reachability=False
+    )
     assert [r.point for r in controller.region_sets] == ["vehicle", "end_effector"]
 
 
@@ -79,7 +86,10 @@ def test_damping_must_be_positive_and_well_sized(odin, damping):
 def test_unreachable_regions_are_refused(odin):
     vehicle = [Box([0.0, 0.0], [0.1, 0.1], ("x", "z"), 1.0, "vehicle box")]
     end_effector = [Box([3.0, 0.0], [0.1, 0.1], ("x", "z"), 1.0, "end-effector box")]  # 3 m away; the arm reaches 0.9 m
-    with pytest.raises(errors.UnreachableRegionError, match=r"no configuration puts the vehicle in \['vehicle box'\] and the end effector in \['end-effector box'\]"):
+    with pytest.raises(
+        errors.UnreachableRegionError,
+        match=r"no configuration puts the vehicle in \['vehicle box'\] and the end effector in \['end-effector box'\]",
+    ):
         uvms_pin.RegionController(odin, vehicle=vehicle, end_effector=end_effector, damping=(35.0, 0.1))
 
 
@@ -102,12 +112,16 @@ def test_stall_where_the_pulls_cancel_is_reported(tmp_path):
     )
     pull_forward = [Box([1.0], [0.1], ("x",), 1.0, "ahead")]
     pull_back = [Box([-1.0], [0.1], ("x",), 1.0, "behind")]  # the "end effector" is the hull itself
-    controller = uvms_pin.RegionController(vehicle, vehicle=pull_forward, end_effector=pull_back, damping=(5.0, 1.0), check_reachability=False)
+    controller = uvms_pin.RegionController(
+        vehicle, vehicle=pull_forward, end_effector=pull_back, damping=(5.0, 1.0), check_reachability=False
+    )
     report = controller.rest_report(vehicle.evaluate(vehicle.configuration(np.zeros(6))))
     assert report["stalled"] and not report["vehicle_inside"] and not report["end_effector_inside"]
     with pytest.raises(errors.UnreachableRegionError):
         controller.check_reachability()
-    result = uvms_pin.simulate(vehicle, controller, vehicle.configuration(np.zeros(6)), np.zeros(6), 1.0, progress=False, rest_speed=1e-4)
+    result = uvms_pin.simulate(
+        vehicle, controller, vehicle.configuration(np.zeros(6)), np.zeros(6), 1.0, progress=False, rest_speed=1e-4
+    )
     assert "STALLED" in summary(result)
 
 
@@ -120,7 +134,10 @@ def test_lyapunov_rate_prediction_matches_the_derivative_of_V(odin, rng):
         q, zeta = odin.configuration(eta, rng.uniform(-1, 1, 2)), 0.3 * rng.normal(size=odin.nv)
         terms = odin.evaluate(q, zeta)
         zeta_dot = terms.acceleration(controller.torque(terms))
-        plus, minus = odin.evaluate(odin.integrate(q, zeta, h), zeta + h * zeta_dot), odin.evaluate(odin.integrate(q, zeta, -h), zeta - h * zeta_dot)
+        plus, minus = (
+            odin.evaluate(odin.integrate(q, zeta, h), zeta + h * zeta_dot),
+            odin.evaluate(odin.integrate(q, zeta, -h), zeta - h * zeta_dot),
+        )
         rate = (controller.lyapunov(plus) - controller.lyapunov(minus)) / (2 * h)
         assert rate == pytest.approx(controller.lyapunov_rate(terms), rel=1e-6, abs=1e-6)
 
@@ -134,7 +151,12 @@ def square(robot, half_width, **options):
 def test_shrinking_regions_gives_setpoint_control(odin):
     q0 = odin.configuration([0.5, 0, 0.5, 0, 0, 0], [-1.6167, 1.1726])
     setpoint = uvms_pin.RegionController.setpoint(
-        odin, vehicle=[5.5, 0, 5.3, 0, 0, 0], end_effector=[6.0, 0, 6.0, 0, 0, 0], axes=("x", "z"), gains=(2.5, 0.6), damping=(35.0, 0.1)
+        odin,
+        vehicle=[5.5, 0, 5.3, 0, 0, 0],
+        end_effector=[6.0, 0, 6.0, 0, 0, 0],
+        axes=("x", "z"),
+        gains=(2.5, 0.6),
+        damping=(35.0, 0.1),
     )
     reference = uvms_pin.simulate(odin, setpoint, q0, None, 30.0, sample_rate=2)
     gaps = []
@@ -142,7 +164,7 @@ def test_shrinking_regions_gives_setpoint_control(odin):
         run = uvms_pin.simulate(odin, square(odin, half_width), q0, None, 30.0, sample_rate=2)
         gaps.append(np.abs(run.eta[:, [0, 2]] - reference.eta[:, [0, 2]]).max())
     # the trajectories approach the setpoint controller's as the regions shrink
-    assert all(b < a for a, b in zip(gaps, gaps[1:]))
+    assert all(b < a for a, b in itertools.pairwise(gaps))
     assert gaps[-1] < 0.05 * gaps[0]
 
 
@@ -155,12 +177,20 @@ def test_without_gravity_compensation_the_offset_is_what_the_potentials_predict(
 
     def residual(delta):
         q = odin.integrate(q0, delta, 1.0)
-        gradient = np.r_[controller.vehicle_regions.gradient(odin.eta(q)), controller.end_effector_regions.gradient(odin.end_effector(q))]
+        gradient = np.r_[
+            controller.vehicle_regions.gradient(odin.eta(q)),
+            controller.end_effector_regions.gradient(odin.end_effector(q)),
+        ]
         return (odin.jacobian(q).T @ gradient + odin.restoring_forces(q))[[0, 2, 4, 6, 7]]
 
     # start the static solve from the dynamic end state's neighbourhood, planar unknowns only
     start = np.zeros(odin.nv)
-    solution = least_squares(lambda d: residual(np.array([d[0], 0, d[1], 0, d[2], 0, d[3], d[4]])), start[[0, 2, 4, 6, 7]], xtol=1e-14, ftol=1e-14)
+    solution = least_squares(
+        lambda d: residual(np.array([d[0], 0, d[1], 0, d[2], 0, d[3], d[4]])),
+        start[[0, 2, 4, 6, 7]],
+        xtol=1e-14,
+        ftol=1e-14,
+    )
     d = solution.x
     predicted = odin.integrate(q0, np.array([d[0], 0, d[1], 0, d[2], 0, d[3], d[4]]), 1.0)
     assert np.abs(solution.fun).max() < 1e-8
@@ -182,8 +212,13 @@ def readme_block(marker: str) -> str:
 
 def test_the_readme_custom_controller_runs_through_simulate(odin):
     """The README's own PD law, run as written: the vehicle settles at its goal pose."""
-    namespace = {"np": np, "uvms_pin": uvms_pin, "robot": odin, "q": odin.configuration(eta=[0.5, 0, 0.5, 0, 0, 0], joints=[-1.6, 1.2])}
-    exec(readme_block("custom-controller"), namespace)
+    namespace = {
+        "np": np,
+        "uvms_pin": uvms_pin,
+        "robot": odin,
+        "q": odin.configuration(eta=[0.5, 0, 0.5, 0, 0, 0], joints=[-1.6, 1.2]),
+    }
+    exec(readme_block("custom-controller"), namespace)  # noqa: S102 - the README's own block, run as a reader would
     hold = namespace["hold"]
     # a damped PD settles in about 20 s (omega_n = sqrt(K_p / m) ~ 0.5 rad/s): 60 s leaves millimetres
     np.testing.assert_allclose(hold.eta[-1], [1.0, 0.5, 2.0, 0, 0, 0.3], atol=5e-3)

@@ -28,7 +28,9 @@ def test_galilean_invariance_in_a_uniform_constant_current(model, rng):
         relative = zeta - np.r_[c, np.zeros(model.nv - 3)]
         expected = model.forward_dynamics(q, relative, tau) + np.r_[-np.cross(zeta[3:6], c), np.zeros(model.nv - 3)]
         # the same terms summed in another order: round-off relative to the accelerations' size
-        np.testing.assert_allclose(model.forward_dynamics(q, zeta, tau, current=Uniform(v_c)), expected, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(
+            model.forward_dynamics(q, zeta, tau, current=Uniform(v_c)), expected, rtol=1e-9, atol=1e-9
+        )
 
 
 def neutral_ball():
@@ -50,7 +52,9 @@ def neutral_ball():
 def test_a_neutral_body_left_in_a_current_ends_moving_with_the_water():
     ball = neutral_ball()
     v_c = np.array([0.3, -0.2, 0.1])
-    result = uvms_pin.simulate(ball, None, ball.configuration(np.zeros(6)), None, 120.0, current=Uniform(v_c), sample_rate=1.0)
+    result = uvms_pin.simulate(
+        ball, None, ball.configuration(np.zeros(6)), None, 120.0, current=Uniform(v_c), sample_rate=1.0
+    )
     R = pin.XYZQUATToSE3(result.q[-1][:7]).rotation
     # linear damping 20 N s/m on (rho V + m_a) = 170 kg: the relative speed decays with a
     # time constant of 8.5 s (faster with the drag), so after 120 s it is below 1e-6 of the 0.4 m/s
@@ -64,7 +68,9 @@ def test_an_accelerating_current_pushes_with_the_displaced_and_the_added_mass():
     accelerating = Uniform([[0.0, 0.0, 0.0], [1.0, -0.5, 0.2]], times=[0.0, 10.0])  # a = (0.1, -0.05, 0.02) m/s^2
     q = ball.configuration(np.zeros(6))
     rho_V = ball.hydrodynamics.displaced_mass()
-    hold = ball.inverse_dynamics(q, np.zeros(6), np.zeros(6), current=accelerating, t=0.0)  # still water at t = 0: no drag
+    hold = ball.inverse_dynamics(
+        q, np.zeros(6), np.zeros(6), current=accelerating, t=0.0
+    )  # still water at t = 0: no drag
     expected = -1.5 * rho_V * np.array([0.1, -0.05, 0.02])  # what must hold the body against the fluid's push
     np.testing.assert_allclose(hold[:3] - ball.restoring_forces(q)[:3], expected, rtol=1e-12, atol=1e-12)
 
@@ -102,12 +108,19 @@ def test_uniform_tables_interpolate_and_hold():
 
 
 def gauss_markov(seed=3):
-    return GaussMarkov(Process(0.3, 0.1, 0.5, 0.2, 0.05), Process(0.5, 0.2, 0.8, 0.1, 0.02), Process(0.0, -0.1, 0.1, 0.3, 0.01), seed=seed, step=0.1, duration=5000.0)
+    return GaussMarkov(
+        Process(0.3, 0.1, 0.5, 0.2, 0.05),
+        Process(0.5, 0.2, 0.8, 0.1, 0.02),
+        Process(0.0, -0.1, 0.1, 0.3, 0.01),
+        seed=seed,
+        step=0.1,
+        duration=5000.0,
+    )
 
 
 def test_gauss_markov_keeps_its_bounds_and_its_mean_and_a_seed_reproduces_it():
     current = gauss_markov()
-    speed, horizontal, vertical = current.states.T
+    speed, horizontal, _vertical = current.states.T
     assert speed.min() >= 0.1 and speed.max() <= 0.5 and horizontal.min() >= 0.2 and horizontal.max() <= 0.8
     # x - mean is an AR(1) series with coefficient 1 - step mu = 0.98 and uniform noise of
     # standard deviation 0.05 / sqrt(12): its mean over n = 50 000 samples has standard error
@@ -119,7 +132,9 @@ def test_gauss_markov_keeps_its_bounds_and_its_mean_and_a_seed_reproduces_it():
     # NED from UUV Simulator's ENU angles: north = V sin h cos v, east = V cos h cos v, down = -V sin v
     k = 1234
     V, h, v = current.states[k]
-    np.testing.assert_allclose(current.velocity(k * 0.1), [V * np.sin(h) * np.cos(v), V * np.cos(h) * np.cos(v), -V * np.sin(v)], atol=1e-12)
+    np.testing.assert_allclose(
+        current.velocity(k * 0.1), [V * np.sin(h) * np.cos(v), V * np.cos(h) * np.cos(v), -V * np.sin(v)], atol=1e-12
+    )
     # between two draws the interpolated speed stays between them, and the rate is the velocity's derivative
     fine = np.linspace(100.0, 110.0, 1001)
     speeds = np.array([np.linalg.norm(current.velocity(t)) for t in fine])
@@ -154,7 +169,9 @@ def test_profile_interpolates_holds_and_refuses_an_unsorted_table():
     np.testing.assert_allclose(profile.velocity(0.0, [0, 0, 50.0]), 0.0)
     np.testing.assert_allclose(profile.velocity(0.0, [0, 0, -3.0]), [0.2, 0.0, 0.0])
     np.testing.assert_allclose(profile.gradient(0.0, [0, 0, 5.0])[:, 2], [-0.01, 0.01, 0.0])
-    with pytest.raises(errors.ParameterError, match=r"Profile: depths = \[0.0, 20.0, 10.0\]: must be strictly increasing"):
+    with pytest.raises(
+        errors.ParameterError, match=r"Profile: depths = \[0.0, 20.0, 10.0\]: must be strictly increasing"
+    ):
         Profile([0.0, 20.0, 10.0], np.zeros((3, 3)))
 
 
@@ -181,7 +198,9 @@ def test_a_body_in_a_profile_sees_its_own_current(odin):
 
 
 def test_scenario_current_table(tmp_path):
-    text = (REPO / "scenarios" / "paper_square.toml").read_text() + '\n[current]\ntype = "uniform"\nvelocity = [-0.2, 0.0, 0.0]\n'
+    text = (
+        REPO / "scenarios" / "paper_square.toml"
+    ).read_text() + '\n[current]\ntype = "uniform"\nvelocity = [-0.2, 0.0, 0.0]\n'
     path = tmp_path / "current.toml"
     path.write_text(text)
     scenario = load_scenario(path)
@@ -191,7 +210,10 @@ def test_scenario_current_table(tmp_path):
     np.testing.assert_allclose(result.monitors["current:north"], -0.2)
     assert "current: uniform, -0.2 m/s north" in summary(result)
     path.write_text(text.replace('type = "uniform"', 'type = "tidal"'))
-    with pytest.raises(errors.ScenarioError, match=r"current.toml: current.type = 'tidal': must be one of uniform, gauss_markov, profile"):
+    with pytest.raises(
+        errors.ScenarioError,
+        match=r"current.toml: current.type = 'tidal': must be one of uniform, gauss_markov, profile",
+    ):
         load_scenario(path)
     path.write_text(text.replace("velocity = [-0.2", "velocty = [-0.2"))
     with pytest.raises(errors.ScenarioError, match=r"current.velocty = .*did you mean 'velocity'"):
@@ -200,7 +222,14 @@ def test_scenario_current_table(tmp_path):
 
 def test_from_table_builds_each_current():
     assert isinstance(from_table({"type": "profile", "depths": [0, 1], "velocities": [[0, 0, 0], [1, 0, 0]]}), Profile)
-    current = from_table({"type": "gauss_markov", "speed": {"mean": 0.2, "min": 0.0, "max": 0.4, "mu": 0.1, "noise": 0.01}, "seed": 2, "duration": 20.0})
+    current = from_table(
+        {
+            "type": "gauss_markov",
+            "speed": {"mean": 0.2, "min": 0.0, "max": 0.4, "mu": 0.1, "noise": 0.01},
+            "seed": 2,
+            "duration": 20.0,
+        }
+    )
     assert isinstance(current, GaussMarkov) and current.seed == 2
 
 
@@ -235,7 +264,10 @@ def test_with_a_margin_the_paper_runs_end_strictly_inside(name):
     )
     options = dict(scenario.options, sample_rate=0.5)
     result = uvms_pin.simulate(scenario.robot, controller, scenario.q0, scenario.zeta0, 2000.0, **options)
-    for region_set, pose in ((controller.vehicle_regions, result.eta[-1]), (controller.end_effector_regions, result.p_e[-1])):
+    for region_set, pose in (
+        (controller.vehicle_regions, result.eta[-1]),
+        (controller.end_effector_regions, result.p_e[-1]),
+    ):
         for region in region_set.regions:
             assert np.all(region.values(pose) < 0), region.name  # strictly inside its real boundary
     assert all(np.isfinite(t) for t in result.entry_times.values())
@@ -244,14 +276,21 @@ def test_with_a_margin_the_paper_runs_end_strictly_inside(name):
 def test_the_papers_law_is_held_outside_by_a_current_and_integral_action_brings_it_in():
     scenario = load_scenario("paper_square")
     robot, against = scenario.robot, Uniform([-0.2, 0.0, 0.0])
-    paper = uvms_pin.simulate(robot, square_controller(robot), scenario.q0, None, 300.0, current=against, sample_rate=1.0)
+    paper = uvms_pin.simulate(
+        robot, square_controller(robot), scenario.q0, None, 300.0, current=against, sample_rate=1.0
+    )
     # about 7 N of drag against a boundary stiffness of 0.1 N/m: a metre out (docs/currents.md)
     assert paper.regions[0].distance[-1] > 0.8 and np.isnan(paper.entry_times["vehicle:vehicle square"])
-    integral = square_controller(robot, potential="distance", gains=(100.0, 10.0), margin=0.02, integral_gain=0.1, integral_limit=20.0)
+    integral = square_controller(
+        robot, potential="distance", gains=(100.0, 10.0), margin=0.02, integral_gain=0.1, integral_limit=20.0
+    )
     result = uvms_pin.simulate(robot, integral, scenario.q0, None, 300.0, current=against, sample_rate=1.0)
     assert result.entry_times["vehicle:vehicle square"] < 60.0
     # the integral settles the points on the 2 cm-shrunk boundaries: inside the real ones
-    for region_set, pose in ((integral.vehicle_regions, result.eta[-1]), (integral.end_effector_regions, result.p_e[-1])):
+    for region_set, pose in (
+        (integral.vehicle_regions, result.eta[-1]),
+        (integral.end_effector_regions, result.p_e[-1]),
+    ):
         assert np.all(region_set.regions[0].values(pose) < 0)
     # the integral holds the drag: its x components add up to about the hull's 7 N
     assert result.monitors["z:0"][-1] + result.monitors["z:6"][-1] == pytest.approx(-7.3, abs=0.5)
@@ -328,10 +367,22 @@ def test_the_cli_runs_a_scenario_with_a_current_and_integral_action(tmp_path, ca
 @pytest.mark.parametrize(
     "old,new,message",
     [
-        ("margin = 0.02\npotential", "margin = 0.5\npotential", r"vehicle\[0\].margin = 0.5: must be at most the smallest half-width \(0.1\)"),
-        ('potential = "distance"', 'potential = "linear"', r"vehicle\[0\].potential = 'linear': must be one of paper, distance"),
+        (
+            "margin = 0.02\npotential",
+            "margin = 0.5\npotential",
+            r"vehicle\[0\].margin = 0.5: must be at most the smallest half-width \(0.1\)",
+        ),
+        (
+            'potential = "distance"',
+            'potential = "linear"',
+            r"vehicle\[0\].potential = 'linear': must be one of paper, distance",
+        ),
         ("integral_limit = 20.0\n", "", r"controller.integral_limit: is required with integral action"),
-        ("integral_gain = 0.1", "integral_gain = [0.1, 0.2]", r"controller.integral_gain = \[0.1, 0.2\]: must be a positive scalar or 12 positive values"),
+        (
+            "integral_gain = 0.1",
+            "integral_gain = [0.1, 0.2]",
+            r"controller.integral_gain = \[0.1, 0.2\]: must be a positive scalar or 12 positive values",
+        ),
     ],
 )
 def test_bad_region_and_integral_options(tmp_path, old, new, message):

@@ -84,7 +84,12 @@ def numbers(values):
 
 @pytest.fixture(scope="module")
 def vehicle(tmp_path_factory):
-    inertia = " ".join(f'{k}="{I_G[i, j]:.17g}"' for k, (i, j) in zip(("ixx", "ixy", "ixz", "iyy", "iyz", "izz"), ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))))
+    inertia = " ".join(
+        f'{k}="{I_G[i, j]:.17g}"'
+        for k, (i, j) in zip(
+            ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"), ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
+        )
+    )
     urdf = f"""<robot name="fossen_vehicle"><uvms_pin frame_convention="frd"/>
   <link name="hull">
     <inertial><origin xyz="{numbers(R_G)}"/><mass value="{MASS}"/><inertia {inertia}/></inertial>
@@ -149,9 +154,18 @@ def test_forward_dynamics_in_a_current_matches_fossen(vehicle):
         c = uvms_pin.conventions.rotation_body_to_earth(eta[3:]).T @ v_c
         nu_r = nu - np.r_[c, np.zeros(3)]
         current_rate = np.r_[-np.cross(nu[3:], c), np.zeros(3)]
-        force = tau - rigid_coriolis(nu) @ nu - added_coriolis(nu_r) @ nu_r - (D_L + np.diag(D_Q * np.abs(nu_r))) @ nu_r - g + M_A @ current_rate
+        force = (
+            tau
+            - rigid_coriolis(nu) @ nu
+            - added_coriolis(nu_r) @ nu_r
+            - (D_L + np.diag(D_Q * np.abs(nu_r))) @ nu_r
+            - g
+            + M_A @ current_rate
+        )
         expected = np.linalg.solve(rigid_mass() + M_A, force)
-        np.testing.assert_allclose(vehicle.forward_dynamics(q, nu, tau, current=Uniform(v_c)), expected, rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(
+            vehicle.forward_dynamics(q, nu, tau, current=Uniform(v_c)), expected, rtol=1e-10, atol=1e-10
+        )
 
 
 def test_kinematics_matches_fossen(vehicle):

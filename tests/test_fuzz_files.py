@@ -27,12 +27,32 @@ SQUARE = SQUARE_SCENARIO.read_text()
 SCENARIO_FILES = {
     "a_region_type_that_is_a_list": ('type = "box"', 'type = ["box"]', "vehicle[0].type = ['box']: must be one of"),
     "a_region_type_that_is_a_table": ('type = "box"', "type = {a = 1}", "vehicle[0].type = {'a': 1}: must be one of"),
-    "a_region_without_its_centre": ("center = [5.5, 5.3]\n", "", "is missing center (a box region needs center, half_widths)"),
-    "intersection_parts_not_a_list": ("[[vehicle]]", '[[vehicle]]\ntype = "intersection"\nparts = 3\n\n[[vehicle]]', "vehicle[0].parts = 3: must be an array of region tables"),
-    "check_reachability_named_once": ("[controller]", "[controller]\ncheck_reachability = 1", "bad.toml: controller.check_reachability = 1: must be true or false"),
+    "a_region_without_its_centre": (
+        "center = [5.5, 5.3]\n",
+        "",
+        "is missing center (a box region needs center, half_widths)",
+    ),
+    "intersection_parts_not_a_list": (
+        "[[vehicle]]",
+        '[[vehicle]]\ntype = "intersection"\nparts = 3\n\n[[vehicle]]',
+        "vehicle[0].parts = 3: must be an array of region tables",
+    ),
+    "check_reachability_named_once": (
+        "[controller]",
+        "[controller]\ncheck_reachability = 1",
+        "bad.toml: controller.check_reachability = 1: must be true or false",
+    ),
     "rtol_of_one_or_more": ("[simulation]", "[simulation]\nrtol = 2.5", "simulation.rtol = 2.5: must be below 1"),
-    "a_name_that_is_a_path": ('name = "paper_square"', 'name = "../../etc/x"', "scenario.name = '../../etc/x': must be a plain name"),
-    "a_volume_scale_that_overflows": ('vehicle = "odin_arm"', 'vehicle = "odin_arm"\nvolume_scale = 1e308', "model.volume_scale = 1e+308: leaves the model without finite dynamics"),
+    "a_name_that_is_a_path": (
+        'name = "paper_square"',
+        'name = "../../etc/x"',
+        "scenario.name = '../../etc/x': must be a plain name",
+    ),
+    "a_volume_scale_that_overflows": (
+        'vehicle = "odin_arm"',
+        'vehicle = "odin_arm"\nvolume_scale = 1e308',
+        "model.volume_scale = 1e+308: leaves the model without finite dynamics",
+    ),
 }
 
 
@@ -44,7 +64,7 @@ def test_bad_scenario_file(tmp_path, old, new, message):
 
 
 def test_keys_that_place_an_arm_need_one(tmp_path):
-    text = "[scenario]\nduration = 1.0\n\n[model]\nvehicle = \"workclass_rov\"\nmount_xyz = \"abc\"\n\n[initial]\neta = [0, 0, 10, 0, 0, 0]\n\n[controller]\ndamping = [20.0, 0.1]\n"
+    text = '[scenario]\nduration = 1.0\n\n[model]\nvehicle = "workclass_rov"\nmount_xyz = "abc"\n\n[initial]\neta = [0, 0, 10, 0, 0, 0]\n\n[controller]\ndamping = [20.0, 0.1]\n'
     path = tmp_path / "alone.toml"
     path.write_text(text)
     with pytest.raises(errors.ScenarioError, match=r"alone.toml: model.mount_xyz = 'abc': needs model.arm"):
@@ -74,15 +94,33 @@ def test_a_valid_scale_and_name_still_load():
 BASE = {"sweep": {"scenario": "paper_square", "duration": 5.0, "samples": 4, "seed": 1}}
 DAMPING = {"model.damping_scale": {"uniform": [0.7, 1.3]}}
 SPECS = {
-    "a_range_that_overflows": ({**BASE, "random": {"model.damping_scale": {"uniform": [-1e308, 1e308]}}}, "uniform = [-1e+308, 1e+308]: has a range"),
-    "a_loguniform_range_that_overflows": ({**BASE, "random": {"model.damping_scale": {"loguniform": [1e-308, 1e308]}}}, "loguniform = [1e-308, 1e+308]: has a range"),
-    "too_many_samples": ({**BASE, "sweep": {**BASE["sweep"], "samples": 10**8}, "random": DAMPING}, "sweep.samples = 100000000: makes 100,000,000 runs"),
+    "a_range_that_overflows": (
+        {**BASE, "random": {"model.damping_scale": {"uniform": [-1e308, 1e308]}}},
+        "uniform = [-1e+308, 1e+308]: has a range",
+    ),
+    "a_loguniform_range_that_overflows": (
+        {**BASE, "random": {"model.damping_scale": {"loguniform": [1e-308, 1e308]}}},
+        "loguniform = [1e-308, 1e+308]: has a range",
+    ),
+    "too_many_samples": (
+        {**BASE, "sweep": {**BASE["sweep"], "samples": 10**8}, "random": DAMPING},
+        "sweep.samples = 100000000: makes 100,000,000 runs",
+    ),
     "too_large_a_grid": (
-        {"sweep": {"scenario": "paper_square"}, "grid": {"scenario.duration": list(range(1, 1001)), "simulation.sample_rate": list(range(1, 1001))}},
+        {
+            "sweep": {"scenario": "paper_square"},
+            "grid": {"scenario.duration": list(range(1, 1001)), "simulation.sample_rate": list(range(1, 1001))},
+        },
         "grid = 1000000: makes 1,000,000 runs",
     ),
-    "an_integer_beyond_64_bits": ({"sweep": {"scenario": "paper_square"}, "grid": {"scenario.duration": [10**20]}}, 'grid."scenario.duration" = [100000000000000000000]: must all be'),
-    "an_integer_beyond_a_double": ({"sweep": {"scenario": "paper_square"}, "grid": {"scenario.duration": [10**400]}}, 'grid."scenario.duration" = [1000'),
+    "an_integer_beyond_64_bits": (
+        {"sweep": {"scenario": "paper_square"}, "grid": {"scenario.duration": [10**20]}},
+        'grid."scenario.duration" = [100000000000000000000]: must all be',
+    ),
+    "an_integer_beyond_a_double": (
+        {"sweep": {"scenario": "paper_square"}, "grid": {"scenario.duration": [10**400]}},
+        'grid."scenario.duration" = [1000',
+    ),
 }
 
 
@@ -100,7 +138,12 @@ def test_the_largest_sweep_allowed_is_read_without_building_its_runs():
 
 @pytest.mark.parametrize(
     "options,field",
-    [({"workers": 0}, "workers = 0"), ({"workers": -1}, "workers = -1"), ({"workers": 10**6}, "workers = 1000000: is more than"), ({"scheduler": 3}, "scheduler = 3")],
+    [
+        ({"workers": 0}, "workers = 0"),
+        ({"workers": -1}, "workers = -1"),
+        ({"workers": 10**6}, "workers = 1000000: is more than"),
+        ({"scheduler": 3}, "scheduler = 3"),
+    ],
 )
 def test_cluster_options_are_checked_first(tmp_path, options, field):
     """Before the spec is read, so also on an output directory that holds every run already."""
@@ -126,7 +169,10 @@ def _with_metadata(**values):
 def _with_drawable(**values):
     def change(info):
         region = info["regions"][0]
-        return {**info, "regions": [{**region, "drawables": [{**region["drawables"][0], **values}]}, *info["regions"][1:]]}
+        return {
+            **info,
+            "regions": [{**region, "drawables": [{**region["drawables"][0], **values}]}, *info["regions"][1:]],
+        }
 
     return _with_info(change)
 
@@ -149,13 +195,19 @@ RESULT_CASES = {
     "current_a_string": (_with_metadata(current="tidal"), "info.metadata.current"),
     "actuation_a_list": (_with_metadata(actuation=[1]), "info.metadata.actuation"),
     "joint_limits_a_list": (_with_metadata(joint_limits=[1]), "info.metadata.joint_limits"),
-    "a_joint_limit_entry_a_string": (_with_metadata(joint_limits={"arm_joint_1": "x"}), "info.metadata.joint_limits['arm_joint_1']"),
+    "a_joint_limit_entry_a_string": (
+        _with_metadata(joint_limits={"arm_joint_1": "x"}),
+        "info.metadata.joint_limits['arm_joint_1']",
+    ),
     "a_drawable_of_unknown_kind": (_with_drawable(kind="cube"), "drawables.kind = 'cube'"),
     "a_drawable_on_axis_99": (_with_drawable(indices=[99, 100]), "drawables.indices = [99, 100]"),
     "a_drawable_with_a_short_centre": (_with_drawable(center=[1.0]), "drawables.center"),
     "a_drawable_without_a_size": (_with_drawable(size=[]), "drawables.size = []"),
     "a_drawable_with_a_nan_size": (_with_drawable(size=[float("nan")]), "drawables.size"),
-    "a_region_on_the_elbow": (_with_info(lambda info: {**info, "regions": [{**info["regions"][0], "point": "elbow"}]}), "point = 'elbow'"),
+    "a_region_on_the_elbow": (
+        _with_info(lambda info: {**info, "regions": [{**info["regions"][0], "point": "elbow"}]}),
+        "point = 'elbow'",
+    ),
     "a_nan_in_eta": (_with_array("eta", _nan_at_end), "eta: has a NaN"),
     "a_nan_in_tau": (_with_array("tau", _nan_at_end), "tau: has a NaN"),
     "a_boolean_q": (_with_array("q", lambda q: q > 0), "q: must hold numbers, not bool"),
@@ -176,9 +228,16 @@ def test_a_one_sample_result_makes_its_figures(saved, tmp_path):
     from uvms_pin.plotting import save_figures
 
     _, path = saved
-    first = lambda values: values[:1]  # noqa: E731
+    first = lambda values: values[:1]
     members = ("t", "q", "eta", "p_e", "zeta", "tau", "V")
-    target = _rewritten(path, tmp_path / "one.npz", lambda m: {k: (_array_bytes(first(np.load(_npy(v)))) if k.endswith(".npy") and (k[:-4] in members or ":" in k) else v) for k, v in m.items()})
+    target = _rewritten(
+        path,
+        tmp_path / "one.npz",
+        lambda m: {
+            k: (_array_bytes(first(np.load(_npy(v)))) if k.endswith(".npy") and (k[:-4] in members or ":" in k) else v)
+            for k, v in m.items()
+        },
+    )
     one = uvms_pin.SimulationResult.load(target)
     assert one.t.size == 1
     assert all(path.is_file() for path in save_figures(one, tmp_path / "figures"))
@@ -186,11 +245,27 @@ def test_a_one_sample_result_makes_its_figures(saved, tmp_path):
 
 # -- figures ----------------------------------------------------------------------------------------
 FIGURE_CASES = {
-    "a_plane_with_no_such_axis": (lambda result, tmp: ("paths", result, None, ("x", "q")), errors.UsageError, "plane = 'q'"),
-    "a_plane_of_one_axis": (lambda result, tmp: ("paths", result, None, ("x", "x")), errors.UsageError, "plane = ('x', 'x')"),
+    "a_plane_with_no_such_axis": (
+        lambda result, tmp: ("paths", result, None, ("x", "q")),
+        errors.UsageError,
+        "plane = 'q'",
+    ),
+    "a_plane_of_one_axis": (
+        lambda result, tmp: ("paths", result, None, ("x", "x")),
+        errors.UsageError,
+        "plane = ('x', 'x')",
+    ),
     "a_missing_folder": (lambda result, tmp: ("positions", result, tmp / "no" / "a.png"), errors.UsageError, "path = "),
-    "a_text_file": (lambda result, tmp: ("lyapunov", result, tmp / "a.txt"), errors.UsageError, "must end in a figure format"),
-    "not_a_result": (lambda result, tmp: ("positions", {"t": [0]}, None), errors.UsageError, "plot_positions: result = 'dict'"),
+    "a_text_file": (
+        lambda result, tmp: ("lyapunov", result, tmp / "a.txt"),
+        errors.UsageError,
+        "must end in a figure format",
+    ),
+    "not_a_result": (
+        lambda result, tmp: ("positions", {"t": [0]}, None),
+        errors.UsageError,
+        "plot_positions: result = 'dict'",
+    ),
 }
 
 
@@ -215,7 +290,9 @@ def test_plot_sweep_checks_its_output_and_its_table(tmp_path, capsys):
     pd = pytest.importorskip("pandas")
     pytest.importorskip("pyarrow")
     pytest.importorskip("matplotlib")
-    pd.DataFrame({"controller.damping[0]": [1.0, 2.0], "status": ["ok", "ok"], "n_rhs": [3, 4]}).to_parquet(tmp_path / "runs.parquet")
+    pd.DataFrame({"controller.damping[0]": [1.0, 2.0], "status": ["ok", "ok"], "n_rhs": [3, 4]}).to_parquet(
+        tmp_path / "runs.parquet"
+    )
     command = ["plot-sweep", str(tmp_path), "--x", "controller.damping[0]", "--metric", "n_rhs"]
     assert main([*command, "--output", str(tmp_path / "no" / "x.png")]) == 2
     assert "which is not a directory" in capsys.readouterr().err

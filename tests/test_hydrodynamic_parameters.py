@@ -25,7 +25,9 @@ def test_cylinder_formula_is_strip_theory():
     r, L, rho = 0.02, 0.35, 1000.0
     cylinder = shapes.cylinder(r, L, "i", rho)
     strip = rho * np.pi * r**2
-    np.testing.assert_allclose(np.diag(cylinder.added_mass), [0, strip * L, strip * L, 0, strip * L**3 / 12, strip * L**3 / 12])
+    np.testing.assert_allclose(
+        np.diag(cylinder.added_mass), [0, strip * L, strip * L, 0, strip * L**3 / 12, strip * L**3 / 12]
+    )
     np.testing.assert_allclose(cylinder.quadratic_damping[:3], [0, 0.5 * rho * 2 * r * L, 0.5 * rho * 2 * r * L])
     assert cylinder.volume == pytest.approx(np.pi * r**2 * L)
     along_z = shapes.cylinder(r, L, "k", rho)
@@ -42,7 +44,9 @@ def test_shape_coefficients_are_transported_to_the_link_origin(odin, rng):
     for _ in range(5):
         v, w = rng.normal(size=(2, 3))
         v_centre = v + np.cross(w, centre)  # velocity of the midpoint, written out by hand
-        assert 0.5 * np.r_[v, w] @ M_o @ np.r_[v, w] == pytest.approx(0.5 * np.r_[v_centre, w] @ M_c @ np.r_[v_centre, w], rel=1e-12)
+        assert 0.5 * np.r_[v, w] @ M_o @ np.r_[v, w] == pytest.approx(
+            0.5 * np.r_[v_centre, w] @ M_c @ np.r_[v_centre, w], rel=1e-12
+        )
 
 
 def test_six_and_thirty_six_values_are_the_same_matrix(tmp_path):
@@ -50,8 +54,12 @@ def test_six_and_thirty_six_values_are_the_same_matrix(tmp_path):
     diagonal = "<linear_damping>-20 -20 -20 -5 -5 -5</linear_damping>"
     full = " ".join(f"{v:g}" for v in np.diag([-20, -20, -20, -5, -5, -5]).ravel())
     a = uvms_pin.load(write_urdf(tmp_path, text, "a.urdf"))
-    b = uvms_pin.load(write_urdf(tmp_path, text.replace(diagonal, f"<linear_damping>{full}</linear_damping>"), "b.urdf"))
-    np.testing.assert_array_equal(a.hydrodynamics.kernel.body_linear_damping, b.hydrodynamics.kernel.body_linear_damping)
+    b = uvms_pin.load(
+        write_urdf(tmp_path, text.replace(diagonal, f"<linear_damping>{full}</linear_damping>"), "b.urdf")
+    )
+    np.testing.assert_array_equal(
+        a.hydrodynamics.kernel.body_linear_damping, b.hydrodynamics.kernel.body_linear_damping
+    )
 
 
 def test_damping_signs_are_flipped_to_physical(odin):
@@ -84,11 +92,20 @@ def test_compiled_cross_product_matches_pinocchio(rng):
     """The kernel's Kirchhoff term against Pinocchio's Motion.cross(Force)."""
     J = np.eye(6)
     for _ in range(5):
-        twist, = rng.normal(size=(1, 6))
+        (twist,) = rng.normal(size=(1, 6))
         M_A = rng.normal(size=(6, 6))
         M_A = M_A @ M_A.T
         force, mass = np.zeros(6), np.zeros((6, 6))
-        fluid = FluidModel(M_A[None], np.zeros(1, dtype=np.int64), np.eye(6)[None], M_A[None], np.zeros((1, 6, 6)), np.zeros((1, 6)), np.zeros(1), np.zeros((1, 3)))
+        fluid = FluidModel(
+            M_A[None],
+            np.zeros(1, dtype=np.int64),
+            np.eye(6)[None],
+            M_A[None],
+            np.zeros((1, 6, 6)),
+            np.zeros((1, 6)),
+            np.zeros(1),
+            np.zeros((1, 3)),
+        )
         still = Flow(np.eye(3), np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3, 3)))
         fluid_terms((J,), (np.zeros((6, 6)),), twist, np.zeros(6), fluid, still, mass, force)
         expected = pin.Motion(twist).cross(pin.Force(M_A @ twist)).vector

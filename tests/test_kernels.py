@@ -47,7 +47,9 @@ ROUND_OFF = 1e-12
 
 
 def close(actual, expected):
-    np.testing.assert_allclose(actual, expected, rtol=ROUND_OFF, atol=ROUND_OFF * max(1.0, np.abs(expected).max(initial=0.0)))
+    np.testing.assert_allclose(
+        actual, expected, rtol=ROUND_OFF, atol=ROUND_OFF * max(1.0, np.abs(expected).max(initial=0.0))
+    )
 
 
 def joint_blocks(robot, q, zeta):
@@ -55,7 +57,9 @@ def joint_blocks(robot, q, zeta):
     data = robot.model.createData()
     pin.computeJointJacobiansTimeVariation(robot.model, data, q, zeta)
     jacobians = tuple(pin.getJointJacobian(robot.model, data, j, pin.LOCAL) for j in robot.hydrodynamics.joints)
-    rates = tuple(pin.getJointJacobianTimeVariation(robot.model, data, j, pin.LOCAL) for j in robot.hydrodynamics.joints)
+    rates = tuple(
+        pin.getJointJacobianTimeVariation(robot.model, data, j, pin.LOCAL) for j in robot.hydrodynamics.joints
+    )
     return jacobians, rates, data
 
 
@@ -63,7 +67,9 @@ def random_flow(robot, q, rng):
     """A current that differs from body to body, varies in time and space: every term of the kernel at work."""
     m = len(robot.hydrodynamics.bodies)
     rotation = pin.XYZQUATToSE3(q[:7]).rotation
-    return Flow(np.ascontiguousarray(rotation), rng.normal(size=(m, 3)), rng.normal(size=(m, 3)), rng.normal(size=(m, 3, 3)))
+    return Flow(
+        np.ascontiguousarray(rotation), rng.normal(size=(m, 3)), rng.normal(size=(m, 3)), rng.normal(size=(m, 3, 3))
+    )
 
 
 @pytest.mark.parametrize("current", [False, True], ids=["still water", "current"])
@@ -89,12 +95,18 @@ def test_forward_matches_the_reference(model, rng):
         tau, buoyancy = rng.normal(size=(2, model.nv)) * 10
         jacobians, rates, data = joint_blocks(model, q, zeta)
         rigid = (pin.crba(model.model, data, q), pin.rnea(model.model, data, q, zeta, np.zeros(model.nv)))
-        results = [kernel(tau, jacobians, rates, zeta, fluid, None, rigid[0].copy(), rigid[1].copy(), buoyancy) for kernel in (forward, forward_reference)]
+        results = [
+            kernel(tau, jacobians, rates, zeta, fluid, None, rigid[0].copy(), rigid[1].copy(), buoyancy)
+            for kernel in (forward, forward_reference)
+        ]
         assert results[0][0] == results[1][0] == STATE_OK
         np.testing.assert_allclose(results[0][1], results[1][1], rtol=1e-10, atol=1e-10)
         bad = tau.copy()
         bad[-1] = np.nan
-        assert forward(bad, jacobians, rates, zeta, fluid, None, rigid[0].copy(), rigid[1].copy(), buoyancy)[0] == STATE_SECOND
+        assert (
+            forward(bad, jacobians, rates, zeta, fluid, None, rigid[0].copy(), rigid[1].copy(), buoyancy)[0]
+            == STATE_SECOND
+        )
 
 
 def test_cholesky_solve_matches_the_reference(rng):
@@ -117,16 +129,30 @@ def test_state_status_matches_the_reference(model, rng):
     off_unit[3:7] *= 1.1
     nan_zeta = zeta.copy()
     nan_zeta[-1] = np.inf
-    cases += [(nan_q, zeta, zeta, STATE_Q_NOT_FINITE), (off_unit, zeta, zeta, STATE_QUATERNION), (q, nan_zeta, zeta, STATE_FIRST), (q, zeta, nan_zeta, STATE_SECOND)]
+    cases += [
+        (nan_q, zeta, zeta, STATE_Q_NOT_FINITE),
+        (off_unit, zeta, zeta, STATE_QUATERNION),
+        (q, nan_zeta, zeta, STATE_FIRST),
+        (q, zeta, nan_zeta, STATE_SECOND),
+    ]
     cases += [(far, zeta, zeta, STATE_FAR)]
     for q_case, first, second, expected in cases:
-        assert state_status(q_case, first, second, 2e-6) == state_status_reference(q_case, first, second, 2e-6) == expected
+        assert (
+            state_status(q_case, first, second, 2e-6) == state_status_reference(q_case, first, second, 2e-6) == expected
+        )
 
 
 def random_stack(rng, m) -> QuadraticStack:
     """``m`` random quadratic objectives, attitude components included (to exercise the wrap)."""
     A = rng.normal(size=(m, 6, 6))
-    return QuadraticStack(A + A.transpose(0, 2, 1), rng.normal(size=(m, 6)), rng.normal(size=(m, 6)) * 3, rng.normal(size=m), rng.uniform(0.1, 5, m), np.zeros(m, dtype=np.int64))
+    return QuadraticStack(
+        A + A.transpose(0, 2, 1),
+        rng.normal(size=(m, 6)),
+        rng.normal(size=(m, 6)) * 3,
+        rng.normal(size=m),
+        rng.uniform(0.1, 5, m),
+        np.zeros(m, dtype=np.int64),
+    )
 
 
 def test_potentials_and_control_law_match_the_reference(model, rng):
@@ -136,7 +162,10 @@ def test_potentials_and_control_law_match_the_reference(model, rng):
             x = np.r_[rng.normal(size=3) * 3, rng.uniform(-6, 6, 3)]
             values, gradient = np.zeros(m), np.zeros(6)
             values_ref, gradient_ref = np.zeros(m), np.zeros(6)
-            close(quadratic_potentials(x, vehicle, values, gradient), quadratic_potentials_reference(x, vehicle, values_ref, gradient_ref))
+            close(
+                quadratic_potentials(x, vehicle, values, gradient),
+                quadratic_potentials_reference(x, vehicle, values_ref, gradient_ref),
+            )
             close(values, values_ref)
             close(gradient, gradient_ref)
             zeta, damping, compensation = rng.normal(size=(3, model.nv))
@@ -172,7 +201,10 @@ def test_a_bound_kernel_is_the_kernel(model, rng):
     np.testing.assert_array_equal(bound(*arguments)[1], direct[1])
 
 
-@pytest.mark.skipif(os.environ.get("NUMBA_BOUNDSCHECK") != "1", reason="only under NUMBA_BOUNDSCHECK=1 (the Makefile's second kernel run)")
+@pytest.mark.skipif(
+    os.environ.get("NUMBA_BOUNDSCHECK") != "1",
+    reason="only under NUMBA_BOUNDSCHECK=1 (the Makefile's second kernel run)",
+)
 def test_bounds_checking_is_on():
     """The second run really checks bounds: an index past the end raises."""
 

@@ -69,7 +69,9 @@ def test_dM_dt_minus_2C_is_skew_symmetric(model, rng):
 def test_coriolis_matrix_times_zeta_is_the_bias_force(model, rng):
     for _ in range(N_STATES):
         q, zeta = random_state(model, rng)
-        expected = model.coriolis_matrix(q, zeta) @ zeta + model.damping_matrix(q, zeta) @ zeta + model.restoring_forces(q)
+        expected = (
+            model.coriolis_matrix(q, zeta) @ zeta + model.damping_matrix(q, zeta) @ zeta + model.restoring_forces(q)
+        )
         # two independent code paths (numpy matrices vs the compiled bias): round-off only
         np.testing.assert_allclose(model.bias_forces(q, zeta), expected, rtol=1e-10, atol=1e-10 * scale_of(expected))
 
@@ -118,7 +120,10 @@ def test_restoring_forces_are_the_gradient_of_the_potential(model, rng):
     weights = (sum(inertia.mass for inertia in model.model.inertias) + model.hydrodynamics.displaced_mass()) * 9.81
     for _ in range(N_STATES):
         q, _ = random_state(model, rng)
-        gradient = [(U(pin.integrate(model.model, q, h * e)) - U(pin.integrate(model.model, q, -h * e))) / (2 * h) for e in np.eye(model.nv)]
+        gradient = [
+            (U(pin.integrate(model.model, q, h * e)) - U(pin.integrate(model.model, q, -h * e))) / (2 * h)
+            for e in np.eye(model.nv)
+        ]
         # U is a difference of the weight's and the buoyancy's potentials, each up to
         # (m + rho V) g (|z| + 2 m): their round-off over 2h is what the difference quotient can resolve
         size = weights * (np.abs(q[:3]).max() + 2.0)
@@ -135,8 +140,15 @@ def test_without_fluid_the_model_is_pinocchios_rigid_body(model, rng):
         tau, zeta_dot = rng.normal(size=(2, dry.nv)) * 5
         M = pin.crba(dry.model, data, q)
         # the same algorithms on the same model: agreement to round-off, relative to the inertia's size
-        np.testing.assert_allclose(dry.forward_dynamics(q, zeta, tau), pin.aba(dry.model, data, q, zeta, tau), rtol=1e-8, atol=1e-9)
-        np.testing.assert_allclose(dry.inverse_dynamics(q, zeta, zeta_dot), pin.rnea(dry.model, data, q, zeta, zeta_dot), rtol=1e-10, atol=1e-11 * scale_of(M))
+        np.testing.assert_allclose(
+            dry.forward_dynamics(q, zeta, tau), pin.aba(dry.model, data, q, zeta, tau), rtol=1e-8, atol=1e-9
+        )
+        np.testing.assert_allclose(
+            dry.inverse_dynamics(q, zeta, zeta_dot),
+            pin.rnea(dry.model, data, q, zeta, zeta_dot),
+            rtol=1e-10,
+            atol=1e-11 * scale_of(M),
+        )
         np.testing.assert_allclose(dry.mass_matrix(q), M, rtol=1e-13, atol=1e-13 * scale_of(M))
         assert np.allclose(dry.damping_matrix(q, zeta), 0)
 
@@ -161,7 +173,9 @@ def conservative_odin(tmp_path):
     text = text.replace("<linear_damping>-20 -20 -20 -5 -5 -5</linear_damping>", undamped)
     text = text.replace("<quadratic_damping>-75.48 -75.48 -75.48 -1 -1 -1</quadratic_damping>", "")
     text = text.replace("<linear_damping>0 -0.5 -0.5 -0.01 -0.01 -0.01</linear_damping>", "")
-    text = text.replace("<center_of_buoyancy>0 0 0</center_of_buoyancy>", "<center_of_buoyancy>0 0 0.02</center_of_buoyancy>")
+    text = text.replace(
+        "<center_of_buoyancy>0 0 0</center_of_buoyancy>", "<center_of_buoyancy>0 0 0.02</center_of_buoyancy>"
+    )
     text = text.replace("<neutrally_buoyant>0</neutrally_buoyant>", "<neutrally_buoyant>1</neutrally_buoyant>")
     text = text.replace("<volume>0.12479</volume>", "")
     # the cylinders' geometric drag: swap them for Fossen blocks with their added mass only

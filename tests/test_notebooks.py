@@ -24,7 +24,9 @@ def test_notebook_runs_headless(path, monkeypatch):
     monkeypatch.setenv("UVMS_PIN_HEADLESS", "1")
     monkeypatch.setenv("MPLBACKEND", "Agg")
     start = time.perf_counter()
-    nbclient.NotebookClient(notebook, timeout=120, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}).execute()
+    nbclient.NotebookClient(
+        notebook, timeout=120, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}
+    ).execute()
     assert time.perf_counter() - start < 60, "each notebook should run in under a minute"
     texts = [o.get("text", "") for c in notebook.cells if c.cell_type == "code" for o in c.get("outputs", [])]
     assert any("meshcat view skipped" in t for t in texts)

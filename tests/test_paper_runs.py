@@ -34,7 +34,9 @@ def runs():
 
 def distances(scenario, result, k=-1):
     c = scenario.controller
-    return [r.distance(result.eta[k]) for r in c.vehicle_regions.regions], [r.distance(result.p_e[k]) for r in c.end_effector_regions.regions]
+    return [r.distance(result.eta[k]) for r in c.vehicle_regions.regions], [
+        r.distance(result.p_e[k]) for r in c.end_effector_regions.regions
+    ]
 
 
 @pytest.mark.parametrize("name", ["paper_square", "paper_circle", "paper_repulsive", "odin_3d"])
@@ -82,7 +84,7 @@ def test_square_run_enters_both_regions(runs):
 
 
 def test_repulsive_run_keeps_out_of_the_obstacle(runs):
-    scenario, result = runs["paper_repulsive"]
+    _scenario, result = runs["paper_repulsive"]
     path = result.eta[:, [0, 2]]
     gap = np.linalg.norm(path - [3.0, 2.5], axis=1)
     assert gap.min() > 0.1  # never inside the obstacle circle

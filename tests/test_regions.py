@@ -28,7 +28,14 @@ def all_regions():
         RepulsiveSphere([3.0, 2.5], 0.9, ("x", "z"), 500.0, "zone"),
         Box([0.0, 0.1], [0.05, 0.05], ("phi", "theta"), 50.0, "level"),
         Intersection(Sphere([0, 0, 0], 1.0, name="a"), Sphere([1.5, 0, 0], 1.0, name="b"), name="lens"),
-        CustomRegion(lambda y: y[0] ** 2 + 2 * y[1] ** 4 - 1.0, lambda y: np.array([2 * y[0], 8 * y[1] ** 3]), ("y", "z"), [[0.3, 0.2]], 4.0, "custom"),
+        CustomRegion(
+            lambda y: y[0] ** 2 + 2 * y[1] ** 4 - 1.0,
+            lambda y: np.array([2 * y[0], 8 * y[1] ** 3]),
+            ("y", "z"),
+            [[0.3, 0.2]],
+            4.0,
+            "custom",
+        ),
     ]
 
 
@@ -40,7 +47,9 @@ def test_gradients_match_finite_differences(region, rng):
         for objective in region.objectives:
             numeric = np.array([(objective.value(x + h * e) - objective.value(x - h * e)) / (2 * h) for e in np.eye(6)])
             np.testing.assert_allclose(objective.gradient(x), numeric, rtol=1e-6, atol=1e-6)
-            numeric = np.array([(objective.potential(x + h * e) - objective.potential(x - h * e)) / (2 * h) for e in np.eye(6)])
+            numeric = np.array(
+                [(objective.potential(x + h * e) - objective.potential(x - h * e)) / (2 * h) for e in np.eye(6)]
+            )
             scale = max(1.0, np.abs(numeric).max())
             np.testing.assert_allclose(objective.potential_gradient(x), numeric, rtol=1e-6, atol=1e-6 * scale)
 
@@ -74,7 +83,9 @@ def test_region_set_matches_its_objectives(rng):
         P, gradient, values = region_set.evaluate(x)
         # the compiled stack and the per-objective Python forms: round-off only
         assert P == pytest.approx(sum(o.potential(x) for o in region_set.objectives), rel=1e-12)
-        np.testing.assert_allclose(gradient, sum(o.potential_gradient(x) for o in region_set.objectives), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(
+            gradient, sum(o.potential_gradient(x) for o in region_set.objectives), rtol=1e-12, atol=1e-12
+        )
         np.testing.assert_allclose(values, [o.value(x) for o in region_set.objectives], rtol=1e-12, atol=1e-12)
 
 
@@ -117,7 +128,9 @@ def test_custom_region_with_a_wrong_gradient():
 
 
 def test_empty_intersection_cannot_be_reached():
-    with pytest.raises(errors.UnreachableRegionError, match=r"lens: regions = \['a', 'b'\]: its parts \(a, b\) have no common point"):
+    with pytest.raises(
+        errors.UnreachableRegionError, match=r"lens: regions = \['a', 'b'\]: its parts \(a, b\) have no common point"
+    ):
         Intersection(Sphere([0, 0, 0], 1.0, name="a"), Sphere([3, 0, 0], 1.0, name="b"), name="lens")
 
 

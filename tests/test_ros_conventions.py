@@ -33,10 +33,16 @@ def test_flu_description_gives_the_native_model(flu_odin, odin, rng):
         q, zeta = random_state(odin, rng)
         tau = rng.normal(size=odin.nv)
         for name in ("mass_matrix", "restoring_forces", "eta", "end_effector", "jacobian"):
-            np.testing.assert_allclose(getattr(flu_odin, name)(q), getattr(odin, name)(q), rtol=1e-12, atol=1e-12, err_msg=name)
+            np.testing.assert_allclose(
+                getattr(flu_odin, name)(q), getattr(odin, name)(q), rtol=1e-12, atol=1e-12, err_msg=name
+            )
         for name in ("coriolis_matrix", "damping_matrix", "bias_forces"):
-            np.testing.assert_allclose(getattr(flu_odin, name)(q, zeta), getattr(odin, name)(q, zeta), rtol=1e-12, atol=1e-11, err_msg=name)
-        np.testing.assert_allclose(flu_odin.forward_dynamics(q, zeta, tau), odin.forward_dynamics(q, zeta, tau), rtol=1e-10, atol=1e-10)
+            np.testing.assert_allclose(
+                getattr(flu_odin, name)(q, zeta), getattr(odin, name)(q, zeta), rtol=1e-12, atol=1e-11, err_msg=name
+            )
+        np.testing.assert_allclose(
+            flu_odin.forward_dynamics(q, zeta, tau), odin.forward_dynamics(q, zeta, tau), rtol=1e-10, atol=1e-10
+        )
 
 
 def test_reading_a_flu_file_as_native_gives_a_different_model(odin, flu_file):
@@ -105,7 +111,10 @@ def test_xacro_missing_include_names_the_file(xacro_tree):
 
 def test_xacro_unknown_package(xacro_tree):
     main, _ = xacro_tree
-    with pytest.raises(errors.DescriptionError, match=r"packages = 'odin_description': \$\(find odin_description\) names a package with no directory"):
+    with pytest.raises(
+        errors.DescriptionError,
+        match=r"packages = 'odin_description': \$\(find odin_description\) names a package with no directory",
+    ):
         uvms_pin.load(main)
 
 

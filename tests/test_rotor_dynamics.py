@@ -26,8 +26,15 @@ TIMES = np.linspace(0.0, 3.0, 61)
 
 def step_response(dynamics, command, times=TIMES, initial=0.0):
     """The state under a held ``command``, integrated from the class's own ``rate``."""
-    solution = solve_ivp(lambda t, s: np.atleast_1d(dynamics.rate(s[0], command)), (times[0], times[-1]), [initial],
-                         t_eval=times, method="DOP853", rtol=1e-12, atol=1e-14)
+    solution = solve_ivp(
+        lambda t, s: np.atleast_1d(dynamics.rate(s[0], command)),
+        (times[0], times[-1]),
+        [initial],
+        t_eval=times,
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-14,
+    )
     return solution.y[0]
 
 
@@ -36,16 +43,28 @@ def test_first_order_is_an_exponential():
     response = step_response(FirstOrderDynamics(tau), u, np.linspace(0, 0.3, 31))
     np.testing.assert_allclose(response, u * (1 - np.exp(-np.linspace(0, 0.3, 31) / tau)), rtol=1e-9, atol=1e-9 * u)
     # UUV Simulator's own test: 1 - 1/e after one time constant
-    assert step_response(FirstOrderDynamics(tau), 1.0, np.array([0.0, tau]))[-1] == pytest.approx(1 - np.exp(-1), rel=1e-10)
+    assert step_response(FirstOrderDynamics(tau), 1.0, np.array([0.0, tau]))[-1] == pytest.approx(
+        1 - np.exp(-1), rel=1e-10
+    )
 
 
 def test_yoerger_is_a_tanh():
     """s' = beta u - alpha s|s| from rest: s = s_inf tanh(sqrt(alpha beta u) t), s_inf = sqrt(beta u / alpha)."""
     alpha, beta, u = 0.5, 2.0, 3.0
     s_inf = np.sqrt(beta * u / alpha)
-    np.testing.assert_allclose(step_response(YoergerDynamics(alpha, beta), u), s_inf * np.tanh(np.sqrt(alpha * beta * u) * TIMES), rtol=1e-9, atol=1e-9 * s_inf)
+    np.testing.assert_allclose(
+        step_response(YoergerDynamics(alpha, beta), u),
+        s_inf * np.tanh(np.sqrt(alpha * beta * u) * TIMES),
+        rtol=1e-9,
+        atol=1e-9 * s_inf,
+    )
     # and backwards: a negative input, by symmetry
-    np.testing.assert_allclose(step_response(YoergerDynamics(alpha, beta), -u), -s_inf * np.tanh(np.sqrt(alpha * beta * u) * TIMES), rtol=1e-9, atol=1e-9 * s_inf)
+    np.testing.assert_allclose(
+        step_response(YoergerDynamics(alpha, beta), -u),
+        -s_inf * np.tanh(np.sqrt(alpha * beta * u) * TIMES),
+        rtol=1e-9,
+        atol=1e-9 * s_inf,
+    )
 
 
 def test_yoerger_keeps_its_time_scale_after_a_command_change():
@@ -72,8 +91,15 @@ def test_bessa_with_quadratic_drag_against_an_independent_integration_and_its_ri
     Jmsp, Kv1, Kv2, Kt, Rm, u = 0.02, 0.05, 0.003, 0.5, 2.0, 12.0
     response = step_response(BessaDynamics(Jmsp, Kv1, Kv2, Kt, Rm), u)
     # the published equation, typed here, through another integrator
-    independent = solve_ivp(lambda t, s: (u * Kt / Rm - Kv1 * s - Kv2 * s * np.abs(s)) / Jmsp, (0, TIMES[-1]), [0.0],
-                            t_eval=TIMES, method="Radau", rtol=1e-12, atol=1e-14).y[0]
+    independent = solve_ivp(
+        lambda t, s: (u * Kt / Rm - Kv1 * s - Kv2 * s * np.abs(s)) / Jmsp,
+        (0, TIMES[-1]),
+        [0.0],
+        t_eval=TIMES,
+        method="Radau",
+        rtol=1e-12,
+        atol=1e-14,
+    ).y[0]
     np.testing.assert_allclose(response, independent, rtol=1e-8, atol=1e-8 * independent.max())
     # for s >= 0 it is s' = -p (s - s1)(s - s2), solved by separation
     p, q, r = Kv2 / Jmsp, Kv1 / Jmsp, u * Kt / (Rm * Jmsp)
@@ -105,7 +131,9 @@ def test_steady_state_is_at_rest_and_inverts(model):
     states = model.steady_state(commands)
     if model.state_size:
         np.testing.assert_allclose(model.rate(states, commands), 0.0, atol=1e-12 * np.abs(commands).max())
-    np.testing.assert_allclose(model.steady_input(model.rotor_speed(states, commands)), commands, rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(
+        model.steady_input(model.rotor_speed(states, commands)), commands, rtol=1e-12, atol=1e-18
+    )
     assert np.all(np.diff(states) > 0)  # increasing: the thrust ranges rely on it
     np.testing.assert_array_equal(model.steady_state([-np.inf, np.inf]), [-np.inf, np.inf])
 

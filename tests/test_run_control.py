@@ -44,7 +44,10 @@ def test_no_progress_when_asked(odin, capsys, monkeypatch):
 def test_a_stiff_run_is_told_once_to_use_an_implicit_method(monkeypatch):
     monkeypatch.setattr(simulation, "_STIFF_MIN_CALLS", 2000)  # a short run: the rate is reached within 0.1 s
     scenario = load_scenario("paper_square", STIFF)
-    with pytest.warns(UserWarning, match=r"simulate: \d+ right-hand-side evaluations per simulated second with DOP853: the run looks stiff") as caught:
+    with pytest.warns(
+        UserWarning,
+        match=r"simulate: \d+ right-hand-side evaluations per simulated second with DOP853: the run looks stiff",
+    ) as caught:
         result = scenario.run(duration=0.1, progress=False)
     assert len(caught) == 1 and caught[0].filename == __file__  # once, and at the user's own line
     assert result.metadata["stiff"] > simulation.STIFF_RHS_RATE
@@ -52,7 +55,9 @@ def test_a_stiff_run_is_told_once_to_use_an_implicit_method(monkeypatch):
     # the advice holds: Radau takes a fraction of the right-hand sides, and is not told anything
     with warnings.catch_warnings():
         warnings.simplefilter("error", UserWarning)
-        implicit = load_scenario("paper_square", {**STIFF, "simulation.method": "Radau"}).run(duration=0.1, progress=False)
+        implicit = load_scenario("paper_square", {**STIFF, "simulation.method": "Radau"}).run(
+            duration=0.1, progress=False
+        )
     assert implicit.n_rhs < result.n_rhs / 5 and "stiff" not in implicit.metadata
 
 
@@ -102,16 +107,30 @@ def test_a_second_ctrl_c_interrupts_at_once():
 
 def test_ctrl_c_at_the_command_line_saves_a_partial_result(tmp_path):
     scenario = tmp_path / "stiff.toml"
-    scenario.write_text((REPO / "scenarios" / "paper_square.toml").read_text().replace("damping = [35.0, 0.1]", "damping = [35.0, 1000.0]"))
+    scenario.write_text(
+        (REPO / "scenarios" / "paper_square.toml")
+        .read_text()
+        .replace("damping = [35.0, 0.1]", "damping = [35.0, 1000.0]")
+    )
     out = tmp_path / "out"
     command = [sys.executable, "-m", "uvms_pin.cli", "run", str(scenario), "--out", str(out), "--no-figures"]
-    process = subprocess.Popen(command, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(REPO)})
+    process = subprocess.Popen(
+        command,
+        stderr=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+        cwd=tmp_path,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+    )
     first = process.stderr.readline()  # the stiffness hint, once the run is under way
     process.send_signal(signal.SIGINT)
     _, rest = process.communicate(timeout=60)
     assert first.startswith("uvms-pin: warning: simulate: ") and "looks stiff" in first
     assert process.returncode == 130
-    assert rest.splitlines()[-1].startswith("uvms-pin: interrupted at t = ") and f"the partial result is in {out / 'result.npz'}" in rest
+    assert (
+        rest.splitlines()[-1].startswith("uvms-pin: interrupted at t = ")
+        and f"the partial result is in {out / 'result.npz'}" in rest
+    )
     result = uvms_pin.SimulationResult.load(out / "result.npz")
     assert result.partial and "PARTIAL" in (out / "summary.txt").read_text()
 
@@ -146,7 +165,9 @@ def test_a_state_that_stops_being_finite_stops_the_run_with_it(odin):
         def torque(self, terms, state):
             return terms.g
 
-    with pytest.raises(errors.SimulationError, match=r"simulate: state = .*: (the state is not finite|solve_ivp gave up)"):
+    with pytest.raises(
+        errors.SimulationError, match=r"simulate: state = .*: (the state is not finite|solve_ivp gave up)"
+    ):
         uvms_pin.simulate(odin, Runaway(), None, None, 1.0, progress=False)
 
 
@@ -155,13 +176,18 @@ def test_the_memory_estimate_covers_what_a_result_holds(odin):
     result = scenario.run(duration=20.0, progress=False)
     held = sum(getattr(result, name).nbytes for name in ("t", "q", "eta", "p_e", "zeta", "tau", "V"))
     held += sum(values.nbytes for values in result.monitors.values()) + sum(r.distance.nbytes for r in result.regions)
-    estimate = sample_bytes(odin, 20.0, result.metadata["sample_rate"], monitors=len(result.monitors), regions=len(result.regions))
+    estimate = sample_bytes(
+        odin, 20.0, result.metadata["sample_rate"], monitors=len(result.monitors), regions=len(result.regions)
+    )
     assert held < estimate < 20 * held  # above what it keeps, and not absurdly so
 
 
 def test_a_run_too_long_for_memory_is_refused_before_anything_is_allocated(odin):
     started = time.perf_counter()
-    with pytest.raises(errors.SimulationError, match=r"sample_rate = 10.0: asks for 1e\+13 samples .* about [\d.e+]+ TiB to keep them, more than the"):
+    with pytest.raises(
+        errors.SimulationError,
+        match=r"sample_rate = 10.0: asks for 1e\+13 samples .* about [\d.e+]+ TiB to keep them, more than the",
+    ):
         uvms_pin.simulate(odin, None, None, None, 1e12, sample_rate=10.0)
     assert time.perf_counter() - started < 5.0  # refused up front, not after an allocation or a run
 
@@ -172,14 +198,20 @@ def test_the_viewer_stops_its_server_on_sigterm(tmp_path):
     result = load_scenario("paper_circle").run(duration=1.0, progress=False)
     path = result.save(tmp_path / "result.npz")
     view = subprocess.Popen(
-        [sys.executable, "-m", "uvms_pin.cli", "view", str(path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(REPO)},
+        [sys.executable, "-m", "uvms_pin.cli", "view", str(path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=tmp_path,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
     )
     servers = []
     try:
         line = view.stdout.readline()
         servers = psutil.Process(view.pid).children(recursive=True)
-        assert line.startswith("meshcat viewer: http://127.0.0.1:") and "Ctrl-C (or SIGTERM) stops it" in line, line + view.stderr.read()
+        assert line.startswith("meshcat viewer: http://127.0.0.1:") and "Ctrl-C (or SIGTERM) stops it" in line, (
+            line + view.stderr.read()
+        )
         assert servers  # meshcat's server, a process of its own
     finally:
         view.send_signal(signal.SIGTERM)
@@ -218,8 +250,16 @@ def test_region_verdicts_in_plain_words():
     nan = float("nan")
     assert region_verdict(record(0.5, 0.0), 3.0, at_rest=True) == "inside at the end"
     assert region_verdict(record(0.5, 0.0, 0.0308), 3.0, at_rest=True) == "entered, then left: ends 3.08 cm outside"
-    assert region_verdict(record(0.5, 0.001), nan, at_rest=True) == "not entered: converged to within 0.1 cm of its boundary"
+    assert (
+        region_verdict(record(0.5, 0.001), nan, at_rest=True)
+        == "not entered: converged to within 0.1 cm of its boundary"
+    )
     assert region_verdict(record(0.5, 0.2), nan, at_rest=False) == "not entered: ends 0.2 m outside, still moving"
     # a run stopped by Ctrl-C has converged to nothing: it says where the point was when it stopped
-    assert region_verdict(record(0.5, 0.2), nan, at_rest=True, stopped=True) == "not entered; 0.2 m outside when the run was stopped"
-    assert region_verdict(record(0.5, 0.0), 1.0, at_rest=False, stopped=True) == "entered; inside when the run was stopped"
+    assert (
+        region_verdict(record(0.5, 0.2), nan, at_rest=True, stopped=True)
+        == "not entered; 0.2 m outside when the run was stopped"
+    )
+    assert (
+        region_verdict(record(0.5, 0.0), 1.0, at_rest=False, stopped=True) == "entered; inside when the run was stopped"
+    )

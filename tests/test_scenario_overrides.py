@@ -57,7 +57,10 @@ def test_override_in_an_intersections_part(tmp_path):
 @pytest.mark.parametrize(
     "key,message",
     [
-        ("controller.dampin", r"controller.dampin = \[1.0\]: the scenario has no such key to override; did you mean 'controller.damping'\?"),
+        (
+            "controller.dampin",
+            r"controller.dampin = \[1.0\]: the scenario has no such key to override; did you mean 'controller.damping'\?",
+        ),
         ("vehicle.1.gain", r"vehicle.1.gain = \[1.0\]: the scenario has no such key.*did you mean 'vehicle.0.gain'\?"),
         ("vehicle.gain", r"vehicle.gain = .*the scenario has no such key"),
         ("planet.mass", r"planet.mass = .*the scenario has no such key"),
@@ -115,16 +118,31 @@ def test_a_perturbed_robot_scales_added_mass_damping_and_buoyancy(model, rng):
         M_rigid = pin.crba(model.model, data, q)
         M_rigid = np.triu(M_rigid) + np.triu(M_rigid, 1).T
         scale = np.abs(model.mass_matrix(q)).max()
-        np.testing.assert_allclose(plant.mass_matrix(q) - M_rigid, 1.3 * (model.mass_matrix(q) - M_rigid), rtol=SCALED_RTOL, atol=SCALED_RTOL * scale)
+        np.testing.assert_allclose(
+            plant.mass_matrix(q) - M_rigid,
+            1.3 * (model.mass_matrix(q) - M_rigid),
+            rtol=SCALED_RTOL,
+            atol=SCALED_RTOL * scale,
+        )
         C_rigid = pin.computeCoriolisMatrix(model.model, data, q, zeta)
         np.testing.assert_allclose(
-            plant.coriolis_matrix(q, zeta) - C_rigid, 1.3 * (model.coriolis_matrix(q, zeta) - C_rigid), rtol=SCALED_RTOL, atol=SCALED_RTOL * scale
+            plant.coriolis_matrix(q, zeta) - C_rigid,
+            1.3 * (model.coriolis_matrix(q, zeta) - C_rigid),
+            rtol=SCALED_RTOL,
+            atol=SCALED_RTOL * scale,
         )
         D = model.damping_matrix(q, zeta)
-        np.testing.assert_allclose(plant.damping_matrix(q, zeta), 0.7 * D, rtol=SCALED_RTOL, atol=SCALED_RTOL * np.abs(D).max())
+        np.testing.assert_allclose(
+            plant.damping_matrix(q, zeta), 0.7 * D, rtol=SCALED_RTOL, atol=SCALED_RTOL * np.abs(D).max()
+        )
         g_dry = pin.computeGeneralizedGravity(model.model, data, q)
         buoyancy = model.restoring_forces(q) - g_dry
-        np.testing.assert_allclose(plant.restoring_forces(q) - g_dry, 1.02 * buoyancy, rtol=SCALED_RTOL, atol=SCALED_RTOL * np.abs(buoyancy).max())
+        np.testing.assert_allclose(
+            plant.restoring_forces(q) - g_dry,
+            1.02 * buoyancy,
+            rtol=SCALED_RTOL,
+            atol=SCALED_RTOL * np.abs(buoyancy).max(),
+        )
         np.testing.assert_array_equal(plant.end_effector(q), model.end_effector(q))  # kinematics untouched
     assert plant.hydrodynamics.displaced_mass() == pytest.approx(1.02 * model.hydrodynamics.displaced_mass(), rel=1e-15)
 
@@ -133,7 +151,9 @@ def test_a_perturbed_robot_is_rebuilt_from_its_description(odin, rng):
     plant = odin.perturbed(added_mass=1.3, damping=0.7, volume=1.01)
     assert plant.description["perturbation"] == {"added_mass": 1.3, "damping": 0.7, "volume": 1.01}
     # the note is the plant's, not the description's (which describes the nominal model it scales)
-    assert plant.description["notes"] == odin.description["notes"] and plant.notes[-1].startswith("hydrodynamics scaled")
+    assert plant.description["notes"] == odin.description["notes"] and plant.notes[-1].startswith(
+        "hydrodynamics scaled"
+    )
     rebuilt = uvms_pin.load_description(plant.description)
     q, zeta = random_state(odin, rng)
     for name in ("mass_matrix", "restoring_forces"):
@@ -142,11 +162,18 @@ def test_a_perturbed_robot_is_rebuilt_from_its_description(odin, rng):
     assert rebuilt.notes == plant.notes
     # scales compound, and the description holds their product
     twice = plant.perturbed(added_mass=2.0)
-    assert twice.description["perturbation"]["added_mass"] == 2.6 and len([n for n in twice.notes if n.startswith("hydrodynamics")]) == 1
-    np.testing.assert_allclose(uvms_pin.load_description(twice.description).mass_matrix(q), twice.mass_matrix(q), rtol=SCALED_RTOL)
+    assert (
+        twice.description["perturbation"]["added_mass"] == 2.6
+        and len([n for n in twice.notes if n.startswith("hydrodynamics")]) == 1
+    )
+    np.testing.assert_allclose(
+        uvms_pin.load_description(twice.description).mass_matrix(q), twice.mass_matrix(q), rtol=SCALED_RTOL
+    )
 
 
-@pytest.mark.parametrize("name,value", [("added_mass", 0.0), ("damping", -1.0), ("volume", "1.1"), ("volume", float("nan"))])
+@pytest.mark.parametrize(
+    "name,value", [("added_mass", 0.0), ("damping", -1.0), ("volume", "1.1"), ("volume", float("nan"))]
+)
 def test_perturbation_scales_must_be_positive_numbers(odin, name, value):
     with pytest.raises(errors.ParameterError, match=rf"Robot.perturbed: {name} = ") as caught:
         odin.perturbed(**{name: value})
@@ -168,10 +195,16 @@ def test_scenario_model_errors_keep_the_nominal_compensation():
     assert controller.robot is plant and controller.gravity_compensation is not plant
     compensation = controller.gravity_compensation
     assert compensation.hydrodynamics.displaced_mass() == nominal.robot.hydrodynamics.displaced_mass()
-    assert plant.hydrodynamics.displaced_mass() == pytest.approx(1.01 * compensation.hydrodynamics.displaced_mass(), rel=1e-15)
+    assert plant.hydrodynamics.displaced_mass() == pytest.approx(
+        1.01 * compensation.hydrodynamics.displaced_mass(), rel=1e-15
+    )
     # the torque differs from the exactly compensated law by the nominal minus the plant's g
     exact = uvms_pin.RegionController(
-        plant, vehicle=controller.vehicle_regions, end_effector=controller.end_effector_regions, damping=controller.damping, check_reachability=False
+        plant,
+        vehicle=controller.vehicle_regions,
+        end_effector=controller.end_effector_regions,
+        damping=controller.damping,
+        check_reachability=False,
     )
     zeta = np.linspace(-0.1, 0.1, plant.nv)
     terms = plant.evaluate(perturbed.q0, zeta)
@@ -188,7 +221,9 @@ def test_model_errors_without_compensation_stay_without():
     assert scenario.controller.gravity_compensation is False
 
 
-@pytest.mark.parametrize("key,value", [("model.added_mass_scale", 0.0), ("model.volume_scale", -0.5), ("model.damping_scale", "big")])
+@pytest.mark.parametrize(
+    "key,value", [("model.added_mass_scale", 0.0), ("model.volume_scale", -0.5), ("model.damping_scale", "big")]
+)
 def test_scenario_model_scales_are_checked(key, value):
     with pytest.raises(errors.ScenarioError, match=rf"{key} = .*set by the override") as caught:
         load_scenario("paper_square", {key: value})

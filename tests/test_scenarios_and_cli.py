@@ -33,16 +33,40 @@ def test_scenario_holds_the_papers_numbers():
     [
         ("sample_rate = 10.0", "sample_rates = 10.0", r"bad.toml: simulation.sample_rates = 10.0: is not a key here"),
         ("[simulation]", "[simulations]", r"bad.toml: simulations = .*is not a key here"),
-        ('half_widths = [0.1, 0.1]\ngain = 2.5', 'half_widths = [0.1, 0.1]\ngain = 2.5\ncolour = "red"', r"vehicle\[0\].colour = 'red': is not a key here"),
-        ("center = [5.5, 5.3]", "center = [5.5, 5.3, 1.0]", r"bad.toml: vehicle\[0\].center = \[5.5, 5.3, 1.0\]: has 3 values, expected 2"),
+        (
+            "half_widths = [0.1, 0.1]\ngain = 2.5",
+            'half_widths = [0.1, 0.1]\ngain = 2.5\ncolour = "red"',
+            r"vehicle\[0\].colour = 'red': is not a key here",
+        ),
+        (
+            "center = [5.5, 5.3]",
+            "center = [5.5, 5.3, 1.0]",
+            r"bad.toml: vehicle\[0\].center = \[5.5, 5.3, 1.0\]: has 3 values, expected 2",
+        ),
         ("gain = 2.5", "gain = -2.5", r"bad.toml: vehicle\[0\].gain = -2.5: must be a positive number"),
         ('axes = ["x", "z"]', 'axes = ["x", "depth"]', r"bad.toml: vehicle\[0\].axes = 'depth': is not an axis"),
         ('type = "box"', 'type = "cube"', r"bad.toml: vehicle\[0\].type = 'cube': must be one of box, sphere"),
-        ("damping = [35.0, 0.1]", "damping = [35.0, 0.0]", r"bad.toml: controller.damping\[6\] = 0.0: must be a positive number"),
-        ("eta = [0.5, 0.0, 0.5, 0.0, 0.0, 0.0]", "eta = [0.5, 0.5]", r"bad.toml: initial.eta = \[0.5, 0.5\]: has 2 values, expected 6"),
-        ("eta = [0.5, 0.0, 0.5, 0.0, 0.0, 0.0]", "eta = [0.5, 0.0, nan, 0.0, 0.0, 0.0]", r"bad.toml: initial.eta = \[0.5, 0.0, nan, .*: has a NaN or infinite entry"),
+        (
+            "damping = [35.0, 0.1]",
+            "damping = [35.0, 0.0]",
+            r"bad.toml: controller.damping\[6\] = 0.0: must be a positive number",
+        ),
+        (
+            "eta = [0.5, 0.0, 0.5, 0.0, 0.0, 0.0]",
+            "eta = [0.5, 0.5]",
+            r"bad.toml: initial.eta = \[0.5, 0.5\]: has 2 values, expected 6",
+        ),
+        (
+            "eta = [0.5, 0.0, 0.5, 0.0, 0.0, 0.0]",
+            "eta = [0.5, 0.0, nan, 0.0, 0.0, 0.0]",
+            r"bad.toml: initial.eta = \[0.5, 0.0, nan, .*: has a NaN or infinite entry",
+        ),
         ("duration = 600.0", "duration = -1.0", r"bad.toml: scenario.duration = -1.0: must be > 0"),
-        ("gravity_compensation = true", "gravity_compensation = 1", r"controller.gravity_compensation = 1: must be true or false"),
+        (
+            "gravity_compensation = true",
+            "gravity_compensation = 1",
+            r"controller.gravity_compensation = 1: must be true or false",
+        ),
         ("[initial]", "[initial", r"bad.toml: file: is not valid TOML"),
     ],
 )
@@ -53,7 +77,9 @@ def test_malformed_scenarios(tmp_path, old, new, message):
 
 def test_unreachable_scenario(tmp_path):
     path = variant(tmp_path, "center = [6.0, 6.0]", "center = [9.0, 6.0]")
-    with pytest.raises(errors.ScenarioError, match=r"bad.toml: controller.regions = .*no configuration puts the vehicle"):
+    with pytest.raises(
+        errors.ScenarioError, match=r"bad.toml: controller.regions = .*no configuration puts the vehicle"
+    ):
         load_scenario(path)
 
 

@@ -19,8 +19,19 @@ def square():
 
 def test_default_tolerances_give_micrometres(square):
     run = square.run(duration=60.0, progress=False)
-    reference = uvms_pin.simulate(square.robot, square.controller, square.q0, square.zeta0, 60.0, rtol=1e-12, atol=1e-13, sample_rate=square.options["sample_rate"])
-    error = max(np.abs(run.eta[:, :3] - reference.eta[:, :3]).max(), np.abs(run.p_e[:, :3] - reference.p_e[:, :3]).max())
+    reference = uvms_pin.simulate(
+        square.robot,
+        square.controller,
+        square.q0,
+        square.zeta0,
+        60.0,
+        rtol=1e-12,
+        atol=1e-13,
+        sample_rate=square.options["sample_rate"],
+    )
+    error = max(
+        np.abs(run.eta[:, :3] - reference.eta[:, :3]).max(), np.abs(run.p_e[:, :3] - reference.p_e[:, :3]).max()
+    )
     assert error < 1e-6  # metres, over a run that travels 7 m at up to 3 m/s
 
 
@@ -57,7 +68,11 @@ def test_result_round_trip(tmp_path, square):
     assert loaded.monitors.keys() == run.monitors.keys()
     assert loaded.metadata["scenario"] == "paper_square"
     # the result describes itself: its regions, its robot, its summary
-    assert [r.key for r in loaded.regions] == [r.key for r in run.regions] == ["vehicle:vehicle square", "end_effector:end-effector square"]
+    assert (
+        [r.key for r in loaded.regions]
+        == [r.key for r in run.regions]
+        == ["vehicle:vehicle square", "end_effector:end-effector square"]
+    )
     for saved, original in zip(loaded.regions, run.regions):
         np.testing.assert_array_equal(saved.distance, original.distance)
         assert [d.kind for d in saved.drawables] == [d.kind for d in original.drawables]
@@ -76,7 +91,9 @@ def test_nan_stops_the_run_with_time_and_state(odin):
         def torque(self, terms):
             return np.full(8, np.nan) if terms.zeta[0] > 0.05 else np.r_[10.0, np.zeros(7)]
 
-    with pytest.raises(errors.SimulationError, match=r"(?s)simulate: state = array\(.*failed at t = [\d.]+ s: .*tau = .*NaN"):
+    with pytest.raises(
+        errors.SimulationError, match=r"(?s)simulate: state = array\(.*failed at t = [\d.]+ s: .*tau = .*NaN"
+    ):
         uvms_pin.simulate(odin, Broken(), None, None, 10.0)
 
 
@@ -99,7 +116,9 @@ def test_a_failed_event_location_is_a_simulation_error(odin, monkeypatch):
         solve_event_equation()
 
     monkeypatch.setattr(uvms_pin.simulation, "solve_ivp", failing)
-    with pytest.raises(errors.SimulationError, match=r"method = 'LSODA': solve_ivp could not locate an event after t = 0 s"):
+    with pytest.raises(
+        errors.SimulationError, match=r"method = 'LSODA': solve_ivp could not locate an event after t = 0 s"
+    ):
         uvms_pin.simulate(odin, None, None, None, 1.0, method="LSODA")
 
 

@@ -37,7 +37,11 @@ def spec(**tables):
 
 
 def six_runs():
-    return spec(sweep={"samples": 2, "seed": 7}, grid={"controller.damping": [[20.0, 0.1], [35.0, 0.1], [50.0, 0.2]]}, random={MASS: {"uniform": [0.7, 1.3]}})
+    return spec(
+        sweep={"samples": 2, "seed": 7},
+        grid={"controller.damping": [[20.0, 0.1], [35.0, 0.1], [50.0, 0.2]]},
+        random={MASS: {"uniform": [0.7, 1.3]}},
+    )
 
 
 # -- specs ----------------------------------------------------------------------
@@ -54,19 +58,31 @@ def test_runs_are_cases_times_grid_times_samples():
     assert len(runs) == 2 * 3 * 2 and [run.index for run in runs] == list(range(12))
     assert plan.parameters == ["vehicle.0.gain", "end_effector.0.gain", "controller.damping", MASS]
     # cases are zipped, not crossed
-    assert {(r.parameters["vehicle.0.gain"], r.parameters["end_effector.0.gain"]) for r in runs} == {(2.5, 0.6), (3.0, 0.7)}
+    assert {(r.parameters["vehicle.0.gain"], r.parameters["end_effector.0.gain"]) for r in runs} == {
+        (2.5, 0.6),
+        (3.0, 0.7),
+    }
     assert [r.sample for r in runs[:4]] == [0, 1, 0, 1]
     assert runs[0].overrides == {**runs[0].parameters, "scenario.duration": 4.0}
     fixed = read_spec(spec(fixed={"simulation.rtol": 1e-6}, grid={"vehicle.0.gain": [2.0, 3.0]}))
-    assert fixed.parameters == ["vehicle.0.gain"] and all(run.overrides["simulation.rtol"] == 1e-6 for run in fixed.runs)
-    assert {run.run_id for run in fixed.runs}.isdisjoint(run.run_id for run in read_spec(spec(grid={"vehicle.0.gain": [2.0, 3.0]})).runs)
+    assert fixed.parameters == ["vehicle.0.gain"] and all(
+        run.overrides["simulation.rtol"] == 1e-6 for run in fixed.runs
+    )
+    assert {run.run_id for run in fixed.runs}.isdisjoint(
+        run.run_id for run in read_spec(spec(grid={"vehicle.0.gain": [2.0, 3.0]})).runs
+    )
     assert len({run.run_id for run in runs}) == 12
     # common random numbers: the cases and grid points of one sample see the same draw
     assert len({r.parameters[MASS] for r in runs if r.sample == 0}) == 1
 
 
 def test_draws_depend_on_the_seed_sample_and_key_only():
-    both = read_spec(spec(sweep={"samples": 5, "seed": 3}, random={MASS: {"uniform": [0.7, 1.3]}, "model.damping_scale": {"normal": [1.0, 0.1]}}))
+    both = read_spec(
+        spec(
+            sweep={"samples": 5, "seed": 3},
+            random={MASS: {"uniform": [0.7, 1.3]}, "model.damping_scale": {"normal": [1.0, 0.1]}},
+        )
+    )
     alone = read_spec(spec(sweep={"samples": 3, "seed": 3}, random={MASS: {"uniform": [0.7, 1.3]}}))
     other_seed = read_spec(spec(sweep={"samples": 3, "seed": 4}, random={MASS: {"uniform": [0.7, 1.3]}}))
     draws = [run.parameters[MASS] for run in both.runs]
@@ -90,7 +106,9 @@ def test_distributions_draw_within_their_laws():
     assert picks == {"RK45", "DOP853"}
     log = read_spec(spec(sweep={"samples": 200}, random={MASS: {"loguniform": [0.5, 2.0]}}))
     scales = np.array([run.parameters[MASS] for run in log.runs])
-    assert scales.min() >= 0.5 and scales.max() <= 2.0 and abs(np.mean(scales < 1.0) - 0.5) < 0.15  # half below 1: log-symmetric
+    assert (
+        scales.min() >= 0.5 and scales.max() <= 2.0 and abs(np.mean(scales < 1.0) - 0.5) < 0.15
+    )  # half below 1: log-symmetric
 
 
 def test_run_ids_follow_the_scenario_content(tmp_path):
@@ -116,34 +134,98 @@ def test_a_spec_file_finds_its_scenario_beside_it(tmp_path):
         ({"grids": {}}, "grids", r"is not a key here .*did you mean 'grid'\?"),
         ({"sweep": {"sample": 3}}, "sweep.sample", r"did you mean 'samples'\?"),
         ({"sweep": {"samples": 2.5}}, "sweep.samples", "must be an integer"),
-        ({"sweep": {"samples": 2, "seed": -1}, "random": {MASS: {"uniform": [0.7, 1.3]}}}, "sweep.seed", "must be >= 0"),
+        (
+            {"sweep": {"samples": 2, "seed": -1}, "random": {MASS: {"uniform": [0.7, 1.3]}}},
+            "sweep.seed",
+            "must be >= 0",
+        ),
         ({"sweep": {"duration": 0.0}, "grid": {"vehicle.0.gain": [1.0]}}, "sweep.duration", "must be > 0"),
         ({}, "sweep.samples", "is 0 and there is no \\[grid\\] or \\[cases\\]: the sweep has no runs"),
         ({"grid": {}, "sweep": {"samples": 0}}, "sweep.samples", "the sweep has no runs"),
         ({"random": {MASS: {"uniform": [0.7, 1.3]}}}, "sweep.samples", "must be > 0 to draw"),
         ({"sweep": {"samples": 4}}, "sweep.samples", "the \\[random\\] table is empty"),
-        ({"grid": {"controller.dampin": [[20.0, 0.1]]}}, 'grid."controller.dampin"', r"is not a key of the scenario .*did you mean 'controller.damping'\?"),
+        (
+            {"grid": {"controller.dampin": [[20.0, 0.1]]}},
+            'grid."controller.dampin"',
+            r"is not a key of the scenario .*did you mean 'controller.damping'\?",
+        ),
         ({"grid": {"vehicle.3.gain": [1.0]}}, 'grid."vehicle.3.gain"', "is not a key of the scenario"),
         ({"grid": {"vehicle.0.gain": 2.5}}, 'grid."vehicle.0.gain"', "must be a non-empty list"),
         ({"grid": {"vehicle.0.gain": []}}, 'grid."vehicle.0.gain"', "must be a non-empty list"),
         ({"grid": {"vehicle.0.gain": [1.0, "high"]}}, 'grid."vehicle.0.gain"', "must all be of one kind"),
-        ({"grid": {"vehicle.0.gain": [1.0]}, "cases": {"vehicle.0.gain": [2.0]}}, 'grid."vehicle.0.gain"', "is in \\[cases\\] too"),
+        (
+            {"grid": {"vehicle.0.gain": [1.0]}, "cases": {"vehicle.0.gain": [2.0]}},
+            'grid."vehicle.0.gain"',
+            "is in \\[cases\\] too",
+        ),
         ({"grid": {"scenario.duration": [5.0, 6.0]}}, 'grid."scenario.duration"', "is set by \\[sweep\\] duration too"),
         ({"fixed": {"scenario.duration": 5.0}}, 'fixed."scenario.duration"', "is set by \\[sweep\\] duration too"),
-        ({"fixed": {"simulation.rtol": {"value": 1e-6}}, "grid": {"vehicle.0.gain": [1.0]}}, 'fixed."simulation.rtol"', "must all be of one kind"),
-        ({"fixed": {"simulation.rtol": 1e-6}, "grid": {"simulation.rtol": [1e-7]}}, 'grid."simulation.rtol"', "is in \\[fixed\\] too"),
-        ({"cases": {"vehicle.0.gain": [1.0, 2.0], "end_effector.0.gain": [0.5]}}, "cases", "must all have as many values"),
+        (
+            {"fixed": {"simulation.rtol": {"value": 1e-6}}, "grid": {"vehicle.0.gain": [1.0]}},
+            'fixed."simulation.rtol"',
+            "must all be of one kind",
+        ),
+        (
+            {"fixed": {"simulation.rtol": 1e-6}, "grid": {"simulation.rtol": [1e-7]}},
+            'grid."simulation.rtol"',
+            "is in \\[fixed\\] too",
+        ),
+        (
+            {"cases": {"vehicle.0.gain": [1.0, 2.0], "end_effector.0.gain": [0.5]}},
+            "cases",
+            "must all have as many values",
+        ),
         ({"grid": ["vehicle.0.gain"]}, "grid", "must be a table of scenario keys"),
-        ({"sweep": {"samples": 2}, "random": {MASS: {"uniforn": [0.7, 1.3]}}}, 'random."model.added_mass_scale".uniforn', r"is not a distribution .*did you mean 'uniform'\?"),
-        ({"sweep": {"samples": 2}, "random": {MASS: {"uniform": [1.3, 0.7]}}}, 'random."model.added_mass_scale".uniform', "low <= high"),
-        ({"sweep": {"samples": 2}, "random": {MASS: {"uniform": [1.0, 1.0]}}}, 'random."model.added_mass_scale".uniform', "not all equal"),
-        ({"sweep": {"samples": 2}, "random": {MASS: {"uniform": [0.7, 1.0, 1.3]}}}, 'random."model.added_mass_scale".uniform', "must be two numbers"),
-        ({"sweep": {"samples": 2}, "random": {"initial.eta": {"uniform": [[0.0, 1.0], [1.0]]}}}, 'random."initial.eta".uniform', "of one length"),
-        ({"sweep": {"samples": 2}, "random": {MASS: {"normal": [1.0, -0.1]}}}, 'random."model.added_mass_scale".normal', "std >= 0"),
-        ({"sweep": {"samples": 2}, "random": {MASS: {"loguniform": [0.0, 2.0]}}}, 'random."model.added_mass_scale".loguniform', "0 < low"),
-        ({"sweep": {"samples": 2}, "random": {MASS: {"choice": []}}}, 'random."model.added_mass_scale".choice', "non-empty list"),
-        ({"sweep": {"samples": 2}, "random": {MASS: {"uniform": [0.7, 1.3], "normal": [1.0, 0.1]}}}, 'random."model.added_mass_scale"', "one distribution"),
-        ({"sweep": {"samples": 2}, "random": {MASS: [0.7, 1.3]}}, 'random."model.added_mass_scale"', "one distribution"),
+        (
+            {"sweep": {"samples": 2}, "random": {MASS: {"uniforn": [0.7, 1.3]}}},
+            'random."model.added_mass_scale".uniforn',
+            r"is not a distribution .*did you mean 'uniform'\?",
+        ),
+        (
+            {"sweep": {"samples": 2}, "random": {MASS: {"uniform": [1.3, 0.7]}}},
+            'random."model.added_mass_scale".uniform',
+            "low <= high",
+        ),
+        (
+            {"sweep": {"samples": 2}, "random": {MASS: {"uniform": [1.0, 1.0]}}},
+            'random."model.added_mass_scale".uniform',
+            "not all equal",
+        ),
+        (
+            {"sweep": {"samples": 2}, "random": {MASS: {"uniform": [0.7, 1.0, 1.3]}}},
+            'random."model.added_mass_scale".uniform',
+            "must be two numbers",
+        ),
+        (
+            {"sweep": {"samples": 2}, "random": {"initial.eta": {"uniform": [[0.0, 1.0], [1.0]]}}},
+            'random."initial.eta".uniform',
+            "of one length",
+        ),
+        (
+            {"sweep": {"samples": 2}, "random": {MASS: {"normal": [1.0, -0.1]}}},
+            'random."model.added_mass_scale".normal',
+            "std >= 0",
+        ),
+        (
+            {"sweep": {"samples": 2}, "random": {MASS: {"loguniform": [0.0, 2.0]}}},
+            'random."model.added_mass_scale".loguniform',
+            "0 < low",
+        ),
+        (
+            {"sweep": {"samples": 2}, "random": {MASS: {"choice": []}}},
+            'random."model.added_mass_scale".choice',
+            "non-empty list",
+        ),
+        (
+            {"sweep": {"samples": 2}, "random": {MASS: {"uniform": [0.7, 1.3], "normal": [1.0, 0.1]}}},
+            'random."model.added_mass_scale"',
+            "one distribution",
+        ),
+        (
+            {"sweep": {"samples": 2}, "random": {MASS: [0.7, 1.3]}},
+            'random."model.added_mass_scale"',
+            "one distribution",
+        ),
     ],
 )
 def test_malformed_specs(tables, field, message):
@@ -176,7 +258,10 @@ def test_sweep_arguments_are_checked():
     assert caught.value.field == "workers"
     import dask
 
-    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}), pytest.raises(errors.StudyError, match="cannot reach the scheduler") as caught:
+    with (
+        dask.config.set({"distributed.comm.timeouts.connect": "1s"}),
+        pytest.raises(errors.StudyError, match="cannot reach the scheduler") as caught,
+    ):
         sweep(six_runs(), scheduler="tcp://127.0.0.1:1")
     assert caught.value.field == "scheduler"
 
@@ -228,7 +313,10 @@ def test_plot_sweep_heatmap_scatter_and_errors(tmp_path):
 @pytest.fixture(scope="module")
 def cluster():
     """Two single-threaded worker processes, shared by the tests below."""
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as local, distributed.Client(local) as client:
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as local,
+        distributed.Client(local) as client,
+    ):
         yield local, client
 
 
@@ -237,7 +325,14 @@ def serial_row(run) -> dict:
     result = load_scenario("paper_square", run.overrides).run(progress=False)
     row = {f"entry_time:{key}": value for key, value in result.entry_times.items()}
     row.update({f"final_distance:{record.key}": record.distance[-1] for record in result.regions})
-    row.update({"rest_time": result.rest_time, "V_final / V_initial": result.V[-1] / result.V[0], "max_abs_tau": np.abs(result.tau).max(), "n_rhs": result.n_rhs})
+    row.update(
+        {
+            "rest_time": result.rest_time,
+            "V_final / V_initial": result.V[-1] / result.V[0],
+            "max_abs_tau": np.abs(result.tau).max(),
+            "n_rhs": result.n_rhs,
+        }
+    )
     row["saturation_fraction"] = float("nan")  # no thrusters in this scenario
     return {"status": "ok", **run.parameters, **row}
 
@@ -247,8 +342,13 @@ def test_a_run_through_thrusters_reports_how_often_they_saturated():
 
     result = load_scenario("paper_square_thrusters").run(duration=10.0, progress=False)
     row = result_row(result)
-    assert row["saturation_fraction"] == pytest.approx(result.actuators["saturated"].mean()) and 0.05 < row["saturation_fraction"] < 0.5
-    assert math.isnan(result_row(load_scenario("paper_square").run(duration=1.0, progress=False))["saturation_fraction"])
+    assert (
+        row["saturation_fraction"] == pytest.approx(result.actuators["saturated"].mean())
+        and 0.05 < row["saturation_fraction"] < 0.5
+    )
+    assert math.isnan(
+        result_row(load_scenario("paper_square").run(duration=1.0, progress=False))["saturation_fraction"]
+    )
 
 
 def _same(a, b) -> bool:
@@ -281,17 +381,31 @@ def test_a_sweep_on_two_workers_equals_the_runs_made_one_by_one(cluster, tmp_pat
 
 def test_a_rerun_skips_the_runs_already_done(cluster, tmp_path, capsys):
     local, client = cluster
-    first = sweep(spec(sweep={"samples": 2}, random={MASS: {"uniform": [0.8, 1.2]}}), scheduler=local.scheduler_address, out=tmp_path)
+    first = sweep(
+        spec(sweep={"samples": 2}, random={MASS: {"uniform": [0.8, 1.2]}}),
+        scheduler=local.scheduler_address,
+        out=tmp_path,
+    )
     before = sum(s["runs"] for s in client.run(worker_stats).values())
-    more = sweep(spec(sweep={"samples": 3}, random={MASS: {"uniform": [0.8, 1.2]}}), scheduler=local.scheduler_address, out=tmp_path)
+    more = sweep(
+        spec(sweep={"samples": 3}, random={MASS: {"uniform": [0.8, 1.2]}}),
+        scheduler=local.scheduler_address,
+        out=tmp_path,
+    )
     assert sum(s["runs"] for s in client.run(worker_stats).values()) - before == 1
     assert "1 run to make (2 already in" in capsys.readouterr().out
     pd.testing.assert_frame_equal(more.iloc[:2].reset_index(drop=True), first)
-    again = sweep(spec(sweep={"samples": 3}, random={MASS: {"uniform": [0.8, 1.2]}}), scheduler=local.scheduler_address, out=tmp_path)
+    again = sweep(
+        spec(sweep={"samples": 3}, random={MASS: {"uniform": [0.8, 1.2]}}),
+        scheduler=local.scheduler_address,
+        out=tmp_path,
+    )
     assert "all 3 runs are already in" in capsys.readouterr().out
     pd.testing.assert_frame_equal(again, more)
     # without an output directory, the same numbers, in memory only
-    memory = sweep(spec(sweep={"samples": 3}, random={MASS: {"uniform": [0.8, 1.2]}}), scheduler=local.scheduler_address)
+    memory = sweep(
+        spec(sweep={"samples": 3}, random={MASS: {"uniform": [0.8, 1.2]}}), scheduler=local.scheduler_address
+    )
     pd.testing.assert_frame_equal(memory.drop(columns="wall_time"), again.drop(columns="wall_time"))
 
 
@@ -319,10 +433,18 @@ def stopped_sweep(scheduler: str, tmp_path: Path, how: int) -> tuple[Path, int, 
     ended before the signal came.
     """
     path = tmp_path / "study.toml"
-    path.write_text('[sweep]\nscenario = "paper_square"\nduration = 120.0\nsamples = 8\nseed = 5\n\n[random]\n"model.damping_scale" = { uniform = [0.8, 1.2] }\n')
+    path.write_text(
+        '[sweep]\nscenario = "paper_square"\nduration = 120.0\nsamples = 8\nseed = 5\n\n[random]\n"model.damping_scale" = { uniform = [0.8, 1.2] }\n'
+    )
     out = tmp_path / "out"
     command = [sys.executable, "-m", "uvms_pin.cli", "sweep", str(path), "--out", str(out), "--scheduler", scheduler]
-    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": str(REPO)})
+    process = subprocess.Popen(
+        command,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+    )
     deadline = time.monotonic() + 120
     while not ((out / "parts").is_dir() and list((out / "parts").glob("*.parquet"))) and time.monotonic() < deadline:
         time.sleep(0.02)
@@ -336,7 +458,9 @@ def test_an_interrupted_sweep_saves_its_table(cluster, tmp_path):
     _, code, written = stopped_sweep(local.scheduler_address, tmp_path, signal.SIGINT)  # Ctrl-C
     assert code == 130 and "interrupted; the finished runs are in" in written
     saved = pd.read_parquet(tmp_path / "out" / "runs.parquet")
-    assert 1 <= len(saved) < 8 and sorted(saved["run_id"]) == sorted(row["run_id"] for row in part_rows(tmp_path / "out"))
+    assert 1 <= len(saved) < 8 and sorted(saved["run_id"]) == sorted(
+        row["run_id"] for row in part_rows(tmp_path / "out")
+    )
     _idle(client)
 
 
@@ -354,7 +478,10 @@ def test_a_killed_sweep_resumes_with_only_the_missing_runs(cluster, tmp_path):
     assert sum(s["runs"] for s in client.run(worker_stats).values()) - before == 8 - finished
     assert len(table) == 8 and set(table["status"]) == {"ok"}
     assert {p: p.stat().st_mtime_ns for p in kept} == kept  # the finished runs were not made again
-    assert sorted(row["run_id"] for row in part_rows(out)) == sorted(table["run_id"]) and len(pd.read_parquet(out / "runs.parquet")) == 8
+    assert (
+        sorted(row["run_id"] for row in part_rows(out)) == sorted(table["run_id"])
+        and len(pd.read_parquet(out / "runs.parquet")) == 8
+    )
 
 
 def test_a_failing_run_is_recorded_and_the_sweep_completes(cluster, tmp_path):
@@ -365,32 +492,51 @@ def test_a_failing_run_is_recorded_and_the_sweep_completes(cluster, tmp_path):
         out=tmp_path,
     )
     assert list(table["status"][:1]) == ["ok"]
-    assert table["status"][1].startswith("ScenarioError: ") and "vehicle[0].gain" in table["status"][1] and "set by the override" in table["status"][1]
+    assert (
+        table["status"][1].startswith("ScenarioError: ")
+        and "vehicle[0].gain" in table["status"][1]
+        and "set by the override" in table["status"][1]
+    )
     assert table["status"][2].startswith("SimulationError: ") and "diverged" in table["status"][2]
-    assert np.isfinite(table["max_abs_tau"][0]) and table["max_abs_tau"][1:].isna().all() and table["n_rhs"][1:].isna().all()
+    assert (
+        np.isfinite(table["max_abs_tau"][0])
+        and table["max_abs_tau"][1:].isna().all()
+        and table["n_rhs"][1:].isna().all()
+    )
     # failed runs are done too: a rerun does not make them again
     assert sorted(row["run_id"] for row in part_rows(tmp_path)) == sorted(table["run_id"])
 
 
 def test_results_are_kept_on_request(cluster, tmp_path):
     local, _ = cluster
-    table = sweep(spec(sweep={"save_results": True}, grid={"model.volume_scale": [1.0, 1.01]}), scheduler=local.scheduler_address, out=tmp_path)
+    table = sweep(
+        spec(sweep={"save_results": True}, grid={"model.volume_scale": [1.0, 1.01]}),
+        scheduler=local.scheduler_address,
+        out=tmp_path,
+    )
     nominal, heavy = (SimulationResult.load(tmp_path / "results" / f"{run_id}.npz") for run_id in table["run_id"])
     assert nominal.t[-1] == 4.0 and "perturbation" not in nominal.model
     assert heavy.model["perturbation"]["volume"] == 1.01
     entries = [column for column in table if column.startswith("entry_time:")]
-    assert len(entries) == 2 and all(_same(heavy.entry_times[column.split(":", 1)[1]], table[column][1]) for column in entries)
+    assert len(entries) == 2 and all(
+        _same(heavy.entry_times[column.split(":", 1)[1]], table[column][1]) for column in entries
+    )
 
 
 def test_cli_sweep_on_its_own_local_cluster_and_plot(tmp_path, capsys):
     pytest.importorskip("matplotlib")
     path = tmp_path / "gains.toml"
-    path.write_text('[sweep]\nscenario = "paper_square"\nduration = 2.0\n\n[grid]\n"vehicle.0.gain" = [2.0, 3.0]\n"end_effector.0.gain" = [0.5, 0.7]\n')
+    path.write_text(
+        '[sweep]\nscenario = "paper_square"\nduration = 2.0\n\n[grid]\n"vehicle.0.gain" = [2.0, 3.0]\n"end_effector.0.gain" = [0.5, 0.7]\n'
+    )
     out = tmp_path / "out"
     assert main(["sweep", str(path), "--out", str(out), "--workers", "1"]) == 0
     printed = capsys.readouterr().out
     assert "4 runs on 1 worker;" in printed and "4 runs: 4 ok, 0 failed" in printed
-    assert main(["plot-sweep", str(out), "--x", "vehicle.0.gain", "--y", "end_effector.0.gain", "--metric", "max_abs_tau"]) == 0
+    assert (
+        main(["plot-sweep", str(out), "--x", "vehicle.0.gain", "--y", "end_effector.0.gain", "--metric", "max_abs_tau"])
+        == 0
+    )
     assert (out / "max_abs_tau_by_vehicle.0.gain_end_effector.0.gain.png").stat().st_size > 0
     assert main(["plot-sweep", str(out), "--x", "vehicle.0.gain", "--metric", "max_abs_taus"]) == 2
     assert "StudyError" in capsys.readouterr().err
@@ -401,7 +547,9 @@ def test_a_worker_that_dies_has_its_run_retried(cluster, tmp_path):
     local, client = cluster
     plan = read_spec(spec(sweep={"duration": 150.0, "samples": 2}, random={MASS: {"uniform": [0.9, 1.1]}}))
     outcome = {}
-    thread = threading.Thread(target=lambda: outcome.update(table=sweep(plan, scheduler=local.scheduler_address, out=tmp_path)))
+    thread = threading.Thread(
+        target=lambda: outcome.update(table=sweep(plan, scheduler=local.scheduler_address, out=tmp_path))
+    )
     thread.start()
     deadline = time.monotonic() + 60
     while not any(client.processing().values()) and time.monotonic() < deadline:

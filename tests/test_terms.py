@@ -67,7 +67,8 @@ def body_jacobians(robot, q):
     pin.computeJointJacobians(robot.model, data, q)
     pin.updateFramePlacements(robot.model, data)
     return [
-        body.placement.inverse().action @ pin.getFrameJacobian(robot.model, data, robot.model.getFrameId(body.link, pin.BODY), pin.LOCAL)
+        body.placement.inverse().action
+        @ pin.getFrameJacobian(robot.model, data, robot.model.getFrameId(body.link, pin.BODY), pin.LOCAL)
         for body in robot.hydrodynamics.bodies
     ], data
 
@@ -87,7 +88,9 @@ def test_fluid_wrenches_add_up_to_the_fluids_share_of_eq_6(model, rng):
         np.testing.assert_allclose(generalized, -fluid_share, rtol=1e-10, atol=1e-10 * scale)
         # the buoyancy part alone is the displaced fluid's generalized force
         buoyancy = sum(J.T @ w for J, w in zip(jacobians, wrenches.buoyancy))
-        np.testing.assert_allclose(buoyancy, -(terms.g - pin.computeGeneralizedGravity(model.model, data, q)), rtol=1e-10, atol=1e-10 * scale)
+        np.testing.assert_allclose(
+            buoyancy, -(terms.g - pin.computeGeneralizedGravity(model.model, data, q)), rtol=1e-10, atol=1e-10 * scale
+        )
         np.testing.assert_allclose(wrenches.twist, terms.body_twists, rtol=1e-13, atol=1e-13)
         assert wrenches.links == tuple(b.link for b in model.hydrodynamics.bodies)
 
@@ -106,7 +109,14 @@ def test_base_wrench_closes_newton_euler_on_the_vehicle(model, rng):
         rotation = pin.XYZQUATToSE3(q[:7]).rotation
         weight = (inertia * pin.Motion(rotation.T @ [0.0, 0.0, 9.81], np.zeros(3))).vector
         wrenches = terms.fluid_wrenches(zeta_dot).total
-        on_vehicle = sum((hydro.kernel.body_transform[b].T @ wrenches[b] for b in range(len(hydro.bodies)) if hydro.kernel.body_block[b] == 0), np.zeros(6))
+        on_vehicle = sum(
+            (
+                hydro.kernel.body_transform[b].T @ wrenches[b]
+                for b in range(len(hydro.bodies))
+                if hydro.kernel.body_block[b] == 0
+            ),
+            np.zeros(6),
+        )
         base = terms.base_wrench(zeta_dot)
         scale = max(1.0, np.abs(inertial).max(), np.abs(weight).max())
         np.testing.assert_allclose(inertial, tau[:6] + weight + on_vehicle + base, rtol=1e-9, atol=1e-9 * scale)
@@ -122,7 +132,9 @@ def test_matrices_in_a_current_are_refused(odin, rng):
     terms = odin.evaluate(*random_state(odin, rng), current=Uniform([0.1, 0.0, 0.0]))
     with pytest.raises(errors.StateError, match="defined in still water only"):
         terms.coriolis_matrix()
-    with pytest.raises(errors.StateError, match="Robot.evaluate: current = 'dict': must be a uvms_pin.currents.Current"):
+    with pytest.raises(
+        errors.StateError, match="Robot.evaluate: current = 'dict': must be a uvms_pin.currents.Current"
+    ):
         odin.evaluate(terms.q, current={"velocity": [0.1, 0, 0]})
 
 

@@ -24,7 +24,15 @@ from uvms_pin.actuation import (
     ZeroOrderDynamics,
 )
 
-TAM = Path(__file__).resolve().parent / "data" / "uuv_simulator" / "uuv_thruster_manager" / "config" / "rexrov" / "TAM.yaml"
+TAM = (
+    Path(__file__).resolve().parent
+    / "data"
+    / "uuv_simulator"
+    / "uuv_thruster_manager"
+    / "config"
+    / "rexrov"
+    / "TAM.yaml"
+)
 HULL = """<link name="base_link"><inertial><mass value="50"/><inertia ixx="2" iyy="3" izz="4" ixy="0" ixz="0" iyz="0"/></inertial></link>
   <gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so"><fluid_density>1000</fluid_density>
     <link name="base_link"><volume>0.05</volume><hydrodynamic_model><type>sphere</type><radius>0.2</radius>
@@ -56,12 +64,14 @@ LAYOUT = (
     thruster_xml(3, "0.5 0 0.2", f"0 {-HALF_PI!r} 0"),
 )
 #: its columns [d; p x d], each cross product written out
-BY_HAND = np.array([
-    [1, 0, 0, 0, 0, -0.5],  # p = (1, 0.5, 0), d = x: M = (0, 0, -0.5)
-    [1, 0, 0, 0, 0, 0.5],
-    [0, 1, 0, 0.3, 0, 0],  # p = (0, 0, -0.3), d = y: M = (-pz dy, 0, 0) = (0.3, 0, 0)
-    [0, 0, 1, 0, -0.5, 0],  # p = (0.5, 0, 0.2), d = z: M = (0, -px dz, 0) = (0, -0.5, 0)
-]).T
+BY_HAND = np.array(
+    [
+        [1, 0, 0, 0, 0, -0.5],  # p = (1, 0.5, 0), d = x: M = (0, 0, -0.5)
+        [1, 0, 0, 0, 0, 0.5],
+        [0, 1, 0, 0.3, 0, 0],  # p = (0, 0, -0.3), d = y: M = (-pz dy, 0, 0) = (0.3, 0, 0)
+        [0, 0, 1, 0, -0.5, 0],  # p = (0.5, 0, 0.2), d = z: M = (0, -px dz, 0) = (0, -0.5, 0)
+    ]
+).T
 
 
 def load(text, **options):
@@ -152,8 +162,15 @@ def test_workclass_thrusters_are_rexrovs():
 # -- the chain of one thruster ------------------------------------------------------------
 def make(dynamics=None, conversion=None, **options):
     return Thruster(
-        name="t", link="t", joint="t_joint", thruster_id=0, position=np.zeros(3), direction=np.array([1.0, 0, 0]),
-        dynamics=dynamics or FirstOrderDynamics(0.1), conversion=conversion or BasicConversion(0.001), **options,
+        name="t",
+        link="t",
+        joint="t_joint",
+        thruster_id=0,
+        position=np.zeros(3),
+        direction=np.array([1.0, 0, 0]),
+        dynamics=dynamics or FirstOrderDynamics(0.1),
+        conversion=conversion or BasicConversion(0.001),
+        **options,
     )
 
 
@@ -161,8 +178,14 @@ CHAINS = {
     "basic": make(),
     "clamped_negative_gain": make(command_clamp=(-200.0, 250.0), gain=-1.5),
     "efficiencies": make(thrust_efficiency=0.8, propeller_efficiency=0.9, thrust_limits=(-30.0, 40.0)),
-    "yoerger_dead_zone": make(YoergerDynamics(0.01, 5.0), DeadZoneConversion(0.001, 0.002, -100.0, 400.0), command_clamp=(-100.0, 100.0)),
-    "bessa_table": make(BessaDynamics(0.02, 0.05, 0.003, 0.5, 2.0), LinearInterpConversion([-100, -5, 5, 100], [-40, 0, 0, 60]), gain=2.0),
+    "yoerger_dead_zone": make(
+        YoergerDynamics(0.01, 5.0), DeadZoneConversion(0.001, 0.002, -100.0, 400.0), command_clamp=(-100.0, 100.0)
+    ),
+    "bessa_table": make(
+        BessaDynamics(0.02, 0.05, 0.003, 0.5, 2.0),
+        LinearInterpConversion([-100, -5, 5, 100], [-40, 0, 0, 60]),
+        gain=2.0,
+    ),
     "zero_order": make(ZeroOrderDynamics(), command_clamp=(-300.0, 300.0)),
 }
 
@@ -201,34 +224,150 @@ def test_the_chain_clamps_then_applies_the_gain_as_uuv_simulator_does():
 # -- bad input -----------------------------------------------------------------------------------
 GOOD = thruster_xml(0, "1 0 0", "0 0 0")
 BAD_PLUGINS = {
-    "missing_joint": (GOOD.replace("<jointName>t0_joint", "<jointName>t9_joint"), errors.UnknownLinkError, r"boat.urdf: thruster plugin 't0_model' <jointName> = 't9_joint': is not a joint of this model"),
-    "missing_link": (GOOD.replace("<linkName>t0<", "<linkName>t9<"), errors.UnknownLinkError, r"thruster plugin 't0_model' <linkName> = 't9': is not a link of this model"),
-    "no_joint_name": (GOOD.replace("<jointName>t0_joint</jointName>", ""), errors.ParameterError, r"thruster plugin 't0_model' <jointName>: is required"),
-    "joint_carries_another_link": (GOOD.replace("<linkName>t0<", "<linkName>base_link<"), errors.DescriptionError, r"<jointName> = 't0_joint': does not carry the thruster link 'base_link'"),
-    "unknown_dynamics": (GOOD.replace("<type>FirstOrder<", "<type>SecondOrder<"), errors.ParameterError, r"thruster plugin 't0_model' <dynamics> <type> = 'SecondOrder': must be one of ZeroOrder, FirstOrder, Yoerger, Bessa"),
-    "unknown_conversion": (GOOD.replace("<type>Basic<", "<type>Quadratic<"), errors.ParameterError, r"<conversion> <type> = 'Quadratic': must be one of Basic, Bessa, LinearInterp"),
-    "missing_parameter": (GOOD.replace("<timeConstant>0.1</timeConstant>", ""), errors.ParameterError, r"<dynamics> <timeConstant>: is required"),
-    "negative_time_constant": (GOOD.replace("<timeConstant>0.1<", "<timeConstant>-0.1<"), errors.ParameterError, r"thruster plugin 't0_model' <dynamics> <timeConstant> = -0.1: must be > 0"),
-    "wrong_parameter_for_the_type": (GOOD.replace("<timeConstant>", "<alpha>1</alpha><timeConstant>"), errors.UnknownTagError, r"<dynamics> type=FirstOrder tag = '<alpha>'"),
-    "clamp_minimum_above_maximum": (thruster_xml(0, "1 0 0", "0 0 0", "<clampMin>10</clampMin><clampMax>-10</clampMax>"), errors.ParameterError, r"thruster plugin 't0_model' <clampMin> = 10.0: is above <clampMax> = -10"),
-    "thrust_minimum_above_maximum": (thruster_xml(0, "1 0 0", "0 0 0", "<thrustMin>50</thrustMin><thrustMax>40</thrustMax>"), errors.ParameterError, r"<thrustMin> = 50.0: is above <thrustMax> = 40"),
-    "efficiency_above_one": (thruster_xml(0, "1 0 0", "0 0 0", "<thrust_efficiency>1.2</thrust_efficiency>"), errors.ParameterError, r"thruster 't0_model' <thrust_efficiency> = 1.2: must be in \[0, 1\]"),
-    "negative_efficiency": (thruster_xml(0, "1 0 0", "0 0 0", "<propeller_efficiency>-0.1</propeller_efficiency>"), errors.ParameterError, r"<propeller_efficiency> = -0.1: must be >= 0"),
-    "zero_gain": (thruster_xml(0, "1 0 0", "0 0 0", "<gain>0</gain>"), errors.ParameterError, r"<gain> = 0.0: must be non-zero"),
-    "unknown_tag": (thruster_xml(0, "1 0 0", "0 0 0", "<thrusterId>0</thrusterId>"), errors.UnknownTagError, r"thruster plugin 't0_model' tag = '<thrusterId>'"),
-    "id_not_an_integer": (GOOD.replace("<thrusterID>0<", "<thrusterID>zero<"), errors.ParameterError, r"<thrusterID> = 'zero': must be an integer"),
-    "zero_axis": (thruster_xml(0, "1 0 0", "0 0 0", axis="0 0 0"), errors.ParameterError, r"joint 't0_joint' <axis xyz> = '0 0 0': must be three numbers, not all zero"),
-    "table_unsorted": (thruster_xml(0, "1 0 0", "0 0 0", chain=FIRST_ORDER_BASIC.split("<conversion>")[0] + "<conversion><type>LinearInterp</type><inputValues>0 2 1</inputValues><outputValues>0 1 2</outputValues></conversion>"),
-                       errors.ParameterError, r"<conversion> <inputValues> = \[0.0, 2.0, 1.0\]: must be strictly increasing"),
-    "table_lengths_differ": (thruster_xml(0, "1 0 0", "0 0 0", chain=FIRST_ORDER_BASIC.split("<conversion>")[0] + "<conversion><type>LinearInterp</type><inputValues>0 1 2</inputValues><outputValues>0 1</outputValues></conversion>"),
-                             errors.ParameterError, r"<outputValues> = \[0.0, 1.0\]: has 2 values and <inputValues> 3"),
-    "table_folds_back": (thruster_xml(0, "1 0 0", "0 0 0", chain=FIRST_ORDER_BASIC.split("<conversion>")[0] + "<conversion><type>LinearInterp</type><inputValues>0 1 2</inputValues><outputValues>0 2 1</outputValues></conversion>"),
-                         errors.ParameterError, r"<outputValues> = \[0.0, 2.0, 1.0\]: must be monotonic"),
-    "dead_zone_edge_on_the_wrong_side": (thruster_xml(0, "1 0 0", "0 0 0", chain=FIRST_ORDER_BASIC.split("<conversion>")[0] + "<conversion><type>Bessa</type><rotorConstantL>1</rotorConstantL><rotorConstantR>1</rotorConstantR><deltaL>5</deltaL><deltaR>5</deltaR></conversion>"),
-                                         errors.ParameterError, r"<conversion> <deltaL> = 5.0: must be <= 0"),
-    "bessa_without_drag": (thruster_xml(0, "1 0 0", "0 0 0", chain="<dynamics><type>Bessa</type><Jmsp>1</Jmsp><Kv1>0</Kv1><Kv2>0</Kv2><Kt>1</Kt><Rm>1</Rm></dynamics><conversion><type>Basic</type><rotorConstant>1</rotorConstant></conversion>"),
-                           errors.ParameterError, r"<dynamics> <Kv1> = 0.0: and <Kv2> are both 0"),
-    "two_thrusters_one_id": (GOOD + thruster_xml(1, "1 0 0", "0 0 0").replace("<thrusterID>1<", "<thrusterID>0<"), errors.DescriptionError, r"thruster plugin <thrusterID> = 0: is given to two thrusters"),
+    "missing_joint": (
+        GOOD.replace("<jointName>t0_joint", "<jointName>t9_joint"),
+        errors.UnknownLinkError,
+        r"boat.urdf: thruster plugin 't0_model' <jointName> = 't9_joint': is not a joint of this model",
+    ),
+    "missing_link": (
+        GOOD.replace("<linkName>t0<", "<linkName>t9<"),
+        errors.UnknownLinkError,
+        r"thruster plugin 't0_model' <linkName> = 't9': is not a link of this model",
+    ),
+    "no_joint_name": (
+        GOOD.replace("<jointName>t0_joint</jointName>", ""),
+        errors.ParameterError,
+        r"thruster plugin 't0_model' <jointName>: is required",
+    ),
+    "joint_carries_another_link": (
+        GOOD.replace("<linkName>t0<", "<linkName>base_link<"),
+        errors.DescriptionError,
+        r"<jointName> = 't0_joint': does not carry the thruster link 'base_link'",
+    ),
+    "unknown_dynamics": (
+        GOOD.replace("<type>FirstOrder<", "<type>SecondOrder<"),
+        errors.ParameterError,
+        r"thruster plugin 't0_model' <dynamics> <type> = 'SecondOrder': must be one of ZeroOrder, FirstOrder, Yoerger, Bessa",
+    ),
+    "unknown_conversion": (
+        GOOD.replace("<type>Basic<", "<type>Quadratic<"),
+        errors.ParameterError,
+        r"<conversion> <type> = 'Quadratic': must be one of Basic, Bessa, LinearInterp",
+    ),
+    "missing_parameter": (
+        GOOD.replace("<timeConstant>0.1</timeConstant>", ""),
+        errors.ParameterError,
+        r"<dynamics> <timeConstant>: is required",
+    ),
+    "negative_time_constant": (
+        GOOD.replace("<timeConstant>0.1<", "<timeConstant>-0.1<"),
+        errors.ParameterError,
+        r"thruster plugin 't0_model' <dynamics> <timeConstant> = -0.1: must be > 0",
+    ),
+    "wrong_parameter_for_the_type": (
+        GOOD.replace("<timeConstant>", "<alpha>1</alpha><timeConstant>"),
+        errors.UnknownTagError,
+        r"<dynamics> type=FirstOrder tag = '<alpha>'",
+    ),
+    "clamp_minimum_above_maximum": (
+        thruster_xml(0, "1 0 0", "0 0 0", "<clampMin>10</clampMin><clampMax>-10</clampMax>"),
+        errors.ParameterError,
+        r"thruster plugin 't0_model' <clampMin> = 10.0: is above <clampMax> = -10",
+    ),
+    "thrust_minimum_above_maximum": (
+        thruster_xml(0, "1 0 0", "0 0 0", "<thrustMin>50</thrustMin><thrustMax>40</thrustMax>"),
+        errors.ParameterError,
+        r"<thrustMin> = 50.0: is above <thrustMax> = 40",
+    ),
+    "efficiency_above_one": (
+        thruster_xml(0, "1 0 0", "0 0 0", "<thrust_efficiency>1.2</thrust_efficiency>"),
+        errors.ParameterError,
+        r"thruster 't0_model' <thrust_efficiency> = 1.2: must be in \[0, 1\]",
+    ),
+    "negative_efficiency": (
+        thruster_xml(0, "1 0 0", "0 0 0", "<propeller_efficiency>-0.1</propeller_efficiency>"),
+        errors.ParameterError,
+        r"<propeller_efficiency> = -0.1: must be >= 0",
+    ),
+    "zero_gain": (
+        thruster_xml(0, "1 0 0", "0 0 0", "<gain>0</gain>"),
+        errors.ParameterError,
+        r"<gain> = 0.0: must be non-zero",
+    ),
+    "unknown_tag": (
+        thruster_xml(0, "1 0 0", "0 0 0", "<thrusterId>0</thrusterId>"),
+        errors.UnknownTagError,
+        r"thruster plugin 't0_model' tag = '<thrusterId>'",
+    ),
+    "id_not_an_integer": (
+        GOOD.replace("<thrusterID>0<", "<thrusterID>zero<"),
+        errors.ParameterError,
+        r"<thrusterID> = 'zero': must be an integer",
+    ),
+    "zero_axis": (
+        thruster_xml(0, "1 0 0", "0 0 0", axis="0 0 0"),
+        errors.ParameterError,
+        r"joint 't0_joint' <axis xyz> = '0 0 0': must be three numbers, not all zero",
+    ),
+    "table_unsorted": (
+        thruster_xml(
+            0,
+            "1 0 0",
+            "0 0 0",
+            chain=FIRST_ORDER_BASIC.split("<conversion>")[0]
+            + "<conversion><type>LinearInterp</type><inputValues>0 2 1</inputValues><outputValues>0 1 2</outputValues></conversion>",
+        ),
+        errors.ParameterError,
+        r"<conversion> <inputValues> = \[0.0, 2.0, 1.0\]: must be strictly increasing",
+    ),
+    "table_lengths_differ": (
+        thruster_xml(
+            0,
+            "1 0 0",
+            "0 0 0",
+            chain=FIRST_ORDER_BASIC.split("<conversion>")[0]
+            + "<conversion><type>LinearInterp</type><inputValues>0 1 2</inputValues><outputValues>0 1</outputValues></conversion>",
+        ),
+        errors.ParameterError,
+        r"<outputValues> = \[0.0, 1.0\]: has 2 values and <inputValues> 3",
+    ),
+    "table_folds_back": (
+        thruster_xml(
+            0,
+            "1 0 0",
+            "0 0 0",
+            chain=FIRST_ORDER_BASIC.split("<conversion>")[0]
+            + "<conversion><type>LinearInterp</type><inputValues>0 1 2</inputValues><outputValues>0 2 1</outputValues></conversion>",
+        ),
+        errors.ParameterError,
+        r"<outputValues> = \[0.0, 2.0, 1.0\]: must be monotonic",
+    ),
+    "dead_zone_edge_on_the_wrong_side": (
+        thruster_xml(
+            0,
+            "1 0 0",
+            "0 0 0",
+            chain=FIRST_ORDER_BASIC.split("<conversion>")[0]
+            + "<conversion><type>Bessa</type><rotorConstantL>1</rotorConstantL><rotorConstantR>1</rotorConstantR><deltaL>5</deltaL><deltaR>5</deltaR></conversion>",
+        ),
+        errors.ParameterError,
+        r"<conversion> <deltaL> = 5.0: must be <= 0",
+    ),
+    "bessa_without_drag": (
+        thruster_xml(
+            0,
+            "1 0 0",
+            "0 0 0",
+            chain="<dynamics><type>Bessa</type><Jmsp>1</Jmsp><Kv1>0</Kv1><Kv2>0</Kv2><Kt>1</Kt><Rm>1</Rm></dynamics><conversion><type>Basic</type><rotorConstant>1</rotorConstant></conversion>",
+        ),
+        errors.ParameterError,
+        r"<dynamics> <Kv1> = 0.0: and <Kv2> are both 0",
+    ),
+    "two_thrusters_one_id": (
+        GOOD + thruster_xml(1, "1 0 0", "0 0 0").replace("<thrusterID>1<", "<thrusterID>0<"),
+        errors.DescriptionError,
+        r"thruster plugin <thrusterID> = 0: is given to two thrusters",
+    ),
 }
 
 
@@ -243,18 +382,29 @@ def test_a_thruster_on_an_arm_link_is_refused():
       <joint name="shoulder" type="revolute"><parent link="base_link"/><child link="arm"/><axis xyz="0 1 0"/>
       <limit lower="-1" upper="1" effort="10" velocity="1"/></joint>"""
     mounted = GOOD.replace('<parent link="base_link"/>', '<parent link="arm"/>')
-    with pytest.raises(errors.DescriptionError, match=r"thruster plugin 't0_model' <linkName> = 't0': moves with joint 'shoulder': a thruster on an arm link is not supported"):
+    with pytest.raises(
+        errors.DescriptionError,
+        match=r"thruster plugin 't0_model' <linkName> = 't0': moves with joint 'shoulder': a thruster on an arm link is not supported",
+    ):
         load(vehicle(mounted, arm=arm))
 
 
 def test_equal_bounds_mean_no_bounds_with_a_warning():
-    with pytest.warns(UserWarning, match=r"boat.urdf: thruster plugin 't0_model' <clampMin> = <clampMax> = 0: UUV Simulator reads equal bounds as no bounds"):
-        robot = uvms_pin.load_string(vehicle(thruster_xml(0, "1 0 0", "0 0 0", "<clampMin>0</clampMin><clampMax>0</clampMax>")), source="boat.urdf")
+    with pytest.warns(
+        UserWarning,
+        match=r"boat.urdf: thruster plugin 't0_model' <clampMin> = <clampMax> = 0: UUV Simulator reads equal bounds as no bounds",
+    ):
+        robot = uvms_pin.load_string(
+            vehicle(thruster_xml(0, "1 0 0", "0 0 0", "<clampMin>0</clampMin><clampMax>0</clampMax>")),
+            source="boat.urdf",
+        )
     assert robot.thrusters[0].command_clamp == (-np.inf, np.inf)
 
 
 def test_a_thruster_made_by_hand_is_checked():
-    with pytest.raises(errors.ParameterError, match=r"thruster 't' direction = \[1.0, 1.0, 0.0\]: must be a unit vector"):
+    with pytest.raises(
+        errors.ParameterError, match=r"thruster 't' direction = \[1.0, 1.0, 0.0\]: must be a unit vector"
+    ):
         Thruster("t", "t", "j", 0, np.zeros(3), np.array([1.0, 1.0, 0.0]), ZeroOrderDynamics(), BasicConversion(1.0))
     with pytest.raises(errors.ParameterError, match=r"<rotorConstant> = -1.0: must be > 0"):
         BasicConversion(-1.0)
@@ -273,7 +423,11 @@ def test_actuation_of_mixed_chains_matches_each_thruster_on_its_own(rng):
     state = rng.normal(size=3) * 50
     own = [state[s][0] if t.state_size else 0.0 for t, s in zip(robot.thrusters, actuation.slices)]
     expected_thrusts = [float(t.thrust(x, c)) for t, x, c in zip(robot.thrusters, own, command.commands)]
-    expected_rates = [float(t.state_rate(x, c)) for t, x, c in zip(robot.thrusters, own, command.commands) if t.state_size]
+    expected_rates = [
+        float(t.state_rate(x, c)) for t, x, c in zip(robot.thrusters, own, command.commands) if t.state_size
+    ]
     np.testing.assert_array_equal(actuation.thrusts(state, command.commands), expected_thrusts)
     np.testing.assert_array_equal(actuation.state_rate(state, command.commands), expected_rates)
-    np.testing.assert_array_equal(command.commands, [float(t.command_for(f)) for t, f in zip(robot.thrusters, command.thrusts)])
+    np.testing.assert_array_equal(
+        command.commands, [float(t.command_for(f)) for t, f in zip(robot.thrusters, command.thrusts)]
+    )

@@ -14,9 +14,13 @@ def test_odin_parameters_match_the_table(odin):
     assert sum(inertia.mass for inertia in odin.model.inertias) == pytest.approx(126.0)
     bodies = {body.link: body for body in odin.hydrodynamics.bodies}
     assert bodies["base_link"].volume == pytest.approx(0.12479)
-    np.testing.assert_allclose([bodies[k].volume for k in ("arm_link_1", "arm_link_2", "load")], [4.398e-4, 3.770e-4, 3.534e-5], rtol=1e-3)
+    np.testing.assert_allclose(
+        [bodies[k].volume for k in ("arm_link_1", "arm_link_2", "load")], [4.398e-4, 3.770e-4, 3.534e-5], rtol=1e-3
+    )
     np.testing.assert_allclose(bodies["arm_link_1"].added_mass[1, 1], 0.4398, rtol=1e-4)
-    np.testing.assert_allclose(bodies["arm_link_1"].quadratic_damping, [0, 7.0, 7.0, 0, 9.378906e-3, 9.378906e-3], rtol=1e-6)
+    np.testing.assert_allclose(
+        bodies["arm_link_1"].quadratic_damping, [0, 7.0, 7.0, 0, 9.378906e-3, 9.378906e-3], rtol=1e-6
+    )
     # net weight of the whole system: 126 kg dry against the hull's and the cylinders' water
     displaced = 1000.0 * (0.12479 + np.pi * (0.02**2 * 0.35 + 0.02**2 * 0.30 + 0.015**2 * 0.05))
     q = odin.configuration(np.zeros(6))

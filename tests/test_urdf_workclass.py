@@ -35,13 +35,17 @@ def test_workclass_floats_and_rights_itself(rov):
     """263 N positively buoyant, centre of buoyancy 0.3 m above the centre of gravity."""
     q = rov.configuration([0, 0, 10, 0, 0, 0])
     g = rov.restoring_forces(q)
-    assert g[2] == pytest.approx((1028.0 * 1.83826 - 1862.87) * 9.81, rel=1e-9)  # +: buoyancy up, in the sign of eq. (6)
+    assert g[2] == pytest.approx(
+        (1028.0 * 1.83826 - 1862.87) * 9.81, rel=1e-9
+    )  # +: buoyancy up, in the sign of eq. (6)
     tilted = rov.configuration([0, 0, 10, 0.1, 0, 0])
     assert rov.restoring_forces(tilted)[3] > 0  # a righting moment opposes the roll
 
 
 def test_published_rounding_asymmetry_is_averaged_with_a_warning(tmp_path):
-    raw = WORKCLASS.read_text().replace("10.7745\n", "10.774\n", 1).replace("   10.7745  21.019", "   10.775  21.019", 1)
+    raw = (
+        WORKCLASS.read_text().replace("10.7745\n", "10.774\n", 1).replace("   10.7745  21.019", "   10.775  21.019", 1)
+    )
     assert "10.774\n" in raw and "10.775" in raw
     path = tmp_path / "rexrov_raw.urdf"
     path.write_text(raw)

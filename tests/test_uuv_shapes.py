@@ -72,7 +72,9 @@ def test_k_factors_are_continuous_where_the_series_hands_over():
     e = 0.3
     ratio = 1 / np.sqrt(1 - e**2)
     # the series and the closed form agree to round-off on either side of e = 0.3
-    np.testing.assert_allclose(shapes.spheroid_k_factors(ratio * (1 - 1e-12)), shapes.spheroid_k_factors(ratio * (1 + 1e-12)), rtol=1e-9)
+    np.testing.assert_allclose(
+        shapes.spheroid_k_factors(ratio * (1 - 1e-12)), shapes.spheroid_k_factors(ratio * (1 + 1e-12)), rtol=1e-9
+    )
 
 
 def test_slender_spheroid_tends_to_strip_theory():
@@ -84,7 +86,9 @@ def test_spheroid_axis_puts_the_small_added_mass_along_it():
     along_z = shapes.spheroid(0.1, 0.6, "k", RHO)
     k1, k2, _ = shapes.spheroid_k_factors(3.0)
     volume = 4 / 3 * np.pi * 0.3 * 0.1**2
-    np.testing.assert_allclose(np.diag(along_z.added_mass)[:3], [k2 * RHO * volume, k2 * RHO * volume, k1 * RHO * volume])
+    np.testing.assert_allclose(
+        np.diag(along_z.added_mass)[:3], [k2 * RHO * volume, k2 * RHO * volume, k1 * RHO * volume]
+    )
     assert along_z.added_mass[5, 5] == 0 and along_z.added_mass[3, 3] > 0
 
 
@@ -103,8 +107,10 @@ def body(robot, link="load"):
 
 def test_spheroid_block(tmp_path):
     robot = load_with_load_block(
-        tmp_path, "<type>spheroid</type><radius>0.015</radius><length>0.05</length><axis>i</axis>"
-        "<quadratic_damping>-0.1 -0.7 -0.7 0 -0.001 -0.001</quadratic_damping>")
+        tmp_path,
+        "<type>spheroid</type><radius>0.015</radius><length>0.05</length><axis>i</axis>"
+        "<quadratic_damping>-0.1 -0.7 -0.7 0 -0.001 -0.001</quadratic_damping>",
+    )
     load = body(robot)
     expected = shapes.spheroid(0.015, 0.05, "i", 1000.0)
     np.testing.assert_allclose(load.added_mass, expected.added_mass, rtol=1e-12)
@@ -151,17 +157,50 @@ def test_spheroid_without_axis_or_box_lies_along_x(tmp_path):
 
 def test_a_fossen_block_with_a_box_warns_that_it_is_unused(tmp_path):
     text = odin_text().replace("<volume>0.12479</volume>", "<volume>0.12479</volume>" + BOX, 1)
-    with pytest.warns(UserWarning, match=r"link 'base_link' <box> is not used by a fossen model: UUV Simulator uses it there only for partial submergence"):
+    with pytest.warns(
+        UserWarning,
+        match=r"link 'base_link' <box> is not used by a fossen model: UUV Simulator uses it there only for partial submergence",
+    ):
         uvms_pin.load(write_urdf(tmp_path, text))
 
 
 BAD_BLOCKS = {
-    "no_size_and_no_box": ("<type>sphere</type>", "", errors.ParameterError, r"<radius>: is required \(or give the link a <box>"),
-    "box_missing_an_extent": ("<type>sphere</type>", "<box><width>0.3</width><length>0.1</length></box>", errors.ParameterError, r"link 'load' <box> <height>: is required"),
-    "box_extent_not_positive": ("<type>sphere</type>", BOX.replace("0.2", "-0.2"), errors.ParameterError, r"<box> <height> = -0.2: must be > 0 m"),
-    "unknown_box_tag": ("<type>sphere</type>", BOX.replace("<height>", "<depth>0.1</depth><height>"), errors.UnknownTagError, r"<box> tag = '<depth>'"),
-    "oblate_spheroid": ("<type>spheroid</type><radius>0.1</radius><length>0.1</length>", "", errors.ParameterError, r"<length> = 0.1: must be >= 2 <radius> = 0.2 m"),
-    "bad_axis": ("<type>spheroid</type><radius>0.01</radius><length>0.1</length><axis>x</axis>", "", errors.ParameterError, r"<axis> = 'x': must be i, j or k"),
+    "no_size_and_no_box": (
+        "<type>sphere</type>",
+        "",
+        errors.ParameterError,
+        r"<radius>: is required \(or give the link a <box>",
+    ),
+    "box_missing_an_extent": (
+        "<type>sphere</type>",
+        "<box><width>0.3</width><length>0.1</length></box>",
+        errors.ParameterError,
+        r"link 'load' <box> <height>: is required",
+    ),
+    "box_extent_not_positive": (
+        "<type>sphere</type>",
+        BOX.replace("0.2", "-0.2"),
+        errors.ParameterError,
+        r"<box> <height> = -0.2: must be > 0 m",
+    ),
+    "unknown_box_tag": (
+        "<type>sphere</type>",
+        BOX.replace("<height>", "<depth>0.1</depth><height>"),
+        errors.UnknownTagError,
+        r"<box> tag = '<depth>'",
+    ),
+    "oblate_spheroid": (
+        "<type>spheroid</type><radius>0.1</radius><length>0.1</length>",
+        "",
+        errors.ParameterError,
+        r"<length> = 0.1: must be >= 2 <radius> = 0.2 m",
+    ),
+    "bad_axis": (
+        "<type>spheroid</type><radius>0.01</radius><length>0.1</length><axis>x</axis>",
+        "",
+        errors.ParameterError,
+        r"<axis> = 'x': must be i, j or k",
+    ),
 }
 
 

@@ -20,7 +20,10 @@ from uvms_pin.actuation import BasicConversion, FirstOrderDynamics
 from uvms_pin.hydrodynamics import shapes
 
 DATA = Path(__file__).resolve().parent / "data" / "uuv_simulator"
-PACKAGES = {name: DATA / name for name in ("uuv_descriptions", "uuv_sensor_ros_plugins", "uuv_gazebo_ros_plugins", "oberon7_description")}
+PACKAGES = {
+    name: DATA / name
+    for name in ("uuv_descriptions", "uuv_sensor_ros_plugins", "uuv_gazebo_ros_plugins", "oberon7_description")
+}
 SENSOR_JOINTS = 17
 #: FLU -> FRD for a wrench [F; M]: a half turn about x.
 FLU_TO_FRD_WRENCH = np.diag([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
@@ -46,7 +49,9 @@ def rexrov_oberon7():
 
 def published_tam() -> np.ndarray:
     """The thruster manager's RexROV matrix (FLU base_link), as UUV Simulator ships it."""
-    return np.array(yaml.safe_load((DATA / "uuv_thruster_manager" / "config" / "rexrov" / "TAM.yaml").read_text())["tam"])
+    return np.array(
+        yaml.safe_load((DATA / "uuv_thruster_manager" / "config" / "rexrov" / "TAM.yaml").read_text())["tam"]
+    )
 
 
 def test_rexrov_is_a_vehicle_with_eight_thrusters(rexrov):
@@ -58,7 +63,9 @@ def test_rexrov_is_a_vehicle_with_eight_thrusters(rexrov):
     locked, thrusters = rexrov.notes[:2]
     assert locked.startswith("locked joints (lower = upper) are fixed frames, not degrees of freedom: ")
     assert len(locked.split(": ", 1)[1].split(", ")) == SENSOR_JOINTS and "rexrov/pose_sensor_default_joint" in locked
-    assert thrusters == "thruster joints are fixed frames, not degrees of freedom: " + ", ".join(f"rexrov/thruster_{i}_joint" for i in range(8))
+    assert thrusters == "thruster joints are fixed frames, not degrees of freedom: " + ", ".join(
+        f"rexrov/thruster_{i}_joint" for i in range(8)
+    )
     # the hull, the 8 one-gram thruster links and the sensors' links (REPORT: 1863.234 kg)
     assert sum(inertia.mass for inertia in rexrov.model.inertias) == pytest.approx(1863.234, abs=1e-9)
 
@@ -85,7 +92,11 @@ def test_rexrov_oberon7_has_six_arm_joints_and_two_fingers(rexrov_oberon7):
     assert robot.model.frames[robot.end_effector_frame].name == "oberon7/end_effector_frd"
     # the anchor and the finger tips are locked like the sensors
     locked = robot.notes[0].split(": ", 1)[1].split(", ")
-    assert len(locked) == SENSOR_JOINTS + 3 and {"oberon7/anchor", "oberon7/finger_tip_left_joint", "oberon7/finger_tip_right_joint"} <= set(locked)
+    assert len(locked) == SENSOR_JOINTS + 3 and {
+        "oberon7/anchor",
+        "oberon7/finger_tip_left_joint",
+        "oberon7/finger_tip_right_joint",
+    } <= set(locked)
     assert sum(inertia.mass for inertia in robot.model.inertias) == pytest.approx(1922.3102210630734, rel=1e-12)
     # <limit effort> of each joint, in the order of zeta (oberon7_description/urdf/serial_arm.xacro)
     np.testing.assert_array_equal(robot.effort_limits, [200, 5000, 300, 1000, 50, 10, 30, 30])
@@ -153,7 +164,11 @@ def test_a_locked_joint_is_a_fixed_frame_at_its_one_position():
     assert robot.n_joints == 1 and robot.model.names[2] == "unbounded"
     assert robot.notes[0] == "locked joints (lower = upper) are fixed frames, not degrees of freedom: tilt, slide"
     # the same tree with both joints moving, set at their locked positions, by Pinocchio
-    moving = pin.buildModelFromXML(LOCKED.replace('lower="0.3" upper="0.3"', 'lower="-1" upper="1"').replace('lower="-0.05" upper="-0.05"', 'lower="-1" upper="1"'))
+    moving = pin.buildModelFromXML(
+        LOCKED.replace('lower="0.3" upper="0.3"', 'lower="-1" upper="1"').replace(
+            'lower="-0.05" upper="-0.05"', 'lower="-1" upper="1"'
+        )
+    )
     data = moving.createData()
     pin.framesForwardKinematics(moving, data, np.array([0.3, -0.05, 0.0]))
     robot_data = robot.model.createData()
@@ -167,10 +182,17 @@ def test_a_locked_joint_is_a_fixed_frame_at_its_one_position():
 
 
 def test_several_moving_tips_need_an_end_effector(tmp_path):
-    text = LOCKED.replace('lower="0.3" upper="0.3"', 'lower="-1" upper="1"').replace("</robot>", (
-        '<link name="other"><inertial><mass value="0.1"/><inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/></inertial></link>'
-        '<joint name="second" type="continuous"><parent link="base_link"/><child link="other"/></joint></robot>'))
+    text = LOCKED.replace('lower="0.3" upper="0.3"', 'lower="-1" upper="1"').replace(
+        "</robot>",
+        (
+            '<link name="other"><inertial><mass value="0.1"/><inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+            '<joint name="second" type="continuous"><parent link="base_link"/><child link="other"/></joint></robot>'
+        ),
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
-        with pytest.raises(uvms_pin.errors.DescriptionError, match=r"end_effector = \['free', 'other'\]: the moving joints end in several tips"):
+        with pytest.raises(
+            uvms_pin.errors.DescriptionError,
+            match=r"end_effector = \['free', 'other'\]: the moving joints end in several tips",
+        ):
             uvms_pin.load_string(text)

@@ -190,7 +190,9 @@ def test_view_needs_only_the_result(tmp_path):
     assert [r.key for r in result.regions] == ["vehicle:station"]
     view = subprocess.Popen(
         [sys.executable, "-m", "uvms_pin.cli", "view", str(tmp_path / "out" / "result.npz")],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
     )
     try:
         line = view.stdout.readline()

@@ -39,7 +39,7 @@ from .hydrodynamics.uuv_plugin import UUV_DEFAULT_FLUID_DENSITY, fluid_density, 
 from .loader import frame_convention_of, load_string, model_path, parse_urdf, read_description, root_link
 from .validation import choice, string, suggestion, warn
 
-__all__ = ["assemble", "arm_description", "ARM_HYDRODYNAMICS"]
+__all__ = ["ARM_HYDRODYNAMICS", "arm_description", "assemble"]
 
 #: What ``hydrodynamics=`` accepts.
 ARM_HYDRODYNAMICS = ("collision", "none")
@@ -125,7 +125,12 @@ def assemble(
     mount_link = mount_link or root_link(vehicle_root)
     vehicle_links = {link.get("name") for link in vehicle_root.findall("link")}
     if mount_link not in vehicle_links:
-        raise UnknownLinkError(f"is not a link of the vehicle (links: {', '.join(sorted(vehicle_links))})", source=str(vehicle), field="mount_link", value=mount_link)
+        raise UnknownLinkError(
+            f"is not a link of the vehicle (links: {', '.join(sorted(vehicle_links))})",
+            source=str(vehicle),
+            field="mount_link",
+            value=mount_link,
+        )
     arm_links = [link.get("name") for link in arm_root.findall("link")]
     arm_base, arm_tip = root_link(arm_root), _tip(arm_root) if end_effector is None else None
     _check_prefix(vehicle_root, arm_root, prefix, source)
@@ -137,12 +142,20 @@ def assemble(
         density = _fluid_density(vehicle_root, str(vehicle))
         bodies, defaults = _collision_defaults(arm_text, prefix, package_dirs, density, covered, source)
         notes += defaults
-        warn(f"{source}: default hydrodynamics from collision geometry for {len(bodies)} arm bodies (robot.notes lists them)")
+        warn(
+            f"{source}: default hydrodynamics from collision geometry for {len(bodies)} arm bodies (robot.notes lists them)"
+        )
     urdf = ET.tostring(vehicle_root, encoding="unicode")
     if end_effector is None or end_effector in arm_links:
         end_effector = prefix + (end_effector or arm_tip)
     return load_string(
-        urdf, source=source, end_effector=end_effector, frame_convention=convention, extra_bodies=bodies, package_dirs=package_dirs, notes=notes
+        urdf,
+        source=source,
+        end_effector=end_effector,
+        frame_convention=convention,
+        extra_bodies=bodies,
+        package_dirs=package_dirs,
+        notes=notes,
     )
 
 
@@ -160,12 +173,24 @@ def _check_mount(mount):
     if mount is None:
         return
     if not isinstance(mount, pin.SE3):
-        raise DescriptionError("must be a pinocchio.SE3 (the arm's root in the mount link's frame), or None", source="assemble", field="mount", value=type(mount).__name__)
+        raise DescriptionError(
+            "must be a pinocchio.SE3 (the arm's root in the mount link's frame), or None",
+            source="assemble",
+            field="mount",
+            value=type(mount).__name__,
+        )
     rotation, translation = np.asarray(mount.rotation), np.asarray(mount.translation)
     if not (np.all(np.isfinite(rotation)) and np.all(np.isfinite(translation))):
-        raise DescriptionError("has a NaN or infinite entry", source="assemble", field="mount", value=mount.homogeneous.tolist())
+        raise DescriptionError(
+            "has a NaN or infinite entry", source="assemble", field="mount", value=mount.homogeneous.tolist()
+        )
     if np.abs(rotation.T @ rotation - np.eye(3)).max() > _ORTHONORMAL_TOLERANCE or np.linalg.det(rotation) < 0:
-        raise DescriptionError("has a rotation that is not a rotation matrix (R^T R = I, det R = +1)", source="assemble", field="mount.rotation", value=rotation.tolist())
+        raise DescriptionError(
+            "has a rotation that is not a rotation matrix (R^T R = I, det R = +1)",
+            source="assemble",
+            field="mount.rotation",
+            value=rotation.tolist(),
+        )
 
 
 def _check_prefix(vehicle: ET.Element, arm: ET.Element, prefix: str, source: str):
@@ -175,11 +200,16 @@ def _check_prefix(vehicle: ET.Element, arm: ET.Element, prefix: str, source: str
         DescriptionError: naming the clashing names.
     """
     for tag in ("link", "joint", "material"):
-        clash = sorted({e.get("name") for e in vehicle.findall(tag)} & {prefix + e.get("name") for e in arm.findall(tag) if e.get("name")})
+        clash = sorted(
+            {e.get("name") for e in vehicle.findall(tag)}
+            & {prefix + e.get("name") for e in arm.findall(tag) if e.get("name")}
+        )
         if clash:
             raise DescriptionError(
                 f"makes arm {tag} names the vehicle's own ({', '.join(clash)}); choose another prefix",
-                source=source, field="prefix", value=prefix,
+                source=source,
+                field="prefix",
+                value=prefix,
             )
 
 
@@ -188,7 +218,12 @@ def _tip(arm: ET.Element) -> str:
     parents = {joint.find("parent").get("link") for joint in arm.findall("joint")}
     tips = sorted(link.get("name") for link in arm.findall("link") if link.get("name") not in parents)
     if len(tips) != 1:
-        raise DescriptionError("the arm has several tips; pass end_effector= one of them", source="assemble", field="end_effector", value=tips)
+        raise DescriptionError(
+            "the arm has several tips; pass end_effector= one of them",
+            source="assemble",
+            field="end_effector",
+            value=tips,
+        )
     return tips[0]
 
 
@@ -207,7 +242,9 @@ def _rename(arm: ET.Element, prefix: str):
         if element.tag == "material" and element.get("name") in materials:
             element.set("name", prefix + element.get("name"))
     for element in list(arm):
-        if element.tag in ("transmission", "ros2_control") or (element.tag == "gazebo" and not element.findall("plugin")):
+        if element.tag in ("transmission", "ros2_control") or (
+            element.tag == "gazebo" and not element.findall("plugin")
+        ):
             arm.remove(element)
 
 
@@ -227,7 +264,9 @@ def _merge(vehicle: ET.Element, arm: ET.Element, mount_link: str, arm_root: str,
     ET.SubElement(joint, "parent", link=mount_link)
     ET.SubElement(joint, "child", link=arm_root)
     rpy = pin.rpy.matrixToRpy(mount.rotation)
-    ET.SubElement(joint, "origin", xyz=" ".join(f"{v:.17g}" for v in mount.translation), rpy=" ".join(f"{v:.17g}" for v in rpy))
+    ET.SubElement(
+        joint, "origin", xyz=" ".join(f"{v:.17g}" for v in mount.translation), rpy=" ".join(f"{v:.17g}" for v in rpy)
+    )
 
 
 def _uuv_links(root: ET.Element) -> set[str]:
@@ -270,7 +309,9 @@ def _shape_body(link, geometry, origin: pin.SE3, package_dirs, density, source):
     if geometry.cylinder is not None:
         r = _collision_size(link, "cylinder radius", geometry.cylinder.radius, source)
         length = _collision_size(link, "cylinder length", geometry.cylinder.length, source)
-        return _body(link, shapes.cylinder(r, length, "k", density), origin, source), f"cylinder r = {r:.4g} m, L = {length:.4g} m"
+        return _body(
+            link, shapes.cylinder(r, length, "k", density), origin, source
+        ), f"cylinder r = {r:.4g} m, L = {length:.4g} m"
     if geometry.box is not None:
         size, centre, what = np.asarray(geometry.box.size, float), np.zeros(3), "box"
     else:
@@ -301,7 +342,12 @@ def _collision_size(link: str, what: str, size, source: str) -> float:
     """
     size = float(size)
     if not 0 <= size <= shapes.LARGEST_SIZE:
-        raise ParameterError(f"must be in [0, {shapes.LARGEST_SIZE:g}] m to give default hydrodynamics", source=source, field=f"link '{link}' <collision> {what}", value=size)
+        raise ParameterError(
+            f"must be in [0, {shapes.LARGEST_SIZE:g}] m to give default hydrodynamics",
+            source=source,
+            field=f"link '{link}' <collision> {what}",
+            value=size,
+        )
     return size
 
 
@@ -323,7 +369,9 @@ def _mesh_box(mesh, package_dirs, source):
 
     path = _resolve(mesh.filename, package_dirs)
     if path is None:
-        raise DescriptionError("mesh not found in the package directories", source=source, field="collision mesh", value=mesh.filename)
+        raise DescriptionError(
+            "mesh not found in the package directories", source=source, field="collision mesh", value=mesh.filename
+        )
     loaded = trimesh.load(str(path), force="mesh")
     scale = np.ones(3) if mesh.scale is None else np.broadcast_to(np.asarray(mesh.scale, float), (3,))
     if not np.allclose(scale, 1.0):
@@ -335,7 +383,7 @@ def _mesh_box(mesh, package_dirs, source):
 
 def _resolve(filename: str, package_dirs) -> Path | None:
     if filename.startswith("package://"):
-        relative = filename[len("package://"):]
+        relative = filename[len("package://") :]
         candidates = [Path(d).expanduser() / relative for d in package_dirs]
     else:
         candidates = [Path(filename).expanduser()] + [Path(d).expanduser() / filename for d in package_dirs]

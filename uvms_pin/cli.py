@@ -45,7 +45,11 @@ def _positive(value, option: str, command: str) -> float | None:
     """A command-line number that must be > 0 (None stays None)."""
     from .validation import number
 
-    return None if value is None else number(value, field=option, source=f"uvms-pin {command}", error=UsageError, positive=True)
+    return (
+        None
+        if value is None
+        else number(value, field=option, source=f"uvms-pin {command}", error=UsageError, positive=True)
+    )
 
 
 def _run(args) -> int:
@@ -57,7 +61,9 @@ def _run(args) -> int:
     duration = _positive(args.duration, "--duration", "run")
     html = None if args.html is None else output_file(args.html, field="--html", source="uvms-pin run")
     scenario = load_scenario(args.scenario)
-    out = output_directory(Path("out") / scenario.name if args.out is None else args.out, field="--out", source="uvms-pin run", make=False)
+    out = output_directory(
+        Path("out") / scenario.name if args.out is None else args.out, field="--out", source="uvms-pin run", make=False
+    )
     try:
         result, interrupted = scenario.run(duration=duration), False
     except SimulationInterrupted as stopped:
@@ -69,7 +75,10 @@ def _run(args) -> int:
     written.append(out / "summary.txt")
     if interrupted:
         meta = result.metadata
-        print(f"uvms-pin: interrupted at t = {meta['interrupted_at']:.6g} s of {meta['t_final']:g} s; the partial result is in {written[0]}", file=sys.stderr)
+        print(
+            f"uvms-pin: interrupted at t = {meta['interrupted_at']:.6g} s of {meta['t_final']:g} s; the partial result is in {written[0]}",
+            file=sys.stderr,
+        )
         return EXIT_INTERRUPTED
     if not args.no_figures:
         written += _figures(result, out)
@@ -132,11 +141,19 @@ def _sweep(args) -> int:
     from .study import sweep
     from .validation import output_directory
 
-    out = output_directory(Path("out") / Path(args.spec).stem if args.out is None else args.out, field="--out", source="uvms-pin sweep", make=False)
+    out = output_directory(
+        Path("out") / Path(args.spec).stem if args.out is None else args.out,
+        field="--out",
+        source="uvms-pin sweep",
+        make=False,
+    )
     try:
         table = sweep(args.spec, workers=args.workers, scheduler=args.scheduler, out=out)
     except KeyboardInterrupt:
-        print(f"uvms-pin: interrupted; the finished runs are in {out}, and the same command makes the others", file=sys.stderr)
+        print(
+            f"uvms-pin: interrupted; the finished runs are in {out}, and the same command makes the others",
+            file=sys.stderr,
+        )
         return EXIT_INTERRUPTED
     failed = table[table["status"] != "ok"]
     print(f"{len(table)} runs: {len(table) - len(failed)} ok, {len(failed)} failed; written: {out / 'runs.parquet'}")
@@ -170,7 +187,9 @@ def _parser() -> argparse.ArgumentParser:
 
     debug = argparse.ArgumentParser(add_help=False)
     debug.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show the traceback of an error")
-    parser = _Parser(prog="uvms-pin", description="Underwater vehicle-manipulator systems on Pinocchio", parents=[debug])
+    parser = _Parser(
+        prog="uvms-pin", description="Underwater vehicle-manipulator systems on Pinocchio", parents=[debug]
+    )
     parser.add_argument("--version", action="version", version=f"uvms-pin {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -193,16 +212,24 @@ def _parser() -> argparse.ArgumentParser:
     command("list", _list, "list the bundled scenarios and models")
     study = command("sweep", _sweep, "make the runs of a sweep spec on Dask, one row each in DIR/runs.parquet")
     study.add_argument("spec", help="a sweep spec .toml file (docs/studies.md)")
-    study.add_argument("--out", help="output directory (default out/<spec name>); a rerun into it makes only the missing runs")
+    study.add_argument(
+        "--out", help="output directory (default out/<spec name>); a rerun into it makes only the missing runs"
+    )
     where = study.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
     where.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://host:8786")
-    plot = command("plot-sweep", _plot_sweep, "draw a column of a sweep's table against its keys (a heatmap or a scatter)")
+    plot = command(
+        "plot-sweep", _plot_sweep, "draw a column of a sweep's table against its keys (a heatmap or a scatter)"
+    )
     plot.add_argument("directory", help="a sweep's output directory (or its runs.parquet)")
     plot.add_argument("--x", required=True, help="a swept key, e.g. model.added_mass_scale or controller.damping[0]")
     plot.add_argument("--y", help="a second swept key (a heatmap for a grid, a scatter otherwise)")
-    plot.add_argument("--metric", required=True, help="the column to show, e.g. entry_time:vehicle:vehicle square, or ok")
-    plot.add_argument("--kind", default="auto", choices=("auto", "heatmap", "scatter"), help="the kind of figure (default auto)")
+    plot.add_argument(
+        "--metric", required=True, help="the column to show, e.g. entry_time:vehicle:vehicle square, or ok"
+    )
+    plot.add_argument(
+        "--kind", default="auto", choices=("auto", "heatmap", "scatter"), help="the kind of figure (default auto)"
+    )
     plot.add_argument("--output", help="the PNG file (default DIR/<metric>_by_<x>[_<y>].png)")
     return parser
 
@@ -244,7 +271,10 @@ def main(argv=None) -> int:
         _silence_stdout()
         return EXIT_PIPE
     except Exception as exc:  # noqa: BLE001 - the terminal gets one line; --debug gives the traceback
-        print(f"uvms-pin: {type(exc).__name__}: {_one_line(exc)} (not an error uvms-pin expected: run again with --debug for the traceback, and report it)", file=sys.stderr)
+        print(
+            f"uvms-pin: {type(exc).__name__}: {_one_line(exc)} (not an error uvms-pin expected: run again with --debug for the traceback, and report it)",
+            file=sys.stderr,
+        )
         return EXIT_FAILURE
     finally:
         warnings.showwarning = shown

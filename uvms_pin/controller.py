@@ -131,19 +131,33 @@ class RegionController:
         integral_limit=None,
     ):
         if not isinstance(robot, Robot):
-            raise GainError("must be a uvms_pin Robot", source="RegionController", field="robot", value=type(robot).__name__)
+            raise GainError(
+                "must be a uvms_pin Robot", source="RegionController", field="robot", value=type(robot).__name__
+            )
         self.robot = robot
         self.vehicle_regions = self._region_set(vehicle, "vehicle")
         self.end_effector_regions = self._region_set(end_effector, "end_effector")
         self.damping = self._damping(damping, robot.nv)
         if not isinstance(gravity_compensation, (bool, Robot)):
-            raise GainError("must be True, False or a Robot", source="RegionController", field="gravity_compensation", value=gravity_compensation)
+            raise GainError(
+                "must be True, False or a Robot",
+                source="RegionController",
+                field="gravity_compensation",
+                value=gravity_compensation,
+            )
         if isinstance(gravity_compensation, Robot) and gravity_compensation.nv != robot.nv:
-            raise GainError(f"has nv = {gravity_compensation.nv}, the plant {robot.nv}", source="RegionController", field="gravity_compensation", value=gravity_compensation.name)
+            raise GainError(
+                f"has nv = {gravity_compensation.nv}, the plant {robot.nv}",
+                source="RegionController",
+                field="gravity_compensation",
+                value=gravity_compensation.name,
+            )
         self.gravity_compensation = gravity_compensation
         self._attitude = self.vehicle_regions.uses_attitude or self.end_effector_regions.uses_attitude
         self._zero_gradient = np.zeros(12)
-        self._has_functions = bool(self.vehicle_regions.function_objectives or self.end_effector_regions.function_objectives)
+        self._has_functions = bool(
+            self.vehicle_regions.function_objectives or self.end_effector_regions.function_objectives
+        )
         self._stacks = (self.vehicle_regions.quadratic_stack, self.end_effector_regions.quadratic_stack)
         self._law = None
         self.integral_gain, self.integral_limit = self._integral(integral_gain, integral_limit)
@@ -159,10 +173,17 @@ class RegionController:
     def _region_set(regions, point: str) -> RegionSet:
         if not isinstance(regions, RegionSet):
             if regions is None or isinstance(regions, (str, bytes, dict)) or not isinstance(regions, Sequence):
-                raise RegionError("must be a list of regions or a RegionSet", source="RegionController", field=point, value=regions)
+                raise RegionError(
+                    "must be a list of regions or a RegionSet", source="RegionController", field=point, value=regions
+                )
             return RegionSet(regions, point)
         if regions.point != point:
-            raise RegionError(f"must act on the {point.replace('_', ' ')}", source="RegionController", field=point, value=regions.point)
+            raise RegionError(
+                f"must act on the {point.replace('_', ' ')}",
+                source="RegionController",
+                field=point,
+                value=regions.point,
+            )
         return regions
 
     @staticmethod
@@ -171,11 +192,18 @@ class RegionController:
         try:
             values = np.asarray(damping, dtype=float).reshape(-1)
         except (TypeError, ValueError):
-            raise GainError(f"must be (K_vV, K_vM) or {nv} numbers", source="RegionController", field="damping", value=damping) from None
+            raise GainError(
+                f"must be (K_vV, K_vM) or {nv} numbers", source="RegionController", field="damping", value=damping
+            ) from None
         if values.size == 2:
             values = np.r_[np.full(6, values[0]), np.full(nv - 6, values[1])]
         if values.size != nv:
-            raise GainError(f"must be (K_vV, K_vM) or {nv} values", source="RegionController", field="damping", value=np.asarray(damping).tolist())
+            raise GainError(
+                f"must be (K_vV, K_vM) or {nv} values",
+                source="RegionController",
+                field="damping",
+                value=np.asarray(damping).tolist(),
+            )
         for i, value in enumerate(values.tolist()):
             check_gain(value, "RegionController", f"damping[{i}]")
         return values
@@ -184,7 +212,9 @@ class RegionController:
     def _integral(gain, limit):
         if gain is None:
             if limit is not None:
-                raise GainError("needs integral_gain too", source="RegionController", field="integral_limit", value=limit)
+                raise GainError(
+                    "needs integral_gain too", source="RegionController", field="integral_limit", value=limit
+                )
             return None, None
         _refuse_booleans(gain, "integral_gain")
         try:
@@ -194,11 +224,21 @@ class RegionController:
         if values.size == 1:
             values = np.full(12, values[0])
         if values.size != 12:
-            raise GainError("must be a positive scalar or 12 positive values (eta's, then p_e's)", source="RegionController", field="integral_gain", value=gain)
+            raise GainError(
+                "must be a positive scalar or 12 positive values (eta's, then p_e's)",
+                source="RegionController",
+                field="integral_gain",
+                value=gain,
+            )
         for i, value in enumerate(values.tolist()):
             check_gain(value, "RegionController", f"integral_gain[{i}]")
         if limit is None:
-            raise GainError("is required with integral action: the anti-windup bound on z (N, N m)", source="RegionController", field="integral_limit", value=None)
+            raise GainError(
+                "is required with integral action: the anti-windup bound on z (N, N m)",
+                source="RegionController",
+                field="integral_limit",
+                value=None,
+            )
         return values, check_gain(limit, "RegionController", "integral_limit")
 
     # -- the region integral's state -----------------------------------------
@@ -213,7 +253,12 @@ class RegionController:
             StateError: a controller without integral action (it has no state).
         """
         if self.integral_gain is None:
-            raise StateError("has no state to integrate: this controller has no integral action (integral_gain is None)", source="RegionController", field="state_rate", value=None)
+            raise StateError(
+                "has no state to integrate: this controller has no integral action (integral_gain is None)",
+                source="RegionController",
+                field="state_rate",
+                value=None,
+            )
         gradient = np.r_[self.vehicle_regions.gradient(terms.eta), self.end_effector_regions.gradient(terms.p_e)]
         rate = self.integral_gain * gradient
         winding_up = (np.abs(state) >= self.integral_limit) & (rate * state > 0)
@@ -254,12 +299,17 @@ class RegionController:
         compensation = terms.g if self.gravity_compensation is True else self._compensation(terms)
         law, (vehicle, end_effector) = self._law, self._stacks
         if law is None:  # the argument types are fixed by the robot and these options
-            law = self._law = bind(region_control, terms.zeta, J, eta, p_e, self.damping, compensation, vehicle, end_effector, extra)
+            law = self._law = bind(
+                region_control, terms.zeta, J, eta, p_e, self.damping, compensation, vehicle, end_effector, extra
+            )
         return law(terms.zeta, J, eta, p_e, self.damping, compensation, vehicle, end_effector, extra)
 
     def _function_gradient(self, eta, p_e) -> np.ndarray:
         """Potential gradient (12,) of the user-function objectives."""
-        vehicle, end_effector = self.vehicle_regions.function_gradient(eta), self.end_effector_regions.function_gradient(p_e)
+        vehicle, end_effector = (
+            self.vehicle_regions.function_gradient(eta),
+            self.end_effector_regions.function_gradient(p_e),
+        )
         return np.r_[np.zeros(6) if vehicle is None else vehicle, np.zeros(6) if end_effector is None else end_effector]
 
     def __call__(self, q, zeta) -> np.ndarray:
@@ -306,10 +356,16 @@ class RegionController:
         P_V, gradient_V, f_V = self.vehicle_regions.evaluate(terms.eta)
         P_M, gradient_M, f_M = self.end_effector_regions.evaluate(terms.p_e)
         gradient = np.concatenate((gradient_V, gradient_M))
-        tau = self.torque(terms, state) if tau is None else plain_vector(tau, terms.robot.nv, field="tau", source="RegionController.record")
+        tau = (
+            self.torque(terms, state)
+            if tau is None
+            else plain_vector(tau, terms.robot.nv, field="tau", source="RegionController.record")
+        )
         values = {
             "V": terms.kinetic_energy + P_V + P_M,
-            "dV/dt predicted": float(terms.zeta @ (tau - terms.n) + terms.mass_rate_power + gradient @ (terms.J @ terms.zeta)),
+            "dV/dt predicted": float(
+                terms.zeta @ (tau - terms.n) + terms.mass_rate_power + gradient @ (terms.J @ terms.zeta)
+            ),
             "|grad P|": float(np.linalg.norm(gradient)),
             "|J^T grad P|": float(np.linalg.norm(terms.J.T @ gradient)),
         }
@@ -365,8 +421,12 @@ class RegionController:
         through eq. 4), from the region centres with a few seeded random arms.
         """
         robot = self.robot
-        starts = integer(starts, field="starts", source="RegionController.check_reachability", error=GainError, minimum=1)
-        rng = np.random.default_rng(integer(seed, field="seed", source="RegionController.check_reachability", error=GainError, minimum=0))
+        starts = integer(
+            starts, field="starts", source="RegionController.check_reachability", error=GainError, minimum=1
+        )
+        rng = np.random.default_rng(
+            integer(seed, field="seed", source="RegionController.check_reachability", error=GainError, minimum=0)
+        )
         if not (self.vehicle_regions.objectives or self.end_effector_regions.objectives):
             return robot.neutral_configuration  # no region: every configuration reaches them all
         eta_centre = self._centre_pose()
@@ -374,7 +434,15 @@ class RegionController:
         for k in range(starts):
             joints = np.zeros(robot.n_joints) if k == 0 else rng.uniform(-np.pi, np.pi, robot.n_joints)
             q0 = robot.configuration(eta_centre, joints)
-            result = least_squares(self._violations, np.zeros(robot.nv), jac=self._violation_jacobian, args=(q0,), xtol=1e-12, ftol=1e-14, gtol=1e-14)
+            result = least_squares(
+                self._violations,
+                np.zeros(robot.nv),
+                jac=self._violation_jacobian,
+                args=(q0,),
+                xtol=1e-12,
+                ftol=1e-14,
+                gtol=1e-14,
+            )
             if best is None or result.cost < best[0].cost:
                 best = (result, q0)
             if np.abs(result.fun).max() <= _REACHABLE_TOLERANCE:
@@ -400,7 +468,9 @@ class RegionController:
 
     def _violations(self, delta, q0):
         terms = self.robot.evaluate(pin.integrate(self.robot.model, q0, delta))
-        return np.maximum(0.0, np.r_[self.vehicle_regions.values(terms.eta), self.end_effector_regions.values(terms.p_e)])
+        return np.maximum(
+            0.0, np.r_[self.vehicle_regions.values(terms.eta), self.end_effector_regions.values(terms.p_e)]
+        )
 
     def _violation_jacobian(self, delta, q0):
         robot = self.robot
@@ -415,7 +485,9 @@ class RegionController:
 
     # -- setpoint control as the limit of small regions ----------------------
     @classmethod
-    def setpoint(cls, robot, *, vehicle, end_effector, axes: Sequence[str], gains, damping, **options) -> RegionController:
+    def setpoint(
+        cls, robot, *, vehicle, end_effector, axes: Sequence[str], gains, damping, **options
+    ) -> RegionController:
         """The same law with its regions shrunk to points (paper, Remark).
 
         Args:
@@ -453,13 +525,23 @@ def _entry_condition(region, point: str) -> Callable[[Terms], float]:
 def _evaluation(terms, source: str) -> None:
     """Refuse an argument that is not an evaluation of the model (:class:`~uvms_pin.terms.Terms`)."""
     if not isinstance(terms, Terms):
-        raise StateError("must be an evaluation of the model (robot.evaluate(q, zeta))", source=source, field="terms", value=type(terms).__name__)
+        raise StateError(
+            "must be an evaluation of the model (robot.evaluate(q, zeta))",
+            source=source,
+            field="terms",
+            value=type(terms).__name__,
+        )
 
 
 def _no_state(state, source: str) -> None:
     """A controller without integral action takes no state but its empty :meth:`~RegionController.initial_state`."""
     if isinstance(state, (str, bytes, dict)) or np.size(state):
-        raise StateError("is given, but this controller has no integral action (integral_gain is None): it has no state", source=source, field="state", value=state)
+        raise StateError(
+            "is given, but this controller has no integral action (integral_gain is None): it has no state",
+            source=source,
+            field="state",
+            value=state,
+        )
 
 
 def _refuse_booleans(values, field: str) -> None:

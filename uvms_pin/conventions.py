@@ -32,12 +32,12 @@ from .errors import StateError
 from .validation import matrix, number, vector
 
 __all__ = [
+    "FLU_TO_FRD",
     "STANDARD_GRAVITY",
-    "gravity_in_earth",
-    "rotation_body_to_earth",
     "euler_from_rotation",
     "euler_rate_matrix",
-    "FLU_TO_FRD",
+    "gravity_in_earth",
+    "rotation_body_to_earth",
 ]
 
 #: Gravitational acceleration (m/s^2), the value Fossen's examples use. Fixed when

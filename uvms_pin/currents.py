@@ -39,7 +39,7 @@ from .errors import DescriptionError, ModelFileNotFoundError, ParameterError
 from .kernels import Flow
 from .validation import choice, integer, keywords, matrix, number, suggestion, vector
 
-__all__ = ["Current", "Uniform", "GaussMarkov", "Process", "Profile", "from_table", "CURRENT_KEYS"]
+__all__ = ["CURRENT_KEYS", "Current", "GaussMarkov", "Process", "Profile", "Uniform", "from_table"]
 
 _ZERO3 = np.zeros(3)
 _FLOAT = np.dtype(np.float64)
@@ -85,12 +85,17 @@ class Current(ABC):
             velocity, rate, gradient = self._uniform_rows(t, m)
         else:
             centres = terms.body_positions
-            velocity, rate, gradient = (self._outputs(method, [getattr(self, method)(t, p) for p in centres], m) for method in _OUTPUT_SHAPES)
+            velocity, rate, gradient = (
+                self._outputs(method, [getattr(self, method)(t, p) for p in centres], m) for method in _OUTPUT_SHAPES
+            )
         return Flow(rotation, velocity, rate, gradient)
 
     def _uniform_rows(self, t, m):
         """The velocity, time rate and gradient at ``t``, one row per body (C-contiguous, as the kernels read them)."""
-        return tuple(np.tile(self._outputs(method, getattr(self, method)(t, None)), (m, 1, 1)[: 1 + len(shape)]) for method, shape in _OUTPUT_SHAPES.items())
+        return tuple(
+            np.tile(self._outputs(method, getattr(self, method)(t, None)), (m, 1, 1)[: 1 + len(shape)])
+            for method, shape in _OUTPUT_SHAPES.items()
+        )
 
     def _outputs(self, method: str, values, m: int | None = None) -> np.ndarray:
         """What ``method`` (``velocity``, ``time_rate`` or ``gradient``) returned, as a float array of its shape
@@ -112,9 +117,14 @@ class Current(ABC):
         if array is not None and m == 0:
             return array.reshape(shape)
         if array is None or array.shape != shape:
-            value = values if m is None else next((v for v in values if np.shape(v) != _OUTPUT_SHAPES[method]), values[0])
+            value = (
+                values if m is None else next((v for v in values if np.shape(v) != _OUTPUT_SHAPES[method]), values[0])
+            )
             raise ParameterError(
-                f"must return a float array of shape {_OUTPUT_SHAPES[method]} ({_OUTPUT_UNITS[method]})", source=type(self).__name__, field=f"{method}(t, position)", value=value,
+                f"must return a float array of shape {_OUTPUT_SHAPES[method]} ({_OUTPUT_UNITS[method]})",
+                source=type(self).__name__,
+                field=f"{method}(t, position)",
+                value=value,
             )
         return array
 
@@ -145,8 +155,12 @@ class Uniform(Current):
             self.times = None
             self.velocities = vector(velocity, 3, field="velocity", source=where, error=ParameterError)[None]
         else:
-            self.times = _increasing(vector(times, np.size(times), field="times", source=where, error=ParameterError), "times", where)
-            self.velocities = matrix(velocity, (self.times.size, 3), field="velocity", source=where, error=ParameterError)
+            self.times = _increasing(
+                vector(times, np.size(times), field="times", source=where, error=ParameterError), "times", where
+            )
+            self.velocities = matrix(
+                velocity, (self.times.size, 3), field="velocity", source=where, error=ParameterError
+            )
 
     def _uniform_rows(self, t, m):
         if self.times is not None:
@@ -213,9 +227,21 @@ class Process:
     noise: float = 0.0
 
     def checked(self, where: str) -> Process:
-        values = {name: number(getattr(self, name), field=f"{where}.{name}", source="GaussMarkov", error=ParameterError) for name in ("mean", "min", "max", "mu", "noise")}
-        if not values["min"] <= values["mean"] <= values["max"] or values["min"] == values["max"] and values["noise"] > 0:
-            raise ParameterError("needs min <= mean <= max (and min < max for a noisy process)", source="GaussMarkov", field=where, value=values)
+        values = {
+            name: number(getattr(self, name), field=f"{where}.{name}", source="GaussMarkov", error=ParameterError)
+            for name in ("mean", "min", "max", "mu", "noise")
+        }
+        if (
+            not values["min"] <= values["mean"] <= values["max"]
+            or values["min"] == values["max"]
+            and values["noise"] > 0
+        ):
+            raise ParameterError(
+                "needs min <= mean <= max (and min < max for a noisy process)",
+                source="GaussMarkov",
+                field=where,
+                value=values,
+            )
         if values["mu"] < 0 or values["noise"] < 0:
             raise ParameterError("needs mu >= 0 and noise >= 0", source="GaussMarkov", field=where, value=values)
         return Process(**values)
@@ -253,11 +279,22 @@ class GaussMarkov(Current):
 
     uniform = True
 
-    def __init__(self, speed=Process(0.0, 0.0, 1.0), horizontal_angle=Process(0.0, -np.pi, np.pi), vertical_angle=Process(0.0, -np.pi / 2, np.pi / 2), *, seed: int = 0, step: float = 1.0, duration: float = 3600.0):
+    def __init__(
+        self,
+        speed=Process(0.0, 0.0, 1.0),
+        horizontal_angle=Process(0.0, -np.pi, np.pi),
+        vertical_angle=Process(0.0, -np.pi / 2, np.pi / 2),
+        *,
+        seed: int = 0,
+        step: float = 1.0,
+        duration: float = 3600.0,
+    ):
         named = ((speed, "speed"), (horizontal_angle, "horizontal_angle"), (vertical_angle, "vertical_angle"))
         for process, name in named:
             if not isinstance(process, Process):
-                raise ParameterError("must be a uvms_pin.currents.Process", source="GaussMarkov", field=name, value=process)
+                raise ParameterError(
+                    "must be a uvms_pin.currents.Process", source="GaussMarkov", field=name, value=process
+                )
         self.processes = tuple(process.checked(name) for process, name in named)
         self.step = number(step, field="step", source="GaussMarkov", error=ParameterError, positive=True)
         self.duration = number(duration, field="duration", source="GaussMarkov", error=ParameterError, positive=True)
@@ -265,11 +302,19 @@ class GaussMarkov(Current):
         if self.duration / self.step > _MAX_DRAWS:
             raise ParameterError(
                 f"asks for {self.duration / self.step:.3g} draws of each process ({self.duration:g} s every {self.step:g} s), more than "
-                f"{_MAX_DRAWS:.0e}: lengthen step or shorten duration", source="GaussMarkov", field="duration", value=self.duration,
+                f"{_MAX_DRAWS:.0e}: lengthen step or shorten duration",
+                source="GaussMarkov",
+                field="duration",
+                value=self.duration,
             )
         for name, process in zip(("speed", "horizontal_angle", "vertical_angle"), self.processes):
             if process.mu * self.step >= 1:
-                raise ParameterError(f"mu = {process.mu:g} 1/s must be below 1 / step = {1 / self.step:g} 1/s", source="GaussMarkov", field=f"{name}.mu", value=process.mu)
+                raise ParameterError(
+                    f"mu = {process.mu:g} 1/s must be below 1 / step = {1 / self.step:g} 1/s",
+                    source="GaussMarkov",
+                    field=f"{name}.mu",
+                    value=process.mu,
+                )
         n = int(np.ceil(self.duration / self.step)) + 1
         rng = np.random.default_rng(self.seed)
         self.times = self.step * np.arange(n)
@@ -298,7 +343,11 @@ class GaussMarkov(Current):
         (V, h, v), (dV, dh, dv) = self._at(t)
         sh, ch, sv, cv = np.sin(h), np.cos(h), np.sin(v), np.cos(v)
         return np.array(
-            [dV * sh * cv + V * ch * cv * dh - V * sh * sv * dv, dV * ch * cv - V * sh * cv * dh - V * ch * sv * dv, -dV * sv - V * cv * dv]
+            [
+                dV * sh * cv + V * ch * cv * dh - V * sh * sv * dv,
+                dV * ch * cv - V * sh * cv * dh - V * ch * sv * dv,
+                -dV * sv - V * cv * dv,
+            ]
         )
 
     @classmethod
@@ -313,7 +362,9 @@ class GaussMarkov(Current):
             DescriptionError: no such block, or a value that is not a number.
         """
         if not isinstance(text, str):
-            raise DescriptionError("must be the SDF's text (a string)", source=source, field="<sdf>", value=type(text).__name__)
+            raise DescriptionError(
+                "must be the SDF's text (a string)", source=source, field="<sdf>", value=type(text).__name__
+            )
         keywords(options, ("seed", "step", "duration"), source="GaussMarkov.from_sdf", error=ParameterError)
         try:
             root = ET.fromstring(text)
@@ -321,8 +372,14 @@ class GaussMarkov(Current):
             raise DescriptionError(f"is not valid XML ({exc})", source=source, field="<sdf>", value=None) from None
         block = root if root.tag == "constant_current" else root.find(".//constant_current")
         if block is None:
-            raise DescriptionError("has no <constant_current> block", source=source, field="<constant_current>", value=None)
-        defaults = {"velocity": Process(0.0, 0.0, 1.0), "horizontal_angle": Process(0.0, -np.pi, np.pi), "vertical_angle": Process(0.0, -np.pi / 2, np.pi / 2)}
+            raise DescriptionError(
+                "has no <constant_current> block", source=source, field="<constant_current>", value=None
+            )
+        defaults = {
+            "velocity": Process(0.0, 0.0, 1.0),
+            "horizontal_angle": Process(0.0, -np.pi, np.pi),
+            "vertical_angle": Process(0.0, -np.pi / 2, np.pi / 2),
+        }
         processes = {}
         for name, default in defaults.items():
             element = block.find(name)
@@ -334,12 +391,22 @@ class GaussMarkov(Current):
                         try:
                             values[key] = float(child.text)
                         except (TypeError, ValueError):
-                            raise DescriptionError("is not a number", source=source, field=f"<constant_current><{name}><{tag}>", value=child.text) from None
+                            raise DescriptionError(
+                                "is not a number",
+                                source=source,
+                                field=f"<constant_current><{name}><{tag}>",
+                                value=child.text,
+                            ) from None
             processes[name] = Process(**values)
         return cls(processes["velocity"], processes["horizontal_angle"], processes["vertical_angle"], **options)
 
     def describe(self):
-        return {"type": "gauss_markov", "seed": self.seed, "step": self.step, "processes": [vars(p) for p in self.processes]}
+        return {
+            "type": "gauss_markov",
+            "seed": self.seed,
+            "step": self.step,
+            "processes": [vars(p) for p in self.processes],
+        }
 
     def __repr__(self):
         return f"GaussMarkov(speed mean {self.processes[0].mean:g} m/s, seed {self.seed})"
@@ -367,7 +434,9 @@ class Profile(Current):
                 raise ParameterError("is required", source=where, field=name, value=None)
         depths = vector(depths, np.size(depths), field="depths", source=where, error=ParameterError)
         self.depths = _increasing(depths, "depths", where)
-        self.velocities = matrix(velocities, (self.depths.size, 3), field="velocities", source=where, error=ParameterError)
+        self.velocities = matrix(
+            velocities, (self.depths.size, 3), field="velocities", source=where, error=ParameterError
+        )
 
     def velocity(self, t, position):
         z = _depth(position, "Profile.velocity")
@@ -392,14 +461,21 @@ class Profile(Current):
             ParameterError: a row that is not three numbers, or depths that do not increase.
         """
         if not isinstance(path, (str, os.PathLike)) or not str(path).strip():
-            raise ParameterError("must be the path of a DAVE current CSV file", source="Profile.read_dave", field="path", value=path)
+            raise ParameterError(
+                "must be the path of a DAVE current CSV file", source="Profile.read_dave", field="path", value=path
+            )
         path = Path(path)
         if not path.is_file():
             raise ModelFileNotFoundError("no such file", source=path, field="path", value=str(path))
         try:
             text = path.read_text(encoding="utf-8")
         except UnicodeDecodeError as exc:
-            raise ParameterError(f"is not UTF-8 text (byte {exc.start}): a DAVE current table is a CSV text file", source=path, field="path", value=str(path)) from None
+            raise ParameterError(
+                f"is not UTF-8 text (byte {exc.start}): a DAVE current table is a CSV text file",
+                source=path,
+                field="path",
+                value=str(path),
+            ) from None
         rows = []
         for number_, line in enumerate(text.splitlines()[3:], start=4):
             if not line.strip():
@@ -407,10 +483,17 @@ class Profile(Current):
             try:
                 north, east, depth = (float(v) for v in line.split(","))
             except ValueError:
-                raise ParameterError("must be three numbers: north, east, depth", source=path, field=f"line {number_}", value=line) from None
+                raise ParameterError(
+                    "must be three numbers: north, east, depth", source=path, field=f"line {number_}", value=line
+                ) from None
             rows.append((depth, north, east))
         if not rows:
-            raise ParameterError("has no data rows (after the three header lines, one 'north, east, depth' row per depth)", source=path, field="path", value=str(path))
+            raise ParameterError(
+                "has no data rows (after the three header lines, one 'north, east, depth' row per depth)",
+                source=path,
+                field="path",
+                value=str(path),
+            )
         table = np.array(rows, dtype=float).reshape(-1, 3)
         return cls(table[:, 0], np.c_[table[:, 1], table[:, 2], np.zeros(len(table))])
 
@@ -438,7 +521,11 @@ def _increasing(values: np.ndarray, field: str, source: str) -> np.ndarray:
 
 
 #: The keys of a ``[current]`` table, by its ``type``.
-_TABLE_KEYS = {"uniform": {"velocity", "times"}, "gauss_markov": {"speed", "horizontal_angle", "vertical_angle", "seed", "step", "duration"}, "profile": {"depths", "velocities"}}
+_TABLE_KEYS = {
+    "uniform": {"velocity", "times"},
+    "gauss_markov": {"speed", "horizontal_angle", "vertical_angle", "seed", "step", "duration"},
+    "profile": {"depths", "velocities"},
+}
 #: Every key a ``[current]`` table may hold (scenario overrides check them).
 CURRENT_KEYS = {"type"}.union(*_TABLE_KEYS.values())
 
@@ -452,12 +539,16 @@ def from_table(table: dict, source: str = "current") -> Current:
     if not isinstance(table, dict):
         raise ParameterError("must be a table", source=source, field="current", value=table)
     table = dict(table)
-    kind = choice(table.pop("type", "uniform"), tuple(_TABLE_KEYS), field="current.type", source=source, error=ParameterError)
+    kind = choice(
+        table.pop("type", "uniform"), tuple(_TABLE_KEYS), field="current.type", source=source, error=ParameterError
+    )
     for key in table:
         if key not in _TABLE_KEYS[kind]:
             raise ParameterError(
                 f"is not a key of a {kind} current (keys: {', '.join(sorted(_TABLE_KEYS[kind]))}){suggestion(key, sorted(_TABLE_KEYS[kind]))}",
-                source=source, field=f"current.{key}", value=table[key],
+                source=source,
+                field=f"current.{key}",
+                value=table[key],
             )
     if kind == "uniform":
         return Uniform(table.get("velocity"), table.get("times"))
@@ -469,6 +560,8 @@ def from_table(table: dict, source: str = "current") -> Current:
         if entry is None:
             continue
         if not isinstance(entry, dict) or not set(entry) <= {"mean", "min", "max", "mu", "noise"}:
-            raise ParameterError("must be a table of mean, min, max, mu, noise", source=source, field=f"current.{name}", value=entry)
+            raise ParameterError(
+                "must be a table of mean, min, max, mu, noise", source=source, field=f"current.{name}", value=entry
+            )
         processes[name] = Process(**entry)
     return GaussMarkov(**processes, **table)

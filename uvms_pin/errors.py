@@ -15,23 +15,23 @@ code that already catches those keeps working.
 from __future__ import annotations
 
 __all__ = [
-    "UvmsPinError",
-    "ModelFileNotFoundError",
+    "AllocationError",
     "DescriptionError",
-    "UnknownLinkError",
-    "UnknownTagError",
-    "UnknownModelError",
-    "ParameterError",
-    "StateError",
-    "RegionError",
-    "UnreachableRegionError",
     "GainError",
+    "ModelFileNotFoundError",
+    "ParameterError",
+    "RegionError",
+    "ResultError",
     "ScenarioError",
     "SimulationError",
-    "AllocationError",
+    "StateError",
     "StudyError",
-    "ResultError",
+    "UnknownLinkError",
+    "UnknownModelError",
+    "UnknownTagError",
+    "UnreachableRegionError",
     "UsageError",
+    "UvmsPinError",
 ]
 
 

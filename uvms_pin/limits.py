@@ -30,7 +30,7 @@ import numpy as np
 from .errors import StateError
 from .validation import samples, vector
 
-__all__ = ["JointLimit", "joint_limits", "check_within", "excursions"]
+__all__ = ["JointLimit", "check_within", "excursions", "joint_limits"]
 
 _UNITS = {"revolute": "rad", "prismatic": "m"}
 
@@ -99,7 +99,9 @@ def check_within(robot, q, *, source: str, field: str, error=StateError):
             raise error(
                 f"puts joint '{limit.joint}' at {position:g} {limit.unit}, outside its limits {limit.describe()} (the description's <limit>): "
                 "a run may not start outside them",
-                source=source, field=field, value=position,
+                source=source,
+                field=field,
+                value=position,
             )
 
 

@@ -65,15 +65,15 @@ from .urdf_checks import check_moving_mass, check_urdf, joint_axis, link_masses,
 from .validation import string, suggestion, warn
 
 __all__ = [
-    "load",
-    "load_string",
-    "load_description",
     "DEFAULT_MODEL",
     "FRAME_CONVENTIONS",
-    "read_description",
-    "parse_urdf",
-    "model_path",
     "frame_convention_of",
+    "load",
+    "load_description",
+    "load_string",
+    "model_path",
+    "parse_urdf",
+    "read_description",
     "root_link",
 ]
 
@@ -91,7 +91,9 @@ def model_path(path) -> Path:
         DescriptionError: ``path`` is not a path or a name (a string).
     """
     if not isinstance(path, (str, os.PathLike)) or not str(path).strip():
-        raise DescriptionError("must be a URDF or xacro file, or a bundled model's name", source="load", field="path", value=path)
+        raise DescriptionError(
+            "must be a URDF or xacro file, or a bundled model's name", source="load", field="path", value=path
+        )
     path = Path(path)
     if path.is_file():
         return path
@@ -99,7 +101,9 @@ def model_path(path) -> Path:
     return candidate if path.parent == Path(".") and candidate.is_file() else path
 
 
-def read_description(path, packages: Mapping[str, str] | None = None, xacro_args: Mapping[str, str] | None = None) -> str:
+def read_description(
+    path, packages: Mapping[str, str] | None = None, xacro_args: Mapping[str, str] | None = None
+) -> str:
     """URDF text of a ``.urdf`` file, or of a ``.xacro`` file expanded.
 
     Raises:
@@ -108,7 +112,11 @@ def read_description(path, packages: Mapping[str, str] | None = None, xacro_args
     """
     path = Path(path)
     if not path.is_file():
-        names = f" (bundled models: {', '.join(bundled_models())}){suggestion(path.stem, bundled_models())}" if path.parent == Path(".") else ""
+        names = (
+            f" (bundled models: {', '.join(bundled_models())}){suggestion(path.stem, bundled_models())}"
+            if path.parent == Path(".")
+            else ""
+        )
         raise ModelFileNotFoundError(f"no such file{names}", source=path, field="path", value=str(path))
     if path.suffix == ".xacro":
         from .xacro_input import expand
@@ -117,7 +125,12 @@ def read_description(path, packages: Mapping[str, str] | None = None, xacro_args
     try:
         return path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
-        raise DescriptionError(f"is not UTF-8 text (byte {exc.start}): a URDF is an XML text file", source=path, field="path", value=str(path)) from None
+        raise DescriptionError(
+            f"is not UTF-8 text (byte {exc.start}): a URDF is an XML text file",
+            source=path,
+            field="path",
+            value=str(path),
+        ) from None
 
 
 def load(
@@ -184,7 +197,9 @@ def load_string(
 
     source = str(source)
     if not isinstance(urdf, str):
-        raise DescriptionError("must be the URDF's text (a string)", source=source, field="urdf", value=type(urdf).__name__)
+        raise DescriptionError(
+            "must be the URDF's text (a string)", source=source, field="urdf", value=type(urdf).__name__
+        )
     if end_effector is not None:
         string(end_effector, field="end_effector", source=source, error=DescriptionError)
     package_dirs, notes = _strings(package_dirs, "package_dirs", source), _strings(notes, "notes", source)
@@ -253,9 +268,16 @@ def _pinocchio_model(urdf: str, source: str) -> pin.Model:
             model, failure = None, exc
     message = _urdfdom_message(said[0] if said else "")
     if failure is not None:
-        raise DescriptionError(f"Pinocchio could not read it ({message or failure})", source=source, field="<robot>", value=None)
+        raise DescriptionError(
+            f"Pinocchio could not read it ({message or failure})", source=source, field="<robot>", value=None
+        )
     if _DROPPED.search(message):
-        raise DescriptionError(f"urdfdom (Pinocchio's URDF parser) dropped part of it, so the model would not be the one checked ({message})", source=source, field="<robot>", value=None)
+        raise DescriptionError(
+            f"urdfdom (Pinocchio's URDF parser) dropped part of it, so the model would not be the one checked ({message})",
+            source=source,
+            field="<robot>",
+            value=None,
+        )
     if message:
         warn(f"{source}: urdfdom (Pinocchio's URDF parser) said: {message}")
     return model
@@ -336,7 +358,12 @@ def _check_depth(root: ET.Element, source: str):
         level = [child for element in level for child in element]
         if not level:
             return
-    raise DescriptionError(f"nests elements more than {_MAX_DEPTH} deep: a URDF nests about six", source=source, field="<robot>", value=None)
+    raise DescriptionError(
+        f"nests elements more than {_MAX_DEPTH} deep: a URDF nests about six",
+        source=source,
+        field="<robot>",
+        value=None,
+    )
 
 
 def load_description(description: Mapping):
@@ -356,13 +383,28 @@ def load_description(description: Mapping):
     keys = {"urdf", "source", "end_effector", "frame_convention", "extra_bodies", "package_dirs", "notes"}
     if not isinstance(description, Mapping) or not keys <= set(description) <= keys | {"perturbation"}:
         found = sorted(description) if isinstance(description, Mapping) else type(description).__name__
-        raise DescriptionError(f"is not a robot description (expected the keys {', '.join(sorted(keys))})", source="load_description", field="description", value=found)
+        raise DescriptionError(
+            f"is not a robot description (expected the keys {', '.join(sorted(keys))})",
+            source="load_description",
+            field="description",
+            value=found,
+        )
     values = dict(description)
     scales = values.pop("perturbation", None)
     if scales is not None and (not isinstance(scales, Mapping) or set(scales) != {"added_mass", "damping", "volume"}):
-        raise DescriptionError("must map added_mass, damping and volume to their scales", source="load_description", field="perturbation", value=scales)
+        raise DescriptionError(
+            "must map added_mass, damping and volume to their scales",
+            source="load_description",
+            field="perturbation",
+            value=scales,
+        )
     if not isinstance(values["extra_bodies"], list):
-        raise DescriptionError("must be a list of bodies (HydrodynamicBody.to_dict)", source="load_description", field="extra_bodies", value=values["extra_bodies"])
+        raise DescriptionError(
+            "must be a list of bodies (HydrodynamicBody.to_dict)",
+            source="load_description",
+            field="extra_bodies",
+            value=values["extra_bodies"],
+        )
     values["extra_bodies"] = [HydrodynamicBody.from_dict(body) for body in values["extra_bodies"]]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
@@ -373,13 +415,15 @@ def load_description(description: Mapping):
 def frame_convention_of(root: ET.Element, requested: str, source: str) -> str:
     """``"frd"`` or ``"flu"``: the ``requested`` convention, or for ``"auto"`` the file's own (module docstring)."""
     if requested not in FRAME_CONVENTIONS:
-        raise DescriptionError(f"must be one of {', '.join(FRAME_CONVENTIONS)}", source=source, field="frame_convention", value=requested)
+        raise DescriptionError(
+            f"must be one of {', '.join(FRAME_CONVENTIONS)}", source=source, field="frame_convention", value=requested
+        )
     if requested != "auto":
         return requested
     marker = root.find("uvms_pin")
     declared = "flu" if marker is None else marker.get("frame_convention")
     if declared not in ("frd", "flu"):
-        raise DescriptionError("must be frd or flu", source=source, field='<uvms_pin frame_convention>', value=declared)
+        raise DescriptionError("must be frd or flu", source=source, field="<uvms_pin frame_convention>", value=declared)
     return declared
 
 
@@ -404,44 +448,63 @@ def _with_frd_root(root: ET.Element) -> ET.Element:
 
 def _strings(values, field: str, source: str) -> tuple[str, ...]:
     """A list of strings (directories, notes), checked: a single string is not a list of them."""
-    if isinstance(values, (str, bytes, Mapping)) or not isinstance(values, Sequence) or not all(isinstance(v, (str, os.PathLike)) for v in values):
+    if (
+        isinstance(values, (str, bytes, Mapping))
+        or not isinstance(values, Sequence)
+        or not all(isinstance(v, (str, os.PathLike)) for v in values)
+    ):
         raise DescriptionError("must be a list of strings", source=source, field=field, value=values)
     return tuple(str(value) for value in values)
 
 
 def _extra_bodies(extra_bodies, source: str) -> tuple:
     if isinstance(extra_bodies, (str, bytes, Mapping)) or not isinstance(extra_bodies, Sequence):
-        raise DescriptionError("must be a list of HydrodynamicBody", source=source, field="extra_bodies", value=type(extra_bodies).__name__)
+        raise DescriptionError(
+            "must be a list of HydrodynamicBody", source=source, field="extra_bodies", value=type(extra_bodies).__name__
+        )
     for body in extra_bodies:
         if not isinstance(body, HydrodynamicBody):
-            raise DescriptionError("must be a list of HydrodynamicBody", source=source, field="extra_bodies", value=type(body).__name__)
+            raise DescriptionError(
+                "must be a list of HydrodynamicBody", source=source, field="extra_bodies", value=type(body).__name__
+            )
     return tuple(extra_bodies)
 
 
 def _check_no_overlap(block_bodies, extra_bodies, source: str):
     overlap = sorted({b.link for b in block_bodies} & {b.link for b in extra_bodies})
     if overlap:
-        raise DescriptionError("have entries in the block and defaults too", source=source, field="links", value=overlap)
+        raise DescriptionError(
+            "have entries in the block and defaults too", source=source, field="links", value=overlap
+        )
 
 
 def _end_effector_frame(model: pin.Model, name: str, source: str, convention: str) -> int:
     if not model.existFrame(name):
         names = sorted({frame.name for frame in model.frames if frame.type == pin.BODY})
-        raise UnknownLinkError(f"is not a link or frame of this model (links: {', '.join(names)})", source=source, field="end_effector", value=name)
+        raise UnknownLinkError(
+            f"is not a link or frame of this model (links: {', '.join(names)})",
+            source=source,
+            field="end_effector",
+            value=name,
+        )
     frame_id = model.getFrameId(name)
     if convention != "flu":
         return frame_id
     if model.existFrame(name + FRD_SUFFIX):
         return model.getFrameId(name + FRD_SUFFIX)  # the root link's own twin: a vehicle alone
     frame = model.frames[frame_id]
-    return model.addFrame(pin.Frame(name + FRD_SUFFIX, frame.parentJoint, frame_id, frame.placement * FLU_TO_FRD, pin.FrameType.OP_FRAME))
+    return model.addFrame(
+        pin.Frame(name + FRD_SUFFIX, frame.parentJoint, frame_id, frame.placement * FLU_TO_FRD, pin.FrameType.OP_FRAME)
+    )
 
 
 def _default_end_effector(root: ET.Element, vehicle: str, source: str) -> str:
     """The default end effector (see :func:`load`), from the description as Pinocchio reads it;
     ``vehicle`` is the description's own root link (before any FRD twin)."""
     links = [link.get("name") for link in root.findall("link")]
-    named = [name for name in links if name == "end_effector"] or [name for name in links if name.endswith("/end_effector")]
+    named = [name for name in links if name == "end_effector"] or [
+        name for name in links if name.endswith("/end_effector")
+    ]
     if len(named) == 1:
         return named[0]
     joints = root.findall("joint")
@@ -451,7 +514,12 @@ def _default_end_effector(root: ET.Element, vehicle: str, source: str) -> str:
     moving_parents = {_parent_link(joint) for joint in moving}
     tips = sorted(_child_link(joint) for joint in moving if not _leads_to(_child_link(joint), moving_parents, joints))
     if len(tips) != 1:
-        raise DescriptionError("the moving joints end in several tips; pass end_effector= one of them", source=source, field="end_effector", value=tips)
+        raise DescriptionError(
+            "the moving joints end in several tips; pass end_effector= one of them",
+            source=source,
+            field="end_effector",
+            value=tips,
+        )
     tip = tips[0]
     while len(children := [_child_link(joint) for joint in joints if _parent_link(joint) == tip]) == 1:
         tip = children[0]  # through fixed joints while they do not branch
@@ -515,9 +583,15 @@ def _locked_position(joint: ET.Element, source: str) -> float | None:
     """The position of a locked joint, or None. Only limits written out count: a missing
     ``lower`` or ``upper`` (URDF's default 0) does not lock a joint."""
     limit = joint.find("limit")
-    if joint.get("type") not in ("revolute", "prismatic") or limit is None or None in (limit.get("lower"), limit.get("upper")):
+    if (
+        joint.get("type") not in ("revolute", "prismatic")
+        or limit is None
+        or None in (limit.get("lower"), limit.get("upper"))
+    ):
         return None
-    lower, upper = (number_text(limit.get(key), source, f"joint '{joint.get('name')}' <limit {key}>") for key in ("lower", "upper"))
+    lower, upper = (
+        number_text(limit.get(key), source, f"joint '{joint.get('name')}' <limit {key}>") for key in ("lower", "upper")
+    )
     return lower if lower == upper else None
 
 
@@ -556,11 +630,17 @@ def _fixed_joint_notes(locked: list[str], thruster_joints: list[str]) -> tuple[s
 
 def _frictionless_joint_notes(root: ET.Element, source: str) -> tuple[str, ...]:
     """A warning, and the note, that the joints with ``<dynamics damping friction>`` are frictionless here."""
-    named = [joint.get("name") for joint in root.findall("joint") if joint.get("type") != "fixed" and joint.find("dynamics") is not None]
+    named = [
+        joint.get("name")
+        for joint in root.findall("joint")
+        if joint.get("type") != "fixed" and joint.find("dynamics") is not None
+    ]
     if not named:
         return ()
-    note = (f"joint damping and friction (<dynamics>) are not modelled, the joints are frictionless: {', '.join(named)} "
-            "(a controller's K_v can stand in for the damping)")
+    note = (
+        f"joint damping and friction (<dynamics>) are not modelled, the joints are frictionless: {', '.join(named)} "
+        "(a controller's K_v can stand in for the damping)"
+    )
     warn(f"{source}: {note}")
     return (note,)
 
@@ -575,7 +655,9 @@ def _placed_thrusters(model: pin.Model, plugins, source: str) -> tuple:
             raise DescriptionError(
                 f"moves with joint '{joint}': a thruster on an arm link is not supported (its thrust would not be "
                 "a constant body wrench)",
-                source=source, field=f"thruster plugin '{plugin.name}' <linkName>", value=plugin.link,
+                source=source,
+                field=f"thruster plugin '{plugin.name}' <linkName>",
+                value=plugin.link,
             )
         thrusters.append(plugin.placed(frame.placement))
     return tuple(thrusters)

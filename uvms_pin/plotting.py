@@ -19,7 +19,7 @@ from .errors import UsageError
 from .regions import AXES
 from .validation import choice, figure_file, output_directory
 
-__all__ = ["plot_positions", "plot_paths", "plot_lyapunov", "save_figures"]
+__all__ = ["plot_lyapunov", "plot_paths", "plot_positions", "save_figures"]
 
 _VEHICLE, _END_EFFECTOR, _REGION, _REPULSIVE, _CURRENT = "#1f5fa8", "#c8611a", "#2e9e52", "#d62728", "#17becf"
 
@@ -38,7 +38,12 @@ def _checked(result, path, source: str):
     from .result import SimulationResult
 
     if not isinstance(result, SimulationResult):
-        raise UsageError("must be a SimulationResult (SimulationResult.load reads a saved one)", source=source, field="result", value=type(result).__name__)
+        raise UsageError(
+            "must be a SimulationResult (SimulationResult.load reads a saved one)",
+            source=source,
+            field="result",
+            value=type(result).__name__,
+        )
     return None if path is None else figure_file(path, field="path", source=source)
 
 
@@ -82,7 +87,7 @@ def plot_positions(result, path=None):
             ax = grid[row, column]
             ax.plot(result.t, series[:, index], color=colour, lw=1.6, label=f"{label} {AXES[index]}")
             for low, high, repulsive in _bounds(result, point, index):
-                style = dict(color=_REPULSIVE if repulsive else _REGION, ls=":" if repulsive else "--", lw=1.0)
+                style = {"color": _REPULSIVE if repulsive else _REGION, "ls": ":" if repulsive else "--", "lw": 1.0}
                 ax.axhline(low, **style)
                 ax.axhline(high, **style)
             ax.set_ylabel(f"{AXES[index]} (m)")
@@ -109,7 +114,13 @@ def _draw_region(ax, drawable, plane):
     a, b = drawable.indices.index(i), drawable.indices.index(j)
     centre = (drawable.center[a], drawable.center[b])
     colour = _REPULSIVE if drawable.repulsive else _REGION
-    style = dict(facecolor=colour, alpha=0.18 if not drawable.repulsive else 0.12, edgecolor=colour, lw=1.3, hatch="//" if drawable.repulsive else None)
+    style = {
+        "facecolor": colour,
+        "alpha": 0.18 if not drawable.repulsive else 0.12,
+        "edgecolor": colour,
+        "lw": 1.3,
+        "hatch": "//" if drawable.repulsive else None,
+    }
     if drawable.kind == "sphere":
         ax.add_patch(Circle(centre, drawable.size[0], **style))
     elif drawable.kind == "box":
@@ -132,8 +143,14 @@ def _draw_current(ax, result, plane):
     if np.linalg.norm(arrow) < 1e-9:
         return
     start = result.eta[0, list(plane)]
-    scale = 0.25 * float(np.ptp(np.r_[result.eta[:, list(plane)], result.p_e[:, list(plane)]], axis=0).max() or 1.0) / np.linalg.norm(arrow)
-    ax.annotate("", xy=start + scale * arrow, xytext=start, arrowprops={"arrowstyle": "->", "color": _CURRENT, "lw": 1.6})
+    scale = (
+        0.25
+        * float(np.ptp(np.r_[result.eta[:, list(plane)], result.p_e[:, list(plane)]], axis=0).max() or 1.0)
+        / np.linalg.norm(arrow)
+    )
+    ax.annotate(
+        "", xy=start + scale * arrow, xytext=start, arrowprops={"arrowstyle": "->", "color": _CURRENT, "lw": 1.6}
+    )
     ax.annotate(f"current {speed:.3g} m/s", xy=start + scale * arrow, color=_CURRENT, fontsize=8)
 
 
@@ -181,10 +198,19 @@ def plot_lyapunov(result, path=None):
     top.set_ylabel("V (J)")
     top.grid(alpha=0.3, which="both")
     top.set_title("Lyapunov function (eq. 25) and its rate (eq. 30)")
-    measured = np.gradient(result.V, result.t) if result.t.size > 1 else np.full(result.t.size, np.nan)  # one sample: no rate
+    measured = (
+        np.gradient(result.V, result.t) if result.t.size > 1 else np.full(result.t.size, np.nan)
+    )  # one sample: no rate
     bottom.plot(result.t, measured, color="k", lw=1.2, label="dV/dt from V(t)")
     if "dV/dt predicted" in result.monitors:
-        bottom.plot(result.t, result.monitors["dV/dt predicted"], color=_END_EFFECTOR, lw=1.0, ls="--", label="power balance (eq. 30 in still water)")
+        bottom.plot(
+            result.t,
+            result.monitors["dV/dt predicted"],
+            color=_END_EFFECTOR,
+            lw=1.0,
+            ls="--",
+            label="power balance (eq. 30 in still water)",
+        )
     bottom.set_yscale("symlog", linthresh=1e-4)
     bottom.set_xlabel("time (s)")
     bottom.set_ylabel("dV/dt (W)")

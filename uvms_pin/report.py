@@ -11,7 +11,7 @@ import numpy as np
 from .controller import is_stall
 from .errors import ResultError
 
-__all__ = ["summary", "region_verdict", "describe_current", "describe_actuation", "describe_joint_limits"]
+__all__ = ["describe_actuation", "describe_current", "describe_joint_limits", "region_verdict", "summary"]
 
 
 def _length(value: float, unit: str) -> str:
@@ -53,21 +53,31 @@ def summary(result) -> str:
     from .result import SimulationResult
 
     if not isinstance(result, SimulationResult):
-        raise ResultError("must be a SimulationResult (simulate's, or SimulationResult.load's)", source="summary", field="result", value=type(result).__name__)
+        raise ResultError(
+            "must be a SimulationResult (simulate's, or SimulationResult.load's)",
+            source="summary",
+            field="result",
+            value=type(result).__name__,
+        )
     meta = result.metadata
     duration = result.t[-1] - result.t[0]
     title = meta.get("scenario", meta.get("robot", "run"))
     lines = [
         f"{title}: {meta.get('description', '')}".rstrip(": "),
-        f"  simulated {result.t[-1]:g} s in {result.wall_time:.2f} s ({result.real_time_factor:.0f}x real time), "
-        f"{result.n_rhs} right-hand-side evaluations",
+        (
+            f"  simulated {result.t[-1]:g} s in {result.wall_time:.2f} s ({result.real_time_factor:.0f}x real time), "
+            f"{result.n_rhs} right-hand-side evaluations"
+        ),
     ]
     if result.partial:
-        lines.append(f"  PARTIAL: interrupted (Ctrl-C) at t = {meta.get('interrupted_at', result.t[-1]):.6g} s of {meta.get('t_final', float('nan')):g} s")
+        lines.append(
+            f"  PARTIAL: interrupted (Ctrl-C) at t = {meta.get('interrupted_at', result.t[-1]):.6g} s of {meta.get('t_final', float('nan')):g} s"
+        )
     if meta.get("stiff"):
         lines.append(
             f"  stiff: {meta['stiff']:.0f} right-hand sides per simulated second with {meta.get('method')}; "
-            "an implicit method (method = 'Radau', 'BDF' or 'LSODA') is likely much faster")
+            "an implicit method (method = 'Radau', 'BDF' or 'LSODA') is likely much faster"
+        )
     if meta.get("current"):
         lines.append(f"  current: {describe_current(meta['current'], result.current)}")
     if result.actuators:
@@ -81,7 +91,9 @@ def summary(result) -> str:
         lines.append(f"  {'region':<44}{'entered at':>12}   outcome")
     for record in goals:
         entered = result.entry_times.get(record.key, float("nan"))
-        lines.append(f"  {record.key:<44}{_time(entered):>12}   {region_verdict(record, entered, at_rest, result.partial)}")
+        lines.append(
+            f"  {record.key:<44}{_time(entered):>12}   {region_verdict(record, entered, at_rest, result.partial)}"
+        )
     if obstacles:
         lines.append(f"  {'keep-out region':<44}{'entered at':>12}")
     for record in obstacles:
@@ -96,11 +108,15 @@ def summary(result) -> str:
     lines.append(f"  at rest (|zeta| < {rest_speed:g}): {rest}; final |zeta| = {final_speed:.3g}")
     monitors = result.monitors
     if at_rest and "|grad P|" in monitors and is_stall(monitors["|grad P|"][-1], monitors["|J^T grad P|"][-1]):
-        lines.append("  STALLED: the potentials' pulls cancel through J^T outside the regions (docs/paper_errata.md, erratum 4)")
+        lines.append(
+            "  STALLED: the potentials' pulls cancel through J^T outside the regions (docs/paper_errata.md, erratum 4)"
+        )
     if np.all(np.isfinite(result.V)):
         increase = float(np.max(np.diff(result.V))) if result.V.size > 1 else 0.0
         verdict = "V never increases" if increase <= 0 else "V increased"
-        lines.append(f"  V: {result.V[0]:.6g} J -> {result.V[-1]:.3g} J; largest increase between samples {increase:.3g} J ({verdict})")
+        lines.append(
+            f"  V: {result.V[0]:.6g} J -> {result.V[-1]:.3g} J; largest increase between samples {increase:.3g} J ({verdict})"
+        )
     return "\n".join(lines)
 
 
@@ -131,7 +147,8 @@ def describe_actuation(description: dict, result) -> str:
         return text + f"never saturated; largest thrust {worst:.4g} N"
     first = result.t[np.argmax(actuators["saturated"] > 0)]
     return (
-        text + f"saturated in {100 * saturated:.3g} % of the samples (first at {first:.3g} s, about {saturated * duration:.3g} s in all); "
+        text
+        + f"saturated in {100 * saturated:.3g} % of the samples (first at {first:.3g} s, about {saturated * duration:.3g} s in all); "
         f"largest thrust {worst:.4g} N, unrealised body wrench up to {unrealised.max():.4g} (N, N m)"
     )
 

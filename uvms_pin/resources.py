@@ -37,7 +37,13 @@ def bundled_model(name: str) -> Path:
 
 
 def _names(kind: str, pattern: str) -> list[str]:
-    return sorted({path.stem if kind == "scenarios" else path.parent.name for root in _roots() for path in (root / kind).glob(pattern)})
+    return sorted(
+        {
+            path.stem if kind == "scenarios" else path.parent.name
+            for root in _roots()
+            for path in (root / kind).glob(pattern)
+        }
+    )
 
 
 def bundled_models() -> list[str]:

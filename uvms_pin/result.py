@@ -31,7 +31,7 @@ from .errors import ModelFileNotFoundError, ResultError
 from .regions import Drawable
 from .validation import output_file
 
-__all__ = ["SimulationResult", "RegionRecord", "CURRENT_MONITORS"]
+__all__ = ["CURRENT_MONITORS", "RegionRecord", "SimulationResult"]
 
 #: The monitors of the current's velocity at the vehicle's origin, NED (m/s), in a run with a current.
 CURRENT_MONITORS = ("current:north", "current:east", "current:down")
@@ -67,23 +67,50 @@ class RegionRecord:
     @classmethod
     def of(cls, region_set, region, series: np.ndarray) -> RegionRecord:
         """The record of ``region`` (in ``region_set``) along the (N, 6) poses ``series``."""
-        return cls(region_set.point, region.name, region.repulsive, region.uses_attitude, tuple(region.drawables()), region.distance(series))
+        return cls(
+            region_set.point,
+            region.name,
+            region.repulsive,
+            region.uses_attitude,
+            tuple(region.drawables()),
+            region.distance(series),
+        )
 
     def to_dict(self) -> dict:
         """JSON-able description (without the distances, which are saved as an array)."""
         drawables = [
-            {"kind": d.kind, "indices": list(d.indices), "center": np.asarray(d.center).tolist(), "size": np.asarray(d.size).tolist(), "repulsive": d.repulsive}
+            {
+                "kind": d.kind,
+                "indices": list(d.indices),
+                "center": np.asarray(d.center).tolist(),
+                "size": np.asarray(d.size).tolist(),
+                "repulsive": d.repulsive,
+            }
             for d in self.drawables
         ]
-        return {"point": self.point, "name": self.name, "repulsive": self.repulsive, "uses_attitude": self.uses_attitude, "drawables": drawables}
+        return {
+            "point": self.point,
+            "name": self.name,
+            "repulsive": self.repulsive,
+            "uses_attitude": self.uses_attitude,
+            "drawables": drawables,
+        }
 
     @classmethod
     def from_dict(cls, data: dict, distance: np.ndarray) -> RegionRecord:
         drawables = tuple(
-            Drawable(d["kind"], tuple(d["indices"]), np.asarray(d["center"], float), np.asarray(d["size"], float), bool(d["repulsive"]))
+            Drawable(
+                d["kind"],
+                tuple(d["indices"]),
+                np.asarray(d["center"], float),
+                np.asarray(d["size"], float),
+                bool(d["repulsive"]),
+            )
             for d in data["drawables"]
         )
-        return cls(data["point"], data["name"], bool(data["repulsive"]), bool(data["uses_attitude"]), drawables, distance)
+        return cls(
+            data["point"], data["name"], bool(data["repulsive"]), bool(data["uses_attitude"]), drawables, distance
+        )
 
 
 @dataclass
@@ -147,7 +174,9 @@ class SimulationResult:
         from .loader import load_description
 
         if self.model is None:
-            raise DescriptionError("holds no robot description (it was made by hand)", source="SimulationResult", field="model", value=None)
+            raise DescriptionError(
+                "holds no robot description (it was made by hand)", source="SimulationResult", field="model", value=None
+            )
         return load_description(self.model)
 
     def save(self, path) -> Path:
@@ -158,7 +187,9 @@ class SimulationResult:
         Raises:
             UsageError: a path that cannot be written (checked before writing).
         """
-        path = output_file(path, field="path", source="SimulationResult.save").with_suffix(".npz")  # numpy would add it anyway
+        path = output_file(path, field="path", source="SimulationResult.save").with_suffix(
+            ".npz"
+        )  # numpy would add it anyway
         info = {
             "entry_times": self.entry_times,
             "rest_time": self.rest_time,
@@ -192,7 +223,12 @@ class SimulationResult:
         if not path.is_file():
             raise ModelFileNotFoundError("no such result file", source=path, field="path", value=str(path))
         if not zipfile.is_zipfile(path):
-            raise ResultError("is not a result file: not a zip archive (truncated, or not written by SimulationResult.save)", source=path, field="file", value=None)
+            raise ResultError(
+                "is not a result file: not a zip archive (truncated, or not written by SimulationResult.save)",
+                source=path,
+                field="file",
+                value=None,
+            )
         with np.load(path, allow_pickle=False) as archive:
             read = _ArchiveReader(path, archive)
             info = read.info()
@@ -229,11 +265,21 @@ class SimulationResult:
         """
         nq, nv = self.q.shape[1], self.zeta.shape[1]
         if (robot.nq, robot.nv) != (nq, nv):
-            raise ResultError(f"has nq = {robot.nq} and nv = {robot.nv}; the result's q has {nq} columns and its zeta {nv}", source=source, field="robot", value=robot.name)
+            raise ResultError(
+                f"has nq = {robot.nq} and nv = {robot.nv}; the result's q has {nq} columns and its zeta {nv}",
+                source=source,
+                field="robot",
+                value=robot.name,
+            )
         norms = np.einsum("ij,ij->i", self.q[:, 3:7], self.q[:, 3:7])
         bad = np.flatnonzero(np.abs(norms - 1.0) > 1e-6)
         if bad.size:
-            raise ResultError(f"sample {bad[0]} has a quaternion of norm {np.sqrt(norms[bad[0]]):.6g}: not a configuration", source=source, field="q", value=self.q[bad[0]])
+            raise ResultError(
+                f"sample {bad[0]} has a quaternion of norm {np.sqrt(norms[bad[0]]):.6g}: not a configuration",
+                source=source,
+                field="q",
+                value=self.q[bad[0]],
+            )
 
     @property
     def current(self) -> np.ndarray | None:
@@ -249,19 +295,44 @@ class SimulationResult:
 
 
 #: The JSON record's keys and the types their values must have.
-_INFO = {"entry_times": dict, "rest_time": Real, "n_rhs": int, "wall_time": Real, "metadata": dict, "regions": list, "model": (dict, type(None))}
+_INFO = {
+    "entry_times": dict,
+    "rest_time": Real,
+    "n_rhs": int,
+    "wall_time": Real,
+    "metadata": dict,
+    "regions": list,
+    "model": (dict, type(None)),
+}
 _REGION_KEYS = {"point", "name", "repulsive", "uses_attitude", "drawables"}
 _DRAWABLE_KEYS = {"kind", "indices", "center", "size", "repulsive"}
 #: A drawable's ``size`` by kind, for ``k`` indices: its shape, and whether its entries must be > 0.
-_DRAWABLE_SIZES = {"sphere": (lambda k: (1,), True), "box": (lambda k: (k,), True), "ellipsoid": (lambda k: (k, k), False), "halfspace": (lambda k: (k,), False)}
+_DRAWABLE_SIZES = {
+    "sphere": (lambda k: (1,), True),
+    "box": (lambda k: (k,), True),
+    "ellipsoid": (lambda k: (k, k), False),
+    "halfspace": (lambda k: (k,), False),
+}
 _POINTS = ("vehicle", "end_effector")
 _NONE = type(None)
 #: The metadata keys uvms-pin writes and reads back (the summary, the plots), and their types; others are kept as they are.
 _METADATA = {
-    "robot": str, "scenario": str, "description": str, "method": str,
-    "t_final": Real, "rtol": Real, "atol": Real, "sample_rate": Real, "rest_speed": Real, "max_speed": Real,
-    "stiff": Real, "interrupted_at": Real, "partial": bool,
-    "current": (dict, _NONE), "actuation": (dict, _NONE), "joint_limits": (dict, _NONE),
+    "robot": str,
+    "scenario": str,
+    "description": str,
+    "method": str,
+    "t_final": Real,
+    "rtol": Real,
+    "atol": Real,
+    "sample_rate": Real,
+    "rest_speed": Real,
+    "max_speed": Real,
+    "stiff": Real,
+    "interrupted_at": Real,
+    "partial": bool,
+    "current": (dict, _NONE),
+    "actuation": (dict, _NONE),
+    "joint_limits": (dict, _NONE),
 }
 _JOINT_LIMIT = {"lower": Real, "upper": Real, "unit": str, "first_outside": (Real, _NONE), "largest_excess": Real}
 
@@ -277,7 +348,10 @@ class _ArchiveReader:
 
     def raw(self, key: str) -> np.ndarray:
         if key not in self.archive.files:
-            raise self.error(key, f"is missing (the archive holds {', '.join(self.archive.files) or 'nothing'}): not a complete result file")
+            raise self.error(
+                key,
+                f"is missing (the archive holds {', '.join(self.archive.files) or 'nothing'}): not a complete result file",
+            )
         try:
             return self.archive[key]
         except ValueError as exc:
@@ -319,15 +393,21 @@ class _ArchiveReader:
             if key in metadata and not _of_type(metadata[key], kind):
                 raise self.error(f"info.metadata.{key}", "has the wrong type", metadata[key])
         for joint, entry in (metadata.get("joint_limits") or {}).items():
-            if not isinstance(entry, dict) or not all(name in entry and _of_type(entry[name], kind) for name, kind in _JOINT_LIMIT.items()):
-                raise self.error(f"info.metadata.joint_limits[{joint!r}]", f"must hold {', '.join(_JOINT_LIMIT)}", entry)
+            if not isinstance(entry, dict) or not all(
+                name in entry and _of_type(entry[name], kind) for name, kind in _JOINT_LIMIT.items()
+            ):
+                raise self.error(
+                    f"info.metadata.joint_limits[{joint!r}]", f"must hold {', '.join(_JOINT_LIMIT)}", entry
+                )
 
     def region(self, index: int, record) -> RegionRecord:
         key = f"info.regions[{index}]"
         if not isinstance(record, dict) or not _REGION_KEYS <= set(record) or not isinstance(record["drawables"], list):
             raise self.error(key, f"must hold {', '.join(sorted(_REGION_KEYS))}", record)
         if record["point"] not in _POINTS or not isinstance(record["name"], str):
-            raise self.error(f"{key}.point", f"must be one of {', '.join(_POINTS)}, with a name (a string)", record["point"])
+            raise self.error(
+                f"{key}.point", f"must be one of {', '.join(_POINTS)}, with a name (a string)", record["point"]
+            )
         for drawable in record["drawables"]:
             if not isinstance(drawable, dict) or not _DRAWABLE_KEYS <= set(drawable):
                 raise self.error(f"{key}.drawables", f"must each hold {', '.join(sorted(_DRAWABLE_KEYS))}", drawable)
@@ -342,8 +422,11 @@ class _ArchiveReader:
         kind, indices = drawable["kind"], drawable["indices"]
         if kind not in _DRAWABLE_SIZES:
             raise self.error(f"{key}.kind", f"must be one of {', '.join(_DRAWABLE_SIZES)}", kind)
-        if not isinstance(indices, list) or not indices or len(set(map(repr, indices))) != len(indices) or not all(
-            type(i) is int and 0 <= i < 6 for i in indices
+        if (
+            not isinstance(indices, list)
+            or not indices
+            or len(set(map(repr, indices))) != len(indices)
+            or not all(type(i) is int and 0 <= i < 6 for i in indices)
         ):
             raise self.error(f"{key}.indices", "must be distinct axes 0-5 (x y z phi theta psi)", indices)
         shape, positive = _DRAWABLE_SIZES[kind]
@@ -352,8 +435,16 @@ class _ArchiveReader:
                 values = np.asarray(drawable[name], dtype=float)
             except (TypeError, ValueError):
                 values = np.full(0, np.nan)
-            if values.shape != expected or not np.all(np.isfinite(values)) or (name == "size" and positive and np.any(values <= 0)):
-                raise self.error(f"{key}.{name}", f"must be {expected} finite numbers{' > 0' if name == 'size' and positive else ''} for a {kind}", drawable[name])
+            if (
+                values.shape != expected
+                or not np.all(np.isfinite(values))
+                or (name == "size" and positive and np.any(values <= 0))
+            ):
+                raise self.error(
+                    f"{key}.{name}",
+                    f"must be {expected} finite numbers{' > 0' if name == 'size' and positive else ''} for a {kind}",
+                    drawable[name],
+                )
 
 
 def _of_type(value, kind) -> bool:
@@ -367,17 +458,30 @@ def _check_shapes(result: SimulationResult, path: Path):
     if t.ndim != 1 or t.size < 1 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
         raise ResultError("must be one or more finite, increasing times", source=path, field="t", value=None)
     n, nq, nv = t.size, result.q.shape[-1], result.zeta.shape[-1]
-    arrays = {"q": (result.q, (n, nq)), "eta": (result.eta, (n, 6)), "p_e": (result.p_e, (n, 6)), "zeta": (result.zeta, (n, nv)), "tau": (result.tau, (n, nv)), "V": (result.V, (n,))}
+    arrays = {
+        "q": (result.q, (n, nq)),
+        "eta": (result.eta, (n, 6)),
+        "p_e": (result.p_e, (n, 6)),
+        "zeta": (result.zeta, (n, nv)),
+        "tau": (result.tau, (n, nv)),
+        "V": (result.V, (n,)),
+    }
     arrays.update({f"monitor:{name}": (values, (n,)) for name, values in result.monitors.items()})
     arrays.update({f"distance:{record.key}": (record.distance, (n,)) for record in result.regions})
     for key, (values, shape) in arrays.items():
         if values.shape != shape:
-            raise ResultError(f"has shape {values.shape}, expected {shape} ({n} samples)", source=path, field=key, value=None)
+            raise ResultError(
+                f"has shape {values.shape}, expected {shape} ({n} samples)", source=path, field=key, value=None
+            )
     if nq < 7 or nv < 6:
-        raise ResultError(f"has {nq} columns: a configuration holds at least the vehicle's 7", source=path, field="q", value=None)
+        raise ResultError(
+            f"has {nq} columns: a configuration holds at least the vehicle's 7", source=path, field="q", value=None
+        )
     for key in ("q", "eta", "p_e", "zeta", "tau"):  # simulate refuses a run whose series would not be finite
         if not np.all(np.isfinite(arrays[key][0])):
             raise ResultError("has a NaN or infinite entry", source=path, field=key, value=None)
     for name, values in result.actuators.items():
         if values.shape[:1] != (n,):
-            raise ResultError(f"has {values.shape[:1]} rows, expected {n}", source=path, field=f"actuator:{name}", value=None)
+            raise ResultError(
+                f"has {values.shape[:1]} rows, expected {n}", source=path, field=f"actuator:{name}", value=None
+            )

@@ -56,7 +56,7 @@ from .kernels import (
 from .terms import Terms
 from .validation import boolean, number, plain_vector, vector
 
-__all__ = ["Robot", "RobotData", "QUATERNION_TOLERANCE"]
+__all__ = ["QUATERNION_TOLERANCE", "Robot", "RobotData"]
 
 _joint_jacobians_and_rates = pin.computeJointJacobiansTimeVariation
 _joint_jacobian, _joint_jacobian_rate = pin.getJointJacobian, pin.getJointJacobianTimeVariation
@@ -87,7 +87,12 @@ def _finite(result, where: str, what: str, **inputs):
     if math.isfinite(result) if isinstance(result, float) else all_finite(result.reshape(-1)):
         return result
     name, value = max(inputs.items(), key=lambda item: float(np.max(np.abs(item[1]))))
-    raise StateError(f"is too large: {what} would not be finite (double precision ends near 1.8e308)", source=where, field=name, value=value)
+    raise StateError(
+        f"is too large: {what} would not be finite (double precision ends near 1.8e308)",
+        source=where,
+        field=name,
+        value=value,
+    )
 
 
 class RobotData:
@@ -286,11 +291,16 @@ class Robot:
         if status == STATE_FAR:
             raise StateError(
                 f"puts the vehicle {np.abs(q[:3]).max():.3g} m from the origin, beyond the {POSITION_LIMIT:g} m within which the "
-                "dynamics keep their precision (uvms_pin/kernels/checks.py)", source=where, field="q", value=q,
+                "dynamics keep their precision (uvms_pin/kernels/checks.py)",
+                source=where,
+                field="q",
+                value=q,
             )
         if status == STATE_QUATERNION:
             norm = np.linalg.norm(q[3:7])
-            raise StateError(f"quaternion q[3:7] has norm {norm:.9g}; it must be a unit quaternion", source=where, field="q", value=q)
+            raise StateError(
+                f"quaternion q[3:7] has norm {norm:.9g}; it must be a unit quaternion", source=where, field="q", value=q
+            )
         name, value = first if status == STATE_FIRST else second
         raise StateError("has a NaN or infinite entry", source=where, field=name, value=value)
 
@@ -333,7 +343,12 @@ class Robot:
         if type(t) is not float or t - t != 0.0:  # O(1): t - t is NaN for a NaN or infinite t
             t = number(t, field="t", source=where)
         if current is not None and not isinstance(current, Current):
-            raise StateError("must be a uvms_pin.currents.Current, or None for still water", source=where, field="current", value=type(current).__name__)
+            raise StateError(
+                "must be a uvms_pin.currents.Current, or None for still water",
+                source=where,
+                field="current",
+                value=type(current).__name__,
+            )
         if keep != _BORROW:
             q.setflags(write=False)
             zeta.setflags(write=False)
@@ -360,7 +375,9 @@ class Robot:
         """
         where = "Robot.configuration"
         eta = vector(eta, 6, field="eta", source=where)
-        joints = np.zeros(self.n_joints) if joints is None else vector(joints, self.n_joints, field="joints", source=where)
+        joints = (
+            np.zeros(self.n_joints) if joints is None else vector(joints, self.n_joints, field="joints", source=where)
+        )
         arm = pin.integrate(self.model, self._q_neutral, np.r_[np.zeros(6), joints])
         pose = pin.SE3(pin.rpy.rpyToMatrix(eta[3:]), eta[:3])
         return np.r_[pin.SE3ToXYZQUAT(pose), arm[7:]]
@@ -468,7 +485,9 @@ class Robot:
         q = self._state("Robot.potential_energy", q)[0]
         data, fluid = self.data, self.hydrodynamics.fluid_model
         data.owner = None
-        energy = pin.computePotentialEnergy(self.model, data.rigid, q) + pin.computePotentialEnergy(fluid, data.fluid, q)
+        energy = pin.computePotentialEnergy(self.model, data.rigid, q) + pin.computePotentialEnergy(
+            fluid, data.fluid, q
+        )
         return _finite(energy, "Robot.potential_energy", "U(q)", q=q)
 
     def momentum_in_earth(self, q, zeta) -> np.ndarray:
@@ -484,7 +503,13 @@ class Robot:
         terms = self._evaluate(q, zeta, 0.0, None, "Robot.momentum_in_earth")
         with _overflow_checked():
             body = pin.Force(terms.M[:6] @ terms.zeta)
-        return _finite(pin.XYZQUATToSE3(terms.q[:7]).act(body).vector, "Robot.momentum_in_earth", "the momentum", q=terms.q, zeta=terms.zeta)
+        return _finite(
+            pin.XYZQUATToSE3(terms.q[:7]).act(body).vector,
+            "Robot.momentum_in_earth",
+            "the momentum",
+            q=terms.q,
+            zeta=terms.zeta,
+        )
 
     def _thruster_summary(self) -> str:
         if not self.thrusters:
@@ -500,8 +525,10 @@ class Robot:
         lines = [
             f"{self.name}  ({self.source})",
             f"  nq = {self.nq}, nv = {self.nv} (6 vehicle + {self.n_joints} joints)",
-            f"  dry mass {dry:.3f} kg, displaced fluid {displaced:.3f} kg "
-            f"(rho = {self.hydrodynamics.fluid_density:g} kg/m^3): net weight {(dry - displaced) * STANDARD_GRAVITY:+.3f} N",
+            (
+                f"  dry mass {dry:.3f} kg, displaced fluid {displaced:.3f} kg "
+                f"(rho = {self.hydrodynamics.fluid_density:g} kg/m^3): net weight {(dry - displaced) * STANDARD_GRAVITY:+.3f} N"
+            ),
             f"  end effector: frame '{self.model.frames[self.end_effector_frame].name}'",
             f"  thrusters: {self._thruster_summary()}",
             "  hydrodynamic bodies:",

@@ -95,12 +95,23 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["Scenario", "load_scenario", "scenario_document", "override_keys", "REGION_TYPES"]
+__all__ = ["REGION_TYPES", "Scenario", "load_scenario", "override_keys", "scenario_document"]
 
 _SCENARIO_KEYS = {"name", "description", "duration"}
 #: The [model] keys that scale the plant's hydrodynamics (Robot.perturbed), by its argument.
 _SCALE_KEYS = {"added_mass": "added_mass_scale", "damping": "damping_scale", "volume": "volume_scale"}
-_MODEL_KEYS = {"vehicle", "arm", "mount_link", "mount_xyz", "mount_rpy", "prefix", "end_effector", "arm_hydrodynamics", "frame_convention", *_SCALE_KEYS.values()}
+_MODEL_KEYS = {
+    "vehicle",
+    "arm",
+    "mount_link",
+    "mount_xyz",
+    "mount_rpy",
+    "prefix",
+    "end_effector",
+    "arm_hydrodynamics",
+    "frame_convention",
+    *_SCALE_KEYS.values(),
+}
 #: The [model] keys that only mean something with an arm.
 _ARM_KEYS = {"mount_link", "mount_xyz", "mount_rpy", "prefix", "arm_hydrodynamics"}
 _INITIAL_KEYS = {"eta", "joints", "zeta"}
@@ -166,7 +177,15 @@ class Scenario:
         if duration is not None:
             duration = number(duration, field="duration", source=f"{self.name}.run", error=ScenarioError, positive=True)
         try:
-            result = simulate(self.robot, self.controller, self.q0, self.zeta0, self.duration if duration is None else duration, progress=progress, **self.options)
+            result = simulate(
+                self.robot,
+                self.controller,
+                self.q0,
+                self.zeta0,
+                self.duration if duration is None else duration,
+                progress=progress,
+                **self.options,
+            )
         except SimulationInterrupted as stopped:
             self._describe(stopped.result)
             raise
@@ -217,18 +236,28 @@ def scenario_document(path, overrides=None) -> tuple[Path, dict]:
         ScenarioError: the file is not TOML, or an override names no key of it.
     """
     if not isinstance(path, (str, os.PathLike)) or not str(path).strip():
-        raise ScenarioError("must be a scenario file or the name of a bundled one", source="load_scenario", field="path", value=path)
+        raise ScenarioError(
+            "must be a scenario file or the name of a bundled one", source="load_scenario", field="path", value=path
+        )
     path = Path(path)
     if not path.is_file() and path.parent == Path(".") and path.suffix in ("", ".toml"):
         path = bundled("scenarios", f"{path.stem}.toml")  # a bundled scenario by name, with or without .toml
     if not path.is_file():
         names = bundled_scenarios()
         raise ModelFileNotFoundError(
-            f"no such scenario file (bundled scenarios: {', '.join(names)}){suggestion(path.stem, names)}", source=path, field="path", value=str(path)
+            f"no such scenario file (bundled scenarios: {', '.join(names)}){suggestion(path.stem, names)}",
+            source=path,
+            field="path",
+            value=str(path),
         )
     document = toml_document(path, ScenarioError)
     if overrides is not None and not isinstance(overrides, Mapping):
-        raise ScenarioError("must map dotted keys to values, e.g. {'controller.damping': [20.0, 0.1]}", source=path, field="overrides", value=overrides)
+        raise ScenarioError(
+            "must map dotted keys to values, e.g. {'controller.damping': [20.0, 0.1]}",
+            source=path,
+            field="overrides",
+            value=overrides,
+        )
     if overrides:
         document = copy.deepcopy(document)
         keys = override_keys(document)
@@ -246,7 +275,12 @@ def toml_document(path: Path, error=ScenarioError) -> dict:
     try:
         return tomllib.loads(path.read_text(encoding="utf-8"))
     except UnicodeDecodeError as exc:
-        raise error(f"is not UTF-8 text (byte {exc.start}: {exc.reason}); TOML files are UTF-8", source=path, field="file", value=None) from None
+        raise error(
+            f"is not UTF-8 text (byte {exc.start}: {exc.reason}); TOML files are UTF-8",
+            source=path,
+            field="file",
+            value=None,
+        ) from None
     except tomllib.TOMLDecodeError as exc:
         raise error(f"is not valid TOML ({exc})", source=path, field="file", value=None) from None
     except OSError as exc:
@@ -292,7 +326,9 @@ def _blamed(exc: ScenarioError, overrides: dict) -> ScenarioError:
     dotted = re.sub(r"\[(\d+)\]", r".\1", str(exc.field))  # the readers' vehicle[0].gain is vehicle.0.gain
     for key in overrides:
         if dotted == key or dotted.startswith(f"{key}."):
-            return ScenarioError(f"{exc.reason} (set by the override {key!r})", source=exc.source, field=exc.field, value=exc.value)
+            return ScenarioError(
+                f"{exc.reason} (set by the override {key!r})", source=exc.source, field=exc.field, value=exc.value
+            )
     return exc
 
 
@@ -305,7 +341,9 @@ def _build(path: Path, document: dict, robot_cache) -> Scenario:
     scales = {name: table.number(key, 1.0, positive=True) for name, key in _SCALE_KEYS.items()}
     robot = nominal if all(scale == 1.0 for scale in scales.values()) else nominal.perturbed(**scales)
     initial = _reader(path, document.get("initial", {}), "initial", _INITIAL_KEYS)
-    q0 = robot.configuration(initial.vector("eta", 6, required=True), initial.vector("joints", robot.n_joints, np.zeros(robot.n_joints)))
+    q0 = robot.configuration(
+        initial.vector("eta", 6, required=True), initial.vector("joints", robot.n_joints, np.zeros(robot.n_joints))
+    )
     limits.check_within(robot, q0, source=path, field="initial.joints", error=ScenarioError)
     zeta0 = initial.vector("zeta", robot.nv, np.zeros(robot.nv))
     if robot is not nominal:
@@ -340,14 +378,24 @@ def _check_perturbed(path: Path, robot, q0, zeta0, scales: dict):
         robot.forward_dynamics(q0, zeta0, np.zeros(robot.nv))
     except StateError as exc:
         name = max(scales, key=lambda name: abs(np.log(scales[name])))
-        raise ScenarioError(f"leaves the model without finite dynamics at the start ({exc.reason})", source=path, field=f"model.{_SCALE_KEYS[name]}", value=scales[name]) from None
+        raise ScenarioError(
+            f"leaves the model without finite dynamics at the start ({exc.reason})",
+            source=path,
+            field=f"model.{_SCALE_KEYS[name]}",
+            value=scales[name],
+        ) from None
 
 
 def _tolerance(path: Path, simulation: TableReader) -> float:
     """``rtol``: positive and below 1 (a relative error of 100 % or more controls nothing)."""
     rtol = simulation.number("rtol", DEFAULT_RTOL, positive=True)
     if rtol >= 1.0:
-        raise ScenarioError("must be below 1: it is the relative error allowed per step (the default is 1e-8)", source=path, field="simulation.rtol", value=rtol)
+        raise ScenarioError(
+            "must be below 1: it is the relative error allowed per step (the default is 1e-8)",
+            source=path,
+            field="simulation.rtol",
+            value=rtol,
+        )
     return rtol
 
 
@@ -355,7 +403,12 @@ def _name(path: Path, header: TableReader) -> str:
     """The scenario's name: a plain name, since the CLI's default output folder is ``out/<name>``."""
     name = header.string("name", path.stem)
     if name in (".", "..") or any(separator in name for separator in ("/", "\\", "\0")):
-        raise ScenarioError("must be a plain name (no path separator): it names the output folder out/<name>", source=path, field="scenario.name", value=name)
+        raise ScenarioError(
+            "must be a plain name (no path separator): it names the output folder out/<name>",
+            source=path,
+            field="scenario.name",
+            value=name,
+        )
     return name
 
 
@@ -380,11 +433,18 @@ def _model(path: Path, table: TableReader):
     if table.get("arm") is None:
         alone = sorted(_ARM_KEYS & set(table.table))
         if alone:
-            raise ScenarioError("needs model.arm: it places an arm, and this model has none", source=path, field=f"model.{alone[0]}", value=table.table[alone[0]])
+            raise ScenarioError(
+                "needs model.arm: it places an arm, and this model has none",
+                source=path,
+                field=f"model.{alone[0]}",
+                value=table.table[alone[0]],
+            )
     try:
         if table.get("arm") is None:
             return load(vehicle_path, end_effector=end_effector, frame_convention=convention)
-        mount = pin.SE3(pin.rpy.rpyToMatrix(table.vector("mount_rpy", 3, np.zeros(3))), table.vector("mount_xyz", 3, np.zeros(3)))
+        mount = pin.SE3(
+            pin.rpy.rpyToMatrix(table.vector("mount_rpy", 3, np.zeros(3))), table.vector("mount_xyz", 3, np.zeros(3))
+        )
         arm = table.string("arm")
         local_arm = path.parent / arm
         with warnings.catch_warnings():
@@ -400,7 +460,9 @@ def _model(path: Path, table: TableReader):
                 frame_convention=convention,
             )
     except ModelFileNotFoundError as exc:
-        raise ModelFileNotFoundError(f"names {exc.source}, which does not exist: {exc.reason}", source=path, field="model", value=vehicle) from None
+        raise ModelFileNotFoundError(
+            f"names {exc.source}, which does not exist: {exc.reason}", source=path, field="model", value=vehicle
+        ) from None
     except ScenarioError:
         raise
     except UvmsPinError as exc:
@@ -412,7 +474,9 @@ def _controller(path: Path, document: dict, robot, nominal) -> RegionController:
     table = _reader(path, document.get("controller", {}), "controller", _CONTROLLER_KEYS)
     damping = table.get("damping", required=True)
     vehicle = [_region(path, entry, f"vehicle[{i}]") for i, entry in enumerate(_list(path, document, "vehicle"))]
-    end_effector = [_region(path, entry, f"end_effector[{i}]") for i, entry in enumerate(_list(path, document, "end_effector"))]
+    end_effector = [
+        _region(path, entry, f"end_effector[{i}]") for i, entry in enumerate(_list(path, document, "end_effector"))
+    ]
     compensate = table.boolean("gravity_compensation", True)
     try:
         return RegionController(
@@ -483,7 +547,12 @@ def _region(path: Path, entry, where: str) -> Region:
         return _built(path, entry, where, lambda: Intersection(*regions, name=arguments.get("name", "intersection")))
     missing = sorted(_required(cls) - set(arguments))
     if missing:
-        raise ScenarioError(f"is missing {', '.join(missing)} (a {kind} region needs {', '.join(sorted(_required(cls)))})", source=path, field=where, value=entry)
+        raise ScenarioError(
+            f"is missing {', '.join(missing)} (a {kind} region needs {', '.join(sorted(_required(cls)))})",
+            source=path,
+            field=where,
+            value=entry,
+        )
     return _built(path, entry, where, lambda: cls(**arguments))
 
 
@@ -500,4 +569,8 @@ def _built(path: Path, entry: dict, where: str, build) -> Region:
 def _required(cls) -> set[str]:
     """The arguments a region class cannot do without (those with no default)."""
     parameters = inspect.signature(cls).parameters.values()
-    return {p.name for p in parameters if p.default is inspect.Parameter.empty and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+    return {
+        p.name
+        for p in parameters
+        if p.default is inspect.Parameter.empty and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+    }

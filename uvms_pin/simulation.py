@@ -62,16 +62,16 @@ from .result import CURRENT_MONITORS, RegionRecord, SimulationResult
 from .validation import choice, number, vector, warn
 
 __all__ = [
-    "simulate",
-    "SimulationResult",
-    "SimulationInterrupted",
-    "sample_bytes",
-    "DEFAULT_RTOL",
     "DEFAULT_ATOL",
-    "METHODS",
+    "DEFAULT_RTOL",
     "IMPLICIT_METHODS",
-    "STIFF_RHS_RATE",
+    "METHODS",
     "PROGRESS_INTERVAL",
+    "STIFF_RHS_RATE",
+    "SimulationInterrupted",
+    "SimulationResult",
+    "sample_bytes",
+    "simulate",
 ]
 
 #: Default relative and absolute tolerances of ``solve_ivp``: they keep the
@@ -180,7 +180,9 @@ class _Integration:
 
     def torque(self, terms, y):
         """The controller's requested force at an evaluation (and its state, taken from ``y``)."""
-        return self.controller.torque(terms, y[self.control]) if self.stateful else self.controller.torque(terms)  # no tuple: the hot path
+        return (
+            self.controller.torque(terms, y[self.control]) if self.stateful else self.controller.torque(terms)
+        )  # no tuple: the hot path
 
     def actuate(self, terms, y) -> Actuated:
         """What the actuators do at an evaluation: the request, the commands, the thrusts, the force applied."""
@@ -191,9 +193,15 @@ class _Integration:
         else:
             requested = self.torque(terms, y)
             command = actuation.command(requested)
-            commands, joints, saturated = command.commands, command.joint_torques, bool(command.allocation.saturated.any())
+            commands, joints, saturated = (
+                command.commands,
+                command.joint_torques,
+                bool(command.allocation.saturated.any()),
+            )
         thrusts, applied, rate = actuation.respond(rotors, commands, joints)
-        return Actuated(applied if requested is None else requested, np.asarray(commands, float), thrusts, applied, rate, saturated)
+        return Actuated(
+            applied if requested is None else requested, np.asarray(commands, float), thrusts, applied, rate, saturated
+        )
 
     def rhs(self, t, y):
         self.n_rhs += 1
@@ -213,7 +221,9 @@ class _Integration:
                 actuated = self.actuate(terms, y)
                 zeta_dot, rotor_rate = terms.acceleration(actuated.applied), actuated.rotor_rate
         except StateError as exc:
-            raise SimulationError(f"failed at t = {t:.6g} s: {exc}", source="simulate", field="state", value=y) from None
+            raise SimulationError(
+                f"failed at t = {t:.6g} s: {exc}", source="simulate", field="state", value=y
+            ) from None
         if self.progress is not None:
             self.progress.update(t)
         parts = [pin.dDifference(robot.model, self.q_ref, q, pin.ARG1).dot(zeta), zeta_dot]
@@ -274,7 +284,9 @@ class _Progress:
         if mode == "bar":
             from tqdm import tqdm
 
-            self.bar = tqdm(total=float(t_final), unit="s sim", leave=False, bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s")
+            self.bar = tqdm(
+                total=float(t_final), unit="s sim", leave=False, bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s"
+            )
 
     def restart(self):
         """Forget the calls made before the integration (the kernels' first, compiling, call)."""
@@ -289,7 +301,13 @@ class _Progress:
 
     def _check(self, t):
         now = time.monotonic()
-        if self.stiff is None and self.method not in IMPLICIT_METHODS and self.calls >= _STIFF_MIN_CALLS and t > 0 and self.calls / t > STIFF_RHS_RATE:
+        if (
+            self.stiff is None
+            and self.method not in IMPLICIT_METHODS
+            and self.calls >= _STIFF_MIN_CALLS
+            and t > 0
+            and self.calls / t > STIFF_RHS_RATE
+        ):
             self.stiff = self.calls / t
             warn(
                 f"simulate: {self.stiff:.0f} right-hand-side evaluations per simulated second with {self.method}: the run looks "
@@ -304,7 +322,11 @@ class _Progress:
             self.last_line = now
             wall = now - self.start
             left = f", about {wall * (self.t_final - t) / t:.0f} s to go" if t > 0 else ""
-            print(f"simulate: {t:.6g} of {self.t_final:g} s simulated ({100 * t / self.t_final:.0f} %) in {wall:.0f} s{left}", file=sys.stderr, flush=True)
+            print(
+                f"simulate: {t:.6g} of {self.t_final:g} s simulated ({100 * t / self.t_final:.0f} %) in {wall:.0f} s{left}",
+                file=sys.stderr,
+                flush=True,
+            )
 
     def close(self):
         if self.bar is not None:
@@ -353,7 +375,10 @@ class _Interrupt:
         self.previous = None
 
     def __enter__(self):
-        if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        if (
+            threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        ):
             self.previous = signal.signal(signal.SIGINT, self._handle)
         return self
 
@@ -378,7 +403,9 @@ class _Interrupt:
         return event
 
 
-def sample_bytes(robot, t_final: float, sample_rate: float, states: int = 0, monitors: int = 0, regions: int = 0, thrusters: int = 0) -> float:
+def sample_bytes(
+    robot, t_final: float, sample_rate: float, states: int = 0, monitors: int = 0, regions: int = 0, thrusters: int = 0
+) -> float:
     """An estimate of the memory (bytes) a run's samples take while its result is made.
 
     Per sample: ``t``, ``q``, ``eta``, ``p_e``, ``zeta``, ``tau`` and ``V``
@@ -389,7 +416,9 @@ def sample_bytes(robot, t_final: float, sample_rate: float, states: int = 0, mon
     """
     samples = t_final * sample_rate + 1.0
     nq, nv = robot.nq, robot.nv
-    numbers = 1 + nq + 12 + 2 * nv + 1 + (2 * nv + states) + (nv + states) + monitors + regions + 2 * nv + 3 * thrusters + 1
+    numbers = (
+        1 + nq + 12 + 2 * nv + 1 + (2 * nv + states) + (nv + states) + monitors + regions + 2 * nv + 3 * thrusters + 1
+    )
     return samples * (8.0 * numbers + 100.0 * monitors + 400.0)
 
 
@@ -408,14 +437,24 @@ def _check_memory(run, start_terms, options, regions: int):
     monitors = len(_checked_record(record(*run._arguments(start_terms, run.y0)))) if record else 0
     thrusters = 0 if run.actuation is None else len(run.actuation.thrusters)
     states = run.y0.size - 2 * run.robot.nv
-    needed = sample_bytes(run.robot, options["t_final"], options["sample_rate"], states, monitors + 3 * (run.current is not None), regions, thrusters)
+    needed = sample_bytes(
+        run.robot,
+        options["t_final"],
+        options["sample_rate"],
+        states,
+        monitors + 3 * (run.current is not None),
+        regions,
+        thrusters,
+    )
     budget = _memory_budget()
     if needed > budget:
         samples = options["t_final"] * options["sample_rate"] + 1
         raise SimulationError(
             f"asks for {samples:.3g} samples ({options['t_final']:g} s at {options['sample_rate']:g} Hz), about {_size(needed)} to keep "
             f"them, more than the {_size(budget)} this machine can give a run: lower t_final or sample_rate",
-            source="simulate", field="sample_rate", value=options["sample_rate"],
+            source="simulate",
+            field="sample_rate",
+            value=options["sample_rate"],
         )
 
 
@@ -433,7 +472,9 @@ def _blame_gains(controller, start_terms) -> None:
             if not finite:
                 raise GainError(
                     f"makes the potential gradient of {objective.name!r} overflow at the start (f = {objective.value(x):.3g}): the force would not be finite",
-                    source="simulate", field=f"{region_set.point}:{objective.name} gain", value=objective.gain,
+                    source="simulate",
+                    field=f"{region_set.point}:{objective.name} gain",
+                    value=objective.gain,
                 ) from None
 
 
@@ -444,7 +485,12 @@ def _initial_state(controller) -> np.ndarray:
         return np.zeros(0)
     field = "controller.initial_state()"
     if not callable(initial):
-        raise StateError("must be a method returning the controller's state (k,)", source="simulate", field=field, value=type(initial).__name__)
+        raise StateError(
+            "must be a method returning the controller's state (k,)",
+            source="simulate",
+            field=field,
+            value=type(initial).__name__,
+        )
     state = initial()
     try:
         length = None if isinstance(state, (str, bytes, dict)) else len(state)
@@ -458,11 +504,21 @@ def _initial_state(controller) -> np.ndarray:
 def _check_stateful(controller) -> None:
     """A controller with a state needs ``state_rate(terms, state)`` and a ``torque(terms, state)`` that takes it."""
     if not callable(getattr(controller, "state_rate", None)):
-        raise StateError("is missing: a controller with a state (initial_state()) must give its rate", source="simulate", field="controller.state_rate", value=None)
+        raise StateError(
+            "is missing: a controller with a state (initial_state()) must give its rate",
+            source="simulate",
+            field="controller.state_rate",
+            value=None,
+        )
     try:
         inspect.signature(controller.torque).bind(None, None)
     except TypeError:
-        raise StateError("must take the controller's state: torque(terms, state) (it has an initial_state())", source="simulate", field="controller.torque", value=str(inspect.signature(controller.torque))) from None
+        raise StateError(
+            "must take the controller's state: torque(terms, state) (it has an initial_state())",
+            source="simulate",
+            field="controller.torque",
+            value=str(inspect.signature(controller.torque)),
+        ) from None
     except ValueError:  # a builtin without a signature: it is called as it is
         pass
 
@@ -471,10 +527,20 @@ def _entry_conditions(controller) -> dict:
     """The controller's optional ``entry_conditions()``: names to callables."""
     conditions = getattr(controller, "entry_conditions", dict)()
     if not isinstance(conditions, dict):
-        raise StateError("must return a dict of name -> condition(terms)", source="simulate", field="controller.entry_conditions()", value=type(conditions).__name__)
+        raise StateError(
+            "must return a dict of name -> condition(terms)",
+            source="simulate",
+            field="controller.entry_conditions()",
+            value=type(conditions).__name__,
+        )
     for name, condition in conditions.items():
         if not isinstance(name, str) or not callable(condition):
-            raise StateError("must map names to functions condition(terms)", source="simulate", field=f"controller.entry_conditions()[{name!r}]", value=type(condition).__name__)
+            raise StateError(
+                "must map names to functions condition(terms)",
+                source="simulate",
+                field=f"controller.entry_conditions()[{name!r}]",
+                value=type(condition).__name__,
+            )
     return conditions
 
 
@@ -482,10 +548,20 @@ def _checked_record(values) -> dict:
     """``record()``'s values at the start: a dict of names to numbers (each becomes a series)."""
     field = "controller.record()"
     if not isinstance(values, dict):
-        raise StateError("must return a dict of name -> number", source="simulate", field=field, value=type(values).__name__)
+        raise StateError(
+            "must return a dict of name -> number", source="simulate", field=field, value=type(values).__name__
+        )
     for name, value in values.items():
-        if not (isinstance(value, (Real, np.number)) or (isinstance(value, np.ndarray) and value.shape == () and value.dtype.kind in "biuf")):
-            raise StateError("must be a number (each value becomes a series of the result)", source="simulate", field=f"{field}[{name!r}]", value=value)
+        if not (
+            isinstance(value, (Real, np.number))
+            or (isinstance(value, np.ndarray) and value.shape == () and value.dtype.kind in "biuf")
+        ):
+            raise StateError(
+                "must be a number (each value becomes a series of the result)",
+                source="simulate",
+                field=f"{field}[{name!r}]",
+                value=value,
+            )
     return values
 
 
@@ -572,7 +648,7 @@ def simulate(
     }
     region_count = sum(len(region_set.regions) for region_set in getattr(controller, "region_sets", ()))
     _check_memory(run, start_terms, options, region_count)
-    samples = np.linspace(0.0, t_final, int(round(t_final * sample_rate)) + 1)
+    samples = np.linspace(0.0, t_final, round(t_final * sample_rate) + 1)
     names = list(conditions)
     # a region already reached at the start counts as entered at t = 0
     entry = {name: 0.0 if condition(start_terms) <= 0 else float("nan") for name, condition in conditions.items()}
@@ -587,7 +663,9 @@ def simulate(
     try:
         with _Interrupt() as interrupt:
             events = [run.rebase_event(), run.rest_event(), *run.entry_events(conditions), interrupt.event()]
-            times, configurations, velocities, rest_time, stopped = _integrate(run, samples, t_final, events, names, entry, options)
+            times, configurations, velocities, rest_time, stopped = _integrate(
+                run, samples, t_final, events, names, entry, options
+            )
     except SystemError as exc:  # a second Ctrl-C inside a compiled kernel, as numba reports it
         if isinstance(exc.__cause__, KeyboardInterrupt):
             raise KeyboardInterrupt from None
@@ -653,14 +731,18 @@ def _solve(run, span, y, grid, events, options):
     """One ``solve_ivp`` segment; its failures as :class:`SimulationError` s with the time and the state."""
     method = options["method"]
     try:
-        solution = solve_ivp(run.rhs, span, y, method=method, t_eval=grid, events=events, rtol=options["rtol"], atol=options["atol"])
+        solution = solve_ivp(
+            run.rhs, span, y, method=method, t_eval=grid, events=events, rtol=options["rtol"], atol=options["atol"]
+        )
     except ValueError as exc:
         if not _raised_in(exc, "solve_event_equation"):
             raise  # the controller's own error (a typed one, for uvms-pin's)
         # scipy's event locator: an interpolant that disagrees with its own step
         raise SimulationError(
             f"solve_ivp could not locate an event after t = {span[0]:.6g} s ({exc}); try another method",
-            source="simulate", field="method", value=method,
+            source="simulate",
+            field="method",
+            value=method,
         ) from None
     if not len(solution.t):  # scipy gives lists when no sample was reached
         solution.t, solution.y = np.zeros(0), np.zeros((np.size(y), 0))
@@ -669,7 +751,9 @@ def _solve(run, span, y, grid, events, options):
         k = int(np.argmin(finite))
         raise SimulationError(
             f"the state is not finite at t = {solution.t[k]:.6g} s (last finite sample: {_last(solution, k)})",
-            source="simulate", field="state", value=solution.y[:, k],
+            source="simulate",
+            field="state",
+            value=solution.y[:, k],
         )
     if not solution.success:
         t_end = float(solution.t[-1]) if solution.t.size else span[0]
@@ -677,7 +761,9 @@ def _solve(run, span, y, grid, events, options):
         raise SimulationError(
             f"solve_ivp gave up after the sample at t = {t_end:.6g} s ({solution.message}); a state that grows without bound, "
             "or a stiff run (try method='Radau')",
-            source="simulate", field="state", value=state,
+            source="simulate",
+            field="state",
+            value=state,
         )
     return solution
 
@@ -703,7 +789,9 @@ def _check_finite(result):
         bad = ~np.isfinite(values).all(axis=tuple(range(1, values.ndim)))
         if bad.any():
             k = int(np.argmax(bad))
-            raise SimulationError(f"is not finite at t = {result.t[k]:.6g} s", source="simulate", field=name, value=values[k])
+            raise SimulationError(
+                f"is not finite at t = {result.t[k]:.6g} s", source="simulate", field=name, value=values[k]
+            )
 
 
 def _actuation(robot, actuation):
@@ -712,11 +800,21 @@ def _actuation(robot, actuation):
 
     if actuation is None or isinstance(actuation, Actuation):
         if actuation is not None and actuation.robot is not robot and actuation.robot.nv != robot.nv:
-            raise StateError(f"is for a robot with nv = {actuation.robot.nv}, not {robot.nv}", source="simulate", field="actuation", value=actuation.robot.name)
+            raise StateError(
+                f"is for a robot with nv = {actuation.robot.nv}, not {robot.nv}",
+                source="simulate",
+                field="actuation",
+                value=actuation.robot.name,
+            )
         return actuation
     if isinstance(actuation, str):
         return Actuation(robot, actuation)
-    raise StateError("must be an Actuation, the name of an allocator, or None", source="simulate", field="actuation", value=type(actuation).__name__)
+    raise StateError(
+        "must be an Actuation, the name of an allocator, or None",
+        source="simulate",
+        field="actuation",
+        value=type(actuation).__name__,
+    )
 
 
 def _options(robot, controller, t_final, rtol, atol, method, sample_rate, rest_speed, max_speed, progress) -> dict:
@@ -727,12 +825,30 @@ def _options(robot, controller, t_final, rtol, atol, method, sample_rate, rest_s
     if not isinstance(robot, Robot):
         raise StateError("must be a uvms_pin Robot", source=where, field="robot", value=type(robot).__name__)
     if controller is not None and not callable(getattr(controller, "torque", None)):
-        raise StateError("must have a torque(terms) method (uvms_pin.controller.Controller)", source=where, field="controller", value=type(controller).__name__)
+        raise StateError(
+            "must have a torque(terms) method (uvms_pin.controller.Controller)",
+            source=where,
+            field="controller",
+            value=type(controller).__name__,
+        )
     if progress is not None and not isinstance(progress, bool):
-        raise StateError("must be True, False or None (a bar on a terminal, lines otherwise)", source=where, field="progress", value=progress)
-    duration, rate = number(t_final, field="t_final", source=where, positive=True), number(sample_rate, field="sample_rate", source=where, positive=True)
+        raise StateError(
+            "must be True, False or None (a bar on a terminal, lines otherwise)",
+            source=where,
+            field="progress",
+            value=progress,
+        )
+    duration, rate = (
+        number(t_final, field="t_final", source=where, positive=True),
+        number(sample_rate, field="sample_rate", source=where, positive=True),
+    )
     if duration * rate < 1:
-        raise StateError(f"gives no sample after t = 0 in t_final = {duration:g} s: it must be at least 1 / t_final = {1 / duration:g} Hz", source=where, field="sample_rate", value=sample_rate)
+        raise StateError(
+            f"gives no sample after t = 0 in t_final = {duration:g} s: it must be at least 1 / t_final = {1 / duration:g} Hz",
+            source=where,
+            field="sample_rate",
+            value=sample_rate,
+        )
     options = {
         "t_final": duration,
         "rtol": _relative_tolerance(rtol, where),
@@ -749,7 +865,12 @@ def _relative_tolerance(rtol, where: str) -> float:
     """``rtol`` in (0, 1): a relative error of 1 or more allows any answer (the run then "diverges" for no reason of its own)."""
     value = number(rtol, field="rtol", source=where, positive=True)
     if value >= 1.0:
-        raise StateError("must be < 1: a relative tolerance of 1 or more accepts any step (try 1e-6 to 1e-9)", source=where, field="rtol", value=rtol)
+        raise StateError(
+            "must be < 1: a relative tolerance of 1 or more accepts any step (try 1e-6 to 1e-9)",
+            source=where,
+            field="rtol",
+            value=rtol,
+        )
     return value
 
 
@@ -809,7 +930,10 @@ def _takes_keyword(function, name: str) -> bool:
         parameters = inspect.signature(function).parameters
     except (TypeError, ValueError):  # a builtin without a signature
         return False
-    return name in parameters and parameters[name].kind in (inspect.Parameter.KEYWORD_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+    return name in parameters and parameters[name].kind in (
+        inspect.Parameter.KEYWORD_ONLY,
+        inspect.Parameter.POSITIONAL_OR_KEYWORD,
+    )
 
 
 def _actuator_series(actuation, actuated, rotors) -> dict:

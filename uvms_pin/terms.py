@@ -32,13 +32,17 @@ from .kernels import STATE_OK, all_finite, bind, cholesky_solve, forward, task_s
 from .kernels.fluid import body_twists_reference, body_wrenches_reference, cross_star
 from .validation import boolean, plain_vector, vector
 
-__all__ = ["Terms", "FluidWrenches"]
+__all__ = ["FluidWrenches", "Terms"]
 
 _joint_jacobians_and_rates = pin.computeJointJacobiansTimeVariation
 _generalized_gravity = pin.computeGeneralizedGravity
 _crba, _rnea = pin.crba, pin.rnea
 _pose = pin.XYZQUATToSE3
-_frame_placement, _frame_jacobian, _LOCAL_WORLD_ALIGNED = pin.updateFramePlacement, pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
+_frame_placement, _frame_jacobian, _LOCAL_WORLD_ALIGNED = (
+    pin.updateFramePlacement,
+    pin.getFrameJacobian,
+    pin.LOCAL_WORLD_ALIGNED,
+)
 
 
 def _split(values: np.ndarray, nv: int):
@@ -94,7 +98,22 @@ class Terms:
     it returns is read-only and belongs to this evaluation alone.
     """
 
-    __slots__ = ("_robot", "_q", "_zeta", "_t", "_source", "_current", "_jacobians", "_rates", "_task", "_g", "_buoyancy", "_M", "_n", "_flow")
+    __slots__ = (
+        "_M",
+        "_buoyancy",
+        "_current",
+        "_flow",
+        "_g",
+        "_jacobians",
+        "_n",
+        "_q",
+        "_rates",
+        "_robot",
+        "_source",
+        "_t",
+        "_task",
+        "_zeta",
+    )
 
     def __init__(self, robot, q, zeta, t, current, source, jacobians, rates):
         self._robot, self._q, self._zeta, self._t, self._current, self._source = robot, q, zeta, t, current, source
@@ -168,7 +187,9 @@ class Terms:
         frame_jacobian = _frame_jacobian(model, data, frame, _LOCAL_WORLD_ALIGNED)
         place = robot.data.bound.get("task space")
         if place is None:
-            place = robot.data.bound["task space"] = bind(task_space_positions, q, rotation, placement.translation, frame_jacobian, values)
+            place = robot.data.bound["task space"] = bind(
+                task_space_positions, q, rotation, placement.translation, frame_jacobian, values
+            )
         place(q, rotation, placement.translation, frame_jacobian, values)
         if attitude:
             eta, p_e, J = _split(values, nv)
@@ -269,16 +290,32 @@ class Terms:
                 buoyancy = self._buoyancy if self._buoyancy is not None else self._buoyancy_force()
                 solve = data.bound.get(flow is None)
                 if solve is None:
-                    arguments = (tau, self._jacobians, self._rates, zeta, robot.hydrodynamics.kernel, flow, mass, force, buoyancy)
+                    arguments = (
+                        tau,
+                        self._jacobians,
+                        self._rates,
+                        zeta,
+                        robot.hydrodynamics.kernel,
+                        flow,
+                        mass,
+                        force,
+                        buoyancy,
+                    )
                     solve = data.bound[flow is None] = bind(forward, *arguments)
-                status, zeta_dot = solve(tau, self._jacobians, self._rates, zeta, robot.hydrodynamics.kernel, flow, mass, force, buoyancy)
+                status, zeta_dot = solve(
+                    tau, self._jacobians, self._rates, zeta, robot.hydrodynamics.kernel, flow, mass, force, buoyancy
+                )
                 if status == STATE_OK:
                     self._M, self._n = mass, force
             else:
                 status = STATE_OK if all_finite(tau) else -1
                 zeta_dot = cholesky_solve(self._M, tau - self._n) if status == STATE_OK else None
         except np.linalg.LinAlgError as exc:
-            raise StateError(f"is not positive definite at q = {np.round(self._q, 6).tolist()} ({exc})", source=self._source, field="M(q)") from None
+            raise StateError(
+                f"is not positive definite at q = {np.round(self._q, 6).tolist()} ({exc})",
+                source=self._source,
+                field="M(q)",
+            ) from None
         if status != STATE_OK:
             raise StateError("has a NaN or infinite entry", source=self._source, field="tau", value=tau)
         return zeta_dot
@@ -304,12 +341,16 @@ class Terms:
     # -- bodies ----------------------------------------------------------------
     def _twists(self):
         """Each body's twist and relative twist in its ``h``, (m, 6) each."""
-        return body_twists_reference(self._joint_blocks()[0], self._zeta, self._robot.hydrodynamics.kernel, self._flow_arrays())
+        return body_twists_reference(
+            self._joint_blocks()[0], self._zeta, self._robot.hydrodynamics.kernel, self._flow_arrays()
+        )
 
     def _body_parts(self, zeta_dot=None) -> dict:
         jacobians, rates = self._joint_blocks()
         zeta_dot = self._robot.data.zero_v if zeta_dot is None else zeta_dot
-        return body_wrenches_reference(jacobians, rates, self._zeta, zeta_dot, self._robot.hydrodynamics.kernel, self._flow_arrays())
+        return body_wrenches_reference(
+            jacobians, rates, self._zeta, zeta_dot, self._robot.hydrodynamics.kernel, self._flow_arrays()
+        )
 
     @property
     def body_positions(self) -> np.ndarray:
@@ -317,7 +358,10 @@ class Terms:
         self._own()
         robot = self._robot
         hydro, model, data = robot.hydrodynamics, robot.model, robot.data.rigid
-        positions = [(pin.updateFramePlacement(model, data, frame) * body.placement).translation for body, frame in zip(hydro.bodies, hydro.frames)]
+        positions = [
+            (pin.updateFramePlacement(model, data, frame) * body.placement).translation
+            for body, frame in zip(hydro.bodies, hydro.frames)
+        ]
         return _frozen(np.array(positions, dtype=float).reshape(-1, 3))
 
     @property
@@ -332,9 +376,14 @@ class Terms:
         """
         robot = self._robot
         model, data, zero = robot.model, robot.data.rigid, robot.data.zero_v
-        rigid = self._zeta @ (_rnea(model, data, self._q, self._zeta, zero) - _generalized_gravity(model, data, self._q))
+        rigid = self._zeta @ (
+            _rnea(model, data, self._q, self._zeta, zero) - _generalized_gravity(model, data, self._q)
+        )
         jacobians, rates = self._jacobians, self._rates
-        fluid = sum(float((J @ self._zeta) @ M_A @ (dJ @ self._zeta)) for J, dJ, M_A in zip(jacobians, rates, robot.hydrodynamics.kernel.block_added_mass))
+        fluid = sum(
+            float((J @ self._zeta) @ M_A @ (dJ @ self._zeta))
+            for J, dJ, M_A in zip(jacobians, rates, robot.hydrodynamics.kernel.block_added_mass)
+        )
         return float(rigid + fluid)
 
     @property
@@ -436,7 +485,11 @@ class Terms:
         D = np.zeros((robot.nv, robot.nv))
         for b, k in enumerate(fluid.body_block):
             J_b = fluid.body_transform[b] @ jacobians[k]
-            D += J_b.T @ (fluid.body_linear_damping[b] + np.diag(fluid.body_quadratic_damping[b] * np.abs(J_b @ self._zeta))) @ J_b
+            D += (
+                J_b.T
+                @ (fluid.body_linear_damping[b] + np.diag(fluid.body_quadratic_damping[b] * np.abs(J_b @ self._zeta)))
+                @ J_b
+            )
         return _frozen(D)
 
     def __repr__(self) -> str:

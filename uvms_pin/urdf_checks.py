@@ -48,20 +48,20 @@ from .errors import DescriptionError, ParameterError, UnknownLinkError
 
 __all__ = [
     "JOINT_TYPES",
-    "check_urdf",
+    "LARGEST_INERTIA",
+    "LARGEST_MASS",
+    "PLAIN_NUMBER",
     "check_document",
-    "check_tree",
-    "check_joint",
-    "check_no_mimic",
-    "joint_axis",
     "check_inertial",
+    "check_joint",
     "check_moving_mass",
+    "check_no_mimic",
+    "check_tree",
+    "check_urdf",
+    "joint_axis",
     "link_masses",
     "number_text",
     "vector_text",
-    "PLAIN_NUMBER",
-    "LARGEST_MASS",
-    "LARGEST_INERTIA",
 ]
 
 #: URDF's joint types, and those of them that move along or about an ``<axis>``.
@@ -97,7 +97,11 @@ def number_text(text, source: str, field: str) -> float:
         ParameterError: not a number as urdfdom writes one, or too large for a double.
     """
     if not isinstance(text, str) or not _URDFDOM_NUMBER.fullmatch(text):
-        reason = "is missing" if text is None else "is not a number as URDF writes one (ASCII digits, '.', an exponent, no spaces after)"
+        reason = (
+            "is missing"
+            if text is None
+            else "is not a number as URDF writes one (ASCII digits, '.', an exponent, no spaces after)"
+        )
         raise ParameterError(reason, source=source, field=field, value=text)
     value = float(text)
     if not np.isfinite(value):
@@ -150,11 +154,23 @@ def check_document(root: ET.Element, source: str):
         DescriptionError: another root element, no name, no link, or a name given twice.
     """
     if root.tag != "robot":
-        raise DescriptionError("must be the document's root element (a URDF is a <robot>)", source=source, field="<robot>", value=f"<{root.tag}>")
+        raise DescriptionError(
+            "must be the document's root element (a URDF is a <robot>)",
+            source=source,
+            field="<robot>",
+            value=f"<{root.tag}>",
+        )
     if not (root.get("name") or "").strip():
-        raise DescriptionError("is required (the robot's name)", source=source, field="<robot name>", value=root.get("name"))
+        raise DescriptionError(
+            "is required (the robot's name)", source=source, field="<robot name>", value=root.get("name")
+        )
     if not root.findall("link"):
-        raise DescriptionError("has no <link>: a URDF describes at least the vehicle's body", source=source, field="<robot>", value=root.get("name"))
+        raise DescriptionError(
+            "has no <link>: a URDF describes at least the vehicle's body",
+            source=source,
+            field="<robot>",
+            value=root.get("name"),
+        )
     for tag in ("link", "joint"):
         names = [element.get("name") for element in root.findall(tag)]
         for name in names:
@@ -179,18 +195,27 @@ def check_tree(root: ET.Element, source: str):
         if child in parents:
             raise DescriptionError(
                 f"is the child of joints '{parents[child][1]}' and '{joint.get('name')}': a link has one parent in a tree",
-                source=source, field=f"joint '{joint.get('name')}' <child link>", value=child,
+                source=source,
+                field=f"joint '{joint.get('name')}' <child link>",
+                value=child,
             )
         parents[child] = (parent, joint.get("name"))
     roots = [link for link in links if link not in parents]
     if len(roots) > 1:
-        raise DescriptionError(f"has {len(roots)} root links (links no joint has as its child): a URDF is one tree; join them with joints", source=source, field="<robot> root links", value=roots)
+        raise DescriptionError(
+            f"has {len(roots)} root links (links no joint has as its child): a URDF is one tree; join them with joints",
+            source=source,
+            field="<robot> root links",
+            value=roots,
+        )
     reached = _below(roots[0], parents) if roots else set()
     looped = [link for link in links if link not in reached]
     if looped:
         raise DescriptionError(
             "form a closed loop (each link of it is the child of the next): a URDF is a tree",
-            source=source, field="<robot> joints", value=_cycle(looped[0], parents),
+            source=source,
+            field="<robot> joints",
+            value=_cycle(looped[0], parents),
         )
 
 
@@ -200,7 +225,7 @@ def _cycle(link: str, parents: dict) -> list[str]:
     while link not in path:
         path.append(link)
         link = parents[link][0]
-    return [parents[member][1] for member in path[path.index(link):]]
+    return [parents[member][1] for member in path[path.index(link) :]]
 
 
 def _end(joint: ET.Element, tag: str, links, source: str) -> str:
@@ -211,7 +236,9 @@ def _end(joint: ET.Element, tag: str, links, source: str) -> str:
     if name is None:
         raise DescriptionError("is required", source=source, field=field, value=None)
     if name not in links:
-        raise UnknownLinkError(f"is not a link of this description (links: {', '.join(links)})", source=source, field=field, value=name)
+        raise UnknownLinkError(
+            f"is not a link of this description (links: {', '.join(links)})", source=source, field=field, value=name
+        )
     return name
 
 
@@ -242,7 +269,9 @@ def check_joint(joint: ET.Element, source: str):
     where = f"joint '{name}'"
     kind = joint.get("type")
     if kind not in JOINT_TYPES:
-        raise DescriptionError(f"must be one of {', '.join(JOINT_TYPES)}", source=source, field=f"{where} <joint type>", value=kind)
+        raise DescriptionError(
+            f"must be one of {', '.join(JOINT_TYPES)}", source=source, field=f"{where} <joint type>", value=kind
+        )
     check_no_mimic(joint, source)
     _origin(joint, source, where)
     if kind in _AXIS_TYPES:
@@ -266,19 +295,35 @@ def joint_axis(joint: ET.Element, source: str) -> np.ndarray:
     with np.errstate(over="ignore"):  # a length that overflows is refused below
         norm = np.linalg.norm(axis)
     if not norm > 0:
-        raise ParameterError("must be three numbers, not all zero: it is the direction the joint moves along or about", source=source, field=field, value=text)
+        raise ParameterError(
+            "must be three numbers, not all zero: it is the direction the joint moves along or about",
+            source=source,
+            field=field,
+            value=text,
+        )
     if not np.isfinite(norm):
-        raise ParameterError("is too long: its length overflows (write it as a unit vector)", source=source, field=field, value=text)
+        raise ParameterError(
+            "is too long: its length overflows (write it as a unit vector)", source=source, field=field, value=text
+        )
     return axis / norm
 
 
 def _check_limit(limit: ET.Element, source: str, where: str):
-    values = {key: number_text(limit.get(key), source, f"{where} <limit {key}>") for key in ("lower", "upper", "effort", "velocity") if limit.get(key) is not None}
+    values = {
+        key: number_text(limit.get(key), source, f"{where} <limit {key}>")
+        for key in ("lower", "upper", "effort", "velocity")
+        if limit.get(key) is not None
+    }
     for key in ("effort", "velocity"):
         if values.get(key, 0.0) < 0:
             raise ParameterError("must be >= 0", source=source, field=f"{where} <limit {key}>", value=limit.get(key))
     if values.get("lower", 0.0) > values.get("upper", 0.0):
-        raise ParameterError(f"is above upper = {values.get('upper', 0.0):g} (an unwritten bound is 0 in URDF)", source=source, field=f"{where} <limit lower>", value=limit.get("lower"))
+        raise ParameterError(
+            f"is above upper = {values.get('upper', 0.0):g} (an unwritten bound is 0 in URDF)",
+            source=source,
+            field=f"{where} <limit lower>",
+            value=limit.get("lower"),
+        )
 
 
 def check_no_mimic(joint: ET.Element, source: str):
@@ -301,7 +346,9 @@ def check_no_mimic(joint: ET.Element, source: str):
         raise DescriptionError(
             f"is not supported: on mimic joints Pinocchio {pin.__version__}'s Coriolis matrix is wrong (C zeta != n - g) and its potential "
             "energy refuses them, and ignoring the tag would make the joint an independent degree of freedom; make it a joint of its own, or fixed",
-            source=source, field=f"joint '{joint.get('name')}' <mimic joint>", value=mimic.get("joint"),
+            source=source,
+            field=f"joint '{joint.get('name')}' <mimic joint>",
+            value=mimic.get("joint"),
         )
 
 
@@ -325,21 +372,39 @@ def check_inertial(link: ET.Element, source: str) -> float:
     element = inertial.find("inertia")
     if element is None:
         return mass
-    entries = {key: number_text(element.get(key), source, f"{where} <inertia {key}>") for key in _INERTIA_KEYS}  # urdfdom needs all six
+    entries = {
+        key: number_text(element.get(key), source, f"{where} <inertia {key}>") for key in _INERTIA_KEYS
+    }  # urdfdom needs all six
     for key, entry in entries.items():
         if abs(entry) > LARGEST_INERTIA:
-            raise ParameterError(f"is above {LARGEST_INERTIA:g} kg m^2 in size, beyond any vehicle or arm (products in M(q) would overflow)", source=source, field=f"{where} <inertia {key}>", value=element.get(key))
+            raise ParameterError(
+                f"is above {LARGEST_INERTIA:g} kg m^2 in size, beyond any vehicle or arm (products in M(q) would overflow)",
+                source=source,
+                field=f"{where} <inertia {key}>",
+                value=element.get(key),
+            )
     moments = np.linalg.eigvalsh(
-        [[entries["ixx"], entries["ixy"], entries["ixz"]], [entries["ixy"], entries["iyy"], entries["iyz"]], [entries["ixz"], entries["iyz"], entries["izz"]]]
+        [
+            [entries["ixx"], entries["ixy"], entries["ixz"]],
+            [entries["ixy"], entries["iyy"], entries["iyz"]],
+            [entries["ixz"], entries["iyz"], entries["izz"]],
+        ]
     )
     tolerance = _INERTIA_ROUNDING * max(abs(moments).max(), np.finfo(float).tiny)
     text = " ".join(f"{key}={element.get(key)}" for key in _INERTIA_KEYS)
     if moments[0] < -tolerance:
-        raise ParameterError(f"is not positive semi-definite (principal moments {_moments(moments)} kg m^2)", source=source, field=f"{where} <inertia>", value=text)
+        raise ParameterError(
+            f"is not positive semi-definite (principal moments {_moments(moments)} kg m^2)",
+            source=source,
+            field=f"{where} <inertia>",
+            value=text,
+        )
     if moments[0] + moments[1] < moments[2] - tolerance:
         raise ParameterError(
             f"is not the inertia of a body: its principal moments {_moments(moments)} kg m^2 break the triangle inequality I1 + I2 >= I3",
-            source=source, field=f"{where} <inertia>", value=text,
+            source=source,
+            field=f"{where} <inertia>",
+            value=text,
         )
     return mass
 
@@ -349,7 +414,12 @@ def _mass(text, source: str, field: str) -> float:
     if not mass >= 0:
         raise ParameterError("must be a finite mass >= 0 kg", source=source, field=field, value=mass)
     if mass > LARGEST_MASS:
-        raise ParameterError(f"is above {LARGEST_MASS:g} kg, beyond any vehicle or arm (products in M(q) would overflow)", source=source, field=field, value=text)
+        raise ParameterError(
+            f"is above {LARGEST_MASS:g} kg, beyond any vehicle or arm (products in M(q) would overflow)",
+            source=source,
+            field=field,
+            value=text,
+        )
     return mass
 
 
@@ -382,14 +452,22 @@ def check_moving_mass(root: ET.Element, bodies, source: str):
     inert = {link for link, mass in masses.items() if mass == 0.0}
     inert -= {body.link for body in bodies if np.any(body.added_mass != 0.0)}
     joints = root.findall("joint")
-    parents = {joint.find("child").get("link"): (joint.find("parent").get("link"), joint.get("name")) for joint in joints}
+    parents = {
+        joint.find("child").get("link"): (joint.find("parent").get("link"), joint.get("name")) for joint in joints
+    }
     root_link = next(link for link in masses if link not in parents)
     parts = [(root_link, "the free-flyer (the vehicle's 6 DoF)")]
-    parts += [(joint.find("child").get("link"), f"joint '{joint.get('name')}'") for joint in joints if joint.get("type") != "fixed"]
+    parts += [
+        (joint.find("child").get("link"), f"joint '{joint.get('name')}'")
+        for joint in joints
+        if joint.get("type") != "fixed"
+    ]
     for link, mover in parts:
         moved = _below(link, parents)
         if moved <= inert:
             raise DescriptionError(
                 "moves links that have neither mass nor added mass, so M(q) would be singular: give one an <inertial> or a hydrodynamic entry",
-                source=source, field=mover, value=sorted(moved),
+                source=source,
+                field=mover,
+                value=sorted(moved),
             )

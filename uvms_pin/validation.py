@@ -23,22 +23,22 @@ import numpy as np
 from .errors import StateError, UsageError
 
 __all__ = [
-    "vector",
+    "TableReader",
+    "boolean",
+    "choice",
+    "figure_file",
+    "integer",
+    "keywords",
     "matrix",
     "number",
-    "integer",
-    "boolean",
-    "string",
-    "choice",
-    "suggestion",
-    "output_file",
     "output_directory",
-    "figure_file",
-    "TableReader",
-    "warn",
-    "user_stacklevel",
+    "output_file",
     "samples",
-    "keywords",
+    "string",
+    "suggestion",
+    "user_stacklevel",
+    "vector",
+    "warn",
 ]
 
 _PACKAGE = str(Path(__file__).resolve().parent)
@@ -84,17 +84,26 @@ def plain_vector(value, length: int, *, field: str, source: str) -> np.ndarray:
     The fast path of the hot calls: it reads no entry, so the compiled
     kernel the caller hands the array to must refuse a NaN itself.
     """
-    if type(value) is np.ndarray and value.dtype == _FLOAT and value.strides == _UNIT_STRIDE and value.shape == (length,):
+    if (
+        type(value) is np.ndarray
+        and value.dtype == _FLOAT
+        and value.strides == _UNIT_STRIDE
+        and value.shape == (length,)
+    ):
         return value
     return vector(value, length, field=field, source=source)
 
 
 def matrix(value, shape: tuple[int, int], *, field: str, source: str, error=StateError) -> np.ndarray:
     """A finite float matrix of ``shape`` (a new array)."""
-    return _array(value, shape, field=field, source=source, error=error, what=f"a {shape[0]}x{shape[1]} matrix of numbers")
+    return _array(
+        value, shape, field=field, source=source, error=error, what=f"a {shape[0]}x{shape[1]} matrix of numbers"
+    )
 
 
-def number(value, *, field: str, source: str, error=StateError, minimum=None, positive: bool = False, finite: bool = True) -> float:
+def number(
+    value, *, field: str, source: str, error=StateError, minimum=None, positive: bool = False, finite: bool = True
+) -> float:
     """A real number (not a boolean, a string or None), checked against its bounds.
 
     Args:
@@ -106,7 +115,12 @@ def number(value, *, field: str, source: str, error=StateError, minimum=None, po
         raise error(f"must be a number, not {type(value).__name__}", source=source, field=field, value=value)
     result = float(value)
     if math.isnan(result) or (finite and math.isinf(result)):
-        raise error("must be a finite number" if finite else "must be a number or +-inf, not NaN", source=source, field=field, value=value)
+        raise error(
+            "must be a finite number" if finite else "must be a number or +-inf, not NaN",
+            source=source,
+            field=field,
+            value=value,
+        )
     if positive and not result > 0:
         raise error("must be > 0", source=source, field=field, value=value)
     if minimum is not None and result < minimum:
@@ -143,7 +157,12 @@ def choice(value, options, *, field: str, source: str, error=StateError):
     """One of ``options``; a mistyped one is told the closest match."""
     if isinstance(value, str) and value in options:
         return value
-    raise error(f"must be one of {', '.join(map(str, options))}{suggestion(value, options)}", source=source, field=field, value=value)
+    raise error(
+        f"must be one of {', '.join(map(str, options))}{suggestion(value, options)}",
+        source=source,
+        field=field,
+        value=value,
+    )
 
 
 def suggestion(value, options) -> str:
@@ -167,7 +186,9 @@ def output_file(path, *, field: str, source: str) -> Path:
         raise UsageError("is a directory, not a file", source=source, field=field, value=str(path))
     folder = path.parent
     if not folder.is_dir():
-        raise UsageError(f"is in {str(folder)!r}, which is not a directory", source=source, field=field, value=str(path))
+        raise UsageError(
+            f"is in {str(folder)!r}, which is not a directory", source=source, field=field, value=str(path)
+        )
     if not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
         raise UsageError("cannot be written (no permission)", source=source, field=field, value=str(path))
     return path
@@ -191,7 +212,12 @@ def output_directory(path, *, field: str, source: str, make: bool = True) -> Pat
     if not make:
         ancestor = next(folder for folder in (path.absolute(), *path.absolute().parents) if folder.exists())
         if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK):
-            raise UsageError(f"cannot be made in {str(ancestor)!r} (not a writable directory)", source=source, field=field, value=str(path))
+            raise UsageError(
+                f"cannot be made in {str(ancestor)!r} (not a writable directory)",
+                source=source,
+                field=field,
+                value=str(path),
+            )
         return path
     try:
         path.mkdir(parents=True, exist_ok=True)
@@ -214,7 +240,12 @@ def figure_file(path, *, field: str, source: str) -> Path:
     """
     path = output_file(path, field=field, source=source)
     if path.suffix.lower().lstrip(".") not in FIGURE_FORMATS:
-        raise UsageError(f"must end in a figure format: .{', .'.join(FIGURE_FORMATS[:4])}, ...", source=source, field=field, value=str(path))
+        raise UsageError(
+            f"must end in a figure format: .{', .'.join(FIGURE_FORMATS[:4])}, ...",
+            source=source,
+            field=field,
+            value=str(path),
+        )
     return path
 
 
@@ -263,15 +294,29 @@ class TableReader:
 
     def number(self, name, default=None, required=False, positive=False) -> float:
         """A finite number (:func:`number`)."""
-        return number(self.get(name, default, required), field=self.key(name), source=self.source, error=self.error_class, positive=positive)
+        return number(
+            self.get(name, default, required),
+            field=self.key(name),
+            source=self.source,
+            error=self.error_class,
+            positive=positive,
+        )
 
     def integer(self, name, default=None, required=False, minimum=None) -> int:
         """An integer (:func:`integer`)."""
-        return integer(self.get(name, default, required), field=self.key(name), source=self.source, error=self.error_class, minimum=minimum)
+        return integer(
+            self.get(name, default, required),
+            field=self.key(name),
+            source=self.source,
+            error=self.error_class,
+            minimum=minimum,
+        )
 
     def vector(self, name, length, default=None, required=False) -> np.ndarray:
         """A finite vector of ``length`` numbers (:func:`vector`)."""
-        return vector(self.get(name, default, required), length, field=self.key(name), source=self.source, error=self.error_class)
+        return vector(
+            self.get(name, default, required), length, field=self.key(name), source=self.source, error=self.error_class
+        )
 
     def boolean(self, name, default) -> bool:
         """True or False (:func:`boolean`)."""
@@ -281,11 +326,19 @@ class TableReader:
         """A string (:func:`string`); ``default`` (which may be None) if the key is absent."""
         if name not in self.table and not required:
             return default
-        return string(self.get(name, default, required), field=self.key(name), source=self.source, error=self.error_class, empty=empty)
+        return string(
+            self.get(name, default, required),
+            field=self.key(name),
+            source=self.source,
+            error=self.error_class,
+            empty=empty,
+        )
 
     def choice(self, name, options, default) -> str:
         """One of ``options`` (:func:`choice`), ``default`` if absent."""
-        return choice(self.get(name, default), options, field=self.key(name), source=self.source, error=self.error_class)
+        return choice(
+            self.get(name, default), options, field=self.key(name), source=self.source, error=self.error_class
+        )
 
 
 def user_stacklevel(skip: tuple[str, ...] = ()) -> int:
@@ -310,7 +363,15 @@ def warn(message: str, category=UserWarning, *, skip: tuple[str, ...] = ()):
 def samples(value, shape: tuple[int, ...], *, field: str, source: str, error=StateError) -> np.ndarray:
     """A float array of ``shape`` (a new array) that may hold NaN or infinities: a run's
     recorded samples, which the caller reports on before it refuses a diverged run itself."""
-    return _array(value, shape, field=field, source=source, error=error, what=f"an array of shape {tuple(shape)} of numbers", finite=False)
+    return _array(
+        value,
+        shape,
+        field=field,
+        source=source,
+        error=error,
+        what=f"an array of shape {tuple(shape)} of numbers",
+        finite=False,
+    )
 
 
 def keywords(options, allowed, *, source: str, error=StateError) -> dict:
@@ -319,5 +380,10 @@ def keywords(options, allowed, *, source: str, error=StateError) -> dict:
     allowed = list(allowed)
     for key, value in options.items():
         if key not in allowed:
-            raise error(f"is not a keyword here (keywords: {', '.join(allowed) or 'none'}){suggestion(key, allowed)}", source=source, field=key, value=value)
+            raise error(
+                f"is not a keyword here (keywords: {', '.join(allowed) or 'none'}){suggestion(key, allowed)}",
+                source=source,
+                field=key,
+                value=value,
+            )
     return options

@@ -72,7 +72,12 @@ def expand(path: Path, packages: Mapping[str, str], arguments: Mapping[str, str]
             raise inner from None
         if inner is not None and type(inner).__name__ == "ArgException":
             name = inner.args[0]
-            raise DescriptionError(f"is used but not set; pass xacro_args={{'{name}': ...}}", source=path, field=f"xacro argument '{name}'", value=None) from None
+            raise DescriptionError(
+                f"is used but not set; pass xacro_args={{'{name}': ...}}",
+                source=path,
+                field=f"xacro argument '{name}'",
+                value=None,
+            ) from None
         raise DescriptionError(str(exc), source=path, field="xacro", value=None) from None
     except Exception as exc:  # noqa: BLE001 - xacro raises plain errors for malformed files
         raise DescriptionError(f"{type(exc).__name__}: {exc}", source=path, field="xacro", value=None) from None

@@ -39,7 +39,12 @@ def check_tags(element: ET.Element, allowed, source: str, where: str, repeatable
                 value=f"<{child.tag}>",
             )
         if child.tag in seen and child.tag not in repeatable:
-            raise DescriptionError("is given twice: a tag here holds one value", source=source, field=f"{where} tag", value=f"<{child.tag}>")
+            raise DescriptionError(
+                "is given twice: a tag here holds one value",
+                source=source,
+                field=f"{where} tag",
+                value=f"<{child.tag}>",
+            )
         seen.add(child.tag)
 
 
@@ -74,9 +79,14 @@ class TagReader:
             array = np.array([float(token) for token in tokens])
         except ValueError:
             raise self.error(tag, text, "is not a list of numbers") from None
-        odd = next((token for token, value in zip(tokens, array) if np.isfinite(value) and not PLAIN_NUMBER.fullmatch(token)), None)
+        odd = next(
+            (token for token, value in zip(tokens, array) if np.isfinite(value) and not PLAIN_NUMBER.fullmatch(token)),
+            None,
+        )
         if odd is not None:  # Python reads "0_45" as 45 and takes non-ASCII digits; a C++ reader would not
-            raise self.error(tag, text, f"is not a list of numbers as C++ writes them ({odd!r}: ASCII digits, '.', an exponent)")
+            raise self.error(
+                tag, text, f"is not a list of numbers as C++ writes them ({odd!r}: ASCII digits, '.', an exponent)"
+            )
         if sizes is not None and array.size not in sizes:
             raise self.error(tag, text, f"has {array.size} values, expected {' or '.join(map(str, sizes))}")
         if not np.all(np.isfinite(array)):

@@ -45,7 +45,14 @@ from ..errors import AllocationError, ParameterError, StateError
 from ..validation import keywords, samples, vector
 from ..validation import matrix as checked_matrix
 
-__all__ = ["Allocation", "Allocator", "PseudoInverseClipping", "DirectionPreservingScaling", "BoundedLeastSquares", "ALLOCATORS"]
+__all__ = [
+    "ALLOCATORS",
+    "Allocation",
+    "Allocator",
+    "BoundedLeastSquares",
+    "DirectionPreservingScaling",
+    "PseudoInverseClipping",
+]
 
 #: ProxQP's stopping tolerance on the scaled problems (thrusts in units of the largest finite
 #: limit): far below any thrust of interest, and well above what double precision resolves.
@@ -92,16 +99,33 @@ class Allocator(ABC):
         except ValueError:  # ragged rows
             shape = ()
         if len(shape) != 2 or isinstance(matrix, (str, bytes)):
-            raise ParameterError("must be a (6, m) matrix of numbers, one column per thruster, with rows of equal length", source=where, field="matrix", value=matrix)
+            raise ParameterError(
+                "must be a (6, m) matrix of numbers, one column per thruster, with rows of equal length",
+                source=where,
+                field="matrix",
+                value=matrix,
+            )
         m = shape[1]
         self.matrix = checked_matrix(matrix, (6, m), field="matrix", source=where, error=ParameterError)
         if m == 0:
-            raise ParameterError("has no columns: there are no thrusters to allocate to", source=where, field="matrix", value=np.shape(matrix))
-        self.lower, self.upper = (self._limits(values, m, name) for values, name in ((lower, "lower"), (upper, "upper")))
+            raise ParameterError(
+                "has no columns: there are no thrusters to allocate to",
+                source=where,
+                field="matrix",
+                value=np.shape(matrix),
+            )
+        self.lower, self.upper = (
+            self._limits(values, m, name) for values, name in ((lower, "lower"), (upper, "upper"))
+        )
         above = np.flatnonzero(self.lower > self.upper)
         if above.size:
             i = int(above[0])
-            raise ParameterError(f"is above upper[{i}] = {self.upper[i]:g} N", source=where, field=f"lower[{i}]", value=float(self.lower[i]))
+            raise ParameterError(
+                f"is above upper[{i}] = {self.upper[i]:g} N",
+                source=where,
+                field=f"lower[{i}]",
+                value=float(self.lower[i]),
+            )
         self.active = self.upper > self.lower
         span = np.where(np.isfinite(self.upper - self.lower), self.upper - self.lower, 1.0)
         #: a thrust within round-off of a limit counts as at it (:attr:`Allocation.saturated`)
@@ -113,10 +137,17 @@ class Allocator(ABC):
         except ValueError:  # ragged
             fits = False
         if not fits:
-            raise ParameterError(f"must be {m} thrust limits (N), numbers or +-inf", source=type(self).__name__, field=name, value=values)
+            raise ParameterError(
+                f"must be {m} thrust limits (N), numbers or +-inf", source=type(self).__name__, field=name, value=values
+            )
         array = samples(values, (m,), field=name, source=type(self).__name__, error=ParameterError)  # +-inf: no limit
         if np.any(np.isnan(array)):
-            raise ParameterError(f"must be {m} thrust limits (N), numbers or +-inf, not NaN", source=type(self).__name__, field=name, value=values)
+            raise ParameterError(
+                f"must be {m} thrust limits (N), numbers or +-inf, not NaN",
+                source=type(self).__name__,
+                field=name,
+                value=values,
+            )
         array.setflags(write=False)
         return array
 
@@ -135,11 +166,18 @@ class Allocator(ABC):
         from ..robot import Robot
 
         if not isinstance(robot, Robot):
-            raise ParameterError("must be a uvms_pin Robot", source=cls.__name__, field="robot", value=type(robot).__name__)
+            raise ParameterError(
+                "must be a uvms_pin Robot", source=cls.__name__, field="robot", value=type(robot).__name__
+            )
         allowed = [name for name in inspect.signature(cls).parameters if name not in ("matrix", "lower", "upper")]
         keywords(options, allowed, source=f"{cls.__name__}.for_robot", error=ParameterError)
         if not robot.thrusters:
-            raise ParameterError("has no thrusters (no thruster plugin in its description)", source=cls.__name__, field="robot", value=robot.name)
+            raise ParameterError(
+                "has no thrusters (no thruster plugin in its description)",
+                source=cls.__name__,
+                field="robot",
+                value=robot.name,
+            )
         ranges = np.array([thruster.thrust_range for thruster in robot.thrusters])
         return cls(robot.thruster_matrix(), ranges[:, 0], ranges[:, 1], **options)
 
@@ -170,7 +208,9 @@ class _PseudoInverse(Allocator):
             i = int(outside[0])
             raise ParameterError(
                 f"must contain 0 for a pseudo-inverse allocation (thruster {i} is [{self.lower[i]:g}, {self.upper[i]:g}] N)",
-                source=type(self).__name__, field=f"limits[{i}]", value=(float(self.lower[i]), float(self.upper[i])),
+                source=type(self).__name__,
+                field=f"limits[{i}]",
+                value=(float(self.lower[i]), float(self.upper[i])),
             )
         self.pseudo_inverse = np.zeros((self.matrix.shape[1], 6))
         self.pseudo_inverse[self.active] = np.linalg.pinv(self.matrix[:, self.active], rcond=_RANK_TOLERANCE)
@@ -214,7 +254,11 @@ class BoundedLeastSquares(Allocator):
     def __init__(self, matrix, lower, upper, wrench_weights=None):
         super().__init__(matrix, lower, upper)
         where = type(self).__name__
-        weights = np.ones(6) if wrench_weights is None else vector(wrench_weights, 6, field="wrench_weights", source=where, error=ParameterError)
+        weights = (
+            np.ones(6)
+            if wrench_weights is None
+            else vector(wrench_weights, 6, field="wrench_weights", source=where, error=ParameterError)
+        )
         if np.any(weights <= 0):
             raise ParameterError("must all be > 0", source=where, field="wrench_weights", value=weights.tolist())
         finite = np.abs(np.r_[self.lower, self.upper])
@@ -261,7 +305,12 @@ class BoundedLeastSquares(Allocator):
         problem.solve()
         status = problem.results.info.status
         if status != _proxqp().QPSolverOutput.PROXQP_SOLVED:
-            raise AllocationError(f"ProxQP stopped without a solution ({status.name})", source=type(self).__name__, field="allocate", value=status.name)
+            raise AllocationError(
+                f"ProxQP stopped without a solution ({status.name})",
+                source=type(self).__name__,
+                field="allocate",
+                value=status.name,
+            )
         return np.array(problem.results.x)
 
 

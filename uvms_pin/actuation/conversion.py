@@ -36,7 +36,7 @@ import numpy as np
 from ..errors import ParameterError
 from .rotor import checked_parameter
 
-__all__ = ["ThrustConversion", "BasicConversion", "DeadZoneConversion", "LinearInterpConversion", "THRUST_CONVERSIONS"]
+__all__ = ["THRUST_CONVERSIONS", "BasicConversion", "DeadZoneConversion", "LinearInterpConversion", "ThrustConversion"]
 
 
 def _signed_root(b):
@@ -125,7 +125,12 @@ class DeadZoneConversion(ThrustConversion):
         self._parameter("delta_l", "deltaL")
         self._parameter("delta_r", "deltaR", minimum=0.0)
         if self.delta_l > 0:
-            raise ParameterError("must be <= 0 (the lower edge of the dead zone, in rad^2/s^2)", source=self.source, field=f"{self.where}<deltaL>", value=self.delta_l)
+            raise ParameterError(
+                "must be <= 0 (the lower edge of the dead zone, in rad^2/s^2)",
+                source=self.source,
+                field=f"{self.where}<deltaL>",
+                value=self.delta_l,
+            )
 
     def thrust(self, rotor_speed):
         rotor_speed = np.asarray(rotor_speed, dtype=float)
@@ -169,19 +174,27 @@ class LinearInterpConversion(ThrustConversion):
     def __post_init__(self):
         inputs, outputs = (self._table(name, tag) for name, tag in zip(("input_values", "output_values"), self.tags))
         if inputs.size != outputs.size:
-            raise self._error("outputValues", outputs, f"has {outputs.size} values and <inputValues> {inputs.size}: a table needs one thrust per speed")
+            raise self._error(
+                "outputValues",
+                outputs,
+                f"has {outputs.size} values and <inputValues> {inputs.size}: a table needs one thrust per speed",
+            )
         if inputs.size < 2:
             raise self._error("inputValues", inputs, "needs at least two points")
         if np.any(np.diff(inputs) <= 0):
             raise self._error("inputValues", inputs, "must be strictly increasing (sorted rotor speeds, each once)")
         steps = np.diff(outputs)
         if np.any(steps > 0) and np.any(steps < 0):
-            raise self._error("outputValues", outputs, "must be monotonic: a thrust curve that folds back has no inverse")
+            raise self._error(
+                "outputValues", outputs, "must be monotonic: a thrust curve that folds back has no inverse"
+            )
         # an increasing curve is stored as it is, a decreasing one mirrored (T -> -T) for the inverse
         object.__setattr__(self, "_sign", -1.0 if np.any(steps < 0) else 1.0)
 
     def _error(self, tag, values, reason) -> ParameterError:
-        return ParameterError(reason, source=self.source, field=f"{self.where}<{tag}>", value=np.asarray(values).tolist())
+        return ParameterError(
+            reason, source=self.source, field=f"{self.where}<{tag}>", value=np.asarray(values).tolist()
+        )
 
     def _table(self, name: str, tag: str) -> np.ndarray:
         try:

@@ -81,16 +81,30 @@ class Actuation:
         from ..robot import Robot  # the model layer imports this one (the thruster matrix)
 
         if not isinstance(robot, Robot):
-            raise ParameterError("must be a uvms_pin Robot", source="Actuation", field="robot", value=type(robot).__name__)
+            raise ParameterError(
+                "must be a uvms_pin Robot", source="Actuation", field="robot", value=type(robot).__name__
+            )
         self.robot = robot
         self.thrusters = robot.thrusters
         if not self.thrusters:
-            raise ParameterError("has no thrusters (no thruster plugin in its description)", source="Actuation", field="robot", value=robot.name)
+            raise ParameterError(
+                "has no thrusters (no thruster plugin in its description)",
+                source="Actuation",
+                field="robot",
+                value=robot.name,
+            )
         if isinstance(allocator, str):
-            allocator = ALLOCATORS[choice(allocator, ALLOCATORS, field="allocator", source="Actuation", error=ParameterError)].for_robot(robot)
+            allocator = ALLOCATORS[
+                choice(allocator, ALLOCATORS, field="allocator", source="Actuation", error=ParameterError)
+            ].for_robot(robot)
         if not isinstance(allocator, Allocator) or allocator.matrix.shape != (6, len(self.thrusters)):
             shape = getattr(getattr(allocator, "matrix", None), "shape", type(allocator).__name__)
-            raise ParameterError(f"must be an Allocator for this robot's {len(self.thrusters)} thrusters", source="Actuation", field="allocator", value=shape)
+            raise ParameterError(
+                f"must be an Allocator for this robot's {len(self.thrusters)} thrusters",
+                source="Actuation",
+                field="allocator",
+                value=shape,
+            )
         self.allocator = allocator
         self.matrix = robot.thruster_matrix()
         self.effort_limits = robot.effort_limits
@@ -100,13 +114,19 @@ class Actuation:
         self.state_size = ends[-1]
         #: (a thruster, the indices of the thrusters with its chain, and of their rotor states)
         self.groups = tuple(
-            (self.thrusters[members[0]], np.array(members), np.array([self.slices[i].start for i in members if self.thrusters[i].state_size], dtype=int))
+            (
+                self.thrusters[members[0]],
+                np.array(members),
+                np.array([self.slices[i].start for i in members if self.thrusters[i].state_size], dtype=int),
+            )
             for members in _same_chains(self.thrusters)
         )
 
     def describe(self) -> dict:
         """A JSON-able description (kept in results): the allocator and each thruster's range."""
-        name = next((key for key, kind in ALLOCATORS.items() if type(self.allocator) is kind), type(self.allocator).__name__)
+        name = next(
+            (key for key, kind in ALLOCATORS.items() if type(self.allocator) is kind), type(self.allocator).__name__
+        )
         return {
             "allocator": name,
             "thrusters": [thruster.name for thruster in self.thrusters],

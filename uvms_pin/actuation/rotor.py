@@ -46,12 +46,21 @@ import numpy as np
 from ..errors import ParameterError
 from ..validation import number
 
-__all__ = ["RotorDynamics", "ZeroOrderDynamics", "FirstOrderDynamics", "YoergerDynamics", "BessaDynamics", "ROTOR_DYNAMICS"]
+__all__ = [
+    "ROTOR_DYNAMICS",
+    "BessaDynamics",
+    "FirstOrderDynamics",
+    "RotorDynamics",
+    "YoergerDynamics",
+    "ZeroOrderDynamics",
+]
 
 
 def checked_parameter(value, tag: str, source: str, where: str, *, positive: bool = False, minimum=None) -> float:
     """A finite parameter, or a ParameterError naming the file (``source``) and the tag (``where <tag>``)."""
-    return number(value, field=f"{where}<{tag}>", source=source, error=ParameterError, positive=positive, minimum=minimum)
+    return number(
+        value, field=f"{where}<{tag}>", source=source, error=ParameterError, positive=positive, minimum=minimum
+    )
 
 
 @dataclass(frozen=True)
@@ -222,12 +231,16 @@ class BessaDynamics(RotorDynamics):
         if self.Kv1 + self.Kv2 == 0:
             raise ParameterError(
                 "and <Kv2> are both 0: the rotor would have no drag and no steady speed",
-                source=self.source, field=f"{self.where}<Kv1>", value=self.Kv1,
+                source=self.source,
+                field=f"{self.where}<Kv1>",
+                value=self.Kv1,
             )
 
     def rate(self, state, command):
         state = np.asarray(state, dtype=float)
-        torque = self.Kt / self.Rm * np.asarray(command, dtype=float) - self.Kv1 * state - self.Kv2 * state * np.abs(state)
+        torque = (
+            self.Kt / self.Rm * np.asarray(command, dtype=float) - self.Kv1 * state - self.Kv2 * state * np.abs(state)
+        )
         return torque / self.Jmsp
 
     def _steady_state(self, command):

@@ -31,7 +31,7 @@ from ..validation import integer, number, string, vector
 from .conversion import ThrustConversion
 from .rotor import RotorDynamics
 
-__all__ = ["Thruster", "thruster_matrix", "UNLIMITED"]
+__all__ = ["UNLIMITED", "Thruster", "thruster_matrix"]
 
 #: The limits of a clamp that the description does not give (UUV Simulator's default: none).
 UNLIMITED = (-np.inf, np.inf)
@@ -88,23 +88,41 @@ class Thruster:
         string(self.name, field="thruster name", source=self.source, error=ParameterError)
         where = f"thruster '{self.name}'"
         set_ = object.__setattr__
-        set_(self, "thruster_id", integer(self.thruster_id, field=f"{where} <thrusterID>", source=self.source, error=ParameterError))
+        set_(
+            self,
+            "thruster_id",
+            integer(self.thruster_id, field=f"{where} <thrusterID>", source=self.source, error=ParameterError),
+        )
         for name, kind in (("dynamics", RotorDynamics), ("conversion", ThrustConversion)):
             if not isinstance(getattr(self, name), kind):
-                raise ParameterError(f"must be a {kind.__name__}", source=self.source, field=f"{where} {name}", value=type(getattr(self, name)).__name__)
+                raise ParameterError(
+                    f"must be a {kind.__name__}",
+                    source=self.source,
+                    field=f"{where} {name}",
+                    value=type(getattr(self, name)).__name__,
+                )
         for name in ("position", "direction"):
             value = vector(getattr(self, name), 3, field=f"{where} {name}", source=self.source, error=ParameterError)
             value.setflags(write=False)
             set_(self, name, value)
         if abs(np.linalg.norm(self.direction) - 1.0) > _UNIT_TOLERANCE:
-            raise ParameterError("must be a unit vector", source=self.source, field=f"{where} direction", value=self.direction.tolist())
+            raise ParameterError(
+                "must be a unit vector", source=self.source, field=f"{where} direction", value=self.direction.tolist()
+            )
         set_(self, "command_clamp", self._interval("command_clamp", "<clampMin>", "<clampMax>"))
         set_(self, "thrust_limits", self._interval("thrust_limits", "<thrustMin>", "<thrustMax>"))
         set_(self, "gain", number(self.gain, field=f"{where} <gain>", source=self.source, error=ParameterError))
         if self.gain == 0:
-            raise ParameterError("must be non-zero (a zero gain makes the thruster deaf to its command)", source=self.source, field=f"{where} <gain>", value=self.gain)
+            raise ParameterError(
+                "must be non-zero (a zero gain makes the thruster deaf to its command)",
+                source=self.source,
+                field=f"{where} <gain>",
+                value=self.gain,
+            )
         for name in ("thrust_efficiency", "propeller_efficiency"):
-            value = number(getattr(self, name), field=f"{where} <{name}>", source=self.source, error=ParameterError, minimum=0.0)
+            value = number(
+                getattr(self, name), field=f"{where} <{name}>", source=self.source, error=ParameterError, minimum=0.0
+            )
             if value > 1.0:
                 raise ParameterError("must be in [0, 1]", source=self.source, field=f"{where} <{name}>", value=value)
             set_(self, name, value)
@@ -113,12 +131,19 @@ class Thruster:
         where = f"thruster '{self.name}'"
         pair = getattr(self, name)
         if isinstance(pair, (str, bytes, dict)) or not isinstance(pair, Sequence) or len(pair) != 2:
-            raise ParameterError(f"must be a pair (min, max) ({low_tag}, {high_tag})", source=self.source, field=f"{where} {name}", value=pair)
+            raise ParameterError(
+                f"must be a pair (min, max) ({low_tag}, {high_tag})",
+                source=self.source,
+                field=f"{where} {name}",
+                value=pair,
+            )
         low, high = pair
         low = number(low, field=f"{where} {low_tag}", source=self.source, error=ParameterError, finite=False)
         high = number(high, field=f"{where} {high_tag}", source=self.source, error=ParameterError, finite=False)
         if low > high:
-            raise ParameterError(f"is above {high_tag} = {high:g}", source=self.source, field=f"{where} {low_tag}", value=low)
+            raise ParameterError(
+                f"is above {high_tag} = {high:g}", source=self.source, field=f"{where} {low_tag}", value=low
+            )
         return low, high
 
     # -- the chain, stage by stage (elementwise on arrays) ----------------------
@@ -127,7 +152,15 @@ class Thruster:
         the chain's methods then serve both at once, on arrays."""
         return all(
             getattr(self, name) == getattr(other, name)
-            for name in ("dynamics", "conversion", "command_clamp", "gain", "thrust_limits", "thrust_efficiency", "propeller_efficiency")
+            for name in (
+                "dynamics",
+                "conversion",
+                "command_clamp",
+                "gain",
+                "thrust_limits",
+                "thrust_efficiency",
+                "propeller_efficiency",
+            )
         )
 
     @property
@@ -220,6 +253,11 @@ def thruster_matrix(thrusters) -> np.ndarray:
         ParameterError: not a sequence of thrusters.
     """
     if not isinstance(thrusters, Sequence) or not all(isinstance(thruster, Thruster) for thruster in thrusters):
-        raise ParameterError("must be a sequence of Thruster (robot.thrusters)", source="thruster_matrix", field="thrusters", value=thrusters)
+        raise ParameterError(
+            "must be a sequence of Thruster (robot.thrusters)",
+            source="thruster_matrix",
+            field="thrusters",
+            value=thrusters,
+        )
     columns = [thruster.unit_wrench for thruster in thrusters]
     return np.array(columns, dtype=float).reshape(len(columns), 6).T.copy()

@@ -47,13 +47,23 @@ from .conversion import THRUST_CONVERSIONS, ThrustConversion
 from .rotor import ROTOR_DYNAMICS, RotorDynamics
 from .thruster import UNLIMITED, Thruster
 
-__all__ = ["ThrusterPlugin", "THRUSTER_PLUGIN_FILES", "thruster_plugins", "read_thruster_plugins"]
+__all__ = ["THRUSTER_PLUGIN_FILES", "ThrusterPlugin", "read_thruster_plugins", "thruster_plugins"]
 
 #: The plugin files whose blocks are thrusters (the ROS plugin and the plain Gazebo one read the same tags).
 THRUSTER_PLUGIN_FILES = ("libuuv_thruster_ros_plugin.so", "libuuv_thruster_plugin.so")
 _PLUGIN_TAGS = {
-    "linkName", "jointName", "thrusterID", "dynamics", "conversion",
-    "clampMin", "clampMax", "thrustMin", "thrustMax", "gain", "thrust_efficiency", "propeller_efficiency",
+    "linkName",
+    "jointName",
+    "thrusterID",
+    "dynamics",
+    "conversion",
+    "clampMin",
+    "clampMax",
+    "thrustMin",
+    "thrustMax",
+    "gain",
+    "thrust_efficiency",
+    "propeller_efficiency",
 }
 #: Joint types a thruster may hang on (UUV Simulator's snippets use ``continuous``).
 _THRUSTER_JOINT_TYPES = ("continuous", "revolute", "fixed")
@@ -105,7 +115,9 @@ class ThrusterPlugin:
 
 def thruster_plugins(robot: ET.Element) -> list[ET.Element]:
     """The thruster ``<plugin>`` elements under the ``<gazebo>`` children of ``robot``, in file order."""
-    return [p for g in robot.findall("gazebo") for p in g.findall("plugin") if p.get("filename") in THRUSTER_PLUGIN_FILES]
+    return [
+        p for g in robot.findall("gazebo") for p in g.findall("plugin") if p.get("filename") in THRUSTER_PLUGIN_FILES
+    ]
 
 
 def read_thruster_plugins(robot: ET.Element, source: str) -> tuple[ThrusterPlugin, ...]:
@@ -124,12 +136,16 @@ def read_thruster_plugins(robot: ET.Element, source: str) -> tuple[ThrusterPlugi
     """
     links = {link.get("name") for link in robot.findall("link")}
     joints = {joint.get("name"): joint for joint in robot.findall("joint")}
-    plugins = tuple(_read_plugin(element, index, source, links, joints) for index, element in enumerate(thruster_plugins(robot)))
+    plugins = tuple(
+        _read_plugin(element, index, source, links, joints) for index, element in enumerate(thruster_plugins(robot))
+    )
     for attribute, what in (("thruster_id", "<thrusterID>"), ("joint", "<jointName>")):
         values = [getattr(plugin, attribute) for plugin in plugins]
         repeated = next((value for value in values if values.count(value) > 1), None)
         if repeated is not None:
-            raise DescriptionError("is given to two thrusters", source=source, field=f"thruster plugin {what}", value=repeated)
+            raise DescriptionError(
+                "is given to two thrusters", source=source, field=f"thruster plugin {what}", value=repeated
+            )
     return tuple(sorted(plugins, key=lambda plugin: plugin.thruster_id))
 
 
@@ -140,10 +156,20 @@ def _read_plugin(element: ET.Element, index: int, source: str, links, joints) ->
     reader = TagReader(source, where)
     link = reader.name(element, "linkName")
     if link not in links:
-        raise UnknownLinkError(f"is not a link of this model (links: {', '.join(sorted(links))})", source=source, field=f"{where} <linkName>", value=link)
+        raise UnknownLinkError(
+            f"is not a link of this model (links: {', '.join(sorted(links))})",
+            source=source,
+            field=f"{where} <linkName>",
+            value=link,
+        )
     joint_name = reader.name(element, "jointName")
     if joint_name not in joints:
-        raise UnknownLinkError(f"is not a joint of this model (joints: {', '.join(sorted(joints))})", source=source, field=f"{where} <jointName>", value=joint_name)
+        raise UnknownLinkError(
+            f"is not a joint of this model (joints: {', '.join(sorted(joints))})",
+            source=source,
+            field=f"{where} <jointName>",
+            value=joint_name,
+        )
     axis = _thrust_axis(joints[joint_name], link, source, where)
     return ThrusterPlugin(
         name=name,
@@ -168,9 +194,19 @@ def _thrust_axis(joint: ET.Element, link: str, source: str, where: str) -> np.nd
     child = joint.find("child")
     if child is None or child.get("link") != link:
         carried = None if child is None else child.get("link")
-        raise DescriptionError(f"does not carry the thruster link '{link}' (its child is {carried!r})", source=source, field=field, value=joint.get("name"))
+        raise DescriptionError(
+            f"does not carry the thruster link '{link}' (its child is {carried!r})",
+            source=source,
+            field=field,
+            value=joint.get("name"),
+        )
     if joint.get("type") not in _THRUSTER_JOINT_TYPES:
-        raise DescriptionError(f"is a {joint.get('type')} joint; a thruster joint is {', '.join(_THRUSTER_JOINT_TYPES)}", source=source, field=field, value=joint.get("name"))
+        raise DescriptionError(
+            f"is a {joint.get('type')} joint; a thruster joint is {', '.join(_THRUSTER_JOINT_TYPES)}",
+            source=source,
+            field=field,
+            value=joint.get("name"),
+        )
     return np.array([1.0, 0.0, 0.0]) if joint.get("type") == "fixed" else joint_axis(joint, source)
 
 
@@ -208,6 +244,7 @@ def _bounds(element: ET.Element, reader: TagReader, low_tag: str, high_tag: str)
     if low == high:
         warn(
             f"{reader.source}: {reader.where} <{low_tag}> = <{high_tag}> = {low:g}: UUV Simulator reads equal "
-            "bounds as no bounds at all, and so does uvms-pin")
+            "bounds as no bounds at all, and so does uvms-pin"
+        )
         return UNLIMITED
     return low, high

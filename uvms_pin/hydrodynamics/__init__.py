@@ -5,4 +5,12 @@ from .model import HydrodynamicModel
 from .shapes import cylinder, sphere, spheroid
 from .uuv_plugin import HydrodynamicBlock, read_uuv_plugin
 
-__all__ = ["HydrodynamicBody", "HydrodynamicModel", "HydrodynamicBlock", "read_uuv_plugin", "sphere", "cylinder", "spheroid"]
+__all__ = [
+    "HydrodynamicBlock",
+    "HydrodynamicBody",
+    "HydrodynamicModel",
+    "cylinder",
+    "read_uuv_plugin",
+    "sphere",
+    "spheroid",
+]

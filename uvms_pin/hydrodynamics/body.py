@@ -67,7 +67,12 @@ class HydrodynamicBody:
         set_(self, "center_of_buoyancy", self._array("center_of_buoyancy", self.center_of_buoyancy, (3,)))
         self._check_added_mass()
         self._check_damping()
-        if isinstance(self.volume, bool) or not isinstance(self.volume, (int, float, np.number)) or not np.isfinite(self.volume) or self.volume < 0:
+        if (
+            isinstance(self.volume, bool)
+            or not isinstance(self.volume, (int, float, np.number))
+            or not np.isfinite(self.volume)
+            or self.volume < 0
+        ):
             raise self._error("volume", self.volume, "must be a finite volume >= 0 m^3")
 
     # -- validation -------------------------------------------------------
@@ -76,7 +81,13 @@ class HydrodynamicBody:
 
     def _array(self, name: str, value, shape) -> np.ndarray:
         check = vector if len(shape) == 1 else matrix
-        array = check(value, shape[0] if len(shape) == 1 else shape, field=f"link '{self.link}' <{name}>", source=self.source, error=ParameterError)
+        array = check(
+            value,
+            shape[0] if len(shape) == 1 else shape,
+            field=f"link '{self.link}' <{name}>",
+            source=self.source,
+            error=ParameterError,
+        )
         array.setflags(write=False)
         return array
 
@@ -87,7 +98,9 @@ class HydrodynamicBody:
         M = self.added_mass
         scale = max(np.abs(M).max(), 1.0)
         if np.abs(M - M.T).max() > _DEFINITENESS_RTOL * scale:
-            raise self._error("added_mass", M.tolist(), "is not symmetric (the fluid's kinetic energy 1/2 nu^T M_A nu defines it)")
+            raise self._error(
+                "added_mass", M.tolist(), "is not symmetric (the fluid's kinetic energy 1/2 nu^T M_A nu defines it)"
+            )
         smallest = np.linalg.eigvalsh(M).min()
         if smallest < -_DEFINITENESS_RTOL * scale:
             raise self._error(
@@ -130,15 +143,36 @@ class HydrodynamicBody:
         Raises:
             ParameterError: data that is not what :meth:`to_dict` writes.
         """
-        keys = {"link", "added_mass", "linear_damping", "quadratic_damping", "volume", "center_of_buoyancy", "placement", "source"}
+        keys = {
+            "link",
+            "added_mass",
+            "linear_damping",
+            "quadratic_damping",
+            "volume",
+            "center_of_buoyancy",
+            "placement",
+            "source",
+        }
         if not isinstance(data, dict) or set(data) != keys:
             found = sorted(data) if isinstance(data, dict) else type(data).__name__
-            raise ParameterError(f"must hold exactly the keys {', '.join(sorted(keys))}", source="HydrodynamicBody.from_dict", field="data", value=found)
+            raise ParameterError(
+                f"must hold exactly the keys {', '.join(sorted(keys))}",
+                source="HydrodynamicBody.from_dict",
+                field="data",
+                value=found,
+            )
         values = dict(data)
-        pose = matrix(values["placement"], (4, 4), field="placement", source="HydrodynamicBody.from_dict", error=ParameterError)
+        pose = matrix(
+            values["placement"], (4, 4), field="placement", source="HydrodynamicBody.from_dict", error=ParameterError
+        )
         rotation = pose[:3, :3]
         if not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-9) or not np.allclose(pose[3], [0, 0, 0, 1]):
-            raise ParameterError("must be a rigid transform (4x4 homogeneous, orthonormal rotation)", source="HydrodynamicBody.from_dict", field="placement", value=pose.tolist())
+            raise ParameterError(
+                "must be a rigid transform (4x4 homogeneous, orthonormal rotation)",
+                source="HydrodynamicBody.from_dict",
+                field="placement",
+                value=pose.tolist(),
+            )
         values["placement"] = pin.SE3(pose)
         return cls(**values)
 

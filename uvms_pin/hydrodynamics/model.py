@@ -70,7 +70,9 @@ class HydrodynamicModel:
         # The free-flyer root (joint 1) always has a block, empty if need be, so
         # that the compiled kernels never see an empty tuple.
         self.joints = tuple(sorted(set(parents) | {1}))
-        self.h_to_joint = tuple(model.frames[frame].placement * body.placement for frame, body in zip(self.frames, self.bodies))
+        self.h_to_joint = tuple(
+            model.frames[frame].placement * body.placement for frame, body in zip(self.frames, self.bodies)
+        )
         block_added_mass = np.zeros((len(self.joints), 6, 6))
         blocks = np.array([self.joints.index(joint) for joint in parents], dtype=np.int64)
         for k, body, h_to_joint in zip(blocks, self.bodies, self.h_to_joint):
@@ -84,7 +86,9 @@ class HydrodynamicModel:
             body_linear_damping=np.array([body.linear_damping for body in self.bodies]).reshape(m, 6, 6),
             body_quadratic_damping=np.array([body.quadratic_damping for body in self.bodies]).reshape(m, 6),
             body_displaced_mass=np.array([self.fluid_density * body.volume for body in self.bodies], dtype=float),
-            body_buoyancy_centre=np.array([body.placement.actInv(body.center_of_buoyancy) for body in self.bodies]).reshape(m, 3),
+            body_buoyancy_centre=np.array(
+                [body.placement.actInv(body.center_of_buoyancy) for body in self.bodies]
+            ).reshape(m, 3),
         )
         self.fluid_model = self._fluid_model(model)
 

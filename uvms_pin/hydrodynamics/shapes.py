@@ -24,14 +24,14 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
+    "CYLINDER_CROSSFLOW_DRAG_COEFFICIENT",
     "LARGEST_SIZE",
+    "SPHERE_DRAG_COEFFICIENT",
     "ShapeCoefficients",
-    "sphere",
     "cylinder",
+    "sphere",
     "spheroid",
     "spheroid_k_factors",
-    "SPHERE_DRAG_COEFFICIENT",
-    "CYLINDER_CROSSFLOW_DRAG_COEFFICIENT",
 ]
 
 #: Drag coefficient of a sphere in subcritical flow (Re < 3e5).

@@ -77,7 +77,7 @@ from ..xml_tags import TagReader, check_tags
 from . import shapes
 from .body import HydrodynamicBody
 
-__all__ = ["HydrodynamicBlock", "read_uuv_plugin", "uuv_plugins", "fluid_density", "UUV_DEFAULT_FLUID_DENSITY"]
+__all__ = ["UUV_DEFAULT_FLUID_DENSITY", "HydrodynamicBlock", "fluid_density", "read_uuv_plugin", "uuv_plugins"]
 
 #: UUV Simulator's default fluid density (kg/m^3), sea water.
 UUV_DEFAULT_FLUID_DENSITY = 1028.0
@@ -134,7 +134,12 @@ def fluid_density(plugin: ET.Element, source: str) -> float:
     if density <= 0:
         raise ParameterError("must be > 0 kg/m^3", source=source, field="<fluid_density>", value=density)
     if density > LARGEST_FLUID_DENSITY:
-        raise ParameterError(f"must be <= {LARGEST_FLUID_DENSITY:g} kg/m^3: no fluid is denser (buoyancy and added mass would overflow)", source=source, field="<fluid_density>", value=density)
+        raise ParameterError(
+            f"must be <= {LARGEST_FLUID_DENSITY:g} kg/m^3: no fluid is denser (buoyancy and added mass would overflow)",
+            source=source,
+            field="<fluid_density>",
+            value=density,
+        )
     return density
 
 
@@ -165,7 +170,9 @@ def read_uuv_plugin(
     if not plugins:
         return None
     if len(plugins) > 1:
-        raise DescriptionError("a URDF may hold one UUV hydrodynamic block", source=source, field="<plugin>", value=len(plugins))
+        raise DescriptionError(
+            "a URDF may hold one UUV hydrodynamic block", source=source, field="<plugin>", value=len(plugins)
+        )
     plugin = plugins[0]
     check_tags(plugin, _TOP_LEVEL_TAGS, source, "<plugin>", repeatable={"link"})
     _warn_currents(plugin, source)
@@ -186,14 +193,18 @@ def read_uuv_plugin(
     names = [b.link for b in bodies]
     duplicate = next((n for n in names if names.count(n) > 1), None)
     if duplicate is not None:
-        raise DescriptionError("appears in two <link> entries", source=source, field="<plugin><link name>", value=duplicate)
+        raise DescriptionError(
+            "appears in two <link> entries", source=source, field="<plugin><link name>", value=duplicate
+        )
     return HydrodynamicBlock(density, tuple(bodies), tuple(notes))
 
 
 def _warn_currents(plugin: ET.Element, source: str):
     for tag in ("flow_velocity_topic", "use_global_current"):
         if plugin.find(tag) is not None:
-            warn(f"{source}: <plugin> <{tag}> is not read: uvms-pin takes the current from simulate(..., current=...) or a scenario's [current] table")
+            warn(
+                f"{source}: <plugin> <{tag}> is not read: uvms-pin takes the current from simulate(..., current=...) or a scenario's [current] table"
+            )
 
 
 class _Reader(TagReader):
@@ -242,7 +253,8 @@ def _read_link(element, name, source, density, mass, frame_convention) -> tuple[
         if box is not None:
             warn(
                 f"{source}: {where} <box> is not used by a fossen model: UUV Simulator uses it there only for "
-                "partial submergence at the surface, and uvms-pin models a fully submerged system")
+                "partial submergence at the surface, and uvms-pin models a fully submerged system"
+            )
         added_mass, quadratic, geometric_volume = _fossen(model, model_reader)
         placement = frd_twin
     else:
@@ -290,7 +302,11 @@ def _check_size(reader: TagReader, tag: str, size: float):
     if size <= 0:
         raise reader.error(tag, size, "must be > 0 m")
     if size > shapes.LARGEST_SIZE:
-        raise reader.error(tag, size, f"must be <= {shapes.LARGEST_SIZE:g} m, beyond any vehicle (its added mass and drag would overflow)")
+        raise reader.error(
+            tag,
+            size,
+            f"must be <= {shapes.LARGEST_SIZE:g} m, beyond any vehicle (its added mass and drag would overflow)",
+        )
 
 
 #: Published added-mass tables are rounded (RexROV's has 10.774 against 10.775): an
@@ -330,7 +346,8 @@ def _symmetrized(matrix: np.ndarray, reader: _Reader) -> np.ndarray:
     if 0 < asymmetry <= _ROUNDING_ASYMMETRY * scale:
         warn(
             f"{reader.source}: {reader.where} <added_mass> is asymmetric by {asymmetry:.3g} "
-            "(rounding in the published table): averaged with its transpose")
+            "(rounding in the published table): averaged with its transpose"
+        )
         return 0.5 * (matrix + matrix.T)
     return matrix
 
@@ -372,7 +389,11 @@ def _shape(kind, model, reader: _Reader, density, box) -> tuple[shapes.ShapeCoef
     if kind == "cylinder":
         return shapes.cylinder(radius, length, axis, density), _box_note(kind, taken)
     if length < 2.0 * radius:
-        raise reader.error("length", length, f"must be >= 2 <radius> = {2.0 * radius:g} m: the spheroid is prolate (length 2a along its axis, radius b across)")
+        raise reader.error(
+            "length",
+            length,
+            f"must be >= 2 <radius> = {2.0 * radius:g} m: the spheroid is prolate (length 2a along its axis, radius b across)",
+        )
     return shapes.spheroid(radius, length, axis, density), _box_note(kind, taken)
 
 
@@ -389,12 +410,15 @@ def _volume(element, reader: _Reader, density, mass, geometric_volume) -> float:
     if volume is not None and volume < 0:
         raise reader.error("volume", volume, "must be >= 0 m^3")
     if volume is not None and volume > LARGEST_VOLUME:
-        raise reader.error("volume", volume, f"must be <= {LARGEST_VOLUME:g} m^3, beyond any vehicle (its buoyancy would overflow)")
+        raise reader.error(
+            "volume", volume, f"must be <= {LARGEST_VOLUME:g} m^3, beyond any vehicle (its buoyancy would overflow)"
+        )
     if not reader.boolean(element, "neutrally_buoyant"):
         return 0.0 if volume is None else volume
     neutral = mass / density
     if given is not None and not np.isclose(volume, neutral, rtol=1e-9, atol=0.0):
         warn(
             f"{reader.source}: {reader.where} <volume> {volume:g} m^3 is overridden by "
-            f"<neutrally_buoyant>: V = m / rho = {neutral:g} m^3")
+            f"<neutrally_buoyant>: V = m / rho = {neutral:g} m^3"
+        )
     return neutral

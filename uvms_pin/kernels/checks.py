@@ -23,13 +23,13 @@ import numpy as np
 from numba import njit
 
 __all__ = [
-    "STATE_OK",
-    "STATE_Q_NOT_FINITE",
-    "STATE_QUATERNION",
-    "STATE_FIRST",
-    "STATE_SECOND",
-    "STATE_FAR",
     "POSITION_LIMIT",
+    "STATE_FAR",
+    "STATE_FIRST",
+    "STATE_OK",
+    "STATE_QUATERNION",
+    "STATE_Q_NOT_FINITE",
+    "STATE_SECOND",
     "all_finite",
     "all_finite_reference",
     "state_status",

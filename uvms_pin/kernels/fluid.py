@@ -44,7 +44,16 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-__all__ = ["FluidModel", "Flow", "still_water", "fluid_terms", "fluid_terms_reference", "body_twists_reference", "body_wrenches_reference", "cross_star"]
+__all__ = [
+    "Flow",
+    "FluidModel",
+    "body_twists_reference",
+    "body_wrenches_reference",
+    "cross_star",
+    "fluid_terms",
+    "fluid_terms_reference",
+    "still_water",
+]
 
 
 class FluidModel(NamedTuple):
@@ -158,7 +167,14 @@ def _rotate(first, second, w, out):
 def _relative_to_flow(b, J, X, u, a, flow, fluid, scratch):
     """Subtract the current's twist and rate from ``u`` and ``a`` (in ``h``), and
     return the Froude-Krylov wrench ``[F; r_B x F]`` in ``scratch[6:12]``."""
-    B, c, c_dot, rate, path, push = scratch[12:21].reshape(3, 3), scratch[21:24], scratch[24:27], scratch[27:30], scratch[30:33], scratch[33:36]
+    B, c, c_dot, rate, path, push = (
+        scratch[12:21].reshape(3, 3),
+        scratch[21:24],
+        scratch[24:27],
+        scratch[27:30],
+        scratch[30:33],
+        scratch[33:36],
+    )
     R, v_c, G = flow.rotation, flow.velocity[b], flow.gradient[b]
     # B = R_b^T R: the linear rows of X_b J_k on the vehicle's linear columns
     for i in range(3):
@@ -222,7 +238,12 @@ def fluid_terms(jacobians, rates, zeta, zeta_dot, fluid, flow, mass, force):
     accelerations = work[6 * n_blocks : 12 * n_blocks].reshape(n_blocks, 6)
     wrenches = work[12 * n_blocks : 18 * n_blocks].reshape(n_blocks, 6)
     base = 18 * n_blocks
-    u, a, w, momentum = work[base : base + 6], work[base + 6 : base + 12], work[base + 12 : base + 18], work[base + 18 : base + 24]
+    u, a, w, momentum = (
+        work[base : base + 6],
+        work[base + 6 : base + 12],
+        work[base + 12 : base + 18],
+        work[base + 18 : base + 24],
+    )
     scratch = work[base + 24 : base + 60]  # the Froude-Krylov wrench, then the current's working space
     inertia_jacobian = work[base + 60 :].reshape(6, nv)
     for k in range(n_blocks):
@@ -279,7 +300,6 @@ def still_water(fluid: FluidModel) -> Flow:
     return Flow(np.eye(3), np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3, 3)))
 
 
-
 def cross_star(v: np.ndarray, h: np.ndarray) -> np.ndarray:
     """``v x* h`` for a twist ``v = [v; omega]`` and a momentum ``h = [p; L]`` (Featherstone's dual cross)."""
     return np.r_[np.cross(v[3:], h[:3]), np.cross(v[:3], h[:3]) + np.cross(v[3:], h[3:])]
@@ -324,7 +344,9 @@ def body_wrenches_reference(jacobians, rates, zeta, zeta_dot, fluid, flow) -> di
         parts["relative_twist"].append(u_r)
         parts["inertia"].append(-M_A @ a_r)
         parts["coriolis"].append(-cross_star(u_r, M_A @ u_r))
-        parts["damping"].append(-(fluid.body_linear_damping[b] @ u_r + fluid.body_quadratic_damping[b] * np.abs(u_r) * u_r))
+        parts["damping"].append(
+            -(fluid.body_linear_damping[b] @ u_r + fluid.body_quadratic_damping[b] * np.abs(u_r) * u_r)
+        )
         parts["froude_krylov"].append(np.r_[F, np.cross(fluid.body_buoyancy_centre[b], F)])
     return {name: np.array(values).reshape(-1, 6) for name, values in parts.items()}
 

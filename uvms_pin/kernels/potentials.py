@@ -32,8 +32,8 @@ import numpy as np
 from numba import njit
 
 __all__ = [
-    "PAPER",
     "DISTANCE",
+    "PAPER",
     "QuadraticStack",
     "distance_excess",
     "quadratic_potentials",

@@ -12,7 +12,7 @@ from ..kernels import all_finite
 from ..validation import matrix, number, plain_vector, vector
 from .objective import Objective, check_name
 
-__all__ = ["Region", "Drawable", "as_point", "check_margin", "check_size", "point", "points"]
+__all__ = ["Drawable", "Region", "as_point", "check_margin", "check_size", "point", "points"]
 
 #: The largest size (m or rad) of a region: its square, which the objectives hold, must be a float (~1.3e154).
 _LARGEST_SIZE = float(np.sqrt(np.finfo(float).max))
@@ -61,7 +61,12 @@ def check_size(value: float, name: str, field_name: str) -> float:
         RegionError: a size whose square overflows a float.
     """
     if abs(value) > _LARGEST_SIZE:
-        raise RegionError(f"is too large: its square overflows a float (at most {_LARGEST_SIZE:.3g})", source=name, field=field_name, value=value)
+        raise RegionError(
+            f"is too large: its square overflows a float (at most {_LARGEST_SIZE:.3g})",
+            source=name,
+            field=field_name,
+            value=value,
+        )
     return value
 
 

@@ -21,7 +21,7 @@ def band_objective(name, index, center, half_width, gain, shape="paper") -> Quad
     def excess(s):
         return np.maximum(0.0, np.abs(s[..., index]) - half_width)
 
-    return QuadraticObjective(name, (index,), gain, A, np.zeros(6), c, -half_width**2, excess, shape)
+    return QuadraticObjective(name, (index,), gain, A, np.zeros(6), c, -(half_width**2), excess, shape)
 
 
 class Box(Region):
@@ -38,7 +38,17 @@ class Box(Region):
         potential: ``"paper"`` or ``"distance"`` (:data:`~uvms_pin.regions.objective.SHAPES`).
     """
 
-    def __init__(self, center, half_widths, axes=("x", "y", "z"), gain: float = 1.0, name: str = "box", *, margin: float = 0.0, potential: str = "paper"):
+    def __init__(
+        self,
+        center,
+        half_widths,
+        axes=("x", "y", "z"),
+        gain: float = 1.0,
+        name: str = "box",
+        *,
+        margin: float = 0.0,
+        potential: str = "paper",
+    ):
         indices = axis_indices(axes, name)
         self.center = as_point(center, len(indices), name, "center")
         self.half_widths = as_point(half_widths, len(indices), name, "half_widths")
@@ -50,7 +60,8 @@ class Box(Region):
 
         def bands(widths):
             return tuple(
-                band_objective(f"{name}.{axis}", index, c, eps, gain, potential) for axis, index, c, eps in zip(axes, indices, self.center, widths)
+                band_objective(f"{name}.{axis}", index, c, eps, gain, potential)
+                for axis, index, c, eps in zip(axes, indices, self.center, widths)
             )
 
         super().__init__(name, bands(self.half_widths - self.margin), bands(self.half_widths) if self.margin else None)

@@ -31,7 +31,12 @@ class CustomRegion(Region):
     def __init__(self, function, gradient, axes, samples, gain: float = 1.0, name: str = "custom"):
         for field, value in (("function", function), ("gradient", gradient)):
             if not callable(value):
-                raise RegionError("must be a function of the chosen components", source=str(name), field=field, value=type(value).__name__)
+                raise RegionError(
+                    "must be a function of the chosen components",
+                    source=str(name),
+                    field=field,
+                    value=type(value).__name__,
+                )
         self.indices = axis_indices(axes, name)
         super().__init__(name, (FunctionObjective(name, self.indices, gain, function, gradient, samples),))
 

@@ -29,7 +29,17 @@ class Ellipsoid(Region):
         potential: ``"paper"`` or ``"distance"`` (:data:`~uvms_pin.regions.objective.SHAPES`).
     """
 
-    def __init__(self, center, semi_axes, axes=("x", "y", "z"), gain: float = 1.0, name: str = "ellipsoid", *, margin: float = 0.0, potential: str = "paper"):
+    def __init__(
+        self,
+        center,
+        semi_axes,
+        axes=("x", "y", "z"),
+        gain: float = 1.0,
+        name: str = "ellipsoid",
+        *,
+        margin: float = 0.0,
+        potential: str = "paper",
+    ):
         indices = axis_indices(axes, name)
         n = len(indices)
         self.center, self.indices = as_point(center, n, name, "center"), indices
@@ -38,7 +48,12 @@ class Ellipsoid(Region):
         except ValueError:  # ragged rows
             S = np.zeros(0, dtype=object)
         if S.dtype.kind not in "iuf" or S.ndim > 2:
-            raise RegionError(f"must be {n} semi-axis lengths or an invertible {n}x{n} matrix", source=name, field="semi_axes", value=semi_axes)
+            raise RegionError(
+                f"must be {n} semi-axis lengths or an invertible {n}x{n} matrix",
+                source=name,
+                field="semi_axes",
+                value=semi_axes,
+            )
         S = S.astype(float)
         if S.ndim <= 1:
             lengths = as_point(S, n, name, "semi_axes")
@@ -52,7 +67,9 @@ class Ellipsoid(Region):
         shortest = float(np.linalg.svd(S, compute_uv=False).min())
         self.margin = check_margin(margin, name, shortest, "shortest semi-axis")
         if self.margin == shortest:
-            raise RegionError(f"must be less than the shortest semi-axis ({shortest:g})", source=name, field="margin", value=margin)
+            raise RegionError(
+                f"must be less than the shortest semi-axis ({shortest:g})", source=name, field="margin", value=margin
+            )
         c = np.zeros(6)
         c[list(indices)] = self.center
 

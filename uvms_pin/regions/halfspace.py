@@ -27,7 +27,17 @@ class HalfSpace(Region):
         potential: ``"paper"`` or ``"distance"`` (the same here: ``f`` is the distance).
     """
 
-    def __init__(self, normal, point, axes=("x", "y", "z"), gain: float = 1.0, name: str = "half-space", *, margin: float = 0.0, potential: str = "paper"):
+    def __init__(
+        self,
+        normal,
+        point,
+        axes=("x", "y", "z"),
+        gain: float = 1.0,
+        name: str = "half-space",
+        *,
+        margin: float = 0.0,
+        potential: str = "paper",
+    ):
         indices = axis_indices(axes, name)
         normal = as_point(normal, len(indices), name, "normal")
         length = np.linalg.norm(normal)

@@ -25,7 +25,16 @@ from ..errors import GainError, RegionError
 from ..kernels.potentials import DISTANCE, PAPER, distance_excess
 from ..validation import choice, number
 
-__all__ = ["AXES", "SHAPES", "Objective", "QuadraticObjective", "FunctionObjective", "axis_indices", "check_gain", "check_name"]
+__all__ = [
+    "AXES",
+    "SHAPES",
+    "FunctionObjective",
+    "Objective",
+    "QuadraticObjective",
+    "axis_indices",
+    "check_gain",
+    "check_name",
+]
 
 #: The potential shapes (:mod:`uvms_pin.kernels.potentials`): the paper's ``k/2 max(0, f)^2``,
 #: or ``k/2 e^2`` with ``e`` the distance outside the boundary.
@@ -42,7 +51,12 @@ def axis_indices(axes: Sequence[str], source: str = "region") -> tuple[int, ...]
         RegionError: not a list of names, or an unknown or repeated axis name.
     """
     if isinstance(axes, (str, bytes)) or not isinstance(axes, Sequence):
-        raise RegionError(f"must be a list of axis names, e.g. ['x', 'z'] (axes: {', '.join(AXES)})", source=source, field="axes", value=axes)
+        raise RegionError(
+            f"must be a list of axis names, e.g. ['x', 'z'] (axes: {', '.join(AXES)})",
+            source=source,
+            field="axes",
+            value=axes,
+        )
     axes = tuple(axes)
     for axis in axes:
         if axis not in AXES:
@@ -228,7 +242,9 @@ class FunctionObjective(Objective):
         except (TypeError, ValueError):
             raise RegionError(reason, source=self.name, field="samples", value=samples) from None
         if points.ndim != 2 or points.shape[1] != n:
-            raise RegionError(f"has shape {points.shape}, expected (N, {n})", source=self.name, field="samples", value=points.tolist())
+            raise RegionError(
+                f"has shape {points.shape}, expected (N, {n})", source=self.name, field="samples", value=points.tolist()
+            )
         if points.shape[0] == 0 or not np.all(np.isfinite(points)):
             raise RegionError(reason, source=self.name, field="samples", value=points.tolist())
         return points
@@ -244,13 +260,24 @@ class FunctionObjective(Objective):
         try:
             analytic = np.asarray(self.user_gradient(y), dtype=float)
         except (TypeError, ValueError):
-            raise RegionError(f"must return {y.size} numbers", source=self.name, field="gradient", value=repr(self.user_gradient(y))) from None
+            raise RegionError(
+                f"must return {y.size} numbers", source=self.name, field="gradient", value=repr(self.user_gradient(y))
+            ) from None
         if analytic.shape != y.shape:
-            raise RegionError(f"returned shape {analytic.shape}, expected {y.shape}", source=self.name, field="gradient", value=analytic.tolist())
+            raise RegionError(
+                f"returned shape {analytic.shape}, expected {y.shape}",
+                source=self.name,
+                field="gradient",
+                value=analytic.tolist(),
+            )
         if not np.all(np.isfinite(analytic)):
-            raise RegionError(f"is not finite at {y.tolist()}", source=self.name, field="gradient", value=analytic.tolist())
+            raise RegionError(
+                f"is not finite at {y.tolist()}", source=self.name, field="gradient", value=analytic.tolist()
+            )
         self._f(y)
-        numeric = np.array([(self._f(y + self.STEP * e) - self._f(y - self.STEP * e)) / (2 * self.STEP) for e in np.eye(y.size)])
+        numeric = np.array(
+            [(self._f(y + self.STEP * e) - self._f(y - self.STEP * e)) / (2 * self.STEP) for e in np.eye(y.size)]
+        )
         error = np.abs(analytic - numeric).max()
         if error > self.TOLERANCE * max(1.0, np.abs(numeric).max()):
             raise RegionError(

@@ -12,7 +12,7 @@ from ..kernels import QuadraticStack, bind, quadratic_potentials
 from .base import Region, point
 from .objective import SHAPES, FunctionObjective, QuadraticObjective
 
-__all__ = ["RegionSet", "RegionReport", "POINTS"]
+__all__ = ["POINTS", "RegionReport", "RegionSet"]
 
 #: The points a region set can act on: the vehicle's ``eta`` or the end effector's ``p_e``.
 POINTS = ("vehicle", "end_effector")
@@ -50,13 +50,20 @@ class RegionSet:
             raise RegionError("must be a list of regions", source="RegionSet", field=point, value=regions)
         for i, region in enumerate(regions):
             if not isinstance(region, Region):
-                raise RegionError("must be a region (uvms_pin.regions)", source="RegionSet", field=f"{point}[{i}]", value=type(region).__name__)
+                raise RegionError(
+                    "must be a region (uvms_pin.regions)",
+                    source="RegionSet",
+                    field=f"{point}[{i}]",
+                    value=type(region).__name__,
+                )
         self.regions, self.point = tuple(regions), point
         self.objectives = tuple(objective for region in self.regions for objective in region.objectives)
         names = [objective.name for objective in self.objectives]
         for name in names:
             if names.count(name) > 1:
-                raise RegionError("names two objectives; give the regions distinct names", source=point, field="name", value=name)
+                raise RegionError(
+                    "names two objectives; give the regions distinct names", source=point, field="name", value=name
+                )
         quadratic = [o for o in self.objectives if isinstance(o, QuadraticObjective)]
         self.function_objectives = [o for o in self.objectives if isinstance(o, FunctionObjective)]
         #: The quadratic objectives, stacked for the compiled kernels.

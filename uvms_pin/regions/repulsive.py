@@ -32,7 +32,17 @@ class RepulsiveSphere(Region):
 
     repulsive = True
 
-    def __init__(self, center, radius: float, axes=("x", "y", "z"), gain: float = 1.0, name: str = "obstacle", *, margin: float = 0.0, potential: str = "paper"):
+    def __init__(
+        self,
+        center,
+        radius: float,
+        axes=("x", "y", "z"),
+        gain: float = 1.0,
+        name: str = "obstacle",
+        *,
+        margin: float = 0.0,
+        potential: str = "paper",
+    ):
         indices = axis_indices(axes, name)
         self.center = as_point(center, len(indices), name, "center")
         self.radius = number(radius, field="radius", source=name, error=RegionError, positive=True)

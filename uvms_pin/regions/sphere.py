@@ -39,10 +39,22 @@ class Sphere(Region):
         potential: ``"paper"`` or ``"distance"`` (:data:`~uvms_pin.regions.objective.SHAPES`).
     """
 
-    def __init__(self, center, radius: float, axes=("x", "y", "z"), gain: float = 1.0, name: str = "sphere", *, margin: float = 0.0, potential: str = "paper"):
+    def __init__(
+        self,
+        center,
+        radius: float,
+        axes=("x", "y", "z"),
+        gain: float = 1.0,
+        name: str = "sphere",
+        *,
+        margin: float = 0.0,
+        potential: str = "paper",
+    ):
         indices = axis_indices(axes, name)
         self.center = as_point(center, len(indices), name, "center")
-        self.radius = check_size(number(radius, field="radius", source=name, error=RegionError, minimum=0.0), name, "radius")
+        self.radius = check_size(
+            number(radius, field="radius", source=name, error=RegionError, minimum=0.0), name, "radius"
+        )
         self.indices = indices
         self.margin = check_margin(margin, name, self.radius, "radius")
 

@@ -15,18 +15,18 @@ from .spec import Choice, Distribution, LogUniform, Normal, Run, SweepSpec, Unif
 from .sweep import sweep
 
 __all__ = [
-    "sweep",
-    "read_spec",
-    "SweepSpec",
-    "Run",
+    "Choice",
     "Distribution",
-    "Uniform",
     "LogUniform",
     "Normal",
-    "Choice",
-    "run_case",
-    "result_row",
-    "worker_stats",
+    "Run",
+    "SweepSpec",
+    "Uniform",
     "plot_sweep",
+    "read_spec",
+    "result_row",
+    "run_case",
     "save_sweep_plot",
+    "sweep",
+    "worker_stats",
 ]

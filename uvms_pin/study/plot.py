@@ -21,7 +21,7 @@ from ..errors import ModelFileNotFoundError, StudyError
 from ..plotting import _finish, _pyplot
 from ..validation import choice, figure_file, suggestion
 
-__all__ = ["plot_sweep", "save_sweep_plot", "read_table", "sweep_column", "KINDS", "HEATMAP_LIMIT"]
+__all__ = ["HEATMAP_LIMIT", "KINDS", "plot_sweep", "read_table", "save_sweep_plot", "sweep_column"]
 
 KINDS = ("auto", "heatmap", "scatter")
 #: Most distinct values of each key for ``kind="auto"`` to draw a heatmap.
@@ -42,7 +42,12 @@ def read_table(source):
     try:
         return pd.read_parquet(path)
     except (OSError, ValueError) as exc:  # pyarrow's ArrowInvalid is a ValueError
-        raise StudyError(f"is not a sweep table (a parquet file written by uvms-pin sweep): {exc}", source=path, field="file", value=None) from None
+        raise StudyError(
+            f"is not a sweep table (a parquet file written by uvms-pin sweep): {exc}",
+            source=path,
+            field="file",
+            value=None,
+        ) from None
 
 
 def sweep_column(table, name: str, field: str) -> np.ndarray:
@@ -56,17 +61,29 @@ def sweep_column(table, name: str, field: str) -> np.ndarray:
     match = _ENTRY.match(name)
     key = match.group(1) if match and match.group(1) in table else name
     if key not in table:
-        raise StudyError(f"is not a column of the sweep{suggestion(name, [*table.columns, 'ok'])}", source="plot_sweep", field=field, value=name)
+        raise StudyError(
+            f"is not a column of the sweep{suggestion(name, [*table.columns, 'ok'])}",
+            source="plot_sweep",
+            field=field,
+            value=name,
+        )
     values = table[key].to_numpy()
     vectors = values.dtype == object and len(values) and isinstance(values[0], (list, tuple, np.ndarray))
     if vectors and key == name:
         raise StudyError(f"holds vectors: pick one entry, e.g. {name}[0]", source="plot_sweep", field=field, value=name)
     if key != name and not vectors:
-        raise StudyError(f"holds one number per run, not vectors: name it {key} (without [{match.group(2)}])", source="plot_sweep", field=field, value=name)
+        raise StudyError(
+            f"holds one number per run, not vectors: name it {key} (without [{match.group(2)}])",
+            source="plot_sweep",
+            field=field,
+            value=name,
+        )
     try:
         return np.array([entry[int(match.group(2))] for entry in values] if vectors else values, dtype=float)
     except (TypeError, ValueError, IndexError):
-        raise StudyError("does not hold numbers (or has no such entry)", source="plot_sweep", field=field, value=name) from None
+        raise StudyError(
+            "does not hold numbers (or has no such entry)", source="plot_sweep", field=field, value=name
+        ) from None
 
 
 def plot_sweep(table, x: str, metric: str, y: str | None = None, kind: str = "auto", path=None):
@@ -92,7 +109,9 @@ def plot_sweep(table, x: str, metric: str, y: str | None = None, kind: str = "au
     xs, values = sweep_column(table, x, "x"), sweep_column(table, metric, "metric")
     ys = None if y is None else sweep_column(table, y, "y")
     if kind == "auto":
-        kind = "heatmap" if ys is not None and max(len(np.unique(xs)), len(np.unique(ys))) <= HEATMAP_LIMIT else "scatter"
+        kind = (
+            "heatmap" if ys is not None and max(len(np.unique(xs)), len(np.unique(ys))) <= HEATMAP_LIMIT else "scatter"
+        )
     plt = _pyplot()
     figure, ax = plt.subplots(figsize=(7, 5))
     (_heatmap if kind == "heatmap" else _scatter)(figure, ax, xs, ys, values, metric)
@@ -115,13 +134,25 @@ def _heatmap(figure, ax, xs, ys, values, metric):
                 grid[i, j] = np.nanmean(cell)
     import matplotlib
 
-    image = ax.imshow(grid, origin="lower", aspect="auto", cmap=matplotlib.colormaps["viridis"].with_extremes(bad="0.85"))
+    image = ax.imshow(
+        grid, origin="lower", aspect="auto", cmap=matplotlib.colormaps["viridis"].with_extremes(bad="0.85")
+    )
     ax.set_xticks(range(columns.size), [f"{v:g}" for v in columns])
     ax.set_yticks(range(rows.size), [f"{v:g}" for v in rows])
     for (i, j), value in np.ndenumerate(grid):
         label = "no value" if np.isnan(value) else f"{value:.3g}"
-        ink = "w" if np.isfinite(value) and image.norm(value) < 0.6 else "k"  # dark text on viridis' light end and on grey
-        ax.text(j, i, label if counts[i, j] == 1 else f"{label}\n(n = {counts[i, j]})", ha="center", va="center", color=ink, fontsize=8)
+        ink = (
+            "w" if np.isfinite(value) and image.norm(value) < 0.6 else "k"
+        )  # dark text on viridis' light end and on grey
+        ax.text(
+            j,
+            i,
+            label if counts[i, j] == 1 else f"{label}\n(n = {counts[i, j]})",
+            ha="center",
+            va="center",
+            color=ink,
+            fontsize=8,
+        )
     figure.colorbar(image, ax=ax, label=metric if counts.max() <= 1 else f"{metric} (mean per cell)")
 
 
@@ -143,7 +174,9 @@ def save_sweep_plot(directory, x: str, metric: str, y: str | None = None, kind: 
     plt = _pyplot()
     directory = Path(directory)
     if output is None:
-        name = "_".join(re.sub(r"[^A-Za-z0-9.\-]+", "_", part).strip("_") for part in (metric, "by", x, *([y] if y else [])))
+        name = "_".join(
+            re.sub(r"[^A-Za-z0-9.\-]+", "_", part).strip("_") for part in (metric, "by", x, *([y] if y else []))
+        )
         output = (directory if directory.is_dir() else directory.parent) / f"{name}.png"
     plt.close(plot_sweep(directory, x, metric, y, kind, output))
     return Path(output)

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..scenario import load_scenario
 
-__all__ = ["run_case", "result_row", "status_of", "worker_stats", "METRICS"]
+__all__ = ["METRICS", "result_row", "run_case", "status_of", "worker_stats"]
 
 #: The columns every finished run fills after its region columns, in order.
 METRICS = ("rest_time", "V_final / V_initial", "max_abs_tau", "n_rhs", "saturation_fraction")
@@ -83,7 +83,9 @@ def result_row(result) -> dict:
     ratio = float(V[-1] / V[0]) if np.all(np.isfinite(V[[0, -1]])) and V[0] != 0 else float("nan")
     saturated = result.actuators.get("saturated")
     fraction = float("nan") if saturated is None else float(np.mean(saturated))
-    return row | dict(zip(METRICS, (float(result.rest_time), ratio, float(np.abs(result.tau).max()), int(result.n_rhs), fraction)))
+    return row | dict(
+        zip(METRICS, (float(result.rest_time), ratio, float(np.abs(result.tau).max()), int(result.n_rhs), fraction))
+    )
 
 
 def worker_stats() -> dict:
@@ -95,4 +97,9 @@ def worker_stats() -> dict:
     cpu = process.cpu_times()
     with _lock:
         loaded = sum(len(cache) for cache in _caches.values())
-        return {"runs": _runs[0], "robots_loaded": loaded, "rss": process.memory_info().rss, "cpu": cpu.user + cpu.system}
+        return {
+            "runs": _runs[0],
+            "robots_loaded": loaded,
+            "rss": process.memory_info().rss,
+            "cpu": cpu.user + cpu.system,
+        }

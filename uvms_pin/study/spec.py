@@ -55,7 +55,18 @@ from ..errors import ModelFileNotFoundError, StudyError
 from ..scenario import override_keys, scenario_document, toml_document
 from ..validation import TableReader, suggestion
 
-__all__ = ["SweepSpec", "Run", "read_spec", "Distribution", "Uniform", "LogUniform", "Normal", "Choice", "DISTRIBUTIONS", "MAX_RUNS"]
+__all__ = [
+    "DISTRIBUTIONS",
+    "MAX_RUNS",
+    "Choice",
+    "Distribution",
+    "LogUniform",
+    "Normal",
+    "Run",
+    "SweepSpec",
+    "Uniform",
+    "read_spec",
+]
 
 _SECTIONS = {"sweep", "fixed", "cases", "grid", "random"}
 _SWEEP_KEYS = {"scenario", "duration", "samples", "seed", "save_results"}
@@ -187,7 +198,10 @@ class SweepSpec:
 
     def draws(self, sample: int) -> dict:
         """The random parameters of one sample (module docstring)."""
-        return {key: distribution.draw(np.random.default_rng([self.seed, sample, _key_number(key)])) for key, distribution in self.random.items()}
+        return {
+            key: distribution.draw(np.random.default_rng([self.seed, sample, _key_number(key)]))
+            for key, distribution in self.random.items()
+        }
 
     @cached_property
     def runs(self) -> list[Run]:
@@ -262,7 +276,12 @@ def _document(spec) -> tuple[str, dict, Path]:
     if isinstance(spec, Mapping):
         return "<sweep spec>", dict(spec), Path.cwd()
     if not isinstance(spec, (str, os.PathLike)):
-        raise StudyError("must be a sweep spec file, or its tables as a mapping", source="read_spec", field="spec", value=type(spec).__name__)
+        raise StudyError(
+            "must be a sweep spec file, or its tables as a mapping",
+            source="read_spec",
+            field="spec",
+            value=type(spec).__name__,
+        )
     path = Path(spec)
     if not path.is_file():
         raise ModelFileNotFoundError("no such sweep spec", source=path, field="path", value=str(path))
@@ -288,27 +307,55 @@ def _check_keys(source: str, tables: dict, keys: list[str], scenario: Path, dura
         for key in table:
             field = f"{name}.{_quoted(key)}"
             if key not in keys:
-                raise StudyError(f"is not a key of the scenario {scenario}{suggestion(key, keys)}", source=source, field=field, value=table[key])
+                raise StudyError(
+                    f"is not a key of the scenario {scenario}{suggestion(key, keys)}",
+                    source=source,
+                    field=field,
+                    value=table[key],
+                )
             if key in seen:
-                raise StudyError(f"is in [{seen[key]}] too: give each key in one table", source=source, field=field, value=table[key])
+                raise StudyError(
+                    f"is in [{seen[key]}] too: give each key in one table", source=source, field=field, value=table[key]
+                )
             if key == _DURATION and duration is not None:
-                raise StudyError("is set by [sweep] duration too: give one", source=source, field=field, value=table[key])
+                raise StudyError(
+                    "is set by [sweep] duration too: give one", source=source, field=field, value=table[key]
+                )
             seen[key] = name
 
 
 def _check_runs(source: str, spec: SweepSpec):
     if spec.random and not spec.samples:
-        raise StudyError("must be > 0 to draw the [random] parameters", source=source, field="sweep.samples", value=spec.samples)
+        raise StudyError(
+            "must be > 0 to draw the [random] parameters", source=source, field="sweep.samples", value=spec.samples
+        )
     if spec.samples and not spec.random:
-        raise StudyError("asks for random samples, but the [random] table is empty", source=source, field="sweep.samples", value=spec.samples)
+        raise StudyError(
+            "asks for random samples, but the [random] table is empty",
+            source=source,
+            field="sweep.samples",
+            value=spec.samples,
+        )
     if not (spec.cases or spec.grid or spec.samples):
-        raise StudyError("is 0 and there is no [grid] or [cases]: the sweep has no runs", source=source, field="sweep.samples", value=spec.samples)
-    count = max(spec.samples, 1) * math.prod(len(values) for values in spec.grid.values()) * (len(next(iter(spec.cases.values()))) if spec.cases else 1)
+        raise StudyError(
+            "is 0 and there is no [grid] or [cases]: the sweep has no runs",
+            source=source,
+            field="sweep.samples",
+            value=spec.samples,
+        )
+    count = (
+        max(spec.samples, 1)
+        * math.prod(len(values) for values in spec.grid.values())
+        * (len(next(iter(spec.cases.values()))) if spec.cases else 1)
+    )
     if count > MAX_RUNS:
         field = "sweep.samples" if spec.samples > 1 else ("grid" if spec.grid else "cases")
         raise StudyError(
             f"makes {count:,} runs, more than the {MAX_RUNS:,} one spec may ask for (about {count * 0.65 / 3600:,.0f} worker-hours at the "
-            "measured 0.65 s per 60 s run): split the study into several sweeps", source=source, field=field, value=spec.samples if field == "sweep.samples" else count,
+            "measured 0.65 s per 60 s run): split the study into several sweeps",
+            source=source,
+            field=field,
+            value=spec.samples if field == "sweep.samples" else count,
         )
 
 
@@ -322,7 +369,9 @@ def _cases(source: str, table: dict) -> dict:
     cases = {key: _values(source, f"cases.{_quoted(key)}", values) for key, values in table.items()}
     lengths = {key: len(values) for key, values in cases.items()}
     if len(set(lengths.values())) > 1:
-        raise StudyError("must all have as many values (case i takes the i-th of each)", source=source, field="cases", value=lengths)
+        raise StudyError(
+            "must all have as many values (case i takes the i-th of each)", source=source, field="cases", value=lengths
+        )
     return cases
 
 
@@ -334,7 +383,9 @@ def _values(source: str, field: str, values) -> list:
     if None in kinds or len(kinds) > 1:
         raise StudyError(
             "must all be of one kind: finite numbers (integers within 64 bits), strings, booleans, or lists of numbers (or of strings)",
-            source=source, field=field, value=values,
+            source=source,
+            field=field,
+            value=values,
         )
     return values
 
@@ -358,22 +409,36 @@ def _kind(value) -> str | None:
 def _distribution(source: str, field: str, entry) -> Distribution:
     """A [random] entry: ``{ uniform = [low, high] }``, ``loguniform``, ``normal`` or ``{ choice = [...] }``."""
     if not isinstance(entry, dict) or len(entry) != 1:
-        raise StudyError(f"must be a table with one distribution: {{ name = [...] }}, name one of {', '.join(DISTRIBUTIONS)}", source=source, field=field, value=entry)
-    (name, arguments), = entry.items()
+        raise StudyError(
+            f"must be a table with one distribution: {{ name = [...] }}, name one of {', '.join(DISTRIBUTIONS)}",
+            source=source,
+            field=field,
+            value=entry,
+        )
+    ((name, arguments),) = entry.items()
     field = f"{field}.{name}"
     if name not in DISTRIBUTIONS:
-        raise StudyError(f"is not a distribution (one of {', '.join(DISTRIBUTIONS)}){suggestion(name, DISTRIBUTIONS)}", source=source, field=field, value=arguments)
+        raise StudyError(
+            f"is not a distribution (one of {', '.join(DISTRIBUTIONS)}){suggestion(name, DISTRIBUTIONS)}",
+            source=source,
+            field=field,
+            value=arguments,
+        )
     if name == "choice":
         return Choice(tuple(_values(source, field, arguments)))
     first, second = _pair(source, field, arguments)
     # an entry of a vector may be held (std 0, or low = high), as long as something varies
     if name == "normal":
         if np.any(second < 0) or not np.any(second > 0):
-            raise StudyError("must be [mean, std] with std >= 0, not all 0", source=source, field=field, value=arguments)
+            raise StudyError(
+                "must be [mean, std] with std >= 0, not all 0", source=source, field=field, value=arguments
+            )
         return Normal(first, second)
     if np.any(first > second) or not np.any(first < second) or (name == "loguniform" and np.any(first <= 0)):
         bound = "0 < low <= high" if name == "loguniform" else "low <= high"
-        raise StudyError(f"must be [low, high] with {bound}, not all equal", source=source, field=field, value=arguments)
+        raise StudyError(
+            f"must be [low, high] with {bound}, not all equal", source=source, field=field, value=arguments
+        )
     with np.errstate(over="ignore", invalid="ignore"):
         spread = np.log(second / first) if name == "loguniform" else second - first
     if not np.all(np.isfinite(spread)):
@@ -388,4 +453,6 @@ def _pair(source: str, field: str, arguments) -> tuple[np.ndarray, np.ndarray]:
         first, second = (np.asarray(value, dtype=float) for value in arguments)
         if first.shape == second.shape:
             return first, second
-    raise StudyError("must be two numbers, or two lists of numbers of one length", source=source, field=field, value=arguments)
+    raise StudyError(
+        "must be two numbers, or two lists of numbers of one length", source=source, field=field, value=arguments
+    )

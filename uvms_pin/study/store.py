@@ -27,7 +27,7 @@ from pathlib import Path
 from .run import METRICS
 from .spec import Run, SweepSpec
 
-__all__ = ["RunStore", "FLUSH_INTERVAL"]
+__all__ = ["FLUSH_INTERVAL", "RunStore"]
 
 #: Seconds between rewrites of runs.parquet while a sweep runs.
 FLUSH_INTERVAL = 2.0
@@ -64,7 +64,9 @@ class RunStore:
             for row in pq.read_table(part).to_pylist():
                 run_id = row["run_id"]
                 if run_id in wanted and (not self.spec.save_results or self._result(run_id).is_file()):
-                    self.rows[run_id] = {key: value for key, value in row.items() if value is not None}  # None: not in that row
+                    self.rows[run_id] = {
+                        key: value for key, value in row.items() if value is not None
+                    }  # None: not in that row
 
     def missing(self) -> list[Run]:
         """The spec's runs that have no row yet."""

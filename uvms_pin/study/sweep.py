@@ -28,7 +28,7 @@ from .run import run_case, status_of
 from .spec import SweepSpec, read_spec
 from .store import RunStore
 
-__all__ = ["sweep", "ALLOWED_FAILURES", "MAX_WORKERS_PER_CORE", "require_study"]
+__all__ = ["ALLOWED_FAILURES", "MAX_WORKERS_PER_CORE", "require_study", "sweep"]
 
 #: How many workers one run may take down with it before the local cluster gives up on it.
 ALLOWED_FAILURES = 3
@@ -84,7 +84,9 @@ def sweep(spec, *, workers: int | None = None, scheduler: str | None = None, out
     try:
         with _client(workers, scheduler) as client:
             count = _plural(len(client.scheduler_info(n_workers=-1)["workers"]), "worker")
-            runs = f"{_plural(len(todo), 'run')} to make ({done} already in {out})" if done else _plural(len(todo), "run")
+            runs = (
+                f"{_plural(len(todo), 'run')} to make ({done} already in {out})" if done else _plural(len(todo), "run")
+            )
             print(f"uvms-pin sweep: {runs} on {count}; dashboard: {client.dashboard_link}", flush=True)
             _gather(client, plan, todo, store, sys.stderr.isatty() if progress is None else progress)
     finally:
@@ -104,7 +106,12 @@ def _checked_cluster(workers, scheduler) -> int | None:
     """
     if scheduler is not None:
         if workers is not None:
-            raise StudyError("give workers (a local cluster) or scheduler (an existing one), not both", source="sweep", field="workers", value=workers)
+            raise StudyError(
+                "give workers (a local cluster) or scheduler (an existing one), not both",
+                source="sweep",
+                field="workers",
+                value=workers,
+            )
         string(scheduler, field="scheduler", source="sweep", error=StudyError)
         return None
     if workers is None:
@@ -114,7 +121,10 @@ def _checked_cluster(workers, scheduler) -> int | None:
     if workers > MAX_WORKERS_PER_CORE * cores:
         raise StudyError(
             f"is more than {MAX_WORKERS_PER_CORE} processes for each of this machine's {cores} cores (about 300 MB each, and beyond the "
-            "cores they only take turns); for more, run a cluster and pass its scheduler", source="sweep", field="workers", value=workers,
+            "cores they only take turns); for more, run a cluster and pass its scheduler",
+            source="sweep",
+            field="workers",
+            value=workers,
         )
     return workers
 
@@ -129,7 +139,9 @@ def _client(workers, scheduler):
         try:
             client = Client(scheduler)
         except (OSError, TimeoutError, ValueError) as exc:
-            raise StudyError(f"cannot reach the scheduler ({exc})", source="sweep", field="scheduler", value=scheduler) from None
+            raise StudyError(
+                f"cannot reach the scheduler ({exc})", source="sweep", field="scheduler", value=scheduler
+            ) from None
         with client:
             yield client
         return
@@ -145,7 +157,9 @@ def _gather(client, plan: SweepSpec, todo, store: RunStore, show: bool):
     from distributed import as_completed
     from tqdm import tqdm
 
-    pending = {client.submit(run_case, str(plan.scenario), run.overrides, plan.save_results, pure=False): run for run in todo}
+    pending = {
+        client.submit(run_case, str(plan.scenario), run.overrides, plan.save_results, pure=False): run for run in todo
+    }
     bar = tqdm(total=len(todo), unit="run", desc="sweep", disable=not show)
     # results come with their futures, in batches: no round trip to a worker per run
     completed = as_completed(list(pending), with_results=True, raise_errors=False)

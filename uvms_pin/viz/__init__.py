@@ -7,4 +7,4 @@ z-up world at one node only (:data:`NED_TO_MESHCAT`).
 from .export import REPLAY_SECONDS, export_html, scene, view
 from .viewer import NED_TO_MESHCAT, Viewer
 
-__all__ = ["Viewer", "NED_TO_MESHCAT", "scene", "export_html", "view", "REPLAY_SECONDS"]
+__all__ = ["NED_TO_MESHCAT", "REPLAY_SECONDS", "Viewer", "export_html", "scene", "view"]

@@ -12,7 +12,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-__all__ = ["find_chromium", "screenshot", "CHROMIUM_FLAGS"]
+__all__ = ["CHROMIUM_FLAGS", "find_chromium", "screenshot"]
 
 CHROMIUM_FLAGS = (
     "--headless",
@@ -58,7 +58,7 @@ def screenshot(page, png, at_ms: int = 2000, size=(900, 700), browser: str | Non
             f"--screenshot={png}",
             Path(page).resolve().as_uri(),
         ]
-        completed = subprocess.run(command, capture_output=True, text=True, timeout=180)
+        completed = subprocess.run(command, check=False, capture_output=True, text=True, timeout=180)
     if completed.returncode != 0 or not png.is_file():
         raise RuntimeError(f"chromium failed ({completed.returncode}): {completed.stderr[-2000:]}")
     return png

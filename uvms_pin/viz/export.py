@@ -15,7 +15,7 @@ from ..errors import ResultError, UsageError
 from ..validation import boolean, number, output_file
 from .viewer import Viewer, _meshcat
 
-__all__ = ["scene", "export_html", "view", "default_speed", "motion_end", "REPLAY_SECONDS"]
+__all__ = ["REPLAY_SECONDS", "default_speed", "export_html", "motion_end", "scene", "view"]
 
 #: Longest replay (s) of an exported page when no speed is given: shorter runs play at
 #: real time, longer ones faster, so that their motion (up to 1.5 times the time the
@@ -41,7 +41,12 @@ def scene(result, robot=None, viewer=None, arrows: bool = True) -> Viewer:
     """
     _check_result(result, robot, "viz.scene")
     if viewer is not None and not isinstance(viewer, _meshcat().Visualizer):
-        raise UsageError("must be a meshcat.Visualizer, or None for a new one", source="viz.scene", field="viewer", value=type(viewer).__name__)
+        raise UsageError(
+            "must be a meshcat.Visualizer, or None for a new one",
+            source="viz.scene",
+            field="viewer",
+            value=type(viewer).__name__,
+        )
     boolean(arrows, field="arrows", source="viz.scene", error=UsageError)
     robot = result.robot() if robot is None else robot
     result.check_robot(robot, "viz.scene")
@@ -104,9 +109,19 @@ def _check_result(result, robot, source: str):
     from ..robot import Robot
 
     if not isinstance(result, SimulationResult):
-        raise ResultError("must be a SimulationResult (uvms_pin.simulate's, or SimulationResult.load's)", source=source, field="result", value=type(result).__name__)
+        raise ResultError(
+            "must be a SimulationResult (uvms_pin.simulate's, or SimulationResult.load's)",
+            source=source,
+            field="result",
+            value=type(result).__name__,
+        )
     if robot is not None and not isinstance(robot, Robot):
-        raise ResultError("must be a uvms_pin Robot (uvms_pin.load(name) gives one), or None for the result's own", source=source, field="robot", value=robot)
+        raise ResultError(
+            "must be a uvms_pin Robot (uvms_pin.load(name) gives one), or None for the result's own",
+            source=source,
+            field="robot",
+            value=robot,
+        )
 
 
 def motion_end(result) -> float:
@@ -138,7 +153,10 @@ def view(result, robot=None, speed: float = 1.0, block: bool = False) -> Viewer:
     with _terminate_as_interrupt():
         shown = _playing(result, robot, speed)
         try:
-            print(f"meshcat viewer: {shown.meshcat.url()}  (playing at {speed:g}x real time; Ctrl-C (or SIGTERM) stops it)", flush=True)
+            print(
+                f"meshcat viewer: {shown.meshcat.url()}  (playing at {speed:g}x real time; Ctrl-C (or SIGTERM) stops it)",
+                flush=True,
+            )
             while True:
                 time.sleep(1.0)
         except KeyboardInterrupt:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["region_objects", "path_object", "arrow_objects", "arrow_transform"]
+__all__ = ["arrow_objects", "arrow_transform", "path_object", "region_objects"]
 
 GOAL_COLOUR = 0x2E9E52
 REPULSIVE_COLOUR = 0xE8590C
@@ -99,7 +99,9 @@ def region_objects(drawable, fill: np.ndarray, extent: float):
 def path_object(points: np.ndarray, colour: int):
     """A meshcat line through (N, 3) earth-frame points."""
     mg = _geometry()
-    return mg.Line(mg.PointsGeometry(np.asarray(points, dtype=float).T), mg.LineBasicMaterial(color=colour, linewidth=2))
+    return mg.Line(
+        mg.PointsGeometry(np.asarray(points, dtype=float).T), mg.LineBasicMaterial(color=colour, linewidth=2)
+    )
 
 
 def arrow_objects(colour: int):

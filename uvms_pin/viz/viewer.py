@@ -16,15 +16,20 @@ import pinocchio as pin
 from ..conventions import STANDARD_GRAVITY
 from .shapes import arrow_objects, arrow_transform, path_object, region_objects
 
-__all__ = ["Viewer", "NED_TO_MESHCAT", "CURRENT_SCALE"]
+__all__ = ["CURRENT_SCALE", "NED_TO_MESHCAT", "Viewer"]
 
 #: From the NED earth frame to meshcat's z-up frame: a half turn about x (north).
 NED_TO_MESHCAT = np.diag([1.0, -1.0, -1.0, 1.0])
 
-VEHICLE_COLOUR, END_EFFECTOR_COLOUR, FORCE_COLOUR, BUOYANCY_COLOUR, CURRENT_COLOUR = 0x1F5FA8, 0xC8611A, 0xD62728, 0x17BECF, 0x6A3D9A
+VEHICLE_COLOUR, END_EFFECTOR_COLOUR, FORCE_COLOUR, BUOYANCY_COLOUR, CURRENT_COLOUR = (
+    0x1F5FA8,
+    0xC8611A,
+    0xD62728,
+    0x17BECF,
+    0x6A3D9A,
+)
 #: Length of the current's arrow per unit speed (m per m/s): 0.2 m/s draws 1 m.
 CURRENT_SCALE = 5.0
-
 
 
 def _meshcat():
@@ -55,7 +60,9 @@ class Viewer:
         largest = max((self._lift(b) for b in robot.hydrodynamics.bodies), default=0.0)
         self.force_scale = force_scale if force_scale is not None else 1.0 / max(largest, 1.0)
         self.meshcat = meshcat.Visualizer() if viewer is None else viewer
-        visual = pin.buildGeomFromUrdfString(robot.model, robot.urdf, pin.GeometryType.VISUAL, package_dirs=list(robot.package_dirs))
+        visual = pin.buildGeomFromUrdfString(
+            robot.model, robot.urdf, pin.GeometryType.VISUAL, package_dirs=list(robot.package_dirs)
+        )
         self.visualizer = MeshcatVisualizer(robot.model, pin.GeometryModel(), visual)
         self.visualizer.initViewer(viewer=self.meshcat)
         self.visualizer.loadViewerModel(rootNodeName="uvms/robot")
