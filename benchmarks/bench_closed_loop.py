@@ -32,7 +32,7 @@ import pinocchio as pin
 from uvms_pin.actuation import Actuation
 from uvms_pin.currents import Uniform
 from uvms_pin.scenario import load_scenario
-from uvms_pin.simulation import _Integration
+from uvms_pin.simulation import ClosedLoop, Plant
 
 #: Targets of the region-controller issue.
 TARGET_REAL_TIME_FACTOR = 100.0
@@ -105,14 +105,11 @@ def main(argv=None) -> dict:
     run = results[-1]
     factor = scenario.duration / wall
 
-    integration = _Integration(robot, scenario.controller, scenario.q0, scenario.zeta0, 1e-3, 1e3, None)
+    controller = scenario.controller
+    integration = ClosedLoop(Plant(robot), controller, scenario.q0)
     state = np.r_[np.zeros(robot.nv), 0.1 * np.ones(robot.nv)]
-    in_current = _Integration(
-        robot, scenario.controller, scenario.q0, scenario.zeta0, 1e-3, 1e3, None, Uniform([-0.2, 0.0, 0.0])
-    )
-    actuated = _Integration(
-        robot, scenario.controller, scenario.q0, scenario.zeta0, 1e-3, 1e3, None, None, Actuation(robot)
-    )
+    in_current = ClosedLoop(Plant(robot, Uniform([-0.2, 0.0, 0.0])), controller, scenario.q0)
+    actuated = ClosedLoop(Plant(robot, actuation=Actuation(robot)), controller, scenario.q0)
     rotors = np.r_[state, np.zeros(actuated.rotors.stop - state.size)]
     data = robot.model.createData()
     q, zeta, tau = scenario.q0, 0.1 * np.ones(robot.nv), np.ones(robot.nv)

@@ -222,4 +222,85 @@ def test_the_readme_custom_controller_runs_through_simulate(odin):
     hold = namespace["hold"]
     # a damped PD settles in about 20 s (omega_n = sqrt(K_p / m) ~ 0.5 rad/s): 60 s leaves millimetres
     np.testing.assert_allclose(hold.eta[-1], [1.0, 0.5, 2.0, 0, 0, 0.3], atol=5e-3)
-    assert isinstance(namespace["HoldPose"](odin, np.zeros(6)), uvms_pin.Controller)
+    # a duck-typed controller: adapted once at the run's boundary to the one protocol
+    adapted = uvms_pin.controller.as_controller(namespace["HoldPose"](odin, np.zeros(6)), odin.nv)
+    assert isinstance(adapted, uvms_pin.Controller) and adapted.state_size == 0
+
+
+# -- the protocol: a subclass, a duck, a stateful controller -------------------------------------
+class _HoldDepth(uvms_pin.Controller):
+    """PD on the pose, with integral action on depth: ``s_dot = z - z_goal``, a pull ``-K_i s`` on z.
+
+    The force is built on eta's rows of J (earth frame): ``tau = g - J_eta^T (K_p (eta - eta_goal) + K_i s e_z)
+    - K_d zeta``. Without the integral a steady vertical drag holds the vehicle off by F / K_p.
+    """
+
+    def __init__(self, robot, eta_goal, integral: bool):
+        self.eta_goal, self.integral = np.asarray(eta_goal, float), integral
+        self.kp = np.array([200.0, 200.0, 200.0, 400.0, 400.0, 400.0])  # N/m, N m/rad
+        self.kd = np.r_[np.full(6, 300.0), np.full(robot.n_joints, 5.0)]  # N s/m, N m s/rad
+        self.ki = 100.0  # N/(m s)
+
+    @property
+    def state_size(self):
+        return 1 if self.integral else 0
+
+    def state_rate(self, terms, state):
+        return np.array([terms.eta[2] - self.eta_goal[2]]) if self.integral else np.zeros(0)
+
+    def torque(self, terms, state):
+        pull = self.kp * (terms.eta - self.eta_goal)
+        if self.integral:
+            pull[2] += self.ki * state[0]
+        return terms.g - terms.J[:6].T @ pull - self.kd * terms.zeta
+
+
+#: A damping of 50 N s/m on the vehicle and 0.5 N m s/rad on the light arm joints (more there is stiff).
+_DAMPING = np.array([50.0] * 6 + [0.5, 0.5])
+
+
+class _OnlyTorque(uvms_pin.Controller):
+    """The least a subclass writes: torque, with its (empty) state."""
+
+    def torque(self, terms, state):
+        return terms.g - _DAMPING * terms.zeta
+
+
+class _DuckTorque:
+    """Not a Controller at all: one method, one argument."""
+
+    def torque(self, terms):
+        return terms.g - _DAMPING * terms.zeta
+
+
+def test_a_subclass_with_only_torque_and_a_duck_typed_controller_run_alike(odin):
+    q0 = odin.configuration([0.5, 0.0, 2.0, 0.0, 0.0, 0.0], [-1.6, 1.2])
+    zeta0 = np.r_[0.2, 0.0, 0.1, np.zeros(odin.nv - 3)]
+    subclass = uvms_pin.simulate(odin, _OnlyTorque(), q0, zeta0, 5.0, progress=False)
+    duck = uvms_pin.simulate(odin, _DuckTorque(), q0, zeta0, 5.0, progress=False)
+    # the same law through the two doors: the same ODE, evaluated in the same order, bit for bit
+    assert np.array_equal(subclass.q, duck.q) and subclass.n_rhs == duck.n_rhs
+    # the damping takes the motion out: (m + m_A) / K_d ~ 5 s, so 5 s leaves about 1/e of the speed
+    assert np.linalg.norm(subclass.zeta[-1]) < 0.5 * np.linalg.norm(zeta0)
+    # a custom controller has no regions and no Lyapunov function: the result says so, it does not invent them
+    assert subclass.regions == [] and subclass.entry_times == {} and np.isnan(subclass.V).all()
+
+
+def test_integral_action_through_the_protocol_holds_a_depth_against_a_vertical_current(odin):
+    from uvms_pin.currents import Uniform
+
+    current = Uniform([0.0, 0.0, 0.1])  # 0.1 m/s downwards: a steady drag on the vehicle and its arm
+    eta_goal = np.array([0.5, 0.0, 2.0, 0.0, 0.0, 0.0])
+    q0 = odin.configuration(eta_goal, [-1.6, 1.2])
+    runs = {
+        integral: uvms_pin.simulate(
+            odin, _HoldDepth(odin, eta_goal, integral), q0, None, 40.0, current=current, progress=False
+        )
+        for integral in (False, True)
+    }
+    offset = {integral: abs(run.eta[-1, 2] - eta_goal[2]) for integral, run in runs.items()}
+    # PD alone: the steady drag over K_p = 200 N/m leaves 1.4 cm (measured), well above 5 mm
+    assert offset[False] > 5e-3
+    # with the integral (slow mode K_i / K_p = 0.5 1/s) the error decays within seconds: 1e-7 m measured at 60 s, 40 s run
+    assert offset[True] < 1e-3
+    assert np.abs(runs[True].eta[-50:, 2] - eta_goal[2]).max() < 1e-3

@@ -412,7 +412,7 @@ SIMULATE_CASES = {
     "t_final_a_string": ({"t_final": "10"}, errors.StateError, "t_final = '10'"),
     "t_final_none": ({"t_final": None}, errors.StateError, "t_final"),
     "t_final_negative": ({"t_final": -1.0}, errors.StateError, "t_final = -1.0"),
-    "t_final_that_does_not_fit_in_memory": ({"t_final": 1e12}, errors.SimulationError, "sample_rate = 50.0"),
+    "t_final_that_does_not_fit_in_memory": ({"t_final": 1e12}, errors.SimulationError, "sample_rate = 10.0"),
     "sample_rate_zero": ({"sample_rate": 0}, errors.StateError, "sample_rate = 0"),
     "sample_rate_with_no_sample_after_the_start": ({"sample_rate": 0.01}, errors.StateError, "sample_rate = 0.01"),
     "rtol_negative": ({"rtol": -1e-8}, errors.StateError, "rtol = -1e-08"),

@@ -359,7 +359,7 @@ def test_bad_controller_for_simulate(odin, controller, error, field):
 @pytest.mark.parametrize("rtol", [1.0, 2.5, 1e308])
 def test_a_relative_tolerance_of_one_or_more_is_refused(odin, rtol):
     # D2: with rtol >= 1 any step passes, and the run "diverges" for no reason of its own
-    with pytest.raises(errors.StateError, match=r"simulate: rtol = .*: must be < 1"):
+    with pytest.raises(errors.StateError, match=r"simulate: rtol = .*: must be below 1"):
         uvms_pin.simulate(odin, None, None, None, 0.1, rtol=rtol, progress=False)
 
 

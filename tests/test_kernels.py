@@ -160,13 +160,14 @@ def test_potentials_and_control_law_match_the_reference(model, rng):
         vehicle, end_effector = random_stack(rng, m), random_stack(rng, m + 1)
         for _ in range(N_STATES):
             x = np.r_[rng.normal(size=3) * 3, rng.uniform(-6, 6, 3)]
-            values, gradient = np.zeros(m), np.zeros(6)
-            values_ref, gradient_ref = np.zeros(m), np.zeros(6)
+            values, potentials, gradient = np.zeros(m), np.zeros(m), np.zeros(6)
+            values_ref, potentials_ref, gradient_ref = np.zeros(m), np.zeros(m), np.zeros(6)
             close(
-                quadratic_potentials(x, vehicle, values, gradient),
-                quadratic_potentials_reference(x, vehicle, values_ref, gradient_ref),
+                quadratic_potentials(x, vehicle, values, potentials, gradient),
+                quadratic_potentials_reference(x, vehicle, values_ref, potentials_ref, gradient_ref),
             )
             close(values, values_ref)
+            close(potentials, potentials_ref)
             close(gradient, gradient_ref)
             zeta, damping, compensation = rng.normal(size=(3, model.nv))
             J, extra = rng.normal(size=(12, model.nv)), rng.normal(size=12)

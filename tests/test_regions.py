@@ -80,9 +80,11 @@ def test_region_set_matches_its_objectives(rng):
     region_set = RegionSet(regions, "vehicle")
     for _ in range(10):
         x = np.r_[rng.uniform(-1, 7, 3), rng.uniform(-0.5, 0.5, 3)]
-        P, gradient, values = region_set.evaluate(x)
-        # the compiled stack and the per-objective Python forms: round-off only
+        P, gradient, values, potentials = region_set.evaluate(x)
+        # the stack at once and each objective on its own: the same kernel, summed in another order
         assert P == pytest.approx(sum(o.potential(x) for o in region_set.objectives), rel=1e-12)
+        np.testing.assert_allclose(potentials, [o.potential(x) for o in region_set.objectives], rtol=1e-12)
+        assert P == pytest.approx(potentials.sum(), rel=1e-12)
         np.testing.assert_allclose(
             gradient, sum(o.potential_gradient(x) for o in region_set.objectives), rtol=1e-12, atol=1e-12
         )

@@ -28,7 +28,7 @@ STIFF = {"controller.damping": [35.0, 1000.0]}
 
 
 def test_progress_goes_out_as_lines_without_a_terminal(odin, capsys, monkeypatch):
-    monkeypatch.setattr(simulation, "PROGRESS_INTERVAL", 0.0)  # a line at every look at the clock
+    monkeypatch.setattr(simulation.watch, "PROGRESS_INTERVAL", 0.0)  # a line at every look at the clock
     uvms_pin.simulate(odin, None, None, None, 2.0)  # stderr is not a terminal under pytest
     lines = capsys.readouterr().err.splitlines()
     assert lines and all(line.startswith("simulate: ") and " of 2 s simulated (" in line for line in lines)
@@ -36,13 +36,13 @@ def test_progress_goes_out_as_lines_without_a_terminal(odin, capsys, monkeypatch
 
 
 def test_no_progress_when_asked(odin, capsys, monkeypatch):
-    monkeypatch.setattr(simulation, "PROGRESS_INTERVAL", 0.0)
+    monkeypatch.setattr(simulation.watch, "PROGRESS_INTERVAL", 0.0)
     uvms_pin.simulate(odin, None, None, None, 2.0, progress=False)
     assert capsys.readouterr().err == ""
 
 
 def test_a_stiff_run_is_told_once_to_use_an_implicit_method(monkeypatch):
-    monkeypatch.setattr(simulation, "_STIFF_MIN_CALLS", 2000)  # a short run: the rate is reached within 0.1 s
+    monkeypatch.setattr(simulation.watch, "_STIFF_MIN_CALLS", 2000)  # a short run: the rate is reached within 0.1 s
     scenario = load_scenario("paper_square", STIFF)
     with pytest.warns(
         UserWarning,
@@ -96,7 +96,7 @@ def test_ctrl_c_stops_a_run_and_keeps_what_it_simulated(tmp_path):
 
 
 def test_a_second_ctrl_c_interrupts_at_once():
-    interrupt = simulation._Interrupt()
+    interrupt = simulation.watch.Interrupt()
     interrupt._handle(signal.SIGINT, None)  # the first: a flag, the run stops at the end of its step
     assert interrupt.requested
     with pytest.raises(KeyboardInterrupt):

@@ -30,14 +30,14 @@ def test_overrides_reach_every_table_and_array():
         "simulation.rtol": 1e-7,  # a key the file leaves out
     }
     scenario = load_scenario("paper_square", overrides)
-    assert scenario.duration == 12.5 and scenario.options["rtol"] == 1e-7
+    assert scenario.duration == 12.5 and scenario.options["options"].rtol == 1e-7
     np.testing.assert_array_equal(scenario.controller.damping, [20.0] * 6 + [0.2] * 2)
     assert {o.gain for o in scenario.controller.vehicle_regions.objectives} == {3.0}
     np.testing.assert_array_equal(scenario.controller.end_effector_regions.regions[0].center, [6.1, 5.9])
     np.testing.assert_allclose(scenario.robot.eta(scenario.q0), overrides["initial.eta"], atol=1e-12)
     # the file itself, and a scenario loaded without overrides, keep their own values
     plain = load_scenario("paper_square")
-    assert plain.duration == 600.0 and plain.options["rtol"] == uvms_pin.simulation.DEFAULT_RTOL
+    assert plain.duration == 600.0 and plain.options["options"].rtol == uvms_pin.simulation.DEFAULT_RTOL
 
 
 def test_override_in_an_intersections_part(tmp_path):

@@ -27,7 +27,7 @@ def test_default_tolerances_give_micrometres(square):
         60.0,
         rtol=1e-12,
         atol=1e-13,
-        sample_rate=square.options["sample_rate"],
+        sample_rate=square.options["options"].sample_rate,
     )
     error = max(
         np.abs(run.eta[:, :3] - reference.eta[:, :3]).max(), np.abs(run.p_e[:, :3] - reference.p_e[:, :3]).max()
@@ -115,7 +115,7 @@ def test_a_failed_event_location_is_a_simulation_error(odin, monkeypatch):
     def failing(*args, **kwargs):
         solve_event_equation()
 
-    monkeypatch.setattr(uvms_pin.simulation, "solve_ivp", failing)
+    monkeypatch.setattr(uvms_pin.simulation.integrate, "solve_ivp", failing)
     with pytest.raises(
         errors.SimulationError, match=r"method = 'LSODA': solve_ivp could not locate an event after t = 0 s"
     ):

@@ -9,20 +9,25 @@ from . import actuation, errors, regions
 from .assembly import assemble
 from .controller import Controller, RegionController
 from .loader import load, load_description, load_string
+from .options import SimOptions
 from .result import RegionRecord, SimulationResult
 from .robot import Robot, RobotData
-from .simulation import SimulationInterrupted, simulate
+from .simulation import ClosedLoop, Plant, RunInfo, SimulationInterrupted, simulate
 from .terms import FluidWrenches, Terms
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "ClosedLoop",
     "Controller",
     "FluidWrenches",
+    "Plant",
     "RegionController",
     "RegionRecord",
     "Robot",
     "RobotData",
+    "RunInfo",
+    "SimOptions",
     "SimulationInterrupted",
     "SimulationResult",
     "Terms",

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import StateError
+from .robot import Robot
 from .validation import samples, vector
 
 __all__ = ["JointLimit", "check_within", "excursions", "joint_limits"]
@@ -67,8 +68,6 @@ def joint_limits(robot) -> tuple[JointLimit, ...]:
     Raises:
         StateError: ``robot`` is not a :class:`~uvms_pin.robot.Robot`.
     """
-    from .robot import Robot
-
     if not isinstance(robot, Robot):
         raise StateError("must be a uvms_pin Robot", source="joint_limits", field="robot", value=type(robot).__name__)
     if not robot.urdf:

@@ -54,6 +54,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .actuation.thruster import thruster_matrix
 from .actuation.uuv_thruster_plugin import read_thruster_plugins
 from .conventions import FLU_TO_FRD, gravity_in_earth
 from .errors import DescriptionError, ModelFileNotFoundError, UnknownLinkError
@@ -61,6 +62,7 @@ from .hydrodynamics.body import HydrodynamicBody
 from .hydrodynamics.model import HydrodynamicModel
 from .hydrodynamics.uuv_plugin import UUV_DEFAULT_FLUID_DENSITY, read_uuv_plugin
 from .resources import bundled_model, bundled_models
+from .robot import Robot
 from .urdf_checks import check_moving_mass, check_urdf, joint_axis, link_masses, number_text, vector_text
 from .validation import string, suggestion, warn
 
@@ -193,8 +195,6 @@ def load_string(
         package_dirs: where ``package://`` meshes live, for the 3-D view.
         notes: remarks kept on the robot (for example, defaults that were used).
     """
-    from .robot import Robot
-
     source = str(source)
     if not isinstance(urdf, str):
         raise DescriptionError(
@@ -235,6 +235,7 @@ def load_string(
         "package_dirs": [str(d) for d in package_dirs],
         "notes": list(notes),
     }
+    thrusters = _placed_thrusters(model, plugins, source)
     return Robot(
         model,
         HydrodynamicModel(model, bodies, density),
@@ -246,7 +247,8 @@ def load_string(
         package_dirs=package_dirs,
         notes=tuple(notes) + model_notes + (block.notes if block else ()),
         description=rebuild,
-        thrusters=_placed_thrusters(model, plugins, source),
+        thrusters=thrusters,
+        thruster_matrix=thruster_matrix(thrusters),
     )
 
 

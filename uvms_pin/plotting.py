@@ -17,6 +17,7 @@ import numpy as np
 
 from .errors import UsageError
 from .regions import AXES
+from .result import SimulationResult
 from .validation import choice, figure_file, output_directory
 
 __all__ = ["plot_lyapunov", "plot_paths", "plot_positions", "save_figures"]
@@ -35,8 +36,6 @@ def _pyplot():
 
 def _checked(result, path, source: str):
     """The figure's file, checked before anything is drawn (None: no file), for a result that is one."""
-    from .result import SimulationResult
-
     if not isinstance(result, SimulationResult):
         raise UsageError(
             "must be a SimulationResult (SimulationResult.load reads a saved one)",

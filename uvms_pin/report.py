@@ -10,6 +10,7 @@ import numpy as np
 
 from .controller import is_stall
 from .errors import ResultError
+from .result import SimulationResult
 
 __all__ = ["describe_actuation", "describe_current", "describe_joint_limits", "region_verdict", "summary"]
 
@@ -50,8 +51,6 @@ def summary(result) -> str:
     Raises:
         ResultError: ``result`` is not a :class:`~uvms_pin.result.SimulationResult`.
     """
-    from .result import SimulationResult
-
     if not isinstance(result, SimulationResult):
         raise ResultError(
             "must be a SimulationResult (simulate's, or SimulationResult.load's)",
@@ -71,7 +70,8 @@ def summary(result) -> str:
     ]
     if result.partial:
         lines.append(
-            f"  PARTIAL: interrupted (Ctrl-C) at t = {meta.get('interrupted_at', result.t[-1]):.6g} s of {meta.get('t_final', float('nan')):g} s"
+            f"  PARTIAL: interrupted (Ctrl-C) at t = {meta.get('interrupted_at', result.t[-1]):.6g} s of "
+            f"{meta.get('t_final', float('nan')):g} s"
         )
     if meta.get("stiff"):
         lines.append(
@@ -99,7 +99,8 @@ def summary(result) -> str:
     for record in obstacles:
         inside = record.distance > 0
         lines.append(
-            f"  {record.key:<44}{_time(result.entry_times.get(record.key, float('nan'))):>12}   inside for {inside.mean() * duration:.1f} s, "
+            f"  {record.key:<44}{_time(result.entry_times.get(record.key, float('nan'))):>12}   inside for "
+            f"{inside.mean() * duration:.1f} s, "
             f"deepest {record.distance.max():.4f} m, {'INSIDE' if inside[-1] else 'clear'} at the end"
         )
     if meta.get("joint_limits"):
@@ -115,7 +116,8 @@ def summary(result) -> str:
         increase = float(np.max(np.diff(result.V))) if result.V.size > 1 else 0.0
         verdict = "V never increases" if increase <= 0 else "V increased"
         lines.append(
-            f"  V: {result.V[0]:.6g} J -> {result.V[-1]:.3g} J; largest increase between samples {increase:.3g} J ({verdict})"
+            f"  V: {result.V[0]:.6g} J -> {result.V[-1]:.3g} J; largest increase between samples {increase:.3g} J "
+            f"({verdict})"
         )
     return "\n".join(lines)
 
@@ -147,8 +149,8 @@ def describe_actuation(description: dict, result) -> str:
         return text + f"never saturated; largest thrust {worst:.4g} N"
     first = result.t[np.argmax(actuators["saturated"] > 0)]
     return (
-        text
-        + f"saturated in {100 * saturated:.3g} % of the samples (first at {first:.3g} s, about {saturated * duration:.3g} s in all); "
+        text + f"saturated in {100 * saturated:.3g} % of the samples (first at {first:.3g} s, about "
+        f"{saturated * duration:.3g} s in all); "
         f"largest thrust {worst:.4g} N, unrealised body wrench up to {unrealised.max():.4g} (N, N m)"
     )
 
@@ -160,7 +162,8 @@ def describe_joint_limits(report: dict) -> str:
     if not left:
         return "every joint stayed within its limits"
     words = "; ".join(
-        f"{joint} left [{entry['lower']:g}, {entry['upper']:g}] {entry['unit']} at {entry['first_outside']:.2f} s, by up to {entry['largest_excess']:.3g} {entry['unit']}"
+        f"{joint} left [{entry['lower']:g}, {entry['upper']:g}] {entry['unit']} at {entry['first_outside']:.2f} s, "
+        f"by up to {entry['largest_excess']:.3g} {entry['unit']}"
         for joint, entry in left.items()
     )
     return f"{words} (reported, not enforced: docs/architecture.md)"

@@ -27,11 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ModelFileNotFoundError, ResultError
+from .errors import DescriptionError, ModelFileNotFoundError, ResultError
+from .loader import load_description
+from .options import SimOptions
 from .regions import Drawable
 from .validation import output_file
 
-__all__ = ["CURRENT_MONITORS", "RegionRecord", "SimulationResult"]
+__all__ = ["CURRENT_MONITORS", "RegionRecord", "RunInfo", "SimulationResult"]
 
 #: The monitors of the current's velocity at the vehicle's origin, NED (m/s), in a run with a current.
 CURRENT_MONITORS = ("current:north", "current:east", "current:down")
@@ -113,7 +115,57 @@ class RegionRecord:
         )
 
 
-@dataclass
+@dataclass(frozen=True)
+class RunInfo:
+    """What made a run, typed (:attr:`SimulationResult.info`); its dict form is the result's metadata.
+
+    Attributes:
+        robot: the robot's name.
+        t_final: the duration asked for (s).
+        options: the :class:`~uvms_pin.options.SimOptions`.
+        current, actuation: their descriptions (:meth:`Plant.describe <uvms_pin.simulation.Plant.describe>`), or None.
+        joint_limits: per limited joint, its limits and whether the run left them (:func:`uvms_pin.limits.excursions`).
+        stiff: right-hand sides per simulated second when the run was found stiff, else None.
+        interrupted_at: the time Ctrl-C stopped the run (s), or None.
+    """
+
+    robot: str
+    t_final: float
+    options: SimOptions
+    current: dict | None = None
+    actuation: dict | None = None
+    joint_limits: dict = field(default_factory=dict)
+    stiff: float | None = None
+    interrupted_at: float | None = None
+
+    def metadata(self) -> dict:
+        """The flat dict a result keeps (and saves) as its metadata."""
+        metadata = {"robot": self.robot, "t_final": self.t_final, **self.options.as_dict()}
+        metadata.update(current=self.current, actuation=self.actuation, joint_limits=self.joint_limits)
+        if self.stiff is not None:
+            metadata["stiff"] = self.stiff
+        if self.interrupted_at is not None:
+            metadata.update(partial=True, interrupted_at=self.interrupted_at)
+        return metadata
+
+    @classmethod
+    def of(cls, metadata: dict) -> RunInfo:
+        """The record of a result's metadata (a result saved by hand may lack keys: defaults then)."""
+        defaults = SimOptions()
+        options = SimOptions(**{name: metadata.get(name, getattr(defaults, name)) for name in SimOptions.names()})
+        return cls(
+            robot=metadata.get("robot", ""),
+            t_final=float(metadata.get("t_final", float("nan"))),
+            options=options,
+            current=metadata.get("current"),
+            actuation=metadata.get("actuation"),
+            joint_limits=metadata.get("joint_limits") or {},
+            stiff=metadata.get("stiff"),
+            interrupted_at=metadata.get("interrupted_at"),
+        )
+
+
+@dataclass(repr=False)
 class SimulationResult:
     """A simulated run, sampled on a uniform time grid (time along axis 0).
 
@@ -170,9 +222,6 @@ class SimulationResult:
         Raises:
             DescriptionError: the result holds no description.
         """
-        from .errors import DescriptionError
-        from .loader import load_description
-
         if self.model is None:
             raise DescriptionError(
                 "holds no robot description (it was made by hand)", source="SimulationResult", field="model", value=None
@@ -251,6 +300,17 @@ class SimulationResult:
         _check_shapes(result, path)
         return result
 
+    def __repr__(self) -> str:
+        status = "partial" if self.partial else "complete"
+        name = self.metadata.get("scenario", self.metadata.get("robot", "?"))
+        span = f"{self.t[-1] - self.t[0]:g} s" if self.t.size else "0 s"
+        return f"SimulationResult({self.t.size} samples, {span}, {name!r}, {status})"
+
+    @property
+    def info(self) -> RunInfo:
+        """What made this run, typed (:class:`RunInfo`)."""
+        return RunInfo.of(self.metadata)
+
     @property
     def partial(self) -> bool:
         """True for a run stopped before its end (by Ctrl-C): ``metadata["interrupted_at"]`` says when."""
@@ -315,7 +375,8 @@ _DRAWABLE_SIZES = {
 }
 _POINTS = ("vehicle", "end_effector")
 _NONE = type(None)
-#: The metadata keys uvms-pin writes and reads back (the summary, the plots), and their types; others are kept as they are.
+#: The metadata keys uvms-pin writes and reads back (the summary, the plots), and their types;
+#: others are kept as they are.
 _METADATA = {
     "robot": str,
     "scenario": str,
@@ -350,7 +411,8 @@ class _ArchiveReader:
         if key not in self.archive.files:
             raise self.error(
                 key,
-                f"is missing (the archive holds {', '.join(self.archive.files) or 'nothing'}): not a complete result file",
+                f"is missing (the archive holds {', '.join(self.archive.files) or 'nothing'}): not a complete result "
+                "file",
             )
         try:
             return self.archive[key]

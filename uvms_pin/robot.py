@@ -37,7 +37,6 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from .actuation.thruster import thruster_matrix
 from .conventions import STANDARD_GRAVITY, euler_from_rotation
 from .currents import Current
 from .errors import ParameterError, StateError
@@ -96,30 +95,46 @@ def _finite(result, where: str, what: str, **inputs):
 
 
 class RobotData:
-    """Working memory of one :class:`Robot`, as ``pinocchio.Data`` is of a Model.
+    """Working memory of one :class:`Robot`, as ``pinocchio.Data`` is of a Model (:meth:`Robot.create_data`).
+
+    An evaluation (:class:`~uvms_pin.terms.Terms`) computes in the data it
+    was given and keeps it; the next evaluation with the same data makes the
+    earlier one stale, and a stale evaluation refuses to compute more
+    (``generation`` tells them apart).
 
     Attributes:
+        model: the ``pinocchio.Model`` it was made for.
         rigid: ``pinocchio.Data`` of the dry rigid-body model.
         fluid: ``pinocchio.Data`` of the displaced-fluid model.
-        owner: the :class:`~uvms_pin.terms.Terms` whose kinematic pass
-            ``rigid`` holds (None after any other use).
-        bound: the hot kernels bound to this model's argument types
-            (:func:`uvms_pin.kernels.bind`), by use.
+        generation: how many evaluations this data has held.
+        root_jacobian, root_rate: the free-flyer root's LOCAL Jacobian ``[I 0]``
+            and its zero rate (6, nv): constant, and writable like Pinocchio's
+            own Jacobians, so that the kernels see one array type.
     """
 
     def __init__(self, model: pin.Model, hydrodynamics: HydrodynamicModel):
+        self.model = model
         self.rigid = model.createData()
         self.fluid = hydrodynamics.fluid_model.createData()
-        self.owner = None
-        self.bound = {}
-        self.state_check = None  # the state check bound on first use (uvms_pin.kernels.bind)
-        self.zero_v = np.zeros(model.nv)
-        self.zero_v.setflags(write=False)
-        # block 0 is the free-flyer root, whose LOCAL Jacobian is [I 0]: constant, zero rate
-        # (writable like Pinocchio's own Jacobians, so that the kernels see one array type)
+        self.generation = 0
         self.root_jacobian = np.eye(6, model.nv)
         self.root_rate = np.zeros((6, model.nv))
-        self.moving_joints = hydrodynamics.joints[1:]
+
+
+class BoundKernels:
+    """The hot kernels of one model, each compiled for its argument types on first use
+    (:func:`uvms_pin.kernels.bind`): they live with the model, not with its working memory.
+
+    Attributes:
+        state_check: :func:`~uvms_pin.kernels.state_status`.
+        task_space: :func:`~uvms_pin.kernels.task_space_positions`.
+        still_water, in_current: :func:`~uvms_pin.kernels.forward` without and with a flow.
+    """
+
+    __slots__ = ("in_current", "state_check", "still_water", "task_space")
+
+    def __init__(self):
+        self.state_check = self.task_space = self.still_water = self.in_current = None
 
 
 class Robot:
@@ -127,13 +142,15 @@ class Robot:
 
     Build one with :func:`uvms_pin.load`. The fixed description is ``model``
     (the ``pinocchio.Model``: free-flyer root, gravity +z in NED) and
-    ``hydrodynamics``; the per-call working memory is ``data``. A Robot is
-    not thread-safe: :meth:`copy` gives one with its own data.
+    ``hydrodynamics``; working memory comes from :meth:`create_data`, and
+    every :meth:`evaluate` without one makes its own. The getters share one
+    private data: a Robot's getters are not thread-safe, :meth:`copy` gives
+    one with its own.
 
     Attributes:
         model: the rigid-body ``pinocchio.Model``.
         hydrodynamics: the :class:`HydrodynamicModel`.
-        data: the :class:`RobotData`.
+        kernels: the model's :class:`BoundKernels`.
         name: robot name from the URDF.
         source: where the description came from (a path).
         urdf: the URDF text Pinocchio read (with the FRD twin of a FLU root,
@@ -147,6 +164,9 @@ class Robot:
         end_effector_frame: Pinocchio frame id of the end effector.
         thrusters: the vehicle's :class:`~uvms_pin.actuation.Thruster` s,
             ordered by thruster id; empty when the description has none.
+        thruster_matrix: their (6, m) map from thrusts to the body wrench
+            (:func:`uvms_pin.actuation.thruster_matrix`, made by the loader: the
+            model layer does not depend on the actuation layer).
         nq: configuration size, 7 + n (position, unit quaternion, joints).
         nv: velocity size, 6 + n.
     """
@@ -164,6 +184,7 @@ class Robot:
         notes=(),
         description=None,
         thrusters=(),
+        thruster_matrix=None,
     ):
         self.model = model
         self.hydrodynamics = hydrodynamics
@@ -176,11 +197,19 @@ class Robot:
         self.notes = tuple(notes)
         self.description = description
         self.thrusters = tuple(thrusters)
-        self._thruster_matrix = thruster_matrix(self.thrusters)
+        self._thruster_matrix = np.zeros((6, 0)) if thruster_matrix is None else np.array(thruster_matrix, float)
         self._thruster_matrix.setflags(write=False)
         self.nq, self.nv = model.nq, model.nv
-        self.data = RobotData(model, hydrodynamics)
+        self.kernels = BoundKernels()
+        #: (nv,) zeros, read-only: the default velocity and force
+        self.zero_v = np.zeros(model.nv)
+        self.zero_v.setflags(write=False)
+        self._scratch = self.create_data()  # the getters' working memory: their evaluations never leave this module
         self._q_neutral = pin.neutral(model)
+
+    def create_data(self) -> RobotData:
+        """New working memory for this robot (as Pinocchio's ``model.createData()``)."""
+        return RobotData(self.model, self.hydrodynamics)
 
     def copy(self) -> Robot:
         """The same robot with its own working data."""
@@ -196,6 +225,7 @@ class Robot:
             self.notes,
             self.description,
             self.thrusters,
+            self._thruster_matrix,
         )
 
     def perturbed(self, added_mass: float = 1.0, damping: float = 1.0, volume: float = 1.0) -> Robot:
@@ -225,10 +255,13 @@ class Robot:
         robot.hydrodynamics = HydrodynamicModel(
             self.model, [body.scaled(**scales) for body in self.hydrodynamics.bodies], self.hydrodynamics.fluid_density
         )
-        robot.data = RobotData(self.model, robot.hydrodynamics)
+        robot.kernels, robot._scratch = BoundKernels(), robot.create_data()
         previous = (self.description or {}).get("perturbation", dict.fromkeys(scales, 1.0))
         total = {name: previous[name] * scale for name, scale in scales.items()}
-        note = f"{_PERTURBED} added mass x{total['added_mass']:.6g}, damping x{total['damping']:.6g}, volume x{total['volume']:.6g}"
+        scaled = (
+            f"added mass x{total['added_mass']:.6g}, damping x{total['damping']:.6g}, volume x{total['volume']:.6g}"
+        )
+        note = f"{_PERTURBED} {scaled}"
         robot.notes = tuple(n for n in self.notes if not n.startswith(_PERTURBED)) + (note,)
         if self.description is not None:
             robot.description = {**self.description, "perturbation": total}
@@ -275,7 +308,7 @@ class Robot:
                 position beyond :data:`~uvms_pin.kernels.POSITION_LIMIT`, or a
                 quaternion ``q[3:7]`` that is not of unit norm.
         """
-        zero = self.data.zero_v
+        zero = self.zero_v
         q = _taken(q, self.nq, "q", where, _COPY)
         first = zero if zeta is None else _taken(zeta, self.nv, names[0], where, _COPY)
         second = zero if tau is None else _taken(tau, self.nv, names[1], where, _COPY)
@@ -290,7 +323,8 @@ class Robot:
             raise StateError("has a NaN or infinite entry", source=where, field="q", value=q)
         if status == STATE_FAR:
             raise StateError(
-                f"puts the vehicle {np.abs(q[:3]).max():.3g} m from the origin, beyond the {POSITION_LIMIT:g} m within which the "
+                f"puts the vehicle {np.abs(q[:3]).max():.3g} m from the origin, beyond the {POSITION_LIMIT:g} m "
+                "within which the "
                 "dynamics keep their precision (uvms_pin/kernels/checks.py)",
                 source=where,
                 field="q",
@@ -305,7 +339,7 @@ class Robot:
         raise StateError("has a NaN or infinite entry", source=where, field=name, value=value)
 
     # -- the evaluation --------------------------------------------------------
-    def evaluate(self, q, zeta=None, *, t: float = 0.0, current=None, copy: bool = True) -> Terms:
+    def evaluate(self, q, zeta=None, *, t: float = 0.0, current=None, data=None, copy: bool = True) -> Terms:
         """The model at ``(q, zeta)``: checks the state once, runs one kinematic pass.
 
         Args:
@@ -313,35 +347,22 @@ class Robot:
             zeta: velocity (nv,); zero if omitted.
             t: time (s), for a time-varying current.
             current: an ocean current (:mod:`uvms_pin.currents`), or None for still water.
+            data: the working memory to compute in (:meth:`create_data`); a
+                new one if omitted. An evaluation made with it makes the ones
+                made with it before stale.
             copy: True (the default) to keep copies of ``q`` and ``zeta``;
                 False to keep the arrays given, made read-only (for arrays
                 nobody else writes, such as an integrator's fresh state).
 
         Returns:
-            A read-only :class:`~uvms_pin.terms.Terms`.
+            A read-only :class:`~uvms_pin.terms.Terms`, which owns ``data``.
 
         Raises:
-            StateError: a bad state.
+            StateError: a bad state, time, current or data.
         """
-        if type(copy) is not bool:
-            boolean(copy, field="copy", source="Robot.evaluate")
-        return self._evaluate(q, zeta, t, current, "Robot.evaluate", _COPY if copy else _FREEZE)
-
-    def _evaluate(self, q, zeta, t, current, where, keep=_BORROW) -> Terms:
-        """:meth:`evaluate`; ``keep`` says what becomes of the arrays given: copied and frozen
-        (``_COPY``), frozen (``_FREEZE``), or used as they are (``_BORROW``: for the getters
-        below, whose evaluation never leaves this module)."""
-        data = self.data
-        q = _taken(q, self.nq, "q", where, keep)
-        zeta = data.zero_v if zeta is None else _taken(zeta, self.nv, "zeta", where, keep)
-        check = data.state_check
-        if check is None:
-            check = data.state_check = bind(state_status, q, zeta, data.zero_v, QUATERNION_TOLERANCE)
-        status = check(q, zeta, data.zero_v, QUATERNION_TOLERANCE)
-        if status != STATE_OK:
-            self._raise_state(status, where, q, ("zeta", zeta), ("", None))
-        if type(t) is not float or t - t != 0.0:  # O(1): t - t is NaN for a NaN or infinite t
-            t = number(t, field="t", source=where)
+        where = "Robot.evaluate"
+        copy = boolean(copy, field="copy", source=where)
+        t = number(t, field="t", source=where)
         if current is not None and not isinstance(current, Current):
             raise StateError(
                 "must be a uvms_pin.currents.Current, or None for still water",
@@ -349,18 +370,68 @@ class Robot:
                 field="current",
                 value=type(current).__name__,
             )
-        if keep != _BORROW:
+        if data is None:
+            data = self.create_data()
+        elif not isinstance(data, RobotData) or data.model is not self.model:
+            raise StateError(
+                "must be this robot's RobotData (robot.create_data())",
+                source=where,
+                field="data",
+                value=type(data).__name__,
+            )
+        keep = _COPY if copy else _FREEZE
+        q = _taken(q, self.nq, "q", where, keep)
+        zeta = self.zero_v if zeta is None else _taken(zeta, self.nv, "zeta", where, keep)
+        return self.evaluation(q, zeta, t, current, data, where, frozen=True)
+
+    def evaluation(self, q, zeta, t: float, current, data: RobotData, where: str, frozen: bool = False) -> Terms:
+        """The evaluation step itself, for callers that checked their arguments at their boundary.
+
+        ``q`` (nq,) and ``zeta`` (nv,) must be float64 C-contiguous arrays
+        nobody writes while the evaluation lives, ``t`` a float, ``current`` a
+        :class:`~uvms_pin.currents.Current` or None and ``data`` this robot's
+        (the closed loop's right-hand side, the getters); only the state's
+        entries are checked (NaN, a unit quaternion), by one compiled call.
+
+        Args:
+            frozen: make ``q`` and ``zeta`` read-only.
+
+        Raises:
+            StateError: a NaN or infinite entry, a position too far, or a quaternion off unit norm.
+        """
+        kernels, zero = self.kernels, self.zero_v
+        check = kernels.state_check
+        if check is None:
+            check = kernels.state_check = bind(state_status, q, zeta, zero, QUATERNION_TOLERANCE)
+        status = check(q, zeta, zero, QUATERNION_TOLERANCE)
+        if status != STATE_OK:
+            self._raise_state(status, where, q, ("zeta", zeta), ("", None))
+        if frozen:
             q.setflags(write=False)
             zeta.setflags(write=False)
         # one kinematic pass: placements, joint Jacobians and their rates
         model, rigid = self.model, data.rigid
         _joint_jacobians_and_rates(model, rigid, q, zeta)
         jacobians, rates = [data.root_jacobian], [data.root_rate]
-        for joint in data.moving_joints:  # a plain loop: cheaper than a comprehension here
+        for joint in self.hydrodynamics.moving_joints:  # a plain loop: cheaper than a comprehension here
             jacobians.append(_joint_jacobian(model, rigid, joint, _LOCAL))
             rates.append(_joint_jacobian_rate(model, rigid, joint, _LOCAL))
-        data.owner = terms = Terms(self, q, zeta, t, current, where, tuple(jacobians), tuple(rates))
-        return terms
+        data.generation += 1
+        return Terms(self, data, q, zeta, t, current, where, tuple(jacobians), tuple(rates))
+
+    def _evaluate(self, q, zeta, t, current, where) -> Terms:
+        """A getter's evaluation: the arrays given used as they are, in the getters' own data."""
+        q = _taken(q, self.nq, "q", where, _BORROW)
+        zeta = self.zero_v if zeta is None else _taken(zeta, self.nv, "zeta", where, _BORROW)
+        t = number(t, field="t", source=where)
+        if current is not None and not isinstance(current, Current):
+            raise StateError(
+                "must be a uvms_pin.currents.Current, or None for still water",
+                source=where,
+                field="current",
+                value=type(current).__name__,
+            )
+        return self.evaluation(q, zeta, t, current, self._scratch, where)
 
     # -- configuration -------------------------------------------------------
     def configuration(self, eta, joints=None) -> np.ndarray:
@@ -483,8 +554,8 @@ class Robot:
     def potential_energy(self, q) -> float:
         """``U(q)`` (J) of gravity on the dry mass and of buoyancy, zero at depth 0."""
         q = self._state("Robot.potential_energy", q)[0]
-        data, fluid = self.data, self.hydrodynamics.fluid_model
-        data.owner = None
+        data, fluid = self._scratch, self.hydrodynamics.fluid_model
+        data.generation += 1  # the getters' evaluations are done; nothing reads this data's pass again
         energy = pin.computePotentialEnergy(self.model, data.rigid, q) + pin.computePotentialEnergy(
             fluid, data.fluid, q
         )
@@ -516,7 +587,8 @@ class Robot:
             return "none"
         ranges = sorted({thruster.thrust_range for thruster in self.thrusters})
         limits = "; ".join(f"[{low:g}, {high:g}] N" for low, high in ranges)
-        return f"{len(self.thrusters)}, thrust {limits}, thruster matrix of rank {np.linalg.matrix_rank(self._thruster_matrix)}"
+        rank = np.linalg.matrix_rank(self._thruster_matrix)
+        return f"{len(self.thrusters)}, thrust {limits}, thruster matrix of rank {rank}"
 
     def summary(self) -> str:
         """A short human-readable description of the model."""
@@ -527,7 +599,8 @@ class Robot:
             f"  nq = {self.nq}, nv = {self.nv} (6 vehicle + {self.n_joints} joints)",
             (
                 f"  dry mass {dry:.3f} kg, displaced fluid {displaced:.3f} kg "
-                f"(rho = {self.hydrodynamics.fluid_density:g} kg/m^3): net weight {(dry - displaced) * STANDARD_GRAVITY:+.3f} N"
+                f"(rho = {self.hydrodynamics.fluid_density:g} kg/m^3): net weight "
+                f"{(dry - displaced) * STANDARD_GRAVITY:+.3f} N"
             ),
             f"  end effector: frame '{self.model.frames[self.end_effector_frame].name}'",
             f"  thrusters: {self._thruster_summary()}",

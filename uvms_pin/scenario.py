@@ -36,7 +36,7 @@ A scenario file reads::
     [[end_effector]]            # the end effector's regions, on p_e
     ...
 
-    [simulation]                # optional: rtol, atol, method, sample_rate, rest_speed
+    [simulation]                # optional: method, rtol, atol, sample_rate, rest_speed, max_speed (SimOptions)
 
     [actuation]                 # optional: the robot's thrusters, allocation and effort limits
     allocator = "bounded_least_squares"   # or pseudo_inverse_clipping, direction_preserving_scaling
@@ -85,9 +85,10 @@ from .controller import RegionController
 from .currents import CURRENT_KEYS, from_table
 from .errors import ModelFileNotFoundError, ScenarioError, StateError, UvmsPinError
 from .loader import FRAME_CONVENTIONS, load, model_path
+from .options import SimOptions
 from .regions import Box, Ellipsoid, HalfSpace, Intersection, Region, RepulsiveSphere, Sphere
 from .resources import bundled, bundled_scenarios
-from .simulation import DEFAULT_ATOL, DEFAULT_RTOL, METHODS, SimulationInterrupted, SimulationResult, simulate
+from .simulation import SimulationInterrupted, SimulationResult, simulate
 from .validation import TableReader, number, suggestion
 
 if sys.version_info >= (3, 11):
@@ -116,7 +117,7 @@ _MODEL_KEYS = {
 _ARM_KEYS = {"mount_link", "mount_xyz", "mount_rpy", "prefix", "arm_hydrodynamics"}
 _INITIAL_KEYS = {"eta", "joints", "zeta"}
 _CONTROLLER_KEYS = {"damping", "gravity_compensation", "check_reachability", "integral_gain", "integral_limit"}
-_SIMULATION_KEYS = {"rtol", "atol", "method", "sample_rate", "rest_speed"}
+_SIMULATION_KEYS = set(SimOptions.names())
 _ACTUATION_KEYS = {"allocator"}
 #: The plain tables, with their keys, and the arrays of region tables.
 _TABLES = {
@@ -351,11 +352,7 @@ def _build(path: Path, document: dict, robot_cache) -> Scenario:
     controller = _controller(path, document, robot, nominal)
     simulation = _reader(path, document.get("simulation", {}), "simulation", _SIMULATION_KEYS)
     options = {
-        "rtol": _tolerance(path, simulation),
-        "atol": simulation.number("atol", DEFAULT_ATOL, positive=True),
-        "method": simulation.choice("method", METHODS, "DOP853"),
-        "sample_rate": simulation.number("sample_rate", 10.0, positive=True),
-        "rest_speed": simulation.number("rest_speed", 1e-3, positive=True),
+        "options": SimOptions.read(simulation.table, source=path, error=ScenarioError, prefix="simulation."),
         "current": _current(path, document),
         "actuation": _actuation(path, document, robot),
     }
@@ -384,19 +381,6 @@ def _check_perturbed(path: Path, robot, q0, zeta0, scales: dict):
             field=f"model.{_SCALE_KEYS[name]}",
             value=scales[name],
         ) from None
-
-
-def _tolerance(path: Path, simulation: TableReader) -> float:
-    """``rtol``: positive and below 1 (a relative error of 100 % or more controls nothing)."""
-    rtol = simulation.number("rtol", DEFAULT_RTOL, positive=True)
-    if rtol >= 1.0:
-        raise ScenarioError(
-            "must be below 1: it is the relative error allowed per step (the default is 1e-8)",
-            source=path,
-            field="simulation.rtol",
-            value=rtol,
-        )
-    return rtol
 
 
 def _name(path: Path, header: TableReader) -> str:

@@ -13,10 +13,12 @@ state only, and kept:
   (:meth:`Terms.fluid_wrenches`), and the wrench the arm exerts on the
   vehicle (:meth:`Terms.base_wrench`).
 
-Several evaluations may be alive at once: the robot's working memory serves
-whichever was made last, and an older one re-runs its own kinematic pass
-before reading it (:meth:`Terms._own`). Units and frames follow
-:mod:`uvms_pin.conventions`.
+Each evaluation owns the working memory it was made in
+(:class:`~uvms_pin.robot.RobotData`): several may be alive at once, each
+with its own data. One whose data a later evaluation has reused is stale,
+and refuses to compute what it has not computed yet (:meth:`Terms._pass`),
+rather than silently running its kinematic pass again. Units and frames
+follow :mod:`uvms_pin.conventions`.
 """
 
 from __future__ import annotations
@@ -48,6 +50,11 @@ _frame_placement, _frame_jacobian, _LOCAL_WORLD_ALIGNED = (
 def _split(values: np.ndarray, nv: int):
     """``eta`` (6,), ``p_e`` (6,) and ``J`` (12, nv): views of the task-space buffer."""
     return values[12 * nv : 12 * nv + 6], values[12 * nv + 6 :], values[: 12 * nv].reshape(12, nv)
+
+
+def _fresh_data(robot) -> pin.Data:
+    """A fresh ``pinocchio.Data`` for an analysis whose passes would overwrite an evaluation's own."""
+    return robot.model.createData()
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:
@@ -102,6 +109,7 @@ class Terms:
         "_M",
         "_buoyancy",
         "_current",
+        "_data",
         "_flow",
         "_g",
         "_jacobians",
@@ -110,13 +118,15 @@ class Terms:
         "_rates",
         "_robot",
         "_source",
+        "_stamp",
         "_t",
         "_task",
         "_zeta",
     )
 
-    def __init__(self, robot, q, zeta, t, current, source, jacobians, rates):
+    def __init__(self, robot, data, q, zeta, t, current, source, jacobians, rates):
         self._robot, self._q, self._zeta, self._t, self._current, self._source = robot, q, zeta, t, current, source
+        self._data, self._stamp = data, data.generation
         self._jacobians, self._rates = jacobians, rates
         self._task = [None, None]
         self._g = self._buoyancy = self._M = self._n = self._flow = None
@@ -147,12 +157,22 @@ class Terms:
         """The current the model is evaluated in, or None for still water."""
         return self._current
 
-    def _own(self):
-        """Make the robot's working memory hold this evaluation's kinematic pass."""
-        data = self._robot.data
-        if data.owner is not self:
-            _joint_jacobians_and_rates(self._robot.model, data.rigid, self._q, self._zeta)
-            data.owner = self
+    def _pass(self):
+        """This evaluation's working memory, holding its kinematic pass.
+
+        Raises:
+            StateError: a later evaluation made with the same data has replaced the pass.
+        """
+        data = self._data
+        if data.generation != self._stamp:
+            raise StateError(
+                "is stale: a later evaluation reused its working memory (RobotData); evaluate again, "
+                "or give each evaluation its own data (robot.create_data())",
+                source=self._source,
+                field="terms",
+                value=None,
+            )
+        return data
 
     # -- task space (eq. 4) ----------------------------------------------------
     def task_space(self, attitude: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -171,23 +191,23 @@ class Terms:
                 angles and their rows are then not computed (they are zero,
                 unless an earlier call computed them).
         """
-        if attitude is not True and attitude is not False:  # O(1); np.True_ is converted
-            attitude = boolean(attitude, field="attitude", source="Terms.task_space")
+        return self.positions_and_jacobian(boolean(attitude, field="attitude", source="Terms.task_space"))
+
+    def positions_and_jacobian(self, attitude: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`task_space` for a caller that passes a ``bool`` (a controller's fixed choice): unchecked."""
         task = self._task
         cached = task[1] or task[attitude]
         if cached is not None:
             return cached
         robot = self._robot
-        if robot.data.owner is not self:
-            self._own()
-        model, data, frame, nv, q = robot.model, robot.data.rigid, robot.end_effector_frame, robot.nv, self._q
+        model, data, frame, nv, q = robot.model, self._pass().rigid, robot.end_effector_frame, robot.nv, self._q
         values = np.zeros(12 * nv + 12)  # one buffer: J, then eta and p_e
         rotation = _pose(q[:7]).rotation
         placement = _frame_placement(model, data, frame)
         frame_jacobian = _frame_jacobian(model, data, frame, _LOCAL_WORLD_ALIGNED)
-        place = robot.data.bound.get("task space")
+        place = robot.kernels.task_space
         if place is None:
-            place = robot.data.bound["task space"] = bind(
+            place = robot.kernels.task_space = bind(
                 task_space_positions, q, rotation, placement.translation, frame_jacobian, values
             )
         place(q, rotation, placement.translation, frame_jacobian, values)
@@ -205,17 +225,17 @@ class Terms:
     @property
     def eta(self) -> np.ndarray:
         """Vehicle pose ``[x y z phi theta psi]`` (m, rad), NED, ZYX."""
-        return self.task_space()[0]
+        return self.positions_and_jacobian(True)[0]
 
     @property
     def p_e(self) -> np.ndarray:
         """End-effector pose ``[x y z phi theta psi]`` (m, rad), earth frame."""
-        return self.task_space()[1]
+        return self.positions_and_jacobian(True)[1]
 
     @property
     def J(self) -> np.ndarray:
         """The (12, nv) Jacobian of eq. (4) (see :meth:`task_space`)."""
-        return self.task_space()[2]
+        return self.positions_and_jacobian(True)[2]
 
     # -- the terms of eq. (6) --------------------------------------------------
     def _joint_blocks(self):
@@ -226,7 +246,7 @@ class Terms:
         """Generalized buoyancy (nv,), eq. (6)'s sign: Pinocchio's gravity of the displaced fluid, reversed."""
         if self._buoyancy is None:
             robot = self._robot
-            self._buoyancy = _generalized_gravity(robot.hydrodynamics.fluid_model, robot.data.fluid, self._q)
+            self._buoyancy = _generalized_gravity(robot.hydrodynamics.fluid_model, self._pass().fluid, self._q)
         return self._buoyancy
 
     def _flow_arrays(self):
@@ -244,7 +264,7 @@ class Terms:
         g = self._g
         if g is None:
             robot = self._robot
-            g = _generalized_gravity(robot.model, robot.data.rigid, self._q)
+            g = _generalized_gravity(robot.model, self._pass().rigid, self._q)
             g += self._buoyancy if self._buoyancy is not None else self._buoyancy_force()
             g.setflags(write=False)
             self._g = g
@@ -254,7 +274,7 @@ class Terms:
         """Compute ``M`` and ``n`` by the forward-dynamics kernel (at ``tau = 0``), so that they are the very
         numbers :meth:`acceleration` solves with, whichever is read first."""
         if self._M is None:
-            self.acceleration(self._robot.data.zero_v)
+            self.acceleration(self._robot.zero_v)
 
     @property
     def M(self) -> np.ndarray:
@@ -280,15 +300,15 @@ class Terms:
                 not positive definite.
         """
         robot = self._robot
-        data = robot.data
         tau = plain_vector(tau, robot.nv, field="tau", source=self._source)  # the kernels refuse a NaN
         try:
             if self._M is None:
-                model, rigid, q, zeta = robot.model, data.rigid, self._q, self._zeta
-                mass, force = _crba(model, rigid, q), _rnea(model, rigid, q, zeta, data.zero_v)
+                model, rigid, q, zeta = robot.model, self._pass().rigid, self._q, self._zeta
+                mass, force = _crba(model, rigid, q), _rnea(model, rigid, q, zeta, robot.zero_v)
                 flow = None if self._current is None else self._flow_arrays()
                 buoyancy = self._buoyancy if self._buoyancy is not None else self._buoyancy_force()
-                solve = data.bound.get(flow is None)
+                kernels = robot.kernels
+                solve = kernels.still_water if flow is None else kernels.in_current
                 if solve is None:
                     arguments = (
                         tau,
@@ -301,7 +321,11 @@ class Terms:
                         force,
                         buoyancy,
                     )
-                    solve = data.bound[flow is None] = bind(forward, *arguments)
+                    solve = bind(forward, *arguments)
+                    if flow is None:
+                        kernels.still_water = solve
+                    else:
+                        kernels.in_current = solve
                 status, zeta_dot = solve(
                     tau, self._jacobians, self._rates, zeta, robot.hydrodynamics.kernel, flow, mass, force, buoyancy
                 )
@@ -347,7 +371,7 @@ class Terms:
 
     def _body_parts(self, zeta_dot=None) -> dict:
         jacobians, rates = self._joint_blocks()
-        zeta_dot = self._robot.data.zero_v if zeta_dot is None else zeta_dot
+        zeta_dot = self._robot.zero_v if zeta_dot is None else zeta_dot
         return body_wrenches_reference(
             jacobians, rates, self._zeta, zeta_dot, self._robot.hydrodynamics.kernel, self._flow_arrays()
         )
@@ -355,9 +379,8 @@ class Terms:
     @property
     def body_positions(self) -> np.ndarray:
         """(m, 3) the origin of each hydrodynamic body's frame ``h`` in the earth frame (m, NED)."""
-        self._own()
         robot = self._robot
-        hydro, model, data = robot.hydrodynamics, robot.model, robot.data.rigid
+        hydro, model, data = robot.hydrodynamics, robot.model, self._pass().rigid
         positions = [
             (pin.updateFramePlacement(model, data, frame) * body.placement).translation
             for body, frame in zip(hydro.bodies, hydro.frames)
@@ -375,7 +398,7 @@ class Terms:
         ``V = 1/2 zeta^T M zeta + P`` along any motion, in a current or not.
         """
         robot = self._robot
-        model, data, zero = robot.model, robot.data.rigid, robot.data.zero_v
+        model, data, zero = robot.model, self._pass().rigid, robot.zero_v
         rigid = self._zeta @ (
             _rnea(model, data, self._q, self._zeta, zero) - _generalized_gravity(model, data, self._q)
         )
@@ -388,7 +411,8 @@ class Terms:
 
     @property
     def body_twists(self) -> np.ndarray:
-        """(m, 6) each hydrodynamic body's twist in its frame ``h`` (m/s, rad/s), in ``robot.hydrodynamics.bodies`` order."""
+        """(m, 6) each hydrodynamic body's twist in its frame ``h`` (m/s, rad/s), in the order of
+        ``robot.hydrodynamics.bodies``."""
         return _frozen(self._twists()[0])
 
     def fluid_wrenches(self, zeta_dot) -> FluidWrenches:
@@ -410,9 +434,8 @@ class Terms:
 
     def _buoyancy_wrenches(self) -> np.ndarray:
         """(m, 6) ``rho V g`` upwards (earth ``-z``) at each centre of buoyancy, in each body's ``h``."""
-        self._own()
         robot = self._robot
-        hydro, model, data = robot.hydrodynamics, robot.model, robot.data.rigid
+        hydro, model, data = robot.hydrodynamics, robot.model, self._pass().rigid
         wrenches = np.zeros((len(hydro.bodies), 6))
         for b, (body, frame) in enumerate(zip(hydro.bodies, hydro.frames)):
             rotation = pin.updateFramePlacement(model, data, frame).rotation @ body.placement.rotation
@@ -430,7 +453,7 @@ class Terms:
         forces on each joint's body. Zero for a vehicle alone.
         """
         robot = self._robot
-        model, data, hydro = robot.model, robot.data.rigid, robot.hydrodynamics
+        model, data, hydro = robot.model, _fresh_data(robot), robot.hydrodynamics
         zeta_dot = vector(zeta_dot, robot.nv, field="zeta_dot", source=self._source)
         wrenches = self.fluid_wrenches(zeta_dot).total
         external = pin.StdVec_Force()
@@ -440,7 +463,6 @@ class Terms:
             joint = hydro.joints[k]
             external[joint] = external[joint] + pin.Force(X.T @ wrenches[b])
         _rnea(model, data, self._q, self._zeta, zeta_dot, external)
-        self._robot.data.owner = None  # RNEA with an acceleration leaves other kinematic data
         total = np.zeros(6)
         for joint in range(2, model.njoints):
             if model.parents[joint] == 1:
@@ -467,8 +489,7 @@ class Terms:
         """
         self._still_water("C(q, zeta)")
         robot = self._robot
-        C = pin.computeCoriolisMatrix(robot.model, robot.data.rigid, self._q, self._zeta).copy()
-        robot.data.owner = None
+        C = pin.computeCoriolisMatrix(robot.model, _fresh_data(robot), self._q, self._zeta).copy()
         jacobians, rates = self._joint_blocks()
         for J, dJ, M_A in zip(jacobians, rates, robot.hydrodynamics.kernel.block_added_mass):
             h = M_A @ J @ self._zeta

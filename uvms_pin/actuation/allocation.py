@@ -42,6 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import AllocationError, ParameterError, StateError
+from ..robot import Robot
 from ..validation import keywords, samples, vector
 from ..validation import matrix as checked_matrix
 
@@ -163,8 +164,6 @@ class Allocator(ABC):
         Raises:
             ParameterError: not a robot, a robot without thrusters, or a keyword the allocator does not take.
         """
-        from ..robot import Robot
-
         if not isinstance(robot, Robot):
             raise ParameterError(
                 "must be a uvms_pin Robot", source=cls.__name__, field="robot", value=type(robot).__name__

@@ -32,7 +32,7 @@ from itertools import pairwise
 import numpy as np
 
 from ..errors import ParameterError, StateError
-from ..kernels import all_finite
+from ..robot import Robot
 from ..validation import choice, vector
 from .allocation import ALLOCATORS, Allocation, Allocator
 
@@ -78,8 +78,6 @@ class Actuation:
     """
 
     def __init__(self, robot, allocator: Allocator | str = "bounded_least_squares"):
-        from ..robot import Robot  # the model layer imports this one (the thruster matrix)
-
         if not isinstance(robot, Robot):
             raise ParameterError(
                 "must be a uvms_pin Robot", source="Actuation", field="robot", value=type(robot).__name__
@@ -169,39 +167,28 @@ class Actuation:
 
     def state_rate(self, state, commands) -> np.ndarray:
         """(state_size,) the rotor states' rates (rad/s^2) under ``commands`` (m,)."""
-        where = "Actuation.state_rate"
-        state, commands = self._state(state, where), self._commands(commands, where)
-        rate = np.empty(self.state_size)
-        for thruster, members, states in self.groups:
-            if states.size:
-                rate[states] = thruster.state_rate(state[states], commands[members])
-        return rate
+        return self._response(state, commands, "Actuation.state_rate")[1]
 
     def thrusts(self, state, commands) -> np.ndarray:
         """(m,) the thrusts (N) the rotors deliver at ``state`` under ``commands``."""
-        where = "Actuation.thrusts"
-        state, commands = self._state(state, where), self._commands(commands, where)
-        thrusts = np.empty(len(self.thrusters))
-        for thruster, members, states in self.groups:
-            rotor = state[states] if states.size else np.zeros(members.size)
-            thrusts[members] = thruster.thrust(rotor, commands[members])
-        return thrusts
+        return self._response(state, commands, "Actuation.thrusts")[0]
 
     def respond(self, state, commands, joint_torques) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(thrusts, generalized force, state rate)``: what :meth:`thrusts`, :meth:`generalized_force`
-        and :meth:`state_rate` give, each input checked once (the simulation's right-hand side)."""
-        where = "Actuation.thrusts"
+        """``(thrusts, generalized force, state rate)`` at once: :meth:`thrusts`, :meth:`generalized_force`
+        and :meth:`state_rate` on one response of the rotors (the closed loop's right-hand side)."""
+        thrusts, rate = self._response(state, commands, "Actuation.thrusts")
+        return thrusts, self.generalized_force(thrusts, joint_torques), rate
+
+    def _response(self, state, commands, where: str) -> tuple[np.ndarray, np.ndarray]:
+        """``(thrusts (m,), rotor state rates (state_size,))``: each thruster chain's one response."""
         state, commands = self._state(state, where), self._commands(commands, where)
-        joints = vector(joint_torques, self.robot.n_joints, field="joint_torques", source="Actuation.generalized_force")
         thrusts, rate = np.empty(len(self.thrusters)), np.empty(self.state_size)
         for thruster, members, states in self.groups:
             if states.size:
                 thrusts[members], rate[states] = thruster.response(state[states], commands[members])
             else:
                 thrusts[members] = thruster.thrust(np.zeros(members.size), commands[members])
-        if not all_finite(thrusts):  # refused as generalized_force refuses it
-            vector(thrusts, len(self.thrusters), field="thrusts", source="Actuation.generalized_force")
-        return thrusts, np.r_[self.matrix @ thrusts, joints], rate
+        return thrusts, rate
 
     def generalized_force(self, thrusts, joint_torques) -> np.ndarray:
         """(nv,) ``[B f; joint torques]``: the thrusts' body wrench and the arm's torques."""

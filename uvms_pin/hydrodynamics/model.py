@@ -70,6 +70,8 @@ class HydrodynamicModel:
         # The free-flyer root (joint 1) always has a block, empty if need be, so
         # that the compiled kernels never see an empty tuple.
         self.joints = tuple(sorted(set(parents) | {1}))
+        #: the joints after the root, whose Jacobians an evaluation computes (the root's is constant)
+        self.moving_joints = self.joints[1:]
         self.h_to_joint = tuple(
             model.frames[frame].placement * body.placement for frame, body in zip(self.frames, self.bodies)
         )

@@ -158,10 +158,15 @@ def _distance(j, s, stack, scratch):
 
 
 @njit(cache=True)
-def quadratic_potentials(x, stack, values, gradient):
-    """The potential ``P(x)`` (J) of a stack; fills ``values`` (m,) with each ``f_j`` and ``gradient`` (6,) with ``dP/dx``."""
+def quadratic_potentials(x, stack, values, potentials, gradient):
+    """The potential ``P(x)`` (J) of a stack, its gradient and its parts: the one implementation of eqs. (15)-(22).
+
+    Fills ``values`` (m,) with each ``f_j``, ``potentials`` (m,) with each
+    ``P_j`` (J) and ``gradient`` (6,) with ``dP/dx``; returns ``P = sum_j P_j``.
+    """
     total = 0.0
     gradient[:] = 0.0
+    potentials[:] = 0.0
     s = np.empty(6)
     scratch = np.empty(12)
     for j in range(stack.d.shape[0]):
@@ -178,7 +183,8 @@ def quadratic_potentials(x, stack, values, gradient):
         values[j] = f
         if stack.shape[j] == PAPER:
             if f > 0.0:
-                total += 0.5 * stack.gain[j] * f * f
+                potentials[j] = 0.5 * stack.gain[j] * f * f
+                total += potentials[j]
                 for i in range(6):
                     g = stack.b[j, i]
                     for l in range(6):
@@ -187,7 +193,8 @@ def quadratic_potentials(x, stack, values, gradient):
         elif f > 0.0:
             e = _distance(j, s, stack, scratch)
             if e > 0.0:
-                total += 0.5 * stack.gain[j] * e * e
+                potentials[j] = 0.5 * stack.gain[j] * e * e
+                total += potentials[j]
                 for i in range(6):
                     gradient[i] += stack.gain[j] * e * scratch[i]
     return total
@@ -199,10 +206,10 @@ def _offset(x, c):
     return s
 
 
-def quadratic_potentials_reference(x, stack, values, gradient):
+def quadratic_potentials_reference(x, stack, values, potentials, gradient):
     """Plain twin of :func:`quadratic_potentials`."""
-    total = 0.0
     gradient[:] = 0.0
+    potentials[:] = 0.0
     for j, (A, b, c, d, k, shape) in enumerate(zip(*stack)):
         s = _offset(x, c)
         f = s @ A @ s + b @ s + d
@@ -210,14 +217,14 @@ def quadratic_potentials_reference(x, stack, values, gradient):
         if f <= 0:
             continue
         if shape == PAPER:
-            total += 0.5 * k * f**2
+            potentials[j] = 0.5 * k * f**2
             gradient += k * f * (2 * A @ s + b)
         else:
             e, de = distance_excess(s, A, b, d)
             if e > 0:
-                total += 0.5 * k * e**2
+                potentials[j] = 0.5 * k * e**2
                 gradient += k * e * de
-    return total
+    return float(np.sum(potentials))
 
 
 @njit(cache=True)
@@ -235,9 +242,10 @@ def region_control(zeta, J, eta, p_e, damping, compensation, vehicle, end_effect
     """
     gradient = extra_gradient.copy()
     part = np.empty(6)
-    quadratic_potentials(eta, vehicle, np.empty(vehicle.d.shape[0]), part)
+    m_V, m_M = vehicle.d.shape[0], end_effector.d.shape[0]
+    quadratic_potentials(eta, vehicle, np.empty(m_V), np.empty(m_V), part)
     gradient[:6] += part
-    quadratic_potentials(p_e, end_effector, np.empty(end_effector.d.shape[0]), part)
+    quadratic_potentials(p_e, end_effector, np.empty(m_M), np.empty(m_M), part)
     gradient[6:] += part
     nv = zeta.shape[0]
     tau = np.empty(nv)
@@ -254,6 +262,6 @@ def region_control_reference(zeta, J, eta, p_e, damping, compensation, vehicle, 
     gradient = np.array(extra_gradient, dtype=float)
     for stack, x, rows in ((vehicle, eta, slice(0, 6)), (end_effector, p_e, slice(6, 12))):
         part = np.zeros(6)
-        quadratic_potentials_reference(x, stack, np.zeros(len(stack.d)), part)
+        quadratic_potentials_reference(x, stack, np.zeros(len(stack.d)), np.zeros(len(stack.d)), part)
         gradient[rows] += part
     return compensation - J.T @ gradient - damping * zeta

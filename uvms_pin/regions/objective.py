@@ -22,7 +22,8 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ..errors import GainError, RegionError
-from ..kernels.potentials import DISTANCE, PAPER, distance_excess
+from ..kernels import QuadraticStack, bind, quadratic_potentials
+from ..kernels.potentials import DISTANCE, PAPER
 from ..validation import choice, number
 
 __all__ = [
@@ -124,13 +125,9 @@ class Objective(ABC):
         """How far ``x`` lies outside (m or rad); 0 inside. For ``x`` of shape
         (N, 6), the (N,) distances of every row."""
 
-    def potential(self, x: np.ndarray, f: float | None = None) -> float:
-        """``k/2 max(0, f)^2`` (eqs. 15-16); ``f``: the value at ``x``, if already computed."""
-        return self.potential_of(self.value(x) if f is None else f)
-
-    def potential_of(self, f: float) -> float:
-        """The potential ``k/2 max(0, f)^2`` of an objective value ``f`` already computed."""
-        return 0.5 * self.gain * max(0.0, f) ** 2
+    def potential(self, x: np.ndarray) -> float:
+        """``k/2 max(0, f)^2`` (eqs. 15-16)."""
+        return 0.5 * self.gain * max(0.0, self.value(x)) ** 2
 
     def potential_gradient(self, x: np.ndarray) -> np.ndarray:
         """``k max(0, f) df/dx`` (eqs. 19-20), (6,)."""
@@ -174,10 +171,28 @@ class QuadraticObjective(Objective):
         self.A, self.b, self.c, self.d = np.asarray(A, float), np.asarray(b, float), np.asarray(c, float), float(d)
         self._excess = excess
         self.shape = choice(shape, SHAPES, field="potential", source=name, error=RegionError)
+        #: this objective alone, stacked for :func:`~uvms_pin.kernels.quadratic_potentials`
+        self.stack = QuadraticStack(
+            self.A[None],
+            self.b[None],
+            self.c[None],
+            np.array([self.d]),
+            np.array([self.gain]),
+            np.array([SHAPES[self.shape]], dtype=np.int64),
+        )
+        self._kernel = None
+
+    def _potential(self, x) -> tuple[float, float, np.ndarray]:
+        """``(P, f, dP/dx)`` at ``x`` (6,), by the compiled kernel the region sets and the control law use."""
+        x = np.array(x, dtype=float).reshape(6)
+        value, potential, gradient = np.zeros(1), np.zeros(1), np.zeros(6)
+        if self._kernel is None:
+            self._kernel = bind(quadratic_potentials, x, self.stack, value, potential, gradient)
+        P = self._kernel(x, self.stack, value, potential, gradient)
+        return P, float(value[0]), gradient
 
     def value(self, x):
-        s = offset(x, self.c)
-        return float(s @ self.A @ s + self.b @ s + self.d)
+        return self._potential(x)[1]
 
     def gradient(self, x):
         return 2.0 * self.A @ offset(x, self.c) + self.b
@@ -186,20 +201,11 @@ class QuadraticObjective(Objective):
         distance = self._excess(offset(x, self.c))
         return float(distance) if np.ndim(distance) == 0 else distance
 
-    def _distance(self, x):
-        e, de = distance_excess(offset(x, self.c), self.A, self.b, self.d)
-        return (e, de) if e > 0 else (0.0, np.zeros(6))
-
-    def potential(self, x, f=None):
-        if self.shape == "paper":
-            return super().potential(x, f)
-        return 0.5 * self.gain * self._distance(x)[0] ** 2
+    def potential(self, x):
+        return self._potential(x)[0]
 
     def potential_gradient(self, x):
-        if self.shape == "paper":
-            return super().potential_gradient(x)
-        e, de = self._distance(x)
-        return self.gain * e * de
+        return self._potential(x)[2]
 
 
 class FunctionObjective(Objective):

@@ -76,7 +76,7 @@ class RegionSet:
             shape=np.array([SHAPES[o.shape] for o in quadratic], dtype=np.int64),
         )
         self._order = np.argsort([self.objectives.index(o) for o in quadratic + self.function_objectives])
-        self._values = np.zeros(len(quadratic))
+        self._values, self._potentials_of = np.zeros(len(quadratic)), np.zeros(len(quadratic))
         self._gradient = np.zeros(6)
         self._x = np.zeros(6)  # the point, copied into one buffer of the bound kernel's type
         self._potentials = None  # :func:`quadratic_potentials` bound to these types on first use
@@ -86,21 +86,24 @@ class RegionSet:
         """True if any objective depends on an Euler angle."""
         return any(region.uses_attitude for region in self.regions)
 
-    def evaluate(self, x) -> tuple[float, np.ndarray, np.ndarray]:
-        """Potential ``P(x)`` (J), its gradient (6,) and every objective's ``f``, in order, at ``x`` (6,)."""
+    def evaluate(self, x) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+        """Potential ``P(x)`` (J), its gradient (6,), and every objective's ``f`` and potential (J), in order,
+        at ``x`` (6,)."""
         self._x[:] = point(x, f"RegionSet({self.point}).evaluate")  # a NaN would read as potential 0, "not inside"
-        x = self._x
+        x, stack, parts = self._x, self.quadratic_stack, self._potentials_of
         if self._potentials is None:
-            self._potentials = bind(quadratic_potentials, x, self.quadratic_stack, self._values, self._gradient)
-        P = self._potentials(x, self.quadratic_stack, self._values, self._gradient)
+            self._potentials = bind(quadratic_potentials, x, stack, self._values, parts, self._gradient)
+        P = self._potentials(x, stack, self._values, parts, self._gradient)
         x = x.copy()  # the user functions get their own
         gradient = self._gradient.copy()
-        values = [self._values]
+        values, potentials = [self._values], [parts]
         for objective in self.function_objectives:
-            P += objective.potential(x)
+            potential = objective.potential(x)
+            P += potential
             gradient += objective.potential_gradient(x)
             values.append([objective.value(x)])
-        return P, gradient, np.concatenate(values)[self._order]
+            potentials.append([potential])
+        return P, gradient, np.concatenate(values)[self._order], np.concatenate(potentials)[self._order]
 
     def function_gradient(self, x) -> np.ndarray | None:
         """Potential gradient (6,) of the user-function objectives only; None if there are none."""

@@ -1,31 +1,4 @@
-"""Controllers: the public protocol, and the region reaching controller of the paper.
-
-**The protocol.** A controller is any object with
-
-* ``torque(terms) -> tau``: the generalized force (nv,) (N, N m) at one
-  evaluation of the model (:class:`~uvms_pin.terms.Terms`);
-
-and optionally
-
-* ``record(terms) -> dict[str, float]``: values kept at each sample of a
-  run (``"V"``, the Lyapunov function, among them, if it has one). A
-  ``record`` that takes a keyword ``tau`` is given the force the plant
-  received at that sample (nv,): through thrusters, under saturation or a
-  rotor's lag, that is not the one ``torque`` asked for;
-* ``initial_state() -> (k,)`` and ``state_rate(terms, state) -> (k,)``: a
-  state of the controller's own (an integrator), integrated with the
-  plant's. A controller with one takes it as a second argument:
-  ``torque(terms, state)`` and ``record(terms, state)``;
-* ``entry_conditions() -> dict[str, callable]``: ``"<point>:<region>"`` ->
-  ``condition(terms)``, <= 0 once the region is entered; a run records when
-  each one first is;
-* ``region_sets``: the :class:`~uvms_pin.regions.RegionSet` s it steers
-  to, so that a run's result can draw and summarise them.
-
-:func:`uvms_pin.simulate` needs nothing else. :class:`Controller` states the
-protocol as a ``typing.Protocol``.
-
-**The region reaching controller**, eq. (23) in its two-block form::
+"""The region reaching controller of the paper, eq. (23) in its two-block form::
 
     tau = -J(eta, q)^T [ (dP_V/d eta)^T ; (dP_M/d p_e)^T ] - K_v zeta + g(eta, q)
 
@@ -54,21 +27,22 @@ regions, where the gradient is nonzero, and cancels a steady disturbance
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Protocol, runtime_checkable
 
 import numpy as np
 import pinocchio as pin
 from scipy.optimize import least_squares
 
-from .errors import GainError, RegionError, StateError, UnreachableRegionError
-from .kernels import bind, region_control
-from .regions import Box, RegionSet
-from .regions.objective import axis_indices, check_gain
-from .robot import Robot
-from .terms import Terms
-from .validation import boolean, integer, plain_vector, vector
+from ..errors import GainError, RegionError, StateError, UnreachableRegionError
+from ..kernels import bind, region_control
+from ..regions import Box, RegionSet
+from ..regions.objective import axis_indices, check_gain
+from ..result import RegionRecord
+from ..robot import Robot
+from ..terms import Terms
+from ..validation import boolean, integer, plain_vector, vector
+from .base import Controller
 
-__all__ = ["Controller", "RegionController", "RestReport"]
+__all__ = ["RegionController", "RestReport", "is_stall"]
 
 #: Largest violation ``max(0, f)`` accepted when searching for a configuration
 #: that reaches every region (objectives are O(1) m^2: 1e-8 is far below any
@@ -79,19 +53,11 @@ _REACHABLE_TOLERANCE = 1e-8
 _STALL_GRADIENT, _STALL_RATIO = 1e-9, 1e-6
 
 
-@runtime_checkable
-class Controller(Protocol):
-    """What :func:`uvms_pin.simulate` calls (module docstring); only ``torque`` is required."""
-
-    def torque(self, terms: Terms) -> np.ndarray:
-        """The generalized force (nv,) at one evaluation of the model."""
-
-
 class RestReport(dict):
     """Why the loop rests where it does (see :meth:`RegionController.rest_report`)."""
 
 
-class RegionController:
+class RegionController(Controller):
     """Region reaching control of a UVMS (paper sec. III).
 
     Args:
@@ -155,6 +121,7 @@ class RegionController:
         self.gravity_compensation = gravity_compensation
         self._attitude = self.vehicle_regions.uses_attitude or self.end_effector_regions.uses_attitude
         self._zero_gradient = np.zeros(12)
+        self._no_force = np.zeros(robot.nv)
         self._has_functions = bool(
             self.vehicle_regions.function_objectives or self.end_effector_regions.function_objectives
         )
@@ -242,6 +209,11 @@ class RegionController:
         return values, check_gain(limit, "RegionController", "integral_limit")
 
     # -- the region integral's state -----------------------------------------
+    @property
+    def state_size(self) -> int:
+        """12 with integral action (``z``, in task coordinates), 0 without."""
+        return 0 if self.integral_gain is None else 12
+
     def initial_state(self) -> np.ndarray:
         """``z`` at the start (12,): zeros; empty without integral action."""
         return np.zeros(0 if self.integral_gain is None else 12)
@@ -271,7 +243,7 @@ class RegionController:
         if self.gravity_compensation is True:
             return terms.g
         if self.gravity_compensation is False:
-            return terms.robot.data.zero_v
+            return self._no_force
         return self.gravity_compensation.restoring_forces(terms.q)
 
     def torque(self, terms: Terms, state=None) -> np.ndarray:
@@ -284,18 +256,15 @@ class RegionController:
         Raises:
             StateError: ``terms`` is not an evaluation, or ``state`` is not 12 finite numbers.
         """
-        try:
-            eta, p_e, J = terms.task_space(self._attitude)
-        except AttributeError:
-            _evaluation(terms, "RegionController.torque")
-            raise
+        _evaluation(terms, "RegionController.torque")
+        eta, p_e, J = terms.positions_and_jacobian(self._attitude)
         extra = self._function_gradient(eta, p_e) if self._has_functions else self._zero_gradient
-        if state is not None:
-            if self.integral_gain is None:
-                _no_state(state, "RegionController.torque")
-            else:
+        if self.integral_gain is not None:
+            if state is not None:
                 state = plain_vector(state, 12, field="state", source="RegionController.torque")
                 extra = extra + np.clip(state, -self.integral_limit, self.integral_limit)
+        elif state is not None and np.size(state):
+            _no_state(state, "RegionController.torque")
         compensation = terms.g if self.gravity_compensation is True else self._compensation(terms)
         law, (vehicle, end_effector) = self._law, self._stacks
         if law is None:  # the argument types are fixed by the robot and these options
@@ -332,7 +301,7 @@ class RegionController:
         _evaluation(terms, "RegionController.lyapunov_rate")
         return float(-(terms.zeta @ (self.damping * terms.zeta)) - terms.damping_power)
 
-    def record(self, terms: Terms, state=None, *, tau=None) -> dict[str, float]:
+    def record(self, terms: Terms, state=None, tau=None) -> dict[str, float]:
         """What a run keeps at each sample.
 
         * ``V`` (eq. 25, with the regions' own potential shapes) and
@@ -353,8 +322,8 @@ class RegionController:
                 :meth:`torque` if omitted.
         """
         _evaluation(terms, "RegionController.record")
-        P_V, gradient_V, f_V = self.vehicle_regions.evaluate(terms.eta)
-        P_M, gradient_M, f_M = self.end_effector_regions.evaluate(terms.p_e)
+        P_V, gradient_V, f_V, parts_V = self.vehicle_regions.evaluate(terms.eta)
+        P_M, gradient_M, f_M, parts_M = self.end_effector_regions.evaluate(terms.p_e)
         gradient = np.concatenate((gradient_V, gradient_M))
         tau = (
             self.torque(terms, state)
@@ -369,13 +338,41 @@ class RegionController:
             "|grad P|": float(np.linalg.norm(gradient)),
             "|J^T grad P|": float(np.linalg.norm(terms.J.T @ gradient)),
         }
-        for region_set, x, f in ((self.vehicle_regions, terms.eta, f_V), (self.end_effector_regions, terms.p_e, f_M)):
-            for objective, value in zip(region_set.objectives, f):
+        for region_set, f, parts in ((self.vehicle_regions, f_V, parts_V), (self.end_effector_regions, f_M, parts_M)):
+            for objective, value, potential in zip(region_set.objectives, f, parts):
                 values[f"f:{objective.name}"] = value
-                values[f"P:{objective.name}"] = objective.potential(x, value)
+                values[f"P:{objective.name}"] = potential
         if state is not None and self.integral_gain is not None:
             values.update({f"z:{i}": float(z) for i, z in enumerate(state)})
         return values
+
+    def region_records(self, eta, p_e) -> list[RegionRecord]:
+        """Every region, with its distance along the sampled poses ``eta`` and ``p_e`` (N, 6)."""
+        return [
+            RegionRecord.of(region_set, region, eta if region_set.point == "vehicle" else p_e)
+            for region_set in self.region_sets
+            for region in region_set.regions
+        ]
+
+    def check_start(self, terms: Terms, state) -> None:
+        """Name the region gain whose potential gradient overflows at the start, if one does.
+
+        Raises:
+            GainError: an objective's ``k max(0, f) df/dx`` is not finite at the start.
+        """
+        for region_set in self.region_sets:
+            x = terms.eta if region_set.point == "vehicle" else terms.p_e
+            for objective in region_set.objectives:
+                with np.errstate(all="ignore"):
+                    finite = np.all(np.isfinite(objective.potential_gradient(x)))
+                if not finite:
+                    raise GainError(
+                        f"makes the potential gradient of {objective.name!r} overflow at the start "
+                        f"(f = {objective.value(x):.3g}): the force would not be finite",
+                        source="simulate",
+                        field=f"{region_set.point}:{objective.name} gain",
+                        value=objective.gain,
+                    ) from None
 
     def entry_conditions(self) -> dict[str, Callable[[Terms], float]]:
         """``"<point>:<region>"`` -> a function of the evaluation, <= 0 once the region is entered.
@@ -450,8 +447,10 @@ class RegionController:
         result, q0 = best
         terms = robot.evaluate(pin.integrate(robot.model, q0, result.x))
         raise UnreachableRegionError(
-            f"no configuration puts the vehicle in {[r.name for r in self.vehicle_regions.regions]} and the end effector in "
-            f"{[r.name for r in self.end_effector_regions.regions]} (smallest violation {np.abs(result.fun).max():.3g} with eta = "
+            f"no configuration puts the vehicle in {[r.name for r in self.vehicle_regions.regions]} and the end "
+            "effector in "
+            f"{[r.name for r in self.end_effector_regions.regions]} (smallest violation "
+            f"{np.abs(result.fun).max():.3g} with eta = "
             f"{np.round(terms.eta, 3).tolist()}, p_e = {np.round(terms.p_e, 3).tolist()})",
             source="RegionController",
             field="regions",
@@ -512,7 +511,8 @@ def is_stall(gradient_norm: float, residual_norm: float) -> bool:
 
 
 def _entry_condition(region, point: str) -> Callable[[Terms], float]:
-    """``max_j f_j`` of a goal region at the evaluation's ``eta`` or ``p_e`` (``point``); minus that for a repulsive one."""
+    """``max_j f_j`` of a goal region at the evaluation's ``eta`` or ``p_e`` (``point``); minus that for a
+    repulsive one."""
     sign, source = (-1.0 if region.repulsive else 1.0), f"entry condition {point}:{region.name}"
 
     def condition(terms) -> float:
