@@ -105,6 +105,7 @@ def test_compiled_cross_product_matches_pinocchio(rng):
             np.zeros((1, 6)),
             np.zeros(1),
             np.zeros((1, 3)),
+            np.zeros((1, 6, 6)),
         )
         still = Flow(np.eye(3), np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3, 3)))
         fluid_terms((J,), (np.zeros((6, 6)),), twist, np.zeros(6), fluid, still, mass, force)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import warnings
 from pathlib import Path
 
@@ -269,16 +270,6 @@ BAD_PLUGINS = {
         errors.UnknownTagError,
         r"<dynamics> type=FirstOrder tag = '<alpha>'",
     ),
-    "clamp_minimum_above_maximum": (
-        thruster_xml(0, "1 0 0", "0 0 0", "<clampMin>10</clampMin><clampMax>-10</clampMax>"),
-        errors.ParameterError,
-        r"thruster plugin 't0_model' <clampMin> = 10.0: is above <clampMax> = -10",
-    ),
-    "thrust_minimum_above_maximum": (
-        thruster_xml(0, "1 0 0", "0 0 0", "<thrustMin>50</thrustMin><thrustMax>40</thrustMax>"),
-        errors.ParameterError,
-        r"<thrustMin> = 50.0: is above <thrustMax> = 40",
-    ),
     "efficiency_above_one": (
         thruster_xml(0, "1 0 0", "0 0 0", "<thrust_efficiency>1.2</thrust_efficiency>"),
         errors.ParameterError,
@@ -389,16 +380,22 @@ def test_a_thruster_on_an_arm_link_is_refused():
         load(vehicle(mounted, arm=arm))
 
 
-def test_equal_bounds_mean_no_bounds_with_a_warning():
-    with pytest.warns(
-        UserWarning,
-        match=r"boat.urdf: thruster plugin 't0_model' <clampMin> = <clampMax> = 0: UUV Simulator reads equal bounds as no bounds",
-    ):
-        robot = uvms_pin.load_string(
-            vehicle(thruster_xml(0, "1 0 0", "0 0 0", "<clampMin>0</clampMin><clampMax>0</clampMax>")),
-            source="boat.urdf",
-        )
+@pytest.mark.parametrize(
+    ("tags", "said"),
+    [
+        ("<clampMin>0</clampMin><clampMax>0</clampMax>", "<clampMin> = 0 >= <clampMax> = 0"),
+        # LAUV's description (lauv_description/urdf/snippets.xacro) writes its clamp this way round
+        ("<clampMin>3000</clampMin><clampMax>-3000</clampMax>", "<clampMin> = 3000 >= <clampMax> = -3000"),
+        ("<thrustMin>50</thrustMin><thrustMax>40</thrustMax>", "<thrustMin> = 50 >= <thrustMax> = 40"),
+    ],
+)
+def test_a_minimum_not_below_its_maximum_means_no_bounds_with_a_warning(tags, said):
+    """ThrusterPlugin.cc (lines 117-122, 131-136) drops both bounds when min >= max."""
+    with pytest.warns(UserWarning, match=r"boat.urdf: thruster plugin 't0_model' " + re.escape(said)) as record:
+        robot = uvms_pin.load_string(vehicle(thruster_xml(0, "1 0 0", "0 0 0", tags)), source="boat.urdf")
+    assert "ThrusterPlugin.cc drops both bounds" in str(record[0].message)
     assert robot.thrusters[0].command_clamp == (-np.inf, np.inf)
+    assert robot.thrusters[0].thrust_limits == (-np.inf, np.inf)
 
 
 def test_a_thruster_made_by_hand_is_checked():

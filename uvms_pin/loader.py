@@ -24,7 +24,18 @@ rewrites two kinds of joint as ``fixed`` (``robot.notes`` lists them):
   at that position, not a degree of freedom;
 * a joint named by a thruster plugin's ``<jointName>`` is a thruster
   (:mod:`uvms_pin.actuation.uuv_thruster_plugin`): its link stays a frame,
-  and :attr:`Robot.thrusters <uvms_pin.robot.Robot.thrusters>` holds it.
+  and :attr:`Robot.thrusters <uvms_pin.robot.Robot.thrusters>` holds it;
+* a joint named by a fin plugin's ``<joint_name>`` is a fin
+  (:mod:`uvms_pin.actuation.uuv_fin_plugin`): a fixed frame at angle 0, its
+  angle the fin's own state, and :attr:`Robot.fins <uvms_pin.robot.Robot.fins>`
+  holds it.
+
+Where Gazebo and UUV Simulator are lenient, the loader follows them with a
+warning and a line in ``robot.notes`` (docs/hydrodynamics.md lists every
+rule): an inertia that breaks the triangle inequality is taken
+(:func:`~uvms_pin.urdf_checks.impossible_inertias`), and the masses the
+hydrodynamic block reads are those of the links as Gazebo lumps them
+across fixed joints (:mod:`uvms_pin.gazebo_links`).
 
 The whole description is checked first, on its XML (:mod:`uvms_pin.urdf_checks`:
 the tree, the joints' axes and limits, the inertias, ``<mimic>`` refused),
@@ -54,14 +65,24 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .actuation.uuv_fin_plugin import read_fin_plugins
 from .actuation.uuv_thruster_plugin import read_thruster_plugins
 from .conventions import FLU_TO_FRD, gravity_in_earth
 from .errors import DescriptionError, ModelFileNotFoundError, UnknownLinkError
+from .gazebo_links import lumped_masses, merged_links
 from .hydrodynamics.body import HydrodynamicBody
 from .hydrodynamics.model import HydrodynamicModel
 from .hydrodynamics.uuv_plugin import UUV_DEFAULT_FLUID_DENSITY, read_uuv_plugin
 from .resources import bundled_model, bundled_models
-from .urdf_checks import check_moving_mass, check_urdf, joint_axis, link_masses, number_text, vector_text
+from .urdf_checks import (
+    check_moving_mass,
+    check_urdf,
+    impossible_inertias,
+    joint_axis,
+    link_masses,
+    number_text,
+    vector_text,
+)
 from .validation import string, suggestion, warn
 
 __all__ = [
@@ -206,10 +227,10 @@ def load_string(
     original = urdf
     root = parse_urdf(urdf, source)
     convention = frame_convention_of(root, frame_convention, source)
-    plugins, model_notes = _fix_joints(root, source)
+    masses, merged, model_notes = _as_gazebo_builds_it(root, source)
+    plugins, fins, fixed_notes = _fix_joints(root, source)
     vehicle = root_link(root)
-    masses = link_masses(root, source)
-    model_notes += _frictionless_joint_notes(root, source)
+    model_notes += fixed_notes + _frictionless_joint_notes(root, source)
     if convention == "flu":
         root = _with_frd_root(root)
     urdf = ET.tostring(root, encoding="unicode")
@@ -220,12 +241,14 @@ def load_string(
     if block is None and not extra_bodies:
         warn(f"{source}: no UUV hydrodynamic block: the model has no added mass, damping or buoyancy")
     block_bodies = block.bodies if block else ()
+    model_notes += _merged_block_notes(block_bodies, merged, source)
     extra_bodies = _extra_bodies(extra_bodies, source)
     _check_no_overlap(block_bodies, extra_bodies, source)
     bodies = block_bodies + extra_bodies
     check_moving_mass(root, bodies, source)
     density = block.fluid_density if block else UUV_DEFAULT_FLUID_DENSITY
-    frame = _end_effector_frame(model, end_effector or _default_end_effector(root, vehicle, source), source, convention)
+    default, end_effector_notes = _default_end_effector(root, vehicle, source)
+    frame = _end_effector_frame(model, end_effector or default, source, convention)
     rebuild = {
         "urdf": original,
         "source": source,
@@ -244,9 +267,13 @@ def load_string(
         urdf=urdf,
         frame_convention=convention,
         package_dirs=package_dirs,
-        notes=tuple(notes) + model_notes + (block.notes if block else ()),
+        notes=tuple(notes)
+        + model_notes
+        + (block.notes if block else ())
+        + (() if end_effector else end_effector_notes),
         description=rebuild,
-        thrusters=_placed_thrusters(model, plugins, source),
+        thrusters=_placed_on_body(model, plugins, source, "thruster plugin", "<linkName>"),
+        fins=_placed_on_body(model, fins, source, "fin plugin", "<link_name>"),
     )
 
 
@@ -498,21 +525,32 @@ def _end_effector_frame(model: pin.Model, name: str, source: str, convention: st
     )
 
 
-def _default_end_effector(root: ET.Element, vehicle: str, source: str) -> str:
-    """The default end effector (see :func:`load`), from the description as Pinocchio reads it;
-    ``vehicle`` is the description's own root link (before any FRD twin)."""
+def _default_end_effector(root: ET.Element, vehicle: str, source: str) -> tuple[str, tuple[str, ...]]:
+    """The default end effector (see :func:`load`), from the description as Pinocchio reads it, and a note
+    when it is the vehicle for want of an arm; ``vehicle`` is the description's own root link (before any FRD twin).
+
+    Several tips with no arm (no moving joint below another: flaps, a pan-tilt
+    head's single axes) give the vehicle, as a vehicle alone does.
+    """
     links = [link.get("name") for link in root.findall("link")]
     named = [name for name in links if name == "end_effector"] or [
         name for name in links if name.endswith("/end_effector")
     ]
     if len(named) == 1:
-        return named[0]
+        return named[0], ()
     joints = root.findall("joint")
     moving = [joint for joint in joints if joint.get("type") != "fixed"]
     if not moving:
-        return vehicle  # a vehicle alone
+        return vehicle, ()  # a vehicle alone
     moving_parents = {_parent_link(joint) for joint in moving}
     tips = sorted(_child_link(joint) for joint in moving if not _leads_to(_child_link(joint), moving_parents, joints))
+    if len(tips) > 1 and len(tips) == len(moving):
+        names = ", ".join(sorted(joint.get("name") for joint in moving))
+        note = (
+            f"the moving joints ({names}) are each a chain of one joint, with no arm: the end effector is the "
+            "vehicle, as for a vehicle alone (pass end_effector= to choose a link)"
+        )
+        return vehicle, (note,)
     if len(tips) != 1:
         raise DescriptionError(
             "the moving joints end in several tips; pass end_effector= one of them",
@@ -523,7 +561,7 @@ def _default_end_effector(root: ET.Element, vehicle: str, source: str) -> str:
     tip = tips[0]
     while len(children := [_child_link(joint) for joint in joints if _parent_link(joint) == tip]) == 1:
         tip = children[0]  # through fixed joints while they do not branch
-    return tip
+    return tip, ()
 
 
 def _parent_link(joint: ET.Element) -> str:
@@ -547,17 +585,53 @@ def _leads_to(link: str, targets: set[str], joints) -> bool:
 
 # -- joints that are not degrees of freedom ----------------------------------------------
 def _fix_joints(root: ET.Element, source: str):
-    """Rewrite the locked and the thruster joints as fixed, in place (module docstring).
+    """Rewrite the fin, thruster and locked joints as fixed, in place (module docstring).
+
+    The fin joints are rewritten first, at angle 0, so that one with
+    ``lower == upper`` stays a fin rather than a locked joint.
 
     Returns:
         The thruster plugins (:func:`~uvms_pin.actuation.uuv_thruster_plugin.read_thruster_plugins`),
+        the fin plugins (:func:`~uvms_pin.actuation.uuv_fin_plugin.read_fin_plugins`),
         and the notes that list the joints rewritten.
     """
     plugins = read_thruster_plugins(root, source)
+    fins = read_fin_plugins(root, source)
+    for fin in fins:
+        _joint(root, fin.joint).set("type", "fixed")
     locked = _lock_joints(root, source)
     for plugin in plugins:
         _joint(root, plugin.joint).set("type", "fixed")
-    return plugins, _fixed_joint_notes(locked, [plugin.joint for plugin in plugins])
+    return plugins, fins, _fixed_joint_notes(locked, [p.joint for p in plugins], [fin.joint for fin in fins])
+
+
+def _as_gazebo_builds_it(root: ET.Element, source: str):
+    """What Gazebo builds of the description as written (before any joint is rewritten).
+
+    Returns:
+        Each link's mass as Gazebo lumps it (:func:`~uvms_pin.gazebo_links.lumped_masses`),
+        the links Gazebo merges away (:func:`~uvms_pin.gazebo_links.merged_links`),
+        and the notes, each also a warning, of the inertias no body has
+        (:func:`~uvms_pin.urdf_checks.impossible_inertias`).
+    """
+    notes = impossible_inertias(root, source)
+    for note in notes:
+        warn(f"{source}: {note}")
+    return lumped_masses(root, link_masses(root, source)), merged_links(root), notes
+
+
+def _merged_block_notes(bodies, merged: dict[str, str], source: str) -> tuple[str, ...]:
+    """A warning, and the note, for each block entry on a link Gazebo merges into its parent."""
+    notes = tuple(
+        f"hydrodynamic entry on link '{body.link}', which Gazebo merges into '{merged[body.link]}' across a fixed "
+        "joint, so that UUV Simulator skips it (UnderwaterObjectPlugin.cc: link not found); uvms-pin applies it "
+        "on the link's frame"
+        for body in bodies
+        if body.link in merged
+    )
+    for note in notes:
+        warn(f"{source}: {note}")
+    return notes
 
 
 def _joint(root: ET.Element, name: str) -> ET.Element:
@@ -619,12 +693,17 @@ def _joint_motion(joint: ET.Element, position: float, source: str) -> pin.SE3:
     return pin.SE3(pin.exp3(position * axis), np.zeros(3))
 
 
-def _fixed_joint_notes(locked: list[str], thruster_joints: list[str]) -> tuple[str, ...]:
+def _fixed_joint_notes(locked: list[str], thruster_joints: list[str], fin_joints: list[str]) -> tuple[str, ...]:
     notes = []
     if locked:
         notes.append(f"locked joints (lower = upper) are fixed frames, not degrees of freedom: {', '.join(locked)}")
     if thruster_joints:
         notes.append(f"thruster joints are fixed frames, not degrees of freedom: {', '.join(thruster_joints)}")
+    if fin_joints:
+        notes.append(
+            f"fin joints are fixed frames at angle 0, not degrees of freedom (each angle is its fin's state): "
+            f"{', '.join(fin_joints)}"
+        )
     return tuple(notes)
 
 
@@ -645,22 +724,22 @@ def _frictionless_joint_notes(root: ET.Element, source: str) -> tuple[str, ...]:
     return (note,)
 
 
-def _placed_thrusters(model: pin.Model, plugins, source: str) -> tuple:
-    """The thrusters, placed in the body frame: each link's pose in the root joint's frame."""
-    thrusters = []
+def _placed_on_body(model: pin.Model, plugins, source: str, kind: str, link_tag: str) -> tuple:
+    """The thrusters or fins, placed in the body frame: each link's pose in the root joint's frame."""
+    placed = []
     for plugin in plugins:
         frame = model.frames[model.getFrameId(plugin.link, pin.BODY)]
         if frame.parentJoint != 1:
             joint = model.names[frame.parentJoint]
             raise DescriptionError(
-                f"moves with joint '{joint}': a thruster on an arm link is not supported (its thrust would not be "
-                "a constant body wrench)",
+                f"moves with joint '{joint}': a {kind.split()[0]} on an arm link is not supported (its force would "
+                "not act on the vehicle's body)",
                 source=source,
-                field=f"thruster plugin '{plugin.name}' <linkName>",
+                field=f"{kind} '{plugin.name}' {link_tag}",
                 value=plugin.link,
             )
-        thrusters.append(plugin.placed(frame.placement))
-    return tuple(thrusters)
+        placed.append(plugin.placed(frame.placement))
+    return tuple(placed)
 
 
 def _warn_zero_efforts(model: pin.Model, source: str):

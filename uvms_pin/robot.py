@@ -147,6 +147,8 @@ class Robot:
         end_effector_frame: Pinocchio frame id of the end effector.
         thrusters: the vehicle's :class:`~uvms_pin.actuation.Thruster` s,
             ordered by thruster id; empty when the description has none.
+        fins: the vehicle's :class:`~uvms_pin.actuation.Fin` s, ordered by
+            fin id; empty when the description has none.
         nq: configuration size, 7 + n (position, unit quaternion, joints).
         nv: velocity size, 6 + n.
     """
@@ -164,6 +166,7 @@ class Robot:
         notes=(),
         description=None,
         thrusters=(),
+        fins=(),
     ):
         self.model = model
         self.hydrodynamics = hydrodynamics
@@ -176,6 +179,7 @@ class Robot:
         self.notes = tuple(notes)
         self.description = description
         self.thrusters = tuple(thrusters)
+        self.fins = tuple(fins)
         self._thruster_matrix = thruster_matrix(self.thrusters)
         self._thruster_matrix.setflags(write=False)
         self.nq, self.nv = model.nq, model.nv
@@ -196,6 +200,7 @@ class Robot:
             self.notes,
             self.description,
             self.thrusters,
+            self.fins,
         )
 
     def perturbed(self, added_mass: float = 1.0, damping: float = 1.0, volume: float = 1.0) -> Robot:
@@ -518,6 +523,16 @@ class Robot:
         limits = "; ".join(f"[{low:g}, {high:g}] N" for low, high in ranges)
         return f"{len(self.thrusters)}, thrust {limits}, thruster matrix of rank {np.linalg.matrix_rank(self._thruster_matrix)}"
 
+    def _fin_summary(self) -> str:
+        if not self.fins:
+            return "none"
+        listed = ", ".join(
+            f"{fin.fin_id} '{fin.link}' ({fin.lift_drag.uuv_type}, "
+            f"[{np.degrees(fin.angle_limits[0]):g}, {np.degrees(fin.angle_limits[1]):g}] deg)"
+            for fin in self.fins
+        )
+        return f"{len(self.fins)}: {listed}"
+
     def summary(self) -> str:
         """A short human-readable description of the model."""
         dry = sum(inertia.mass for inertia in self.model.inertias)
@@ -531,6 +546,7 @@ class Robot:
             ),
             f"  end effector: frame '{self.model.frames[self.end_effector_frame].name}'",
             f"  thrusters: {self._thruster_summary()}",
+            f"  fins: {self._fin_summary()}",
             "  hydrodynamic bodies:",
         ]
         for body in self.hydrodynamics.bodies:

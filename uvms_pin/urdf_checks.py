@@ -18,8 +18,10 @@ description here first, one concept per function:
   with ``lower <= upper`` and ``effort, velocity >= 0``; a ``<mimic>`` tag
   is refused (:func:`check_no_mimic` says why);
 * each inertia (:func:`check_inertial`): a finite mass ``>= 0`` and a
-  finite, positive semi-definite inertia matrix whose principal moments
-  satisfy the triangle inequality ``I1 + I2 >= I3``;
+  finite, positive semi-definite inertia matrix. Principal moments that
+  break the triangle inequality ``I1 + I2 >= I3`` (no rigid body has them)
+  are taken as Gazebo and Pinocchio take them: :func:`impossible_inertias`
+  names each such link, for a warning and ``robot.notes``;
 * every moving part (:func:`check_moving_mass`, once the hydrodynamic block
   is read): what a joint moves has mass or added mass, else ``M(q)`` is
   singular.
@@ -58,6 +60,7 @@ __all__ = [
     "check_no_mimic",
     "check_tree",
     "check_urdf",
+    "impossible_inertias",
     "joint_axis",
     "link_masses",
     "number_text",
@@ -358,9 +361,10 @@ def check_inertial(link: ET.Element, source: str) -> float:
 
     Raises:
         ParameterError: a mass that is not a finite number ``>= 0``, an
-            inertia entry that is not a finite number, an inertia matrix that
-            is not positive semi-definite or whose principal moments break
-            the triangle inequality (beyond rounding, ``_INERTIA_ROUNDING``).
+            inertia entry that is not a finite number, or an inertia matrix
+            that is not positive semi-definite (beyond rounding,
+            ``_INERTIA_ROUNDING``): a negative moment is no body's, and makes
+            ``M(q)`` indefinite.
     """
     inertial = link.find("inertial")
     if inertial is None:
@@ -369,9 +373,48 @@ def check_inertial(link: ET.Element, source: str) -> float:
     _origin(inertial, source, f"{where} <inertial>")
     mass_element = inertial.find("mass")
     mass = _mass(None if mass_element is None else mass_element.get("value"), source, f"{where} <inertial><mass>")
+    moments = _principal_moments(inertial, source, where)
+    if moments is not None and moments[0] < -_tolerance(moments):
+        raise ParameterError(
+            f"is not positive semi-definite (principal moments {_moments(moments)} kg m^2)",
+            source=source,
+            field=f"{where} <inertia>",
+            value=_inertia_text(inertial),
+        )
+    return mass
+
+
+def impossible_inertias(root: ET.Element, source: str) -> tuple[str, ...]:
+    """One remark per link whose principal moments break the triangle inequality ``I1 + I2 >= I3``.
+
+    No rigid body has such an inertia (ECA A9's published hull, ``0.6, 30,
+    35`` kg m^2, is one), but Gazebo and Pinocchio take it, and ``M(q)`` stays
+    positive definite while the moments are: it is loaded as it is. Call
+    after :func:`check_urdf` (the inertias are then known to be numbers).
+    """
+    remarks = []
+    for link in root.findall("link"):
+        inertial = link.find("inertial")
+        moments = None if inertial is None else _principal_moments(inertial, source, f"link '{link.get('name')}'")
+        if moments is not None and moments[0] + moments[1] < moments[2] - _tolerance(moments):
+            I1, I2, I3 = (f"{value:.6g}" for value in moments)
+            remarks.append(
+                f"link '{link.get('name')}' <inertia> breaks the triangle inequality I1 + I2 >= I3 of its principal "
+                f"moments ({I1} + {I2} < {I3} kg m^2): no rigid body has it, but Gazebo and Pinocchio take it, "
+                "and so does uvms-pin"
+            )
+    return tuple(remarks)
+
+
+def _principal_moments(inertial: ET.Element, source: str, where: str) -> np.ndarray | None:
+    """The ascending principal moments (kg m^2) of an ``<inertial>``'s ``<inertia>``, or None without one.
+
+    Raises:
+        ParameterError: an entry that is not a finite number, or too large.
+    """
     element = inertial.find("inertia")
     if element is None:
-        return mass
+        return None
     entries = {
         key: number_text(element.get(key), source, f"{where} <inertia {key}>") for key in _INERTIA_KEYS
     }  # urdfdom needs all six
@@ -383,30 +426,23 @@ def check_inertial(link: ET.Element, source: str) -> float:
                 field=f"{where} <inertia {key}>",
                 value=element.get(key),
             )
-    moments = np.linalg.eigvalsh(
+    return np.linalg.eigvalsh(
         [
             [entries["ixx"], entries["ixy"], entries["ixz"]],
             [entries["ixy"], entries["iyy"], entries["iyz"]],
             [entries["ixz"], entries["iyz"], entries["izz"]],
         ]
     )
-    tolerance = _INERTIA_ROUNDING * max(abs(moments).max(), np.finfo(float).tiny)
-    text = " ".join(f"{key}={element.get(key)}" for key in _INERTIA_KEYS)
-    if moments[0] < -tolerance:
-        raise ParameterError(
-            f"is not positive semi-definite (principal moments {_moments(moments)} kg m^2)",
-            source=source,
-            field=f"{where} <inertia>",
-            value=text,
-        )
-    if moments[0] + moments[1] < moments[2] - tolerance:
-        raise ParameterError(
-            f"is not the inertia of a body: its principal moments {_moments(moments)} kg m^2 break the triangle inequality I1 + I2 >= I3",
-            source=source,
-            field=f"{where} <inertia>",
-            value=text,
-        )
-    return mass
+
+
+def _tolerance(moments: np.ndarray) -> float:
+    """How far a rounded table's moments may miss an inequality (``_INERTIA_ROUNDING`` of the largest)."""
+    return _INERTIA_ROUNDING * max(abs(moments).max(), np.finfo(float).tiny)
+
+
+def _inertia_text(inertial: ET.Element) -> str:
+    element = inertial.find("inertia")
+    return " ".join(f"{key}={element.get(key)}" for key in _INERTIA_KEYS)
 
 
 def _mass(text, source: str, field: str) -> float:

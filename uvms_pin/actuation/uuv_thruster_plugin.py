@@ -25,9 +25,10 @@ plugin, it says so in an error instead of carrying on:
   carry the link; two thrusters may not share an id;
 * an unknown ``<type>`` or a missing parameter is an error (the plugin
   prints a line and crashes later);
-* a minimum above its maximum is an error. A minimum *equal* to its maximum
-  is what UUV Simulator's tutorial writes (``0``/``0``) to mean no clamp:
-  the plugin then drops both bounds, and so does uvms-pin, with a warning;
+* a minimum at or above its maximum drops both bounds, as the plugin does
+  (``ThrusterPlugin.cc`` lines 117-122 for the clamp, 131-136 for the
+  thrust), with a warning: UUV Simulator's tutorial writes ``0``/``0`` to
+  mean no clamp, and LAUV's description ``3000``/``-3000``;
 * an efficiency outside [0, 1] is an error (the plugin replaces it by 1);
 * any other tag is an error.
 """
@@ -47,7 +48,7 @@ from .conversion import THRUST_CONVERSIONS, ThrustConversion
 from .rotor import ROTOR_DYNAMICS, RotorDynamics
 from .thruster import UNLIMITED, Thruster
 
-__all__ = ["THRUSTER_PLUGIN_FILES", "ThrusterPlugin", "read_thruster_plugins", "thruster_plugins"]
+__all__ = ["THRUSTER_PLUGIN_FILES", "ThrusterPlugin", "family_member", "read_thruster_plugins", "thruster_plugins"]
 
 #: The plugin files whose blocks are thrusters (the ROS plugin and the plain Gazebo one read the same tags).
 THRUSTER_PLUGIN_FILES = ("libuuv_thruster_ros_plugin.so", "libuuv_thruster_plugin.so")
@@ -177,8 +178,8 @@ def _read_plugin(element: ET.Element, index: int, source: str, links, joints) ->
         joint=joint_name,
         thruster_id=reader.integer(element, "thrusterID"),
         axis=axis,
-        dynamics=_family_member(element, "dynamics", ROTOR_DYNAMICS, source, where),
-        conversion=_family_member(element, "conversion", THRUST_CONVERSIONS, source, where),
+        dynamics=family_member(element, "dynamics", ROTOR_DYNAMICS, source, where),
+        conversion=family_member(element, "conversion", THRUST_CONVERSIONS, source, where),
         command_clamp=_bounds(element, reader, "clampMin", "clampMax"),
         gain=reader.scalar(element, "gain", 1.0),
         thrust_limits=_bounds(element, reader, "thrustMin", "thrustMax"),
@@ -210,8 +211,8 @@ def _thrust_axis(joint: ET.Element, link: str, source: str, where: str) -> np.nd
     return np.array([1.0, 0.0, 0.0]) if joint.get("type") == "fixed" else joint_axis(joint, source)
 
 
-def _family_member(element: ET.Element, tag: str, family: dict, source: str, where: str):
-    """The ``<dynamics>`` or ``<conversion>`` model: its ``<type>`` and its parameters."""
+def family_member(element: ET.Element, tag: str, family: dict, source: str, where: str):
+    """The ``<dynamics>`` or ``<conversion>`` model (or a fin's ``<liftdrag>``): its ``<type>`` and its parameters."""
     block = element.find(tag)
     reader = TagReader(source, where)
     if block is None:
@@ -236,15 +237,13 @@ def _family_member(element: ET.Element, tag: str, family: dict, source: str, whe
 
 
 def _bounds(element: ET.Element, reader: TagReader, low_tag: str, high_tag: str) -> tuple[float, float]:
-    """``(min, max)`` from two optional tags; equal bounds mean none, as in UUV Simulator (with a warning)."""
+    """``(min, max)`` from two optional tags; ``min >= max`` means none, as in UUV Simulator (with a warning)."""
     low = reader.scalar(element, low_tag, UNLIMITED[0])
     high = reader.scalar(element, high_tag, UNLIMITED[1])
-    if low > high:
-        raise reader.error(low_tag, low, f"is above <{high_tag}> = {high:g}")
-    if low == high:
+    if low >= high:
         warn(
-            f"{reader.source}: {reader.where} <{low_tag}> = <{high_tag}> = {low:g}: UUV Simulator reads equal "
-            "bounds as no bounds at all, and so does uvms-pin"
+            f"{reader.source}: {reader.where} <{low_tag}> = {low:g} >= <{high_tag}> = {high:g}: UUV Simulator's "
+            "ThrusterPlugin.cc drops both bounds when the minimum is not below the maximum, and so does uvms-pin"
         )
         return UNLIMITED
     return low, high

@@ -16,6 +16,8 @@ __all__ = ["HydrodynamicBody"]
 #: checking semi-definiteness: a sphere's rotational added mass is exactly 0,
 #: and a matrix typed with 5 significant digits is only that accurate.
 _DEFINITENESS_RTOL = 1e-9
+#: The fastest relative surge speed (m/s) :meth:`HydrodynamicBody.dissipative_surge_speeds` searches to.
+_FASTEST = 1e3
 
 
 @dataclass(frozen=True, eq=False)
@@ -25,7 +27,8 @@ class HydrodynamicBody:
     Every matrix acts on the link's twist ``nu_h = [v; omega]`` expressed in
     ``h`` (linear before angular, m/s and rad/s). Signs follow the *physical*
     convention used inside uvms-pin: the fluid pushes back with
-    ``-(M_A nu_dot + C_A(nu) nu + D_L nu + d_Q * |nu| * nu)``. (UUV Simulator
+    ``-(M_A nu_dot + C_A(nu) nu + (D_L + u D_F) nu + d_Q * |nu| * nu)``, ``u``
+    the surge speed ``nu[0]``. (UUV Simulator
     files store damping with Fossen's negative hydrodynamic-derivative signs;
     the parser flips them.)
 
@@ -44,6 +47,12 @@ class HydrodynamicBody:
             blocks (matrices about the link origin); the shape centre for
             ``sphere`` and ``cylinder`` blocks.
         source: file the parameters came from, for error messages.
+        forward_speed_damping: (6, 6) ``D_F`` (N s/m per m/s of surge), UUV
+            Simulator's ``linear_damping_forward_speed`` with the physical
+            sign: linear damping that grows with the surge speed
+            (``HydrodynamicModel.cc`` lines 474-477). Not checked for sign:
+            ``D_L + u D_F`` dissipates only for the surge speeds
+            :meth:`dissipative_surge_speeds` gives. Zero by default.
     """
 
     link: str
@@ -54,6 +63,7 @@ class HydrodynamicBody:
     center_of_buoyancy: np.ndarray
     placement: pin.SE3 = field(default_factory=pin.SE3.Identity)
     source: str = "<memory>"
+    forward_speed_damping: np.ndarray = field(default_factory=lambda: np.zeros((6, 6)))
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -63,6 +73,7 @@ class HydrodynamicBody:
             raise self._error("placement", type(self.placement).__name__, "must be a pinocchio.SE3")
         set_(self, "added_mass", self._matrix("added_mass", self.added_mass))
         set_(self, "linear_damping", self._matrix("linear_damping", self.linear_damping))
+        set_(self, "forward_speed_damping", self._matrix("linear_damping_forward_speed", self.forward_speed_damping))
         set_(self, "quadratic_damping", self._array("quadratic_damping", self.quadratic_damping, (6,)))
         set_(self, "center_of_buoyancy", self._array("center_of_buoyancy", self.center_of_buoyancy, (3,)))
         self._check_added_mass()
@@ -134,6 +145,7 @@ class HydrodynamicBody:
             "center_of_buoyancy": self.center_of_buoyancy.tolist(),
             "placement": self.placement.homogeneous.tolist(),
             "source": self.source,
+            "forward_speed_damping": self.forward_speed_damping.tolist(),
         }
 
     @classmethod
@@ -153,7 +165,8 @@ class HydrodynamicBody:
             "placement",
             "source",
         }
-        if not isinstance(data, dict) or set(data) != keys:
+        # a body written before forward-speed damping was read has no such key: zero, as it was
+        if not isinstance(data, dict) or set(data) - {"forward_speed_damping"} != keys:
             found = sorted(data) if isinstance(data, dict) else type(data).__name__
             raise ParameterError(
                 f"must hold exactly the keys {', '.join(sorted(keys))}",
@@ -180,7 +193,7 @@ class HydrodynamicBody:
     def scaled(self, added_mass: float = 1.0, damping: float = 1.0, volume: float = 1.0) -> HydrodynamicBody:
         """The same body with its coefficients multiplied, for model-error studies.
 
-        ``M_A`` is multiplied by ``added_mass``, ``D_L`` and ``d_Q`` by
+        ``M_A`` is multiplied by ``added_mass``, ``D_L``, ``D_F`` and ``d_Q`` by
         ``damping``, and the volume (so the buoyancy, ``rho V g``) by
         ``volume``; the centre of buoyancy and the frame ``h`` stay. The
         scales are plain positive numbers, checked by the caller
@@ -192,8 +205,23 @@ class HydrodynamicBody:
             added_mass=added_mass * self.added_mass,
             linear_damping=damping * self.linear_damping,
             quadratic_damping=damping * self.quadratic_damping,
+            forward_speed_damping=damping * self.forward_speed_damping,
             volume=volume * self.volume,
         )
+
+    def dissipative_surge_speeds(self) -> tuple[float, float]:
+        """The relative surge speeds ``u`` (m/s) at which the linear damping ``D_L + u D_F`` dissipates.
+
+        That is the interval (it holds 0, since ``D_L`` is checked) where the
+        symmetric part of ``D_L + u D_F`` is positive semi-definite; the
+        quadratic damping dissipates at every speed. ``(-inf, inf)`` without
+        ``D_F``. Found by bisection on the smallest eigenvalue, which is
+        concave in ``u``, out to ``_FASTEST`` m/s (beyond it: infinite).
+        """
+        A, B = (0.5 * (D + D.T) for D in (self.linear_damping, self.forward_speed_damping))
+        if not np.any(B):
+            return (-np.inf, np.inf)
+        return (-_dissipative_reach(A, -B) or 0.0, _dissipative_reach(A, B))
 
     def transported(self, h_to_frame: pin.SE3) -> tuple[np.ndarray, np.ndarray]:
         """``M_A`` and ``D_L`` moved from ``h`` to another frame ``f``.
@@ -208,3 +236,19 @@ class HydrodynamicBody:
         """
         X = h_to_frame.inverse().action
         return X.T @ self.added_mass @ X, X.T @ self.linear_damping @ X
+
+
+def _dissipative_reach(A: np.ndarray, B: np.ndarray) -> float:
+    """The largest ``t >= 0`` (up to ``_FASTEST``, else inf) with ``A + t B`` positive semi-definite (A is)."""
+
+    def dissipates(t: float) -> bool:
+        scale = max(1.0, np.abs(A).max() + t * np.abs(B).max())
+        return np.linalg.eigvalsh(A + t * B).min() >= -_DEFINITENESS_RTOL * scale
+
+    if dissipates(_FASTEST):
+        return np.inf
+    low, high = 0.0, _FASTEST
+    for _ in range(80):  # the interval halves each time: 1e3 / 2^80 m/s
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if dissipates(middle) else (low, middle)
+    return 0.0 if low < 1e-9 else low

@@ -89,6 +89,7 @@ class HydrodynamicModel:
             body_buoyancy_centre=np.array(
                 [body.placement.actInv(body.center_of_buoyancy) for body in self.bodies]
             ).reshape(m, 3),
+            body_forward_damping=np.array([body.forward_speed_damping for body in self.bodies]).reshape(m, 6, 6),
         )
         self.fluid_model = self._fluid_model(model)
 

@@ -32,13 +32,26 @@ Meaning of each tag, as uvms-pin reads it (docs/hydrodynamics.md has more):
   with a warning: the current comes from ``simulate(..., current=...)`` or a
   scenario's ``[current]`` table (:mod:`uvms_pin.currents`), not a topic.
   ``debug`` has no effect.
-* ``fossen``: ``added_mass`` (36), ``linear_damping`` and
+* ``fossen``: the whole of UUV Simulator's ``HMFossen``
+  (``HydrodynamicModel.cc``, lines 223-357 and 463-494): ``added_mass`` (36),
+  ``linear_damping``, ``linear_damping_forward_speed`` and
   ``quadratic_damping`` (6 = diagonal, or 36), all in the link frame about
   the link origin, damping with Fossen's negative signs (force ``+D nu``
-  with ``D <= 0``). A 36-value quadratic damping must be diagonal: the plugin
-  silently drops off-diagonal terms, and uvms-pin will neither drop nor
-  reinterpret them. ``linear_damping_forward_speed`` is accepted only as
-  zeros (a term linear in signed surge speed can add energy).
+  with ``D <= 0``). As upstream (lines 479-485), only the diagonal of a
+  36-value quadratic damping acts: its off-diagonal entries are dropped,
+  with a warning and a note. The forward-speed damping ``D_F`` acts as
+  ``u D_F nu`` with ``u`` the relative surge speed; it dissipates only for
+  the speeds :meth:`~uvms_pin.hydrodynamics.HydrodynamicBody.dissipative_surge_speeds`
+  gives, which a warning and a note state. The run-time parameters of
+  ``HMFossen`` (set through ROS services upstream,
+  ``UnderwaterObjectROSPlugin.cc``) are read as tags of the block:
+  ``scaling_added_mass`` ``s_a`` and ``offset_added_mass`` ``o_a`` give
+  ``s_a (M_A + o_a I)`` (lines 490-494); ``offset_linear_damping``,
+  ``offset_lin_forward_speed_damping`` and ``offset_nonlin_damping`` add
+  ``o I`` to their matrix (Fossen's signs), and ``scaling_damping`` scales
+  all three (lines 474-486); ``scaling_volume`` ``s_V`` and ``offset_volume``
+  ``o_V`` give ``max(0, s_V (V + o_V))`` (``BuoyantObject.cc`` lines 224-227).
+  A negative scaling is refused, as ``SetParam`` refuses it (lines 583-600).
 * ``sphere`` (``radius``), ``cylinder`` (``radius``, ``length``, ``axis``
   in i/j/k) and ``spheroid`` (``radius``, ``length``, ``axis``, a prolate
   spheroid; optional ``quadratic_damping``): coefficients from geometry
@@ -66,6 +79,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -89,8 +103,27 @@ LARGEST_VOLUME = shapes.LARGEST_SIZE**3
 
 _TOP_LEVEL_TAGS = {"fluid_density", "link", "flow_velocity_topic", "use_global_current", "debug"}
 _LINK_TAGS = {"volume", "center_of_buoyancy", "neutrally_buoyant", "hydrodynamic_model", "box"}
+#: ``HMFossen``'s run-time parameters and their defaults (``HydrodynamicModel.cc`` lines 252-310,
+#: ``BuoyantObject.cc`` lines 41-42), read as tags of a ``fossen`` block.
+_FOSSEN_FACTORS = {
+    "scaling_added_mass": 1.0,
+    "offset_added_mass": 0.0,
+    "scaling_damping": 1.0,
+    "offset_linear_damping": 0.0,
+    "offset_lin_forward_speed_damping": 0.0,
+    "offset_nonlin_damping": 0.0,
+    "scaling_volume": 1.0,
+    "offset_volume": 0.0,
+}
 _MODEL_TAGS = {
-    "fossen": {"type", "added_mass", "linear_damping", "quadratic_damping", "linear_damping_forward_speed"},
+    "fossen": {
+        "type",
+        "added_mass",
+        "linear_damping",
+        "quadratic_damping",
+        "linear_damping_forward_speed",
+        *_FOSSEN_FACTORS,
+    },
     "sphere": {"type", "radius", "linear_damping"},
     "cylinder": {"type", "radius", "length", "axis", "linear_damping"},
     "spheroid": {"type", "radius", "length", "axis", "linear_damping", "quadratic_damping"},
@@ -187,9 +220,9 @@ def read_uuv_plugin(
                 field="<plugin><link name>",
                 value=name,
             )
-        body, note = _read_link(element, name, source, density, link_masses[name], frame_convention)
+        body, link_notes = _read_link(element, name, source, density, link_masses[name], frame_convention)
         bodies.append(body)
-        notes.extend([note] if note else [])
+        notes.extend(link_notes)
     names = [b.link for b in bodies]
     duplicate = next((n for n in names if names.count(n) > 1), None)
     if duplicate is not None:
@@ -216,23 +249,24 @@ class _Reader(TagReader):
             return None
         return np.diag(array) if array.size == 6 else array.reshape(6, 6)
 
-    def damping(self, element: ET.Element, tag: str) -> np.ndarray:
-        """A damping matrix in Fossen's sign, returned with the physical sign (>= 0)."""
+    def damping(self, element: ET.Element, tag: str, offset: float = 0.0) -> np.ndarray:
+        """A damping matrix in Fossen's sign plus ``offset`` times I, returned with the physical sign (>= 0)."""
         D = self.matrix(element, tag)
-        if D is None:
-            return np.zeros((6, 6))
+        D = (np.zeros((6, 6)) if D is None else D) + offset * np.eye(6)
         if np.any(np.diag(D) > 0):
             raise self.error(
                 tag,
                 self.text(element, tag),
-                "has a positive diagonal entry; UUV Simulator's Fossen convention stores damping as "
+                "has a positive diagonal entry"
+                + (f" once its offset {offset:g} is added" if offset else "")
+                + "; UUV Simulator's Fossen convention stores damping as "
                 "hydrodynamic derivatives (X_u <= 0), so a positive value would add energy",
             )
         return -D
 
 
-def _read_link(element, name, source, density, mass, frame_convention) -> tuple[HydrodynamicBody, str | None]:
-    """One ``<link>`` entry's body, and the note of the sizes it took from its ``<box>`` (or None)."""
+def _read_link(element, name, source, density, mass, frame_convention) -> tuple[HydrodynamicBody, tuple[str, ...]]:
+    """One ``<link>`` entry's body, and its notes (sizes taken from ``<box>``, UUV Simulator's rules applied)."""
     where = f"link '{name}'"
     check_tags(element, _LINK_TAGS, source, where)
     reader = _Reader(source, where)
@@ -248,33 +282,51 @@ def _read_link(element, name, source, density, mass, frame_convention) -> tuple[
     cob = np.zeros(3) if cob is None else cob
     box = _box_extents(element, source, where)
     frd_twin = FLU_TO_FRD if frame_convention == "flu" else pin.SE3.Identity()
-    note = None
     if kind == "fossen":
         if box is not None:
             warn(
                 f"{source}: {where} <box> is not used by a fossen model: UUV Simulator uses it there only for "
                 "partial submergence at the surface, and uvms-pin models a fully submerged system"
             )
-        added_mass, quadratic, geometric_volume = _fossen(model, model_reader)
-        placement = frd_twin
+        fossen = _fossen(model, model_reader)
+        placement, notes = frd_twin, list(fossen.notes)
+        volume = fossen.volume(_volume(element, reader, density, mass, None))
     else:
         shape, note = _shape(kind, model, model_reader, density, box)
-        added_mass, quadratic, geometric_volume = shape.added_mass, shape.quadratic_damping, shape.volume
+        notes = [] if note is None else [f"{where}: {note}"]
+        quadratic = shape.quadratic_damping
         if kind == "spheroid":
-            quadratic = _diagonal_quadratic(model, model_reader)
+            quadratic, note = _diagonal_quadratic(model, model_reader)
+            notes += [] if note is None else [note]
+        fossen = _Fossen(shape.added_mass, model_reader.damping(model, "linear_damping"), np.zeros((6, 6)), quadratic)
         placement = pin.SE3(np.eye(3), cob) * frd_twin
-    volume = _volume(element, reader, density, mass, geometric_volume)
+        volume = _volume(element, reader, density, mass, shape.volume)
     body = HydrodynamicBody(
         link=name,
-        added_mass=added_mass,
-        linear_damping=model_reader.damping(model, "linear_damping"),
-        quadratic_damping=quadratic,
+        added_mass=fossen.added_mass,
+        linear_damping=fossen.linear,
+        quadratic_damping=fossen.quadratic,
         volume=volume,
         center_of_buoyancy=cob,
         placement=placement,
         source=source,
+        forward_speed_damping=fossen.forward,
     )
-    return body, None if note is None else f"{where}: {note}"
+    return body, tuple(notes) + _forward_speed_note(body, source, where)
+
+
+def _forward_speed_note(body: HydrodynamicBody, source: str, where: str) -> tuple[str, ...]:
+    """A warning, and the note, of the surge speeds at which a forward-speed damping dissipates."""
+    if not np.any(body.forward_speed_damping):
+        return ()
+    low, high = body.dissipative_surge_speeds()
+    note = (
+        f"{where} <linear_damping_forward_speed>: the linear damping D_L + u D_F dissipates for relative surge "
+        f"speeds u in [{low:.6g}, {high:.6g}] m/s; beyond them it adds energy, as in UUV Simulator "
+        "(HydrodynamicModel.cc lines 474-477)"
+    )
+    warn(f"{source}: {note}")
+    return (note,)
 
 
 def _box_extents(element, source: str, where: str) -> np.ndarray | None:
@@ -314,31 +366,64 @@ def _check_size(reader: TagReader, tag: str, size: float):
 _ROUNDING_ASYMMETRY = 1e-5
 
 
-def _fossen(model, reader: _Reader):
+class _Fossen(NamedTuple):
+    """A block's ``M_A``, ``D_L``, ``D_F``, ``d_Q`` (physical sign), its volume factors and its notes."""
+
+    added_mass: np.ndarray
+    linear: np.ndarray
+    forward: np.ndarray
+    quadratic: np.ndarray
+    volume_factors: tuple[float, float] = (1.0, 0.0)
+    notes: tuple[str, ...] = ()
+
+    def volume(self, volume: float) -> float:
+        """``max(0, s_V (V + o_V))`` (``BuoyantObject::GetVolume``, lines 224-227)."""
+        scaling, offset = self.volume_factors
+        return max(0.0, scaling * (volume + offset))
+
+
+def _fossen(model, reader: _Reader) -> _Fossen:
+    """UUV Simulator's ``HMFossen`` (module docstring), with its run-time parameters read as tags."""
+    factors = {tag: reader.scalar(model, tag, default) for tag, default in _FOSSEN_FACTORS.items()}
+    for tag in ("scaling_added_mass", "scaling_damping", "scaling_volume"):
+        if factors[tag] < 0:
+            raise reader.error(
+                tag, factors[tag], "must be >= 0: UUV Simulator's SetParam refuses a negative scaling (lines 583-600)"
+            )
     added_mass = reader.matrix(model, "added_mass", (36,))
     added_mass = np.zeros((6, 6)) if added_mass is None else _symmetrized(added_mass, reader)
-    quadratic = _diagonal_quadratic(model, reader)
+    added_mass = factors["scaling_added_mass"] * (added_mass + factors["offset_added_mass"] * np.eye(6))
+    scaling = factors["scaling_damping"]
     forward = reader.matrix(model, "linear_damping_forward_speed")
-    if forward is not None and np.any(forward != 0):
-        raise reader.error(
-            "linear_damping_forward_speed",
-            reader.text(model, "linear_damping_forward_speed"),
-            "is not supported: damping proportional to signed surge speed can add energy (D > 0 fails)",
-        )
-    return added_mass, quadratic, None
+    forward = 0.0 if forward is None else forward
+    forward = forward + factors["offset_lin_forward_speed_damping"] * np.eye(6)
+    quadratic, note = _diagonal_quadratic(model, reader, factors["offset_nonlin_damping"])
+    return _Fossen(
+        added_mass=added_mass,
+        linear=scaling * reader.damping(model, "linear_damping", factors["offset_linear_damping"]),
+        forward=-scaling * forward,
+        quadratic=scaling * quadratic,
+        volume_factors=(factors["scaling_volume"], factors["offset_volume"]),
+        notes=() if note is None else (note,),
+    )
 
 
-def _diagonal_quadratic(model, reader: _Reader) -> np.ndarray:
-    """The (6,) diagonal of ``<quadratic_damping>`` (physical sign), zeros if absent."""
-    quadratic = reader.damping(model, "quadratic_damping")
-    if np.any(quadratic != np.diag(np.diag(quadratic))):
-        raise reader.error(
-            "quadratic_damping",
-            reader.text(model, "quadratic_damping"),
-            "has off-diagonal entries; UUV Simulator silently drops them and uvms-pin will not guess "
-            "their meaning: give the 6 diagonal values",
-        )
-    return np.diag(quadratic)
+def _diagonal_quadratic(model, reader: _Reader, offset: float = 0.0) -> tuple[np.ndarray, str | None]:
+    """The (6,) diagonal of ``<quadratic_damping>`` plus ``offset`` (physical sign; zeros if absent), and the
+    note (also a warning) of the off-diagonal entries a 36-value table loses: UUV Simulator drops them
+    (lines 479-485)."""
+    quadratic = reader.damping(model, "quadratic_damping", offset)
+    off_diagonal = quadratic - np.diag(np.diag(quadratic))
+    if not np.any(off_diagonal):
+        return np.diag(quadratic), None
+    rows, cols = np.nonzero(off_diagonal)
+    dropped = ", ".join(f"({row + 1},{col + 1}) = {-off_diagonal[row, col]:g}" for row, col in zip(rows, cols))
+    note = (
+        f"{reader.where} <quadratic_damping>: only the diagonal acts, as in UUV Simulator (HydrodynamicModel.cc "
+        f"lines 479-485, a diagonal quadratic damping); off-diagonal entries dropped: {dropped}"
+    )
+    warn(f"{reader.source}: {note}")
+    return np.diag(quadratic), note
 
 
 def _symmetrized(matrix: np.ndarray, reader: _Reader) -> np.ndarray:

@@ -28,7 +28,14 @@ transform from the joint frame to the body's hydrodynamic frame ``h``:
   opposite), Kirchhoff's added-mass force (Fossen 2011, eq. 6.43 in body
   form) plus damping (Fossen 2011, eq. 6.70, diagonal quadratic form)::
 
-      w_b = M_A a_r + u_r x* (M_A u_r) + D_L u_r + d_Q o |u_r| o u_r - [F_FK; r_B x F_FK]
+      w_b = M_A a_r + u_r x* (M_A u_r) + (D_L + u_r,1 D_F) u_r + d_Q o |u_r| o u_r - [F_FK; r_B x F_FK]
+
+  with ``u_r,1`` the relative surge speed and ``D_F`` UUV Simulator's
+  ``linear_damping_forward_speed`` (``HydrodynamicModel.cc``,
+  ``HMFossen::ComputeDampingMatrix``, lines 474-477): a linear damping that
+  grows with the surge speed, dissipative only for the speeds where the
+  symmetric part of ``D_L + u_r,1 D_F`` is positive semi-definite
+  (docs/hydrodynamics.md);
 
 Then ``force += sum_k J_k^T sum_b X_b^T w_b`` and
 ``mass += sum_k J_k^T M_A,k J_k`` with ``M_A,k = sum_b X_b^T M_A,b X_b``:
@@ -47,6 +54,7 @@ from numba import njit
 __all__ = [
     "Flow",
     "FluidModel",
+    "body_damping_matrix_reference",
     "body_twists_reference",
     "body_wrenches_reference",
     "cross_star",
@@ -71,6 +79,8 @@ class FluidModel(NamedTuple):
         body_quadratic_damping: (m, 6) ``d_Q`` in ``h`` (N s^2/m^2, N m s^2).
         body_displaced_mass: (m,) ``rho V`` (kg).
         body_buoyancy_centre: (m, 3) the centre of buoyancy in ``h`` (m).
+        body_forward_damping: (m, 6, 6) ``D_F`` in ``h``, physical sign
+            (N s/m per m/s of surge): the linear damping per unit relative surge speed.
     """
 
     block_added_mass: np.ndarray
@@ -81,6 +91,7 @@ class FluidModel(NamedTuple):
     body_quadratic_damping: np.ndarray
     body_displaced_mass: np.ndarray
     body_buoyancy_centre: np.ndarray
+    body_forward_damping: np.ndarray
 
 
 class Flow(NamedTuple):
@@ -259,6 +270,9 @@ def fluid_terms(jacobians, rates, zeta, zeta_dot, fluid, flow, mass, force):
         M_A = fluid.body_added_mass[b]
         _matvec(M_A, a, w)
         _matvec(fluid.body_linear_damping[b], u, w, True)
+        _matvec(fluid.body_forward_damping[b], u, momentum)
+        for i in range(6):
+            w[i] += u[0] * momentum[i]
         _matvec(M_A, u, momentum)
         _add_cross_star(u, momentum, w)
         for i in range(6):
@@ -324,7 +338,7 @@ def body_wrenches_reference(jacobians, rates, zeta, zeta_dot, fluid, flow) -> di
         ``{"twist", "relative_twist", "inertia", "coriolis", "damping",
         "froude_krylov"}``, each (m, 6). The last four are the wrenches the
         fluid *exerts on* the body (N, N m): ``-M_A a_r``,
-        ``-u_r x* (M_A u_r)``, ``-(D_L u_r + d_Q o |u_r| o u_r)`` and
+        ``-u_r x* (M_A u_r)``, ``-D(u_r) u_r`` (:func:`body_damping_matrix_reference`) and
         ``[F_FK; r_B x F_FK]``.
     """
     flow = still_water(fluid) if flow is None else flow
@@ -344,11 +358,23 @@ def body_wrenches_reference(jacobians, rates, zeta, zeta_dot, fluid, flow) -> di
         parts["relative_twist"].append(u_r)
         parts["inertia"].append(-M_A @ a_r)
         parts["coriolis"].append(-cross_star(u_r, M_A @ u_r))
-        parts["damping"].append(
-            -(fluid.body_linear_damping[b] @ u_r + fluid.body_quadratic_damping[b] * np.abs(u_r) * u_r)
-        )
+        parts["damping"].append(-body_damping_matrix_reference(fluid, b, u_r) @ u_r)
         parts["froude_krylov"].append(np.r_[F, np.cross(fluid.body_buoyancy_centre[b], F)])
     return {name: np.array(values).reshape(-1, 6) for name, values in parts.items()}
+
+
+def body_damping_matrix_reference(fluid: FluidModel, b: int, u_r: np.ndarray) -> np.ndarray:
+    """Body ``b``'s damping matrix at relative twist ``u_r`` (6,): ``D_L + u_r,1 D_F + diag(d_Q o |u_r|)`` (6, 6).
+
+    The damping wrench on the fluid is this times ``u_r``, and the power it
+    dissipates ``u_r^T D u_r``: not negative while the symmetric part of
+    ``D_L + u_r,1 D_F`` is positive semi-definite.
+    """
+    return (
+        fluid.body_linear_damping[b]
+        + u_r[0] * fluid.body_forward_damping[b]
+        + np.diag(fluid.body_quadratic_damping[b] * np.abs(u_r))
+    )
 
 
 def fluid_terms_reference(jacobians, rates, zeta, zeta_dot, fluid, flow, mass, force):

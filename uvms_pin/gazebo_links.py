@@ -1,0 +1,87 @@
+"""The links as Gazebo builds them from a URDF: fixed joints lumped into their parent.
+
+Gazebo reads a URDF through sdformat's ``parser_urdf.cc``, which merges the
+child of every ``fixed`` joint into its parent link, mass and inertia
+included (``ReduceFixedJoints`` and ``ReduceInertialToParent``; the masses
+add, sdformat ``src/parser_urdf.cc`` lines 410-471 and 743-748, commit
+``2ace536``). A joint whose ``<gazebo reference="joint">`` holds
+``<preserveFixedJoint>true`` or ``<disableFixedJointLumping>true`` is kept
+(lines 1530-1545 and ``FixedJointShouldBeReduced``, 3471-3481). Only the
+file's own fixed joints count: the locked and thruster joints the loader
+rewrites as fixed are revolute or continuous in Gazebo, and stay links.
+
+The UUV Simulator plugins then read the merged link: ``<neutrally_buoyant>``
+takes its mass (``BuoyantObject.cc`` lines 66-79). :func:`lumped_masses` is
+that mass for every link, computed before the loader rewrites any joint.
+A block entry on a link Gazebo merges away is one UUV Simulator skips
+("link not found", ``UnderwaterObjectPlugin.cc`` lines 122-128);
+:func:`merged_links` names them.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping
+
+__all__ = ["kept_fixed_joints", "lumped_masses", "merged_links"]
+
+#: The ``<gazebo reference="joint">`` flags that keep a fixed joint (and its child link) apart.
+_KEEP_FLAGS = ("preserveFixedJoint", "disableFixedJointLumping")
+
+
+def kept_fixed_joints(root: ET.Element) -> set[str]:
+    """The fixed joints a ``<gazebo reference>`` flag keeps from being lumped."""
+    kept = set()
+    for gazebo in root.findall("gazebo"):
+        for flag in _KEEP_FLAGS:
+            element = gazebo.find(flag)
+            if element is not None and (element.text or "").strip().lower() in ("true", "1"):
+                kept.add(gazebo.get("reference"))
+    return kept
+
+
+def _lumped_children(root: ET.Element) -> dict[str, list[str]]:
+    """Each link's children across the fixed joints Gazebo lumps."""
+    kept = kept_fixed_joints(root)
+    children: dict[str, list[str]] = {}
+    for joint in root.findall("joint"):
+        if joint.get("type") == "fixed" and joint.get("name") not in kept:
+            children.setdefault(joint.find("parent").get("link"), []).append(joint.find("child").get("link"))
+    return children
+
+
+def merged_links(root: ET.Element) -> dict[str, str]:
+    """``{link: the link Gazebo merges it into}`` for every link lumped away."""
+    children = _lumped_children(root)
+    merged, todo = {}, [link for link in children if link not in {c for cs in children.values() for c in cs}]
+    for top in todo:
+        below = list(children.get(top, []))
+        while below:
+            link = below.pop()
+            merged[link] = top
+            below.extend(children.get(link, []))
+    return merged
+
+
+def lumped_masses(root: ET.Element, masses: Mapping[str, float]) -> dict[str, float]:
+    """Every link's mass (kg) with the links lumped into it: Gazebo's mass of that link.
+
+    Args:
+        root: the description as written (before the loader rewrites any joint).
+        masses: each link's own ``<inertial>`` mass, by name.
+
+    Returns:
+        ``{link: its mass plus that of every link below it across lumped fixed
+        joints}``. For a link Gazebo merges away, the same sum over what
+        hangs below it (Gazebo has no such link).
+    """
+    children = _lumped_children(root)
+    totals: dict[str, float] = {}
+    for link in masses:
+        total, below = 0.0, [link]
+        while below:
+            current = below.pop()
+            total += masses[current]
+            below.extend(children.get(current, []))
+        totals[link] = total
+    return totals
