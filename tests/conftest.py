@@ -144,3 +144,26 @@ def replace_block(text: str, link: str, new_block: str) -> str:
 def strip_hydrodynamics(text: str) -> str:
     """The description without its UUV hydrodynamic block (its thruster plugins stay)."""
     return re.sub(r"<gazebo>\s*<plugin name=\"uuv_plugin\".*?</gazebo>", "", text, count=1, flags=re.DOTALL)
+
+
+# -- descriptions fetched from their repositories (tests/data/*/README.md) ------------------
+DATA = REPO / "tests" / "data"
+#: ``$(find package)`` for every ROS package kept under tests/data.
+PACKAGES = {
+    **{
+        name: DATA / "uuv_simulator" / name
+        for name in ("uuv_descriptions", "uuv_sensor_ros_plugins", "uuv_gazebo_ros_plugins", "oberon7_description")
+    },
+    "eca_a9_description": DATA / "eca_a9" / "eca_a9_description",
+    "lauv_description": DATA / "lauv_gazebo" / "lauv_description",
+}
+ECA_A9_XACRO = DATA / "eca_a9" / "eca_a9_description" / "robots" / "eca_a9_default.urdf.xacro"
+LAUV_XACRO = DATA / "lauv_gazebo" / "lauv_description" / "robots" / "default.xacro"
+
+
+def load_fetched(path: Path):
+    """A fetched description loaded as it is, its warnings (each tested where it is made) silenced."""
+    pytest.importorskip("xacro")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        return uvms_pin.load(path, packages=PACKAGES)

@@ -60,9 +60,9 @@ BAD_VALUES = {
     ),
     "unknown_tag_in_hydrodynamic_model": (
         "<type>fossen</type>",
-        "<type>fossen</type><scaling_added_mass>1.0</scaling_added_mass>",
+        "<type>fossen</type><scaling_addedmass>1.0</scaling_addedmass>",
         errors.UnknownTagError,
-        r"link 'base_link' <hydrodynamic_model type=fossen> tag = '<scaling_added_mass>'",
+        r"link 'base_link' <hydrodynamic_model type=fossen> tag = '<scaling_addedmass>'",
     ),
     "unknown_model_type": (
         "<type>fossen</type>",
@@ -130,14 +130,20 @@ def test_added_mass_not_symmetric(tmp_path):
         load_variant(tmp_path, HULL_ADDED_MASS, asymmetric)
 
 
-def test_quadratic_damping_off_diagonal_is_refused(tmp_path):
-    full = " ".join(["-1"] * 36)
-    with pytest.raises(errors.ParameterError, match="<quadratic_damping>.*off-diagonal entries"):
-        load_variant(
+def test_quadratic_damping_off_diagonal_is_dropped_as_upstream_drops_it(tmp_path):
+    """HydrodynamicModel.cc (lines 479-485) applies only the diagonal of a 36-value quadratic damping."""
+    full = np.full((6, 6), -1.0)
+    full[np.diag_indices(6)] = [-75.48, -75.48, -75.48, -1, -1, -1]
+    text = " ".join(f"{value:g}" for value in full.ravel())
+    with pytest.warns(UserWarning, match=r"<quadratic_damping>: only the diagonal acts.*\(1,2\) = -1"):
+        robot = load_variant(
             tmp_path,
             "<quadratic_damping>-75.48 -75.48 -75.48 -1 -1 -1</quadratic_damping>",
-            f"<quadratic_damping>{full}</quadratic_damping>",
+            f"<quadratic_damping>{text}</quadratic_damping>",
         )
+    hull = robot.hydrodynamics.bodies[0]
+    np.testing.assert_array_equal(hull.quadratic_damping, [75.48, 75.48, 75.48, 1, 1, 1])
+    assert sum("off-diagonal entries dropped" in note for note in robot.notes) == 1
 
 
 def test_duplicate_link_entry(tmp_path):

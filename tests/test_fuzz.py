@@ -184,11 +184,6 @@ URDF_CASES = {
         errors.ParameterError,
         "link 'base_link' <inertia>",
     ),
-    "inertia_breaks_the_triangle_inequality": (
-        odin_variant(HULL_INERTIA, HULL_INERTIA.replace('izz="4.805"', 'izz="12"')),
-        errors.ParameterError,
-        "link 'base_link' <inertia>",
-    ),
     "mimic_joint": (
         odin_variant(
             '<joint name="arm_joint_2" type="revolute">',

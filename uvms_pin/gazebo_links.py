@@ -14,8 +14,9 @@ The UUV Simulator plugins then read the merged link: ``<neutrally_buoyant>``
 takes its mass (``BuoyantObject.cc`` lines 66-79). :func:`lumped_masses` is
 that mass for every link, computed before the loader rewrites any joint.
 A block entry on a link Gazebo merges away is one UUV Simulator skips
-("link not found", ``UnderwaterObjectPlugin.cc`` lines 122-128);
-:func:`merged_links` names them.
+("link not found", ``UnderwaterObjectPlugin.cc`` lines 122-128): uvms-pin
+applies it on that link's frame, which its model keeps (ODIN's ``load``
+is one), and computes its neutral buoyancy from what hangs below it.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 
-__all__ = ["kept_fixed_joints", "lumped_masses", "merged_links"]
+__all__ = ["kept_fixed_joints", "lumped_masses"]
 
 #: The ``<gazebo reference="joint">`` flags that keep a fixed joint (and its child link) apart.
 _KEEP_FLAGS = ("preserveFixedJoint", "disableFixedJointLumping")
@@ -48,19 +49,6 @@ def _lumped_children(root: ET.Element) -> dict[str, list[str]]:
         if joint.get("type") == "fixed" and joint.get("name") not in kept:
             children.setdefault(joint.find("parent").get("link"), []).append(joint.find("child").get("link"))
     return children
-
-
-def merged_links(root: ET.Element) -> dict[str, str]:
-    """``{link: the link Gazebo merges it into}`` for every link lumped away."""
-    children = _lumped_children(root)
-    merged, todo = {}, [link for link in children if link not in {c for cs in children.values() for c in cs}]
-    for top in todo:
-        below = list(children.get(top, []))
-        while below:
-            link = below.pop()
-            merged[link] = top
-            below.extend(children.get(link, []))
-    return merged
 
 
 def lumped_masses(root: ET.Element, masses: Mapping[str, float]) -> dict[str, float]:

@@ -69,7 +69,7 @@ from .actuation.uuv_fin_plugin import read_fin_plugins
 from .actuation.uuv_thruster_plugin import read_thruster_plugins
 from .conventions import FLU_TO_FRD, gravity_in_earth
 from .errors import DescriptionError, ModelFileNotFoundError, UnknownLinkError
-from .gazebo_links import lumped_masses, merged_links
+from .gazebo_links import lumped_masses
 from .hydrodynamics.body import HydrodynamicBody
 from .hydrodynamics.model import HydrodynamicModel
 from .hydrodynamics.uuv_plugin import UUV_DEFAULT_FLUID_DENSITY, read_uuv_plugin
@@ -227,7 +227,7 @@ def load_string(
     original = urdf
     root = parse_urdf(urdf, source)
     convention = frame_convention_of(root, frame_convention, source)
-    masses, merged, model_notes = _as_gazebo_builds_it(root, source)
+    masses, model_notes = _as_gazebo_builds_it(root, source)
     plugins, fins, fixed_notes = _fix_joints(root, source)
     vehicle = root_link(root)
     model_notes += fixed_notes + _frictionless_joint_notes(root, source)
@@ -241,7 +241,6 @@ def load_string(
     if block is None and not extra_bodies:
         warn(f"{source}: no UUV hydrodynamic block: the model has no added mass, damping or buoyancy")
     block_bodies = block.bodies if block else ()
-    model_notes += _merged_block_notes(block_bodies, merged, source)
     extra_bodies = _extra_bodies(extra_bodies, source)
     _check_no_overlap(block_bodies, extra_bodies, source)
     bodies = block_bodies + extra_bodies
@@ -610,28 +609,13 @@ def _as_gazebo_builds_it(root: ET.Element, source: str):
 
     Returns:
         Each link's mass as Gazebo lumps it (:func:`~uvms_pin.gazebo_links.lumped_masses`),
-        the links Gazebo merges away (:func:`~uvms_pin.gazebo_links.merged_links`),
         and the notes, each also a warning, of the inertias no body has
         (:func:`~uvms_pin.urdf_checks.impossible_inertias`).
     """
     notes = impossible_inertias(root, source)
     for note in notes:
         warn(f"{source}: {note}")
-    return lumped_masses(root, link_masses(root, source)), merged_links(root), notes
-
-
-def _merged_block_notes(bodies, merged: dict[str, str], source: str) -> tuple[str, ...]:
-    """A warning, and the note, for each block entry on a link Gazebo merges into its parent."""
-    notes = tuple(
-        f"hydrodynamic entry on link '{body.link}', which Gazebo merges into '{merged[body.link]}' across a fixed "
-        "joint, so that UUV Simulator skips it (UnderwaterObjectPlugin.cc: link not found); uvms-pin applies it "
-        "on the link's frame"
-        for body in bodies
-        if body.link in merged
-    )
-    for note in notes:
-        warn(f"{source}: {note}")
-    return notes
+    return lumped_masses(root, link_masses(root, source)), notes
 
 
 def _joint(root: ET.Element, name: str) -> ET.Element:
