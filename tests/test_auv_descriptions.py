@@ -383,3 +383,53 @@ def test_info_lists_the_fins(eca_a9, tmp_path, capsys):
         assert uvms_pin.cli.main(["info", str(path)]) == 0
     out = capsys.readouterr().out
     assert "  fins: 4: 0 'eca_a9/fin0' (TwoLines, [-80, 80] deg), 1 'eca_a9/fin1'" in out
+
+
+def test_a_fins_angle_follows_its_limited_command_as_a_first_order_lag(eca_a9):
+    """FinPlugin.cc limits the command to the joint's limits (lines 150-152), then Dynamics.cc's first order."""
+    fin = eca_a9.fins[0]
+    upper = fin.angle_limits[1]
+    assert fin.state_size == 1
+    commands, states = np.array([0.3, 2.0, -2.0]), np.array([0.1, 0.0, 0.0])
+    np.testing.assert_allclose(fin.dynamics_input(commands), [0.3, upper, -upper], rtol=1e-15)
+    angle, rate = fin.response(states, commands)
+    np.testing.assert_array_equal(angle, states)
+    np.testing.assert_allclose(rate, (np.array([0.3, upper, -upper]) - states) / 0.1, rtol=1e-14)
+    np.testing.assert_array_equal(fin.state_rate(states, commands), rate)
+    np.testing.assert_allclose(fin.command_for([0.2, 3.0]), [0.2, upper], rtol=1e-15)
+
+
+def test_the_compiled_fluid_kernel_holds_to_its_twin_with_forward_speed_damping(eca_a9, rng):
+    """tests/test_kernels.py holds the kernel to its twin on the bundled models, which have no D_F."""
+    from uvms_pin.kernels.fluid import fluid_terms, fluid_terms_reference
+
+    fluid = eca_a9.hydrodynamics.kernel
+    assert np.any(fluid.body_forward_damping)
+    J = np.eye(6)  # one body on the free-flyer: its LOCAL Jacobian in the body frame
+    for _ in range(10):
+        zeta, zeta_dot = rng.normal(size=(2, 6))
+        outputs = []
+        for kernel in (fluid_terms, fluid_terms_reference):
+            mass, force = np.zeros((6, 6)), np.zeros(6)
+            kernel((J,), (np.zeros((6, 6)),), zeta, zeta_dot, fluid, None, mass, force)
+            outputs.append((mass, force))
+        # the same sums in another order: round-off of entries up to ~1e3
+        np.testing.assert_allclose(outputs[0][1], outputs[1][1], rtol=1e-12, atol=1e-10)
+        np.testing.assert_allclose(outputs[0][0], outputs[1][0], rtol=1e-14, atol=1e-12)
+
+
+def test_the_description_rebuilds_the_same_auv(eca_a9):
+    again = uvms_pin.load_description(eca_a9.description)
+    assert again.notes == eca_a9.notes and [fin.name for fin in again.fins] == [fin.name for fin in eca_a9.fins]
+    (body,), (rebuilt,) = eca_a9.hydrodynamics.bodies, again.hydrodynamics.bodies
+    np.testing.assert_array_equal(rebuilt.forward_speed_damping, body.forward_speed_damping)
+    # a body written before D_F was read (no such key) rebuilds with D_F = 0; one written now keeps it
+    data = body.to_dict()
+    np.testing.assert_array_equal(HydrodynamicBody.from_dict(data).forward_speed_damping, body.forward_speed_damping)
+    del data["forward_speed_damping"]
+    assert not np.any(HydrodynamicBody.from_dict(data).forward_speed_damping)
+    perturbed = eca_a9.perturbed(damping=2.0)
+    np.testing.assert_array_equal(
+        perturbed.hydrodynamics.bodies[0].forward_speed_damping, 2.0 * body.forward_speed_damping
+    )
+    assert len(perturbed.fins) == 4

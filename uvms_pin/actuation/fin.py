@@ -5,10 +5,14 @@ The model is UUV Simulator's (``uuv_gazebo_plugins/src/FinPlugin.cc``,
 ``delta`` (rad) and the fin's velocity through the water ``w``:
 
 1. limit: ``c`` to the fin joint's ``[lower, upper]`` (lines 150-152);
+   :meth:`Fin.dynamics_input`;
 2. dynamics: ``delta`` follows the limited command through the
    ``<dynamics>`` model (``Dynamics.cc``, the thrusters' family,
    :mod:`uvms_pin.actuation.rotor`: here its state is the angle, not a
-   rotor speed; UUV Simulator's fins use ``FirstOrder``);
+   rotor speed; UUV Simulator's fins use ``FirstOrder``). :meth:`Fin.state_rate`,
+   :meth:`Fin.angle` and :meth:`Fin.response` mirror the thrusters' methods
+   (:class:`~uvms_pin.actuation.Thruster`), so that a plant can stack the
+   fins' ``state_size`` angle states beside the rotor states;
 3. flow: ``w`` is the velocity of the fin link's origin minus the current
    there (line 172), projected on the fin's lift-drag plane, the plane
    normal to the fin frame's z axis (``n x (w x n)``, line 173), and
@@ -315,12 +319,47 @@ class Fin:
                 value=self.angle_limits,
             )
         set_(self, "angle_limits", (lower, upper))
+        for name, kind in (("dynamics", RotorDynamics), ("lift_drag", LiftDrag)):
+            if not isinstance(getattr(self, name), kind):
+                raise ParameterError(
+                    f"must be a {kind.__name__}",
+                    source=self.source,
+                    field=f"{where} {name}",
+                    value=type(getattr(self, name)).__name__,
+                )
         for array in (self.position, self.rotation, self.axis):
             array.setflags(write=False)
 
-    def limited(self, command):
-        """The command limited to :attr:`angle_limits` (rad): the dynamics' input."""
+    # -- the angle's chain, as a thruster's rotor (elementwise on arrays) ------------------
+    @property
+    def state_size(self) -> int:
+        """Angle states this fin adds to a simulation's state (0 for ``ZeroOrder``, else 1)."""
+        return self.dynamics.state_size
+
+    def dynamics_input(self, command):
+        """The command (rad) limited to :attr:`angle_limits`: what the dynamics see (``FinPlugin.cc`` 150-152)."""
         return np.clip(np.asarray(command, dtype=float), *self.angle_limits)
+
+    def state_rate(self, state, command):
+        """``d delta/dt`` (rad/s) of the angle state under ``command``."""
+        return self.dynamics.rate(state, self.dynamics_input(command))
+
+    def angle(self, state, command):
+        """The fin angle (rad): the state (the limited command itself for ``ZeroOrder``)."""
+        return self.dynamics.rotor_speed(state, self.dynamics_input(command))
+
+    def response(self, state, command):
+        """``(angle(state, command), state_rate(state, command))``, the limited command worked out once."""
+        u = self.dynamics_input(command)
+        return self.dynamics.rotor_speed(state, u), self.dynamics.rate(state, u)
+
+    def command_for(self, angle):
+        """The held command whose steady angle is ``angle`` (rad), within :attr:`angle_limits`."""
+        return self.dynamics_input(
+            self.dynamics.steady_input(np.clip(np.asarray(angle, dtype=float), *self.angle_limits))
+        )
+
+    # -- where it sits, and the lift and drag -----------------------------------------------
 
     def frame_rotation(self, angle: float) -> np.ndarray:
         """(3, 3) the fin frame at ``angle`` (rad), to the body frame."""
