@@ -5,8 +5,8 @@ child of every ``fixed`` joint into its parent link, mass and inertia
 included (``ReduceFixedJoints`` and ``ReduceInertialToParent``; the masses
 add, sdformat ``src/parser_urdf.cc`` lines 410-471 and 743-748, commit
 ``2ace536``). A joint whose ``<gazebo reference="joint">`` holds
-``<preserveFixedJoint>true`` or ``<disableFixedJointLumping>true`` is kept
-(lines 1530-1545 and ``FixedJointShouldBeReduced``, 3471-3481). Only the
+``<preserveFixedJoint>`` or ``<disableFixedJointLumping>`` set to ``true``,
+``yes`` or ``1`` is kept (lines 1530-1548 and ``FixedJointShouldBeReduced``, 3471-3481). Only the
 file's own fixed joints count: the locked and thruster joints the loader
 rewrites as fixed are revolute or continuous in Gazebo, and stay links.
 
@@ -36,7 +36,7 @@ def kept_fixed_joints(root: ET.Element) -> set[str]:
     for gazebo in root.findall("gazebo"):
         for flag in _KEEP_FLAGS:
             element = gazebo.find(flag)
-            if element is not None and (element.text or "").strip().lower() in ("true", "1"):
+            if element is not None and (element.text or "").strip().lower() in ("true", "yes", "1"):
                 kept.add(gazebo.get("reference"))
     return kept
 
