@@ -136,11 +136,15 @@ def test_neutral_buoyancy_takes_the_mass_gazebo_lumps_into_the_link():
     assert drift < 0.01
 
 
-def test_a_preserved_fixed_joint_is_not_lumped():
-    kept = '<gazebo reference="hull_joint"><preserveFixedJoint>true</preserveFixedJoint></gazebo>'
-    for extra, base_mass in (("", 3400.0), (kept, 0.0)):
-        root = parse_urdf(LUMPED.format(extra=extra), "lumped.urdf")
-        assert lumped_masses(root, link_masses(root, "lumped.urdf")) == {"base_link": base_mass, "hull": 3400.0}
+def test_a_preserved_fixed_joint_is_not_lumped_and_a_claimed_link_keeps_its_mass():
+    for flag in ("preserveFixedJoint", "disableFixedJointLumping"):
+        kept = f'<gazebo reference="hull_joint"><{flag}>yes</{flag}></gazebo>'
+        for extra, base_mass in (("", 3400.0), (kept, 0.0)):
+            root = parse_urdf(LUMPED.format(extra=extra), "lumped.urdf")
+            assert lumped_masses(root, link_masses(root, "lumped.urdf")) == {"base_link": base_mass, "hull": 3400.0}
+    # a hull with its own hydrodynamic entry keeps its mass for it: no kilogram is neutral twice
+    root = parse_urdf(LUMPED.format(extra=""), "lumped.urdf")
+    assert lumped_masses(root, link_masses(root, "lumped.urdf"), {"base_link", "hull"})["base_link"] == 0.0
 
 
 # -- UUV Simulator's whole Fossen model --------------------------------------------------------

@@ -16,13 +16,14 @@ that mass for every link, computed before the loader rewrites any joint.
 A block entry on a link Gazebo merges away is one UUV Simulator skips
 ("link not found", ``UnderwaterObjectPlugin.cc`` lines 122-128): uvms-pin
 applies it on that link's frame, which its model keeps (ODIN's ``load``
-is one), and computes its neutral buoyancy from what hangs below it.
+is one), and that link's mass then counts for its own entry only
+(``claimed`` in :func:`lumped_masses`).
 """
 
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 
 __all__ = ["kept_fixed_joints", "lumped_masses"]
 
@@ -51,25 +52,30 @@ def _lumped_children(root: ET.Element) -> dict[str, list[str]]:
     return children
 
 
-def lumped_masses(root: ET.Element, masses: Mapping[str, float]) -> dict[str, float]:
+def lumped_masses(root: ET.Element, masses: Mapping[str, float], claimed: Collection[str] = ()) -> dict[str, float]:
     """Every link's mass (kg) with the links lumped into it: Gazebo's mass of that link.
 
     Args:
         root: the description as written (before the loader rewrites any joint).
         masses: each link's own ``<inertial>`` mass, by name.
+        claimed: the links with a hydrodynamic entry of their own. A link
+            lumped into another but claimed keeps its mass (and what is
+            lumped into it) for its own entry, so that no kilogram is made
+            neutral twice. In a file Gazebo runs as written no such link
+            exists (Gazebo skips its entry), and this changes nothing.
 
     Returns:
-        ``{link: its mass plus that of every link below it across lumped fixed
-        joints}``. For a link Gazebo merges away, the same sum over what
-        hangs below it (Gazebo has no such link).
+        ``{link: its mass plus that of every unclaimed link below it across
+        lumped fixed joints}``.
     """
     children = _lumped_children(root)
+    claimed = set(claimed)
     totals: dict[str, float] = {}
     for link in masses:
         total, below = 0.0, [link]
         while below:
             current = below.pop()
             total += masses[current]
-            below.extend(children.get(current, []))
+            below.extend(child for child in children.get(current, []) if child not in claimed)
         totals[link] = total
     return totals

@@ -72,7 +72,7 @@ from .errors import DescriptionError, ModelFileNotFoundError, UnknownLinkError
 from .gazebo_links import lumped_masses
 from .hydrodynamics.body import HydrodynamicBody
 from .hydrodynamics.model import HydrodynamicModel
-from .hydrodynamics.uuv_plugin import UUV_DEFAULT_FLUID_DENSITY, read_uuv_plugin
+from .hydrodynamics.uuv_plugin import UUV_DEFAULT_FLUID_DENSITY, read_uuv_plugin, uuv_plugins
 from .resources import bundled_model, bundled_models
 from .urdf_checks import (
     check_moving_mass,
@@ -615,7 +615,8 @@ def _as_gazebo_builds_it(root: ET.Element, source: str):
     notes = impossible_inertias(root, source)
     for note in notes:
         warn(f"{source}: {note}")
-    return lumped_masses(root, link_masses(root, source)), notes
+    claimed = {entry.get("name") for plugin in uuv_plugins(root) for entry in plugin.findall("link")}
+    return lumped_masses(root, link_masses(root, source), claimed), notes
 
 
 def _joint(root: ET.Element, name: str) -> ET.Element:
