@@ -338,8 +338,7 @@ def test_the_fin_effectiveness_is_the_derivative_of_the_fin_wrenches(name, reque
         nu, current = cruise(rng)
         angles = rng.uniform(-0.1, 0.1, len(fins))
         # keep off TwoLines' stall kinks (|alpha| = alpha_stall), where the derivative jumps
-        alphas = [fin.lift_drag.angle_of_attack(fin._in_plane(a, fin.velocity_through_water(nu, current))[1])
-                  for fin, a in zip(fins, angles)]  # fmt: skip
+        alphas = [fin.angle_of_attack(a, fin.velocity_through_water(nu, current)) for fin, a in zip(fins, angles)]
         if any(abs(abs(alpha) - 0.174533) < 1e-3 for alpha in alphas):
             continue
         B = fin_effectiveness(fins, angles, nu, current)
@@ -437,3 +436,69 @@ def test_the_description_rebuilds_the_same_auv(eca_a9):
         perturbed.hydrodynamics.bodies[0].forward_speed_damping, 2.0 * body.forward_speed_damping
     )
     assert len(perturbed.fins) == 4
+
+
+# -- fin blocks: what is read, what is refused --------------------------------------------------
+FIN_LINK = (
+    '<link name="fin0"><inertial><mass value="0.0001"/><inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/>'
+    '</inertial></link><joint name="fin0_joint" type="revolute"><parent link="base_link"/><child link="fin0"/>'
+    '<origin xyz="-1 0 0.1"/><axis xyz="0 0 1"/><limit lower="-0.5" upper="0.5" effort="0" velocity="0"/></joint>'
+)
+QUADRATIC_FIN = (
+    '<gazebo><plugin name="fin0_model" filename="libuuv_fin_ros_plugin.so"><dynamics><type>FirstOrder</type>'
+    "<timeConstant>0.1</timeConstant></dynamics><liftdrag><type>Quadratic</type><lift_constant>7.2</lift_constant>"
+    "<drag_constant>6.3</drag_constant></liftdrag><fin_id>0</fin_id><link_name>fin0</link_name>"
+    "<joint_name>fin0_joint</joint_name></plugin></gazebo>"
+)
+
+
+def fin_vehicle(fin_link=FIN_LINK, plugin=QUADRATIC_FIN):
+    return uvms_pin.load_string(BOX.format(inertia='ixx="10" iyy="20" izz="20"', extra=fin_link + plugin), "fin.urdf")
+
+
+def test_a_fin_block_is_a_fin_and_its_joint_a_fixed_frame():
+    robot = fin_vehicle()
+    (fin,) = robot.fins
+    assert robot.nv == 6 and fin.name == "fin0_model" and fin.angle_limits == (-0.5, 0.5)
+    np.testing.assert_array_equal(fin.position, [-1, 0, 0.1])
+    assert fin.lift_drag == QuadraticLiftDrag(7.2, 6.3) and fin.dynamics == FirstOrderDynamics(0.1)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "error", "message"),
+    [
+        ("<link_name>fin0<", "<link_name>fin9<", errors.UnknownLinkError, r"'fin0_model' <link_name> = 'fin9'"),
+        ('"fin0_joint" type="revolute"', '"fin0_joint" type="prismatic"', errors.DescriptionError,
+         r"<joint_name> = 'fin0_joint': is a prismatic joint; a fin turns on a revolute or continuous joint"),
+        ("<type>Quadratic<", "<type>Cubic<", errors.ParameterError, r"<liftdrag> <type> = 'Cubic': must be one of"),
+        ("<lift_constant>7.2</lift_constant>", "", errors.ParameterError, r"<liftdrag> <lift_constant>: is required"),
+        ("<fin_id>0<", "<fin_id>-1<", errors.ParameterError, r"<fin_id> = -1: must be >= 0"),
+        ("<fin_id>0</fin_id>", "<fin_id>0</fin_id><finID>0</finID>", errors.UnknownTagError, r"tag = '<finID>'"),
+    ],
+)  # fmt: skip
+def test_a_bad_fin_block_is_refused_naming_the_rule(old, new, error, message):
+    with pytest.raises(error, match=message):
+        fin_vehicle(FIN_LINK.replace(old, new), QUADRATIC_FIN.replace(old, new))
+
+
+def test_two_fins_may_not_share_an_id():
+    second = FIN_LINK.replace("fin0", "fin1")
+    plugin = QUADRATIC_FIN + QUADRATIC_FIN.replace("fin0", "fin1")
+    with pytest.raises(errors.DescriptionError, match=r"fin plugin <fin_id> = 0: is given to two fins"):
+        fin_vehicle(FIN_LINK + second, plugin)
+
+
+def test_two_lines_quirks_are_followed_with_a_warning():
+    two_lines = QUADRATIC_FIN.replace(
+        "<type>Quadratic</type><lift_constant>7.2</lift_constant><drag_constant>6.3</drag_constant>",
+        "<type>TwoLines</type><area>0.04</area><fluid_density>1028</fluid_density><a0>0</a0>"
+        "<alpha_stall>0.2</alpha_stall><cla>3</cla><cla_stall>-1</cla_stall><cda>0.5</cda><cda_stall></cda_stall>",
+    )
+    with pytest.warns(UserWarning) as record:
+        (fin,) = fin_vehicle(plugin=two_lines).fins
+    said = " ".join(str(w.message) for w in record)
+    assert "<cda_stall> is empty: read as 0" in said and "cda * alpha is odd in alpha" in said
+    assert "below -alpha_stall UUV Simulator's lift uses cda_stall" in said
+    # below -alpha_stall the lift's slope is cda_stall (0 here), as LiftDragModel.cc line 249 writes it
+    lift_below = fin.lift_drag.coefficients(-0.5)[0]
+    assert lift_below == pytest.approx(-3 * 0.2 + 0.0 * (-0.5 + 0.2))

@@ -1,8 +1,8 @@
 """Typed values from the child tags of an XML element, with errors that say where.
 
 The readers of UUV Simulator's blocks (the hydrodynamic block,
-:mod:`uvms_pin.hydrodynamics.uuv_plugin`; the thruster plugins,
-:mod:`uvms_pin.actuation.uuv_thruster_plugin`) read numbers, lists and flags
+:mod:`uvms_pin.hydrodynamics.uuv_plugin`; the thruster and fin plugins,
+:mod:`uvms_pin.actuation.uuv_thruster_plugin`, :mod:`uvms_pin.actuation.uuv_fin_plugin`) read numbers, lists and flags
 from child tags. Every failure is a :class:`~uvms_pin.errors.ParameterError`
 naming the file (``source``), the place in it (``where``), the tag and the
 text found; a tag that is not part of a block's schema is an

@@ -383,6 +383,10 @@ class Fin:
         local = rotation.T @ velocity
         return rotation, local - local[2] * _UNIT_Z
 
+    def angle_of_attack(self, angle: float, velocity) -> float:
+        """The lift-drag model's angle of attack (rad) at fin ``angle``, for the fin's body-frame ``velocity``."""
+        return self.lift_drag.angle_of_attack(self._in_plane(angle, np.asarray(velocity, dtype=float))[1])
+
     def force(self, angle: float, velocity) -> np.ndarray:
         """(3,) the lift and drag (N) in the fin frame at ``angle``, for the fin's body-frame ``velocity`` (m/s)."""
         return self.lift_drag.force(self._in_plane(angle, np.asarray(velocity, dtype=float))[1])
