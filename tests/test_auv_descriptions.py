@@ -376,6 +376,10 @@ def test_several_single_joint_tips_and_no_arm_give_the_vehicle():
     robot = uvms_pin.load_string(BOX.format(inertia='ixx="10" iyy="20" izz="20"', extra=flaps), source="flaps.urdf")
     assert robot.nv == 8 and robot.model.frames[robot.end_effector_frame].name == "base_link"
     assert robot.notes[-1].startswith("the moving joints (flap0_joint, flap1_joint) are each a chain of one joint")
+    # a chosen end effector is taken as it is, with no note
+    chosen = uvms_pin.load_string(BOX.format(inertia='ixx="10" iyy="20" izz="20"', extra=flaps), end_effector="flap1")
+    assert chosen.model.frames[chosen.end_effector_frame].name == "flap1"
+    assert not any("chain of one joint" in note for note in chosen.notes)
 
 
 def test_info_lists_the_fins(eca_a9, tmp_path, capsys):

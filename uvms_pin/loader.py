@@ -246,8 +246,8 @@ def load_string(
     bodies = block_bodies + extra_bodies
     check_moving_mass(root, bodies, source)
     density = block.fluid_density if block else UUV_DEFAULT_FLUID_DENSITY
-    default, end_effector_notes = _default_end_effector(root, vehicle, source)
-    frame = _end_effector_frame(model, end_effector or default, source, convention)
+    chosen, end_effector_notes = (end_effector, ()) if end_effector else _default_end_effector(root, vehicle, source)
+    frame = _end_effector_frame(model, chosen, source, convention)
     rebuild = {
         "urdf": original,
         "source": source,
@@ -266,10 +266,7 @@ def load_string(
         urdf=urdf,
         frame_convention=convention,
         package_dirs=package_dirs,
-        notes=tuple(notes)
-        + model_notes
-        + (block.notes if block else ())
-        + (() if end_effector else end_effector_notes),
+        notes=tuple(notes) + model_notes + (block.notes if block else ()) + end_effector_notes,
         description=rebuild,
         thrusters=_placed_on_body(model, plugins, source, "thruster plugin", "<linkName>"),
         fins=_placed_on_body(model, fins, source, "fin plugin", "<link_name>"),
