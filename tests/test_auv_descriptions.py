@@ -506,3 +506,18 @@ def test_two_lines_quirks_are_followed_with_a_warning():
     # below -alpha_stall the lift's slope is cda_stall (0 here), as LiftDragModel.cc line 249 writes it
     lift_below = fin.lift_drag.coefficients(-0.5)[0]
     assert lift_below == pytest.approx(-3 * 0.2 + 0.0 * (-0.5 + 0.2))
+
+
+def test_the_effectiveness_holds_for_a_fin_turning_about_a_tilted_axis(lauv, rng):
+    """Every snippet turns its fins about their own z axis; the derivative also holds off it (P (w x a) != w x a)."""
+    from dataclasses import replace
+
+    fin = replace(lauv.fins[1], axis=np.array([0.0, 0.6, 0.8]))
+    h = 1e-6
+    for _ in range(10):
+        nu, current = cruise(rng)
+        angle = rng.uniform(-0.5, 0.5)
+        w = fin.velocity_through_water(nu, current)
+        finite = (fin.wrench(angle + h, w) - fin.wrench(angle - h, w)) / (2 * h)
+        # as in the test above: truncation ~1e-10, round-off ~1e-9 of forces ~10 N
+        np.testing.assert_allclose(fin.wrench_rate(angle, w), finite, rtol=1e-6, atol=1e-7)
