@@ -167,6 +167,8 @@ class Robot:
         thruster_matrix: their (6, m) map from thrusts to the body wrench
             (:func:`uvms_pin.actuation.thruster_matrix`, made by the loader: the
             model layer does not depend on the actuation layer).
+        fins: the vehicle's :class:`~uvms_pin.actuation.Fin` s, ordered by
+            fin id; empty when the description has none.
         nq: configuration size, 7 + n (position, unit quaternion, joints).
         nv: velocity size, 6 + n.
     """
@@ -185,6 +187,7 @@ class Robot:
         description=None,
         thrusters=(),
         thruster_matrix=None,
+        fins=(),
     ):
         self.model = model
         self.hydrodynamics = hydrodynamics
@@ -197,6 +200,7 @@ class Robot:
         self.notes = tuple(notes)
         self.description = description
         self.thrusters = tuple(thrusters)
+        self.fins = tuple(fins)
         self._thruster_matrix = np.zeros((6, 0)) if thruster_matrix is None else np.array(thruster_matrix, float)
         self._thruster_matrix.setflags(write=False)
         self.nq, self.nv = model.nq, model.nv
@@ -226,6 +230,7 @@ class Robot:
             self.description,
             self.thrusters,
             self._thruster_matrix,
+            self.fins,
         )
 
     def perturbed(self, added_mass: float = 1.0, damping: float = 1.0, volume: float = 1.0) -> Robot:
@@ -590,6 +595,16 @@ class Robot:
         rank = np.linalg.matrix_rank(self._thruster_matrix)
         return f"{len(self.thrusters)}, thrust {limits}, thruster matrix of rank {rank}"
 
+    def _fin_summary(self) -> str:
+        if not self.fins:
+            return "none"
+        listed = ", ".join(
+            f"{fin.fin_id} '{fin.link}' ({fin.lift_drag.uuv_type}, "
+            f"[{np.degrees(fin.angle_limits[0]):g}, {np.degrees(fin.angle_limits[1]):g}] deg)"
+            for fin in self.fins
+        )
+        return f"{len(self.fins)}: {listed}"
+
     def summary(self) -> str:
         """A short human-readable description of the model."""
         dry = sum(inertia.mass for inertia in self.model.inertias)
@@ -604,6 +619,7 @@ class Robot:
             ),
             f"  end effector: frame '{self.model.frames[self.end_effector_frame].name}'",
             f"  thrusters: {self._thruster_summary()}",
+            f"  fins: {self._fin_summary()}",
             "  hydrodynamic bodies:",
         ]
         for body in self.hydrodynamics.bodies:

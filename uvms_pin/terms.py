@@ -31,7 +31,7 @@ import pinocchio as pin
 from .conventions import STANDARD_GRAVITY, euler_from_rotation, euler_rate_matrix
 from .errors import StateError
 from .kernels import STATE_OK, all_finite, bind, cholesky_solve, forward, task_space_positions
-from .kernels.fluid import body_twists_reference, body_wrenches_reference, cross_star
+from .kernels.fluid import body_damping_matrix, body_twists_reference, body_wrenches_reference, cross_star
 from .validation import boolean, plain_vector, vector
 
 __all__ = ["FluidWrenches", "Terms"]
@@ -353,14 +353,13 @@ class Terms:
 
     @property
     def damping_power(self) -> float:
-        """``u_r^T (D_L + diag(d_Q |u_r|)) u_r`` summed over the bodies (W): what the damping dissipates.
+        """``u_r^T D_b(u_r) u_r`` summed over the bodies (W): what the damping dissipates, with
+        ``D_b = D_L + u_r,1 D_F + diag(d_Q |u_r|)`` (:func:`~uvms_pin.kernels.fluid.body_damping_matrix`).
 
         In still water this is ``zeta^T D(q, zeta) zeta``.
         """
         fluid = self._robot.hydrodynamics.kernel
-        u = self._twists()[1]
-        linear = np.einsum("bi,bij,bj->", u, fluid.body_linear_damping, u)
-        return float(linear + np.sum(fluid.body_quadratic_damping * np.abs(u) ** 3))
+        return float(sum(u @ body_damping_matrix(fluid, b, u) @ u for b, u in enumerate(self._twists()[1])))
 
     # -- bodies ----------------------------------------------------------------
     def _twists(self):
@@ -498,7 +497,8 @@ class Terms:
         return _frozen(C)
 
     def damping_matrix(self) -> np.ndarray:
-        """``D(q, zeta)`` (nv, nv): ``sum_b J_b^T (D_L + diag(d_Q |u_b|)) J_b`` (Property 3, ``zeta^T D zeta >= 0``)."""
+        """``D(q, zeta)`` (nv, nv): ``sum_b J_b^T D_b(u_b) J_b`` (Property 3, ``zeta^T D zeta >= 0`` where the
+        body damping dissipates: :func:`~uvms_pin.kernels.fluid.body_damping_matrix`)."""
         self._still_water("D(q, zeta)")
         robot = self._robot
         fluid = robot.hydrodynamics.kernel
@@ -506,11 +506,7 @@ class Terms:
         D = np.zeros((robot.nv, robot.nv))
         for b, k in enumerate(fluid.body_block):
             J_b = fluid.body_transform[b] @ jacobians[k]
-            D += (
-                J_b.T
-                @ (fluid.body_linear_damping[b] + np.diag(fluid.body_quadratic_damping[b] * np.abs(J_b @ self._zeta)))
-                @ J_b
-            )
+            D += J_b.T @ body_damping_matrix(fluid, b, J_b @ self._zeta) @ J_b
         return _frozen(D)
 
     def __repr__(self) -> str:
