@@ -19,7 +19,11 @@ buoyancy), in the fluid of the vehicle's block:
   the buoyancy instead of the box's.
 
 Every default is reported in ``robot.notes`` and in one warning; with
-``hydrodynamics="none"`` the arm gets none.
+``hydrodynamics="none"`` the arm gets none. With ``hydrodynamics="bem"``
+the same links get their parameters from their collision geometry by the
+boundary element method instead (:mod:`uvms_pin.hydrodynamics.geometry`:
+added mass, volume, centre of buoyancy, drag; the ``bem`` extra), cached on
+disk, so a second ``assemble`` reads them back.
 """
 
 from __future__ import annotations
@@ -42,7 +46,7 @@ from .validation import choice, string, suggestion, warn
 __all__ = ["ARM_HYDRODYNAMICS", "arm_description", "assemble"]
 
 #: What ``hydrodynamics=`` accepts.
-ARM_HYDRODYNAMICS = ("collision", "none")
+ARM_HYDRODYNAMICS = ("collision", "bem", "none")
 
 
 def _example_robot_data():
@@ -98,7 +102,8 @@ def assemble(
         mount: pose of the arm's root in the mount link's frame; identity by default.
         mount_link: the vehicle link the arm is fixed to; its root link by default.
         hydrodynamics: ``"collision"`` (defaults from collision geometry for
-            arm links without an entry) or ``"none"``.
+            arm links without an entry), ``"bem"`` (estimates from the same
+            geometry by the boundary element method) or ``"none"``.
         prefix: put before every arm link and joint name.
         end_effector: a link or frame (with or without the prefix); the arm's tip by default.
         frame_convention: of the vehicle file, as for :func:`uvms_pin.load`.
@@ -137,14 +142,14 @@ def assemble(
     _rename(arm_root, prefix)
     _merge(vehicle_root, arm_root, mount_link, prefix + arm_base, mount or pin.SE3.Identity())
     bodies, notes = [], [f"arm {arm_source} mounted on '{mount_link}' with prefix '{prefix}'"]
-    if hydrodynamics == "collision":
+    if hydrodynamics != "none":
         covered = _uuv_links(vehicle_root)
         density = _fluid_density(vehicle_root, str(vehicle))
-        bodies, defaults = _collision_defaults(arm_text, prefix, package_dirs, density, covered, source)
+        defaults = _collision_defaults if hydrodynamics == "collision" else _bem_estimates
+        bodies, defaults = defaults(arm_text, prefix, package_dirs, density, covered, source)
         notes += defaults
-        warn(
-            f"{source}: default hydrodynamics from collision geometry for {len(bodies)} arm bodies (robot.notes lists them)"
-        )
+        how = "default hydrodynamics" if hydrodynamics == "collision" else "BEM estimates"
+        warn(f"{source}: {how} from collision geometry for {len(bodies)} arm bodies (robot.notes lists them)")
     urdf = ET.tostring(vehicle_root, encoding="unicode")
     if end_effector is None or end_effector in arm_links:
         end_effector = prefix + (end_effector or arm_tip)
@@ -299,6 +304,24 @@ def _collision_defaults(arm_text, prefix, package_dirs, density, covered, source
             body, text = _shape_body(name, collision.geometry, origin, package_dirs, density, source)
             bodies.append(body)
             notes.append(f"{name}: {text}")
+    return bodies, notes
+
+
+def _bem_estimates(arm_text, prefix, package_dirs, density, covered, source):
+    """Hydrodynamic bodies of arm links without an entry, from their collision geometry by BEM."""
+    from .hydrodynamics.geometry import estimate_link
+
+    bodies, notes = [], []
+    for link in ET.fromstring(arm_text.encode()).findall("link"):
+        name = prefix + link.get("name")
+        if name in covered:
+            continue
+        estimate = estimate_link(link, density, source, package_dirs)
+        if estimate is None:
+            notes.append(f"{name}: no collision geometry, so no hydrodynamics")
+            continue
+        bodies.append(dataclasses.replace(estimate.body, link=name))
+        notes.append(f"{name}: {estimate.sources['added_mass']}")
     return bodies, notes
 
 

@@ -3,6 +3,7 @@
     uvms-pin run SCENARIO [--out DIR] [--duration T] [--no-figures] [--html FILE]
     uvms-pin view RESULT.npz [--speed S]
     uvms-pin info [URDF]
+    uvms-pin hydro MODEL --out FILE [--replace] [--panels N]
     uvms-pin list
     uvms-pin sweep SPEC.toml [--out DIR] [--workers N | --scheduler ADDRESS]
     uvms-pin plot-sweep DIR --x KEY [--y KEY] --metric COLUMN [--kind auto|heatmap|scatter] [--output FILE]
@@ -118,6 +119,23 @@ def _info(args) -> int:
     return 0
 
 
+def _hydro(args) -> int:
+    from .hydrodynamics import write_description
+    from .hydrodynamics.bem import DEFAULT_PANELS, FEWEST_PANELS
+    from .validation import integer
+
+    panels = DEFAULT_PANELS if args.panels is None else args.panels
+    panels = integer(panels, field="--panels", source="uvms-pin hydro", error=UsageError, minimum=FEWEST_PANELS)
+    written, found = write_description(args.model, args.out, replace=args.replace, panels=panels)
+    for name, estimate in found.items():
+        body = estimate.body
+        print(
+            f"  {name}: V = {body.volume:.4g} m^3, diag M_A = {' '.join(f'{v:.3g}' for v in body.added_mass.diagonal())}"
+        )
+    print(f"{len(found)} links estimated; written: {written}")
+    return 0
+
+
 def _list(args) -> int:
     from .resources import bundled_models, bundled_scenarios
     from .scenario import scenario_document
@@ -209,6 +227,13 @@ def _parser() -> argparse.ArgumentParser:
     view.add_argument("--speed", type=float, default=1.0, help="playback speed (> 0; default real time)")
     info = command("info", _info, "print a model's summary")
     info.add_argument("urdf", nargs="?", help="a URDF file or a bundled model's name (default: the bundled ODIN)")
+    hydro = command(
+        "hydro", _hydro, "write a copy of a description with hydrodynamics estimated from its collision geometry"
+    )
+    hydro.add_argument("model", help="a URDF or xacro file, or a bundled model's name")
+    hydro.add_argument("--out", required=True, help="the URDF file to write")
+    hydro.add_argument("--replace", action="store_true", help="also replace the links' existing hydrodynamic blocks")
+    hydro.add_argument("--panels", type=int, help="BEM panels of the finer mesh (default 600)")
     command("list", _list, "list the bundled scenarios and models")
     study = command("sweep", _sweep, "make the runs of a sweep spec on Dask, one row each in DIR/runs.parquet")
     study.add_argument("spec", help="a sweep spec .toml file (docs/studies.md)")

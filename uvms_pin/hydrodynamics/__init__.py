@@ -1,6 +1,8 @@
-"""Hydrodynamic parameters: per-link bodies, shape formulas, the URDF block, the stacked model."""
+"""Hydrodynamic parameters: per-link bodies, shape formulas, the URDF block, the stacked model,
+and estimates from geometry (BEM; the ``bem`` extra, imported when used)."""
 
 from .body import HydrodynamicBody
+from .from_geometry import estimate, write_description
 from .model import HydrodynamicModel
 from .shapes import cylinder, sphere, spheroid
 from .uuv_plugin import HydrodynamicBlock, read_uuv_plugin
@@ -10,7 +12,9 @@ __all__ = [
     "HydrodynamicBody",
     "HydrodynamicModel",
     "cylinder",
+    "estimate",
     "read_uuv_plugin",
     "sphere",
     "spheroid",
+    "write_description",
 ]
