@@ -54,8 +54,8 @@ __all__ = ["BEM_EXTRA", "DEFAULT_PANELS", "AddedMass", "added_mass", "cache_dire
 #: How to install what this module needs.
 BEM_EXTRA = "pip install 'uvms-pin[bem]'"
 #: Triangles of the finer of the two meshes solved. 600 brings a sphere and prolate spheroids
-#: (2:1, 5:1) within 0.6 % on every diagonal term after extrapolation (1000 within 0.2 %), in
-#: about 0.3 s per body on one free core.
+#: (2:1, 5:1) within 0.6 % on every diagonal term after extrapolation (1000 within 0.5 %); the
+#: solve's LU grows as N^3, and 800 already took the Bravo 7's nine links from 4 s to 11 s.
 DEFAULT_PANELS = 600
 #: The fewest panels taken: below about 40 triangles no closed body's flow is resolved.
 FEWEST_PANELS = 40
@@ -129,13 +129,17 @@ def panel_mesh(mesh, panels: int):
     vertices, faces = np.asarray(mesh.vertices, float), np.asarray(mesh.faces)
     while len(faces) < panels:
         vertices, faces = trimesh.remesh.subdivide(vertices, faces)
-    refined = trimesh.Trimesh(vertices, faces, process=True)
-    if len(refined.faces) <= panels:
-        return refined
+    if len(faces) <= panels:
+        return trimesh.Trimesh(vertices, faces, process=True)
+    # decimated at unit size about its centre: the decimation's tolerances are absolute,
+    # and a body's panels should not depend on its units or where it sits
+    offset, size = vertices.mean(axis=0), np.ptp(vertices, axis=0).max()
+    unit = trimesh.Trimesh((vertices - offset) / size, faces, process=True)
     try:
-        return refined.simplify_quadric_decimation(face_count=panels)
+        decimated = unit.simplify_quadric_decimation(face_count=panels)
     except ImportError as exc:
         raise ImportError(f"decimating a fine mesh needs fast-simplification: {BEM_EXTRA}") from exc
+    return trimesh.Trimesh(decimated.vertices * size + offset, decimated.faces, process=True)
 
 
 def _solve(mesh, centre: np.ndarray) -> np.ndarray:

@@ -55,6 +55,7 @@ from .body import HydrodynamicBody
 __all__ = [
     "CYLINDER_SECTIONS",
     "DRAG_COEFFICIENTS",
+    "STRIPS",
     "LinkEstimate",
     "closed_mesh",
     "collision_surfaces",
@@ -78,6 +79,9 @@ DRAG_COEFFICIENTS = {
 #: Sides of a cylinder primitive's mesh: its volume is then 0.16 % short of pi r^2 L
 #: (``sin(2 pi / n) n / (2 pi)``), within the BEM's own error.
 CYLINDER_SECTIONS = 64
+#: Strips per bounding-box diagonal in the rotational drag's integral: its error falls as
+#: ``1/STRIPS^2`` (the midpoint rule), 0.1 % at 40 on the slender cylinder of tests/test_bem.py.
+STRIPS = 40
 
 
 @dataclass(frozen=True)
@@ -280,9 +284,18 @@ def rotational_drag(mesh, density: float, drag_coefficient: float) -> np.ndarray
     A triangle at ``r`` (its centroid) turning at ``w`` about axis ``e`` moves at
     ``w (e x r)``; its area projected on that flow is ``1/2 A_f |n_f . t|``
     with ``t`` the unit flow direction, and the moment of its drag about the
-    axis is ``1/2 rho C_D (1/2 A_f |n_f . t|) (w r_perp)^2 r_perp``.
+    axis is ``1/2 rho C_D (1/2 A_f |n_f . t|) (w r_perp)^2 r_perp``. The mesh is
+    first split to edges below 1/:data:`STRIPS` of its bounding box's diagonal, so that
+    each triangle's centroid stands for it (a CAD mesh's long thin triangles would not).
     """
-    centres, normals, areas = mesh.triangles_center, mesh.face_normals, mesh.area_faces
+    trimesh = _libraries()
+    longest = np.linalg.norm(mesh.extents) / STRIPS
+    vertices, faces = trimesh.remesh.subdivide_to_size(mesh.vertices, mesh.faces, max_edge=longest, max_iter=30)
+    triangles = np.asarray(vertices)[faces]
+    centres = triangles.mean(axis=1)
+    crossed = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+    areas = 0.5 * np.linalg.norm(crossed, axis=1)
+    normals = crossed / np.maximum(2.0 * areas, np.finfo(float).tiny)[:, None]
     drag = np.zeros(3)
     for axis, e in enumerate(np.eye(3)):
         flow = np.cross(e, centres)  # the velocity per unit rate; |flow| = r_perp

@@ -1,0 +1,246 @@
+"""Hydrodynamic parameters from geometry: the BEM against closed forms, the transport, the written file.
+
+The closed forms are Lamb's (Hydrodynamics, 6th ed., 1932, art. 373; the
+sphere's 1/2 rho V is its a = b case, Newman 1977 sec. 4.13), written out
+here from the integrals, independently of uvms_pin.hydrodynamics.shapes.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import random_state
+
+import uvms_pin
+from uvms_pin import cli
+from uvms_pin.errors import ModelFileNotFoundError, UnknownLinkError
+from uvms_pin.hydrodynamics import bem, estimate, geometry, write_description
+
+trimesh = pytest.importorskip("trimesh")
+pytest.importorskip("capytaine")
+
+RHO = 1000.0
+
+
+@pytest.fixture(autouse=True)
+def private_cache(tmp_path, monkeypatch):
+    """Every test starts cold, with its own cache."""
+    monkeypatch.setenv(bem.CACHE_VARIABLE, str(tmp_path / "cache"))
+
+
+def lamb(aspect_ratio: float) -> tuple[float, float, float]:
+    """Lamb's k1, k2, k' of a prolate spheroid of semi-axes a = aspect_ratio b (Lamb 1932, art. 373)."""
+    e = np.sqrt(1.0 - 1.0 / aspect_ratio**2)
+    alpha = 2.0 * (1.0 - e**2) / e**3 * (0.5 * np.log((1 + e) / (1 - e)) - e)
+    beta = 1.0 / e**2 - (1.0 - e**2) / (2.0 * e**3) * np.log((1 + e) / (1 - e))
+    k_rotation = e**4 * (beta - alpha) / ((2.0 - e**2) * (2.0 * e**2 - (2.0 - e**2) * (beta - alpha)))
+    return alpha / (2.0 - alpha), beta / (2.0 - beta), k_rotation
+
+
+def spheroid_mesh(a: float, b: float):
+    """A finely tessellated spheroid (5120 triangles, volume within 0.2 %), long axis along x."""
+    mesh = trimesh.creation.icosphere(subdivisions=4, radius=1.0)
+    mesh.apply_scale([a, b, b])
+    return mesh
+
+
+@pytest.mark.parametrize("aspect_ratio", [1.0, 2.0, 5.0])
+def test_sphere_and_prolate_spheroids_within_one_percent(aspect_ratio):
+    b = 0.2
+    a = aspect_ratio * b
+    result = bem.added_mass(spheroid_mesh(a, b), RHO)
+    volume = 4.0 / 3.0 * np.pi * a * b**2
+    if aspect_ratio == 1.0:
+        k1 = k2 = 0.5
+        k_rotation = 0.0
+    else:
+        k1, k2, k_rotation = lamb(aspect_ratio)
+    inertia = k_rotation * RHO * volume * (a**2 + b**2) / 5.0
+    expected = np.array([k1, k2, k2, 0.0, inertia / (RHO * volume), inertia / (RHO * volume)]) * RHO * volume
+    diagonal = np.diag(result.matrix)
+    # the 1 % the issue asks; measured 0.53 % at the default 600 panels
+    np.testing.assert_allclose(diagonal[:3], expected[:3], rtol=0.01)
+    if aspect_ratio > 1.0:
+        np.testing.assert_allclose(diagonal[4:], expected[4:], rtol=0.01)
+    # about its own axis a body of revolution moves no fluid: the roll term is noise, below 1 %
+    # of the transverse one (or, for the sphere, of rho V times its squared radius)
+    assert abs(diagonal[3]) <= 0.01 * max(expected[4], RHO * volume * b**2)
+    assert result.panels == bem.DEFAULT_PANELS and np.allclose(result.matrix, result.matrix.T)
+
+
+def test_transport_gives_the_coupling_a_moved_body_shows():
+    """The added mass about the centre, moved by X^T M X, equals the BEM's own about the link origin.
+
+    The two solves share the panels and differ only in the centre of the rotation modes,
+    whose boundary conditions are linear in it: they agree to round-off.
+    """
+    mesh = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
+    mesh.apply_scale([0.3, 0.15, 0.1])
+    mesh.apply_translation([0.4, -0.25, 0.6])
+    about_centre = bem._solve(mesh, mesh.center_mass)
+    about_origin = bem._solve(mesh, np.zeros(3))
+    moved = geometry.transported(about_centre, mesh.center_mass)
+    assert np.abs(moved[:3, 3:]).max() > 0.1 * np.abs(moved[:3, :3]).max()  # the coupling is there
+    np.testing.assert_allclose(moved, about_origin, rtol=0, atol=1e-6 * np.abs(about_origin).max())
+    # and the centred body has (to the BEM's noise) none: a centre of symmetry decouples
+    assert np.abs(about_centre[:3, 3:]).max() < 1e-3 * np.abs(about_centre[:3, :3]).max()
+
+
+LINK = """
+  <link name="{name}">
+    <inertial><mass value="{mass}"/><inertia ixx="{i}" iyy="{i}" izz="{i}" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><origin xyz="{xyz}" rpy="{rpy}"/><geometry>{geometry}</geometry></collision>
+  </link>"""
+
+
+def description(tmp_path, vehicle_mesh="hull.stl", arm_geometry=None, block=""):
+    """A ROS (FLU) description whose vehicle and arm link are meshes, written in ``tmp_path``."""
+    body = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
+    body.apply_scale([0.6, 0.35, 0.25])
+    body.export(tmp_path / "hull.stl")
+    arm = trimesh.creation.box(extents=[0.3, 0.08, 0.06])
+    arm.export(tmp_path / "arm.stl")
+    arm_geometry = arm_geometry or '<mesh filename="arm.stl" scale="1 1 1"/>'
+    links = LINK.format(
+        name="base_link", mass=200.0, i=10.0, xyz="0 0 0", rpy="0 0 0", geometry=f'<mesh filename="{vehicle_mesh}"/>'
+    ) + LINK.format(name="arm_link", mass=8.0, i=0.1, xyz="0.15 0 0.02", rpy="0 0 0.3", geometry=arm_geometry)
+    text = f"""<?xml version="1.0"?>
+<robot name="meshes">{links}
+  <joint name="shoulder" type="revolute">
+    <parent link="base_link"/><child link="arm_link"/><origin xyz="0.7 0 -0.1"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="100" velocity="2"/>
+  </joint>{block}
+</robot>
+"""
+    path = tmp_path / "meshes.urdf"
+    path.write_text(text)
+    return path
+
+
+def test_hydro_command_writes_a_description_that_loads_with_the_power_balance(tmp_path, rng, capsys):
+    path, out = description(tmp_path), tmp_path / "meshes_hydro.urdf"
+    assert cli.main(["hydro", str(path), "--out", str(out)]) == 0
+    assert "2 links estimated" in capsys.readouterr().out
+    text = out.read_text()
+    for words in ("<!-- added_mass: hull.stl: capytaine", "panels extrapolated", "estimated error", "DNV-RP-H103"):
+        assert words in text
+    robot = uvms_pin.load(out)
+    found = estimate(path, progress=False)
+    for body in robot.hydrodynamics.bodies:
+        # read back in the FRD twin, moved to the link frame: the estimate, to the 9 digits written
+        np.testing.assert_allclose(body.transported(body.placement)[0], found[body.link].body.added_mass, atol=1e-8)
+    h = 1e-5
+    for _ in range(4):
+        q, zeta = random_state(robot, rng)
+        M = robot.mass_matrix(q)
+        assert np.linalg.eigvalsh(M).min() > 0
+        tau = rng.normal(size=robot.nv) * 10
+        zeta_dot = robot.forward_dynamics(q, zeta, tau)
+
+        def energy(qk, zk):
+            return robot.kinetic_energy(qk, zk) + robot.potential_energy(qk)
+
+        q_plus, q_minus = pin.integrate(robot.model, q, zeta * h), pin.integrate(robot.model, q, -zeta * h)
+        # a central difference: O(h^2) truncation, O(1e-16 |E| / h) round-off (as tests/test_model_properties.py)
+        rate = (energy(q_plus, zeta + h * zeta_dot) - energy(q_minus, zeta - h * zeta_dot)) / (2 * h)
+        power = zeta @ tau - zeta @ robot.damping_matrix(q, zeta) @ zeta
+        assert rate == pytest.approx(power, rel=1e-6, abs=max(1e-6, 100 * 1e-16 * abs(energy(q, zeta)) / h))
+
+
+def test_a_second_estimate_comes_from_the_cache(tmp_path):
+    path = description(tmp_path)
+    start = time.perf_counter()
+    cold = estimate(path, progress=False)
+    cold_seconds = time.perf_counter() - start
+    start = time.perf_counter()
+    warm = estimate(path, progress=False)
+    assert time.perf_counter() - start < 0.5 * cold_seconds
+    assert all(w.seconds == 0.0 and "(cached)" in w.sources["added_mass"] for w in warm.values())
+    for name in cold:
+        np.testing.assert_array_equal(warm[name].body.added_mass, cold[name].body.added_mass)
+
+
+def test_an_existing_block_is_kept_unless_replaced(tmp_path):
+    block = """
+  <gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so">
+    <fluid_density>1000</fluid_density>
+    <link name="base_link"><volume>0.2</volume><hydrodynamic_model><type>sphere</type><radius>0.36</radius>
+    </hydrodynamic_model></link>
+  </plugin></gazebo>"""
+    path = description(tmp_path, block=block)
+    _, kept = write_description(path, tmp_path / "kept.urdf", progress=False)
+    _, replaced = write_description(path, tmp_path / "replaced.urdf", replace=True, progress=False)
+    assert list(kept) == ["arm_link"] and sorted(replaced) == ["arm_link", "base_link"]
+    assert uvms_pin.load(tmp_path / "kept.urdf").hydrodynamics.bodies[0].volume == 0.2
+
+
+def test_a_box_primitive_off_the_link_origin_is_transported_exactly(tmp_path):
+    """The same box, centred or moved by an origin: the moved one is the centred one transported.
+
+    At 192 panels the box (12 triangles) is split twice and never decimated, so both are
+    the same panels moved; they differ in the last digits of their coordinates, which the
+    solver's quadrature turns into 1.2e-5 of the largest entry (measured): 1e-4 is allowed.
+    """
+    import xml.etree.ElementTree as ET
+
+    def link(xyz):
+        return ET.fromstring(
+            f'<link name="l"><collision><origin xyz="{xyz}"/><geometry><box size="0.3 0.1 0.05"/></geometry>'
+            "</collision></link>"
+        )
+
+    centred = geometry.estimate_link(link("0 0 0"), RHO, "test", panels=192).body
+    moved = geometry.estimate_link(link("0.2 -0.1 0.3"), RHO, "test", panels=192).body
+    expected = geometry.transported(centred.added_mass, [0.2, -0.1, 0.3])
+    np.testing.assert_allclose(moved.added_mass, expected, rtol=0, atol=1e-4 * np.abs(expected).max())
+    np.testing.assert_allclose(moved.center_of_buoyancy, [0.2, -0.1, 0.3], atol=1e-12)
+    assert moved.volume == pytest.approx(0.3 * 0.1 * 0.05, rel=1e-12)
+    # translational drag 1/2 rho C_D A on the box's faces (DNV's cube 1.05)
+    np.testing.assert_allclose(moved.quadratic_damping[:3], 0.5 * RHO * 1.05 * np.array([0.005, 0.015, 0.03]))
+
+
+def test_strip_integration_gives_the_slender_cylinder_formula():
+    """A long cylinder about a transverse axis: 1/2 rho C_D 2 r L^4 / 32 (its ends add about (2r/L)^3)."""
+    cylinder = trimesh.creation.cylinder(radius=0.02, height=2.0, sections=64)
+    drag = geometry.rotational_drag(cylinder, RHO, 1.0)
+    strips = 0.5 * RHO * 1.0 * 2 * 0.02 * 2.0**4 / 32
+    # the panels' centroids stand at 0.999 r and sample the length at 1 panel a side: 1 %
+    np.testing.assert_allclose(drag[:2], strips, rtol=0.01)
+
+
+def test_a_missing_mesh_is_a_typed_error(tmp_path):
+    path = description(tmp_path, vehicle_mesh="nowhere.stl")
+    with pytest.raises(ModelFileNotFoundError, match=r"link 'base_link' <collision> 0 <mesh filename> = 'nowhere.stl'"):
+        estimate(path, progress=False)
+    with pytest.raises(UnknownLinkError, match="links = \\['wrist'\\]"):
+        estimate(description(tmp_path), links=["wrist"], progress=False)
+
+
+def test_a_mesh_with_a_hole_is_hulled_with_a_warning(tmp_path):
+    box = trimesh.creation.box(extents=[0.3, 0.08, 0.06])
+    open_box = trimesh.Trimesh(box.vertices, box.faces[:-1])  # one triangle short of closed
+    open_box.export(tmp_path / "open.stl")
+    path = description(tmp_path, arm_geometry='<mesh filename="open.stl"/>')
+    with pytest.warns(UserWarning, match=r"link 'arm_link' <collision> 0 mesh open.stl is not watertight: .*volume"):
+        found = estimate(path, links="arm_link", progress=False)
+    # the hull is the box again, to the STL's single precision
+    assert found["arm_link"].body.volume == pytest.approx(0.3 * 0.08 * 0.06, rel=1e-6)
+
+
+def test_without_the_extra_the_error_says_what_to_install(monkeypatch):
+    monkeypatch.setitem(sys.modules, "capytaine", None)
+    with pytest.raises(ImportError, match=r"pip install 'uvms-pin\[bem\]'"):
+        bem.added_mass(trimesh.creation.box(), RHO)
+
+
+def test_bad_settings_are_refused():
+    from uvms_pin.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="panels = 10: must be >= 40"):
+        bem.added_mass(trimesh.creation.box(), RHO, panels=10)
+    with pytest.raises(ParameterError, match="is not closed"):
+        bem.added_mass(trimesh.Trimesh(*(lambda b: (b.vertices, b.faces[:-1]))(trimesh.creation.box())), RHO)
