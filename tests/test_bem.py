@@ -242,5 +242,6 @@ def test_bad_settings_are_refused():
 
     with pytest.raises(ParameterError, match="panels = 10: must be >= 40"):
         bem.added_mass(trimesh.creation.box(), RHO, panels=10)
+    box = trimesh.creation.box()
     with pytest.raises(ParameterError, match="is not closed"):
-        bem.added_mass(trimesh.Trimesh(*(lambda b: (b.vertices, b.faces[:-1]))(trimesh.creation.box())), RHO)
+        bem.added_mass(trimesh.Trimesh(box.vertices, box.faces[:-1]), RHO)
