@@ -19,6 +19,7 @@ import uvms_pin
 from uvms_pin import cli
 from uvms_pin.errors import ModelFileNotFoundError, UnknownLinkError
 from uvms_pin.hydrodynamics import bem, estimate, geometry, write_description
+from uvms_pin.resources import bundled_model
 
 trimesh = pytest.importorskip("trimesh")
 pytest.importorskip("capytaine")
@@ -210,6 +211,22 @@ def test_strip_integration_gives_the_slender_cylinder_formula():
     strips = 0.5 * RHO * 1.0 * 2 * 0.02 * 2.0**4 / 32
     # the panels' centroids stand at 0.999 r and sample the length at 1 panel a side: 1 %
     np.testing.assert_allclose(drag[:2], strips, rtol=0.01)
+
+
+def test_assemble_with_bem_gives_every_bravo_link_an_estimate(rng):
+    """The Bravo 7's meshes (example-robot-data) through ``assemble(..., hydrodynamics="bem")``."""
+    pytest.importorskip("example_robot_data")
+    mount = pin.SE3(pin.rpy.rpyToMatrix(0, -np.pi / 2, 0), np.array([1.3, 0.0, -0.6]))
+    workclass = bundled_model("workclass_rov")
+    with pytest.warns(UserWarning, match="BEM estimates from collision geometry for 9 arm bodies"):
+        robot = uvms_pin.assemble(
+            workclass, "bravo7_no_ee", mount=mount, prefix="bravo_", end_effector="contact_point", hydrodynamics="bem"
+        )
+    arm = [b for b in robot.hydrodynamics.bodies if b.link.startswith("bravo_")]
+    assert len(arm) == 9 and all(b.volume > 0 and b.added_mass[0, 0] > 0 for b in arm)
+    assert sum("capytaine" in note for note in robot.notes) == 9
+    q, _ = random_state(robot, rng)
+    assert np.linalg.eigvalsh(robot.mass_matrix(q)).min() > 0
 
 
 def test_a_missing_mesh_is_a_typed_error(tmp_path):
