@@ -129,9 +129,8 @@ def _hydro(args) -> int:
     written, found = write_description(args.model, args.out, replace=args.replace, panels=panels)
     for name, estimate in found.items():
         body = estimate.body
-        print(
-            f"  {name}: V = {body.volume:.4g} m^3, diag M_A = {' '.join(f'{v:.3g}' for v in body.added_mass.diagonal())}"
-        )
+        diagonal = " ".join(f"{v:.3g}" for v in body.added_mass.diagonal())
+        print(f"  {name}: V = {body.volume:.4g} m^3, diag M_A = {diagonal} ({estimate.seconds:.2f} s of BEM)")
     print(f"{len(found)} links estimated; written: {written}")
     return 0
 
