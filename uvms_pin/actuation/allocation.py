@@ -36,13 +36,16 @@ one) takes no part: the pseudo-inverses are taken over the others.
 from __future__ import annotations
 
 import inspect
+import sys
+import types
 from abc import ABC, abstractmethod
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import AllocationError, ParameterError, StateError
-from ..validation import keywords, samples, vector
+from ..validation import keywords, samples, vector, warn
 from ..validation import matrix as checked_matrix
 
 __all__ = [
@@ -207,7 +210,8 @@ class _PseudoInverse(Allocator):
         if outside.size:
             i = int(outside[0])
             raise ParameterError(
-                f"must contain 0 for a pseudo-inverse allocation (thruster {i} is [{self.lower[i]:g}, {self.upper[i]:g}] N)",
+                f"must contain 0 for a pseudo-inverse allocation "
+                f"(thruster {i} is [{self.lower[i]:g}, {self.upper[i]:g}] N)",
                 source=type(self).__name__,
                 field=f"limits[{i}]",
                 value=(float(self.lower[i]), float(self.upper[i])),
@@ -274,6 +278,7 @@ class BoundedLeastSquares(Allocator):
 
     def _problems(self):
         proxqp = _proxqp()
+        self._solved_status = proxqp.QPSolverOutput.PROXQP_SOLVED
         n = self.matrix.shape[1]
         left, singular, _ = np.linalg.svd(self.weighted)
         rank = int(np.sum(singular > _RANK_TOLERANCE * singular[0]))
@@ -296,30 +301,75 @@ class BoundedLeastSquares(Allocator):
             # thrusts; within the limits it therefore solves both bounded stages
             return free
         target = self.weights * wrench / self.scale
-        nearest = self._solved(self._nearest, g=-self.weighted.T @ target)
+        nearest = self._solved(self._nearest, wrench, g=-self.weighted.T @ target)
         reached = self.weighted @ np.clip(nearest, self.lower / self.scale, self.upper / self.scale)
-        return self.scale * self._solved(self._smallest, b=self.range_basis @ reached)
+        return self.scale * self._solved(self._smallest, wrench, b=self.range_basis @ reached)
 
-    def _solved(self, problem, **vectors) -> np.ndarray:
+    def _solved(self, problem, wrench: np.ndarray, **vectors) -> np.ndarray:
+        """``problem``'s solution with ``vectors`` updated; an error names the ``wrench`` (the caller, the time)."""
         problem.update(**vectors)
         problem.solve()
         status = problem.results.info.status
-        if status != _proxqp().QPSolverOutput.PROXQP_SOLVED:
+        if status != self._solved_status:
+            stage = "nearest wrench" if problem is self._nearest else "smallest thrusts"
             raise AllocationError(
-                f"ProxQP stopped without a solution ({status.name})",
+                f"ProxQP stopped without a solution ({status.name}, {stage} stage, "
+                f"{problem.results.info.iter} iterations) for the wrench [F; M] (N, N m) asked for",
                 source=type(self).__name__,
-                field="allocate",
-                value=status.name,
+                field="wrench",
+                value=np.round(wrench, 6).tolist(),
             )
         return np.array(problem.results.x)
 
 
 def _proxqp():
+    """ProxSuite's ``proxqp``, from its baseline (SSE2) build, so that a solve is reproducible bit for bit.
+
+    ProxSuite's wheel carries three builds and loads, on import, the widest the CPU runs
+    (AVX-512, AVX2, then the baseline). In the vectorised ones a solve's last bits depend on
+    where its workspace lies in memory (a reduction starts with the elements before the first
+    boundary of a vector register, and that split moves with the address), so two
+    solvers of the same problem, in one process or in two, differ by round-off, and an
+    adaptive integrator turns that into other steps (different ``n_rhs``). The baseline build's
+    registers (16 bytes) match the heap's alignment, and its answers depend only on the problem.
+    It is picked by answering ProxSuite's CPU check with "neither" while it is first imported.
+    When ProxSuite was imported before (by other code), its build is kept, with a warning.
+    """
     try:
+        with _baseline_build() if "proxsuite" not in sys.modules else nullcontext():
+            import proxsuite
         from proxsuite import proxqp
     except ImportError as exc:  # pragma: no cover - a core dependency, so only a broken environment
         raise ImportError("the bounded least-squares allocation needs ProxSuite: pip install proxsuite") from exc
+    build = getattr(getattr(proxsuite, "_submodule", None), "__name__", "")
+    if build.endswith(_VECTORISED) and build not in _warned:
+        _warned.add(build)
+        warn(
+            f"ProxSuite was imported before uvms-pin's allocator, in its vectorised build {build}: bounded "
+            "least-squares allocations then differ by round-off between runs (import uvms_pin.actuation first "
+            "for results that are the same bit for bit)"
+        )
     return proxqp
+
+
+#: The suffixes of ProxSuite's vectorised builds (``proxsuite_pywrap_avx2``, ``proxsuite_pywrap_avx512``).
+_VECTORISED = ("_avx2", "_avx512")
+_warned: set[str] = set()
+
+
+@contextmanager
+def _baseline_build():
+    """While ProxSuite is first imported, its CPU check (``proxsuite.instructionset``) says "no AVX"."""
+    check = types.ModuleType("proxsuite.instructionset")
+    check.has_AVX512F = check.has_AVX2 = lambda: False
+    sys.modules["proxsuite.instructionset"] = check
+    try:
+        yield
+    finally:
+        del sys.modules["proxsuite.instructionset"]
+        package = sys.modules.get("proxsuite")
+        if package is not None and getattr(package, "instructionset", None) is check:
+            del package.instructionset  # a later ``from proxsuite import instructionset`` gets the real one
 
 
 #: The allocators by name.
