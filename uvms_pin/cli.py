@@ -1,10 +1,10 @@
 """The ``uvms-pin`` command line.
 
-    uvms-pin run SCENARIO [--out DIR] [--duration T] [--no-figures] [--html FILE]
+    uvms-pin run SCENARIO [--out DIR] [--duration T] [--no-figures] [--html FILE] [--allow-xacro]
     uvms-pin view RESULT.npz [--speed S]
     uvms-pin info [URDF]
     uvms-pin list
-    uvms-pin sweep SPEC.toml [--out DIR] [--workers N | --scheduler ADDRESS]
+    uvms-pin sweep SPEC.toml [--out DIR] [--workers N | --scheduler ADDRESS] [--allow-xacro]
     uvms-pin plot-sweep DIR --x KEY [--y KEY] --metric COLUMN [--kind auto|heatmap|scatter] [--output FILE]
     uvms-pin --version
 
@@ -60,7 +60,7 @@ def _run(args) -> int:
 
     duration = _positive(args.duration, "--duration", "run")
     html = None if args.html is None else output_file(args.html, field="--html", source="uvms-pin run")
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario(args.scenario, allow_xacro=args.allow_xacro)
     out = output_directory(
         Path("out") / scenario.name if args.out is None else args.out, field="--out", source="uvms-pin run", make=False
     )
@@ -148,7 +148,7 @@ def _sweep(args) -> int:
         make=False,
     )
     try:
-        table = sweep(args.spec, workers=args.workers, scheduler=args.scheduler, out=out)
+        table = sweep(args.spec, workers=args.workers, scheduler=args.scheduler, out=out, allow_xacro=args.allow_xacro)
     except KeyboardInterrupt:
         print(
             f"uvms-pin: interrupted; the finished runs are in {out}, and the same command makes the others",
@@ -182,6 +182,9 @@ class _Parser(argparse.ArgumentParser):
         sys.exit(EXIT_ERROR)
 
 
+_ALLOW_XACRO = "build .xacro model files: expanding one runs the Python code it holds (trust it as a program)"
+
+
 def _parser() -> argparse.ArgumentParser:
     from . import __version__
 
@@ -204,6 +207,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--duration", type=float, help="simulated time (s, > 0), instead of the scenario's")
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument("--html", help="also write a standalone HTML replay page of the run")
+    run.add_argument("--allow-xacro", action="store_true", help=_ALLOW_XACRO)
     view = command("view", _view, "play a saved result in a live meshcat viewer (Ctrl-C or SIGTERM stops it)")
     view.add_argument("result", help="a result.npz written by 'uvms-pin run'")
     view.add_argument("--speed", type=float, default=1.0, help="playback speed (> 0; default real time)")
@@ -218,6 +222,7 @@ def _parser() -> argparse.ArgumentParser:
     where = study.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
     where.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://host:8786")
+    study.add_argument("--allow-xacro", action="store_true", help=_ALLOW_XACRO)
     plot = command(
         "plot-sweep", _plot_sweep, "draw a column of a sweep's table against its keys (a heatmap or a scatter)"
     )

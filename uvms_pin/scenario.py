@@ -95,7 +95,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["REGION_TYPES", "Scenario", "load_scenario", "override_keys", "scenario_document"]
+__all__ = ["REGION_TYPES", "Scenario", "load_scenario", "model_sources", "override_keys", "scenario_document"]
 
 _SCENARIO_KEYS = {"name", "description", "duration"}
 #: The [model] keys that scale the plant's hydrodynamics (Robot.perturbed), by its argument.
@@ -202,7 +202,7 @@ def _reader(source, table, where: str, allowed) -> TableReader:
     return TableReader(source, table, where, allowed, ScenarioError)
 
 
-def load_scenario(path, overrides=None, *, robot_cache: dict | None = None) -> Scenario:
+def load_scenario(path, overrides=None, *, robot_cache: dict | None = None, allow_xacro: bool = False) -> Scenario:
     """Read and check a scenario file.
 
     Args:
@@ -214,15 +214,18 @@ def load_scenario(path, overrides=None, *, robot_cache: dict | None = None) -> S
             ``[model]`` table (its scales aside), so that scenarios that share
             a model load it once. A robot is not thread-safe: give each thread
             its own dict.
+        allow_xacro: build a ``.xacro`` model file (expanding one runs the Python
+            code it holds: trust it as a program); refused by default.
 
     Raises:
         ModelFileNotFoundError: no such file.
-        ScenarioError: a malformed file, or an override that names no key or
-            sets a bad value (the message names the key).
+        ScenarioError: a malformed file, an override that names no key or
+            sets a bad value (the message names the key), or a xacro model
+            without ``allow_xacro``.
     """
     path, document = scenario_document(path, overrides)
     try:
-        return _build(path, document, robot_cache)
+        return _build(path, document, robot_cache, allow_xacro)
     except ScenarioError as exc:
         raise _blamed(exc, overrides or {}) from None
 
@@ -332,12 +335,12 @@ def _blamed(exc: ScenarioError, overrides: dict) -> ScenarioError:
     return exc
 
 
-def _build(path: Path, document: dict, robot_cache) -> Scenario:
+def _build(path: Path, document: dict, robot_cache, allow_xacro: bool) -> Scenario:
     """The scenario of a (checked) document."""
     _reader(path, document, "", _SECTIONS)
     header = _reader(path, document.get("scenario", {}), "scenario", _SCENARIO_KEYS)
     table = _reader(path, document.get("model", {}), "model", _MODEL_KEYS)
-    nominal = _cached_model(path, table, robot_cache)
+    nominal = _cached_model(path, table, robot_cache, allow_xacro)
     scales = {name: table.number(key, 1.0, positive=True) for name, key in _SCALE_KEYS.items()}
     robot = nominal if all(scale == 1.0 for scale in scales.values()) else nominal.perturbed(**scales)
     initial = _reader(path, document.get("initial", {}), "initial", _INITIAL_KEYS)
@@ -412,8 +415,9 @@ def _name(path: Path, header: TableReader) -> str:
     return name
 
 
-def _cached_model(path: Path, table: TableReader, robot_cache):
+def _cached_model(path: Path, table: TableReader, robot_cache, allow_xacro: bool):
     """The nominal robot of the [model] table, from ``robot_cache`` when it holds it."""
+    _refuse_xacro(path, model_sources(path, table.table), allow_xacro)  # a cached robot too
     if robot_cache is None:
         return _model(path, table)
     described = {key: value for key, value in table.table.items() if key not in _SCALE_KEYS.values()}
@@ -423,11 +427,40 @@ def _cached_model(path: Path, table: TableReader, robot_cache):
     return robot_cache[key]
 
 
+def model_sources(path: Path, model: Mapping) -> dict:
+    """What a ``[model]`` table's robot is read from: ``{"vehicle": Path, "arm": Path or name}``
+    (``"arm"`` only with one), resolved as the scenario at ``path`` resolves them: a path
+    relative to the scenario's folder, else a bundled model (or, for the arm, an
+    example-robot-data name). The values are not checked: a value that is not a string is left out."""
+    sources = {}
+    vehicle, arm = model.get("vehicle"), model.get("arm")
+    if isinstance(vehicle, str) and vehicle.strip():
+        local = path.parent / vehicle
+        sources["vehicle"] = local if local.is_file() else model_path(vehicle)
+    if isinstance(arm, str) and arm.strip():
+        local = path.parent / arm
+        sources["arm"] = local if local.is_file() else arm
+    return sources
+
+
+def _refuse_xacro(path: Path, sources: dict, allow_xacro: bool):
+    """A xacro model file is a program (module docstring of :mod:`uvms_pin.xacro_input`): run only if allowed."""
+    for role, source in sources.items():
+        if not allow_xacro and str(source).endswith(".xacro"):
+            raise ScenarioError(
+                f"is a xacro file, and expanding one runs the Python code it holds: pass allow_xacro=True "
+                f"(uvms-pin run/sweep --allow-xacro) if you trust {source} as you would a program",
+                source=path,
+                field=f"model.{role}",
+                value=str(source),
+            )
+
+
 def _model(path: Path, table: TableReader):
     """The robot of the [model] table: a vehicle file, with an arm mounted on it if one is named."""
     vehicle = table.string("vehicle", required=True)
-    local = path.parent / vehicle
-    vehicle_path = local if local.is_file() else model_path(vehicle)
+    sources = model_sources(path, table.table)
+    vehicle_path = sources["vehicle"]
     convention = table.choice("frame_convention", FRAME_CONVENTIONS, "auto")
     end_effector = table.string("end_effector")
     if table.get("arm") is None:
@@ -445,13 +478,12 @@ def _model(path: Path, table: TableReader):
         mount = pin.SE3(
             pin.rpy.rpyToMatrix(table.vector("mount_rpy", 3, np.zeros(3))), table.vector("mount_xyz", 3, np.zeros(3))
         )
-        arm = table.string("arm")
-        local_arm = path.parent / arm
+        table.string("arm")  # checked
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # the defaults are kept in robot.notes
             return assemble(
                 vehicle_path,
-                local_arm if local_arm.is_file() else arm,
+                sources["arm"],
                 mount=mount,
                 mount_link=table.string("mount_link"),
                 hydrodynamics=table.choice("arm_hydrodynamics", ARM_HYDRODYNAMICS, "collision"),

@@ -32,8 +32,13 @@ The draws of sample ``s`` for key ``k`` come from a generator seeded with
 ``(seed, s, k)`` alone, so they do not depend on the order the runs are
 made in, on how many workers make them, or on the other keys: a sweep's
 numbers equal those of the same runs made one by one. A run's id is a hash
-of its parameters and of the scenario file's content; a rerun into the same
-output directory skips the ids it already holds.
+of its overrides, of the scenario file's content, and of the content of the
+model files its ``[model]`` table names (``vehicle``, ``arm``: after the run's
+overrides, resolved as the scenario resolves them; an arm given by an
+example-robot-data name counts by its name). Two byte-identical scenarios
+that name different ``robot.urdf`` files, or a model file edited between two
+sweeps, therefore give other ids; a rerun into the same output directory
+skips the ids it already holds (:mod:`.store`).
 """
 
 from __future__ import annotations
@@ -52,7 +57,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ModelFileNotFoundError, StudyError
-from ..scenario import override_keys, scenario_document, toml_document
+from ..scenario import model_sources, override_keys, scenario_document, toml_document
 from ..validation import TableReader, suggestion
 
 __all__ = [
@@ -153,7 +158,8 @@ class Run:
         sample: its Monte Carlo sample (None without draws).
         parameters: the swept keys and their values (the table's parameter columns).
         overrides: what is applied to the scenario: the parameters and the spec's fixed values.
-        run_id: 16 hex digits of the hash of the overrides and the scenario's content.
+        run_id: 16 hex digits of the hash of the overrides, the scenario's content
+            and its model files' content (module docstring).
     """
 
     index: int
@@ -177,6 +183,8 @@ class SweepSpec:
         fixed: key -> the value every run takes (``scenario.duration`` among them, with a duration).
         cases, grid: key -> list of values.
         random: key -> :class:`Distribution`.
+        document: the spec's tables as read, its scenario as an absolute path (what ``spec.toml`` records).
+        model: the scenario's own ``[model]`` table (before overrides).
     """
 
     source: str
@@ -190,6 +198,8 @@ class SweepSpec:
     cases: dict
     grid: dict
     random: dict
+    document: dict
+    model: dict
 
     @property
     def parameters(self) -> list[str]:
@@ -214,13 +224,51 @@ class SweepSpec:
             parameters = {**dict(zip(self.cases, case)), **dict(zip(self.grid, point))}
             parameters.update({} if sample is None else self.draws(sample))
             overrides = {**parameters, **self.fixed}
-            runs.append(Run(len(runs), sample, parameters, overrides, run_id(self.scenario_digest, overrides)))
+            models = self._model_digests(overrides)
+            runs.append(Run(len(runs), sample, parameters, overrides, run_id(self.scenario_digest, overrides, models)))
         return runs
 
+    @property
+    def model_files(self) -> dict[str, str]:
+        """Every model file (or arm name) the runs are built from -> its SHA-256 (``"name"`` for an
+        arm name, ``"missing"`` for a file that is not there), each read once, with :attr:`runs`."""
+        self.runs  # noqa: B018 - fills the digests
+        return dict(self._digests)
 
-def run_id(scenario_digest: str, overrides: Mapping) -> str:
-    """The id of a run: 16 hex digits of SHA-256 over the scenario's digest and the sorted overrides."""
-    text = json.dumps([scenario_digest, dict(sorted(overrides.items()))], sort_keys=True, allow_nan=False)
+    @cached_property
+    def _digests(self) -> dict[str, str]:
+        return {}
+
+    def _model_digests(self, overrides: Mapping) -> dict[str, str]:
+        """``{role: digest}`` of the model files of a run with ``overrides`` (module docstring)."""
+        model = {**self.model, **{key[6:]: value for key, value in overrides.items() if key.startswith("model.")}}
+        digests = {}
+        for role, source in model_sources(self.scenario, model).items():
+            name = str(source)
+            if name not in self._digests:
+                self._digests[name] = _file_digest(source)
+            digests[role] = self._digests[name]
+        return digests
+
+
+def _file_digest(source) -> str:
+    """SHA-256 of a model file's bytes; ``"name"`` for an arm named, not a file; ``"missing"`` for no file."""
+    if not isinstance(source, Path):
+        return "name"
+    try:
+        return hashlib.sha256(source.read_bytes()).hexdigest()
+    except OSError:  # not there, or not a file: the run itself says what is wrong
+        return "missing"
+
+
+def run_id(scenario_digest: str, overrides: Mapping, models: Mapping | None = None) -> str:
+    """The id of a run: 16 hex digits of SHA-256 over the scenario's digest, the sorted overrides and
+    the model files' digests by role (module docstring)."""
+    text = json.dumps(
+        [scenario_digest, dict(sorted(overrides.items())), dict(sorted((models or {}).items()))],
+        sort_keys=True,
+        allow_nan=False,
+    )
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -266,6 +314,8 @@ def read_spec(spec) -> SweepSpec:
         cases=_cases(source, tables["cases"]),
         grid={key: _values(source, f"grid.{_quoted(key)}", values) for key, values in tables["grid"].items()},
         random={key: _distribution(source, f"random.{_quoted(key)}", entry) for key, entry in tables["random"].items()},
+        document={**document, "sweep": {**document.get("sweep", {}), "scenario": str(path.resolve())}},
+        model=dict(scenario_doc.get("model", {})) if isinstance(scenario_doc.get("model"), dict) else {},
     )
     _check_runs(source, spec)
     return spec
@@ -351,7 +401,8 @@ def _check_runs(source: str, spec: SweepSpec):
     if count > MAX_RUNS:
         field = "sweep.samples" if spec.samples > 1 else ("grid" if spec.grid else "cases")
         raise StudyError(
-            f"makes {count:,} runs, more than the {MAX_RUNS:,} one spec may ask for (about {count * 0.65 / 3600:,.0f} worker-hours at the "
+            f"makes {count:,} runs, more than the {MAX_RUNS:,} one spec may ask for "
+            f"(about {count * 0.65 / 3600:,.0f} worker-hours at the "
             "measured 0.65 s per 60 s run): split the study into several sweeps",
             source=source,
             field=field,
@@ -382,7 +433,8 @@ def _values(source: str, field: str, values) -> list:
     kinds = {_kind(value) for value in values}
     if None in kinds or len(kinds) > 1:
         raise StudyError(
-            "must all be of one kind: finite numbers (integers within 64 bits), strings, booleans, or lists of numbers (or of strings)",
+            "must all be of one kind: finite numbers (integers within 64 bits), strings, booleans, "
+            "or lists of numbers (or of strings)",
             source=source,
             field=field,
             value=values,

@@ -7,6 +7,10 @@ starts a ``distributed.LocalCluster`` of one single-threaded process per
 core; ``scheduler="tcp://host:8786"`` uses a running cluster instead (one
 started by dask-jobqueue on a batch system, or on Kubernetes), whose
 workers must be able to import uvms-pin and read the scenario's files.
+The local cluster's scheduler, workers and Dask dashboard (port 8787, or the
+next free one) listen on loopback only: the dashboard shows the runs' code
+and lets its viewer stop them. For a dashboard seen from elsewhere, start a
+cluster yourself and pass its scheduler.
 
 A worker that dies takes its runs with it; the scheduler hands them to
 another worker, and gives up on a run (``KilledWorker``) only after it has
@@ -28,12 +32,14 @@ from .run import run_case, status_of
 from .spec import SweepSpec, read_spec
 from .store import RunStore
 
-__all__ = ["ALLOWED_FAILURES", "MAX_WORKERS_PER_CORE", "require_study", "sweep"]
+__all__ = ["ALLOWED_FAILURES", "LOOPBACK", "MAX_WORKERS_PER_CORE", "require_study", "sweep"]
 
 #: How many workers one run may take down with it before the local cluster gives up on it.
 ALLOWED_FAILURES = 3
 #: The most local worker processes per core (:func:`sweep`).
 MAX_WORKERS_PER_CORE = 4
+#: Where the local cluster's scheduler, workers and dashboard listen: this machine only.
+LOOPBACK = "127.0.0.1"
 
 
 def require_study():
@@ -42,11 +48,22 @@ def require_study():
         import distributed  # noqa: F401
         import pandas  # noqa: F401
         import pyarrow  # noqa: F401
+        import tomli_w  # noqa: F401
     except ImportError as exc:
-        raise ImportError(f"studies need Dask, pandas and pyarrow ({exc}): pip install 'uvms-pin[study]'") from None
+        raise ImportError(
+            f"studies need Dask, pandas, pyarrow and tomli-w ({exc}): pip install 'uvms-pin[study]'"
+        ) from None
 
 
-def sweep(spec, *, workers: int | None = None, scheduler: str | None = None, out=None, progress: bool | None = None):
+def sweep(
+    spec,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    out=None,
+    progress: bool | None = None,
+    allow_xacro: bool = False,
+):
     """Make every run of a sweep spec on a Dask cluster and return one row per run.
 
     Args:
@@ -59,6 +76,8 @@ def sweep(spec, *, workers: int | None = None, scheduler: str | None = None, out
             None to keep the rows in memory only. A rerun into the same
             directory makes only the runs it does not hold yet.
         progress: show a progress bar; by default only on a terminal.
+        allow_xacro: build ``.xacro`` model files (expanding one runs the Python code
+            it holds: trust it as a program); refused by default.
 
     Returns:
         A ``pandas.DataFrame``, one row per run in the spec's order: ``run``,
@@ -69,29 +88,52 @@ def sweep(spec, *, workers: int | None = None, scheduler: str | None = None, out
 
     Raises:
         ImportError: Dask, pandas or pyarrow are not installed.
-        StudyError: a bad spec, or both ``workers`` and ``scheduler``.
+        StudyError: a bad spec, both ``workers`` and ``scheduler``, a xacro model without
+            ``allow_xacro``, an ``out`` that another sweep is writing, that holds another
+            study, or that cannot be written (:mod:`.store`).
         ModelFileNotFoundError, ScenarioError: no such spec or scenario, or a malformed scenario.
     """
     require_study()
     workers = _checked_cluster(workers, scheduler)
     plan = spec if isinstance(spec, SweepSpec) else read_spec(spec)
-    store = RunStore(plan, out)
+    _refuse_xacro(plan, allow_xacro)
+    with RunStore(plan, out) as store:
+        try:
+            _make(plan, store, workers, scheduler, sys.stderr.isatty() if progress is None else progress, allow_xacro)
+        finally:
+            store.flush(force=True)  # runs.parquet rebuilt from the runs on disk, even when interrupted
+        return store.table()
+
+
+def _make(plan: SweepSpec, store: RunStore, workers, scheduler, show: bool, allow_xacro: bool):
+    """Make the runs the store does not hold yet."""
     todo = store.missing()
     done = len(plan.runs) - len(todo)
     if not todo:
-        print(f"uvms-pin sweep: all {done} runs are already in {out}", flush=True)
-        return store.table()
-    try:
-        with _client(workers, scheduler) as client:
-            count = _plural(len(client.scheduler_info(n_workers=-1)["workers"]), "worker")
-            runs = (
-                f"{_plural(len(todo), 'run')} to make ({done} already in {out})" if done else _plural(len(todo), "run")
-            )
-            print(f"uvms-pin sweep: {runs} on {count}; dashboard: {client.dashboard_link}", flush=True)
-            _gather(client, plan, todo, store, sys.stderr.isatty() if progress is None else progress)
-    finally:
-        store.flush(force=True)  # runs.parquet up to date, even when interrupted
-    return store.table()
+        print(f"uvms-pin sweep: all {done} runs are already in {store.out}", flush=True)
+        return
+    with _client(workers, scheduler) as client:
+        count = _plural(len(client.scheduler_info(n_workers=-1)["workers"]), "worker")
+        runs = (
+            f"{_plural(len(todo), 'run')} to make ({done} already in {store.out})"
+            if done
+            else _plural(len(todo), "run")
+        )
+        print(f"uvms-pin sweep: {runs} on {count}; dashboard: {client.dashboard_link}", flush=True)
+        _gather(client, plan, todo, store, show, allow_xacro)
+
+
+def _refuse_xacro(plan: SweepSpec, allow_xacro: bool):
+    """A xacro model file is a program: refused before any run unless allowed (docs/studies.md)."""
+    xacro = sorted(name for name in plan.model_files if name.endswith(".xacro"))
+    if xacro and not allow_xacro:
+        raise StudyError(
+            "names a xacro model file, and expanding one runs the Python code it holds: pass allow_xacro=True "
+            "(uvms-pin sweep --allow-xacro) if you trust it as you would a program",
+            source=plan.source,
+            field="model",
+            value=xacro[0],
+        )
 
 
 def _plural(count: int, word: str) -> str:
@@ -120,7 +162,8 @@ def _checked_cluster(workers, scheduler) -> int | None:
     workers = integer(workers, field="workers", source="sweep", error=StudyError, minimum=1)
     if workers > MAX_WORKERS_PER_CORE * cores:
         raise StudyError(
-            f"is more than {MAX_WORKERS_PER_CORE} processes for each of this machine's {cores} cores (about 300 MB each, and beyond the "
+            f"is more than {MAX_WORKERS_PER_CORE} processes for each of this machine's {cores} cores "
+            "(about 300 MB each, and beyond the "
             "cores they only take turns); for more, run a cluster and pass its scheduler",
             source="sweep",
             field="workers",
@@ -147,18 +190,21 @@ def _client(workers, scheduler):
         return
     n = (os.cpu_count() or 1) if workers is None else workers
     with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True)
+        cluster = LocalCluster(
+            n_workers=n, threads_per_worker=1, processes=True, host=LOOPBACK, dashboard_address=f"{LOOPBACK}:8787"
+        )
     with cluster, Client(cluster) as client:
         yield client
 
 
-def _gather(client, plan: SweepSpec, todo, store: RunStore, show: bool):
+def _gather(client, plan: SweepSpec, todo, store: RunStore, show: bool, allow_xacro: bool):
     """Submit the runs, record each as it finishes; cancel what is left if interrupted."""
     from distributed import as_completed
     from tqdm import tqdm
 
     pending = {
-        client.submit(run_case, str(plan.scenario), run.overrides, plan.save_results, pure=False): run for run in todo
+        client.submit(run_case, str(plan.scenario), run.overrides, plan.save_results, allow_xacro, pure=False): run
+        for run in todo
     }
     bar = tqdm(total=len(todo), unit="run", desc="sweep", disable=not show)
     # results come with their futures, in batches: no round trip to a worker per run
