@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import shutil
 import signal
 import subprocess
 import sys
@@ -22,6 +21,7 @@ from pathlib import Path
 
 import pytest
 import tomllib
+from conftest import fill
 
 from uvms_pin.errors import ScenarioError, StudyError
 from uvms_pin.loader import model_path
@@ -252,40 +252,12 @@ def test_a_damaged_part_is_remade_by_a_sweep_on_a_local_cluster(tmp_path, capsys
 
 
 # -- full and read-only disks ----------------------------------------------------------
-@pytest.fixture
-def small_disk(tmp_path):
-    """A 1 MB tmpfs mounted at ``tmp_path/disk`` (root only), unmounted after the test."""
-    disk = tmp_path / "disk"
-    disk.mkdir()
-    if (
-        shutil.which("mount") is None
-        or subprocess.run(
-            ["mount", "-t", "tmpfs", "-o", "size=1M", "tmpfs", str(disk)], capture_output=True, check=False
-        ).returncode
-    ):
-        pytest.skip("mounting a tmpfs is not permitted here (it needs root): no disk to fill")
-    try:
-        yield disk
-    finally:
-        subprocess.run(["umount", "-l", str(disk)], check=True)
-
-
-def _fill(disk: Path):
-    """Write until the disk is full."""
-    with open(disk / "filler", "wb", buffering=0) as filler:
-        try:
-            while True:
-                filler.write(b"\0" * 4096)
-        except OSError:
-            pass
-
-
 def test_a_full_disk_stops_a_sweep_with_one_line_naming_the_folder(small_disk):
     out = small_disk / "out"
     plan = read_spec(study())
     outcome = _outcome(run_case(str(plan.scenario), plan.runs[0].overrides))
     with RunStore(plan, out) as store:
-        _fill(small_disk)
+        fill(small_disk)
         with pytest.raises(
             StudyError, match=rf"{re.escape(str(out))}'?: cannot be written: the disk is full"
         ) as caught:

@@ -69,26 +69,68 @@ def _run(args) -> int:
     except SimulationInterrupted as stopped:
         result, interrupted = stopped.result, True
     output_directory(out, field="--out", source="uvms-pin run")
-    written = [result.save(out / "result.npz")]
     text = summary(result)
-    (out / "summary.txt").write_text(text + "\n")
-    written.append(out / "summary.txt")
+    written = _write_run(result, text, out, not (args.no_figures or interrupted), None if interrupted else html)
     if interrupted:
         meta = result.metadata
         print(
-            f"uvms-pin: interrupted at t = {meta['interrupted_at']:.6g} s of {meta['t_final']:g} s; the partial result is in {written[0]}",
+            f"uvms-pin: interrupted at t = {meta['interrupted_at']:.6g} s of {meta['t_final']:g} s; "
+            f"the partial result is in {written[0]}",
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
-    if not args.no_figures:
-        written += _figures(result, out)
-    if html is not None:
-        from .viz import export_html
-
-        written.append(export_html(result, html))
     print(text)
     print("  written: " + ", ".join(str(path) for path in written))
     return 0
+
+
+def _write_run(result, text: str, out: Path, figures: bool, html: Path | None) -> list[Path]:
+    """``result.npz``, its summary ``text``, figures and page, so that those in ``out`` always belong to
+    the result beside them.
+
+    The result is first written whole beside ``result.npz`` (:meth:`~uvms_pin.result.SimulationResult.save`);
+    if that fails (a full disk), the old result and its files are as they were. Then the old summary,
+    figures and page are removed, the new result renamed into place, and its files written. If one of
+    those cannot be written, none is left, and the error says that the result is written.
+    """
+    from .plotting import FIGURES
+    from .validation import replace_atomically, write_error
+
+    path = out / "result.npz"
+    try:
+        written = [result.save(out / f".result.{os.getpid()}.tmp.npz")]
+    except UsageError as exc:
+        raise UsageError(
+            f"the new result cannot be written there ({exc.reason}): {path} and the files beside it are as they were",
+            source="uvms-pin run",
+            field="--out",
+            value=str(out),
+        ) from None
+    companions = [out / "summary.txt", *(out / name for name in FIGURES), *([html] if html else [])]
+    for companion in companions:
+        companion.unlink(missing_ok=True)
+    os.replace(written[0], path)
+    written[0] = path
+    try:
+        replace_atomically(out / "summary.txt", lambda file: file.write_text(text + "\n"))
+        written.append(out / "summary.txt")
+        if figures:
+            written += _figures(result, out)
+        if html is not None:
+            from .viz import export_html
+
+            written.append(export_html(result, html))
+    except OSError as exc:
+        for companion in companions:
+            companion.unlink(missing_ok=True)
+        raise UsageError(
+            f"cannot be written: {write_error(exc)} ({exc.strerror}); {path} is written, and no summary, "
+            "figure or page is left beside it",
+            source="uvms-pin run",
+            field="--out",
+            value=str(out),
+        ) from None
+    return written
 
 
 def _figures(result, out: Path) -> list[Path]:
@@ -277,7 +319,8 @@ def main(argv=None) -> int:
         return EXIT_PIPE
     except Exception as exc:  # noqa: BLE001 - the terminal gets one line; --debug gives the traceback
         print(
-            f"uvms-pin: {type(exc).__name__}: {_one_line(exc)} (not an error uvms-pin expected: run again with --debug for the traceback, and report it)",
+            f"uvms-pin: {type(exc).__name__}: {_one_line(exc)} (not an error uvms-pin expected: "
+            "run again with --debug for the traceback, and report it)",
             file=sys.stderr,
         )
         return EXIT_FAILURE

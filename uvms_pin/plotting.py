@@ -19,7 +19,10 @@ from .errors import UsageError
 from .regions import AXES
 from .validation import choice, figure_file, output_directory
 
-__all__ = ["plot_lyapunov", "plot_paths", "plot_positions", "save_figures"]
+__all__ = ["FIGURES", "plot_lyapunov", "plot_paths", "plot_positions", "save_figures"]
+
+#: The files :func:`save_figures` may write (``paths_xy.png`` only for a run that leaves the x-z plane).
+FIGURES = ("positions.png", "paths_xz.png", "lyapunov.png", "paths_xy.png")
 
 _VEHICLE, _END_EFFECTOR, _REGION, _REPULSIVE, _CURRENT = "#1f5fa8", "#c8611a", "#2e9e52", "#d62728", "#17becf"
 
@@ -228,14 +231,14 @@ def save_figures(result, directory) -> list[Path]:
     """
     plt = _pyplot()
     directory = output_directory(directory, field="directory", source="save_figures")
-    written = [directory / "positions.png", directory / "paths_xz.png", directory / "lyapunov.png"]
+    written = [directory / name for name in FIGURES[:3]]
     figures = [
         plot_positions(result, written[0]),
         plot_paths(result, written[1], ("x", "z")),
         plot_lyapunov(result, written[2]),
     ]
     if np.ptp(result.eta[:, 1]) > 1e-6 or np.ptp(result.p_e[:, 1]) > 1e-6:
-        written.append(directory / "paths_xy.png")
+        written.append(directory / FIGURES[3])
         figures.append(plot_paths(result, written[-1], ("x", "y")))
     for figure in figures:
         plt.close(figure)

@@ -27,9 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ModelFileNotFoundError, ResultError
+from .errors import ModelFileNotFoundError, ResultError, UsageError
 from .regions import Drawable
-from .validation import output_file
+from .validation import output_file, replace_atomically, write_error
 
 __all__ = ["CURRENT_MONITORS", "RegionRecord", "SimulationResult"]
 
@@ -184,8 +184,11 @@ class SimulationResult:
         ``monitor:<name>``, ``distance:<point>:<region>``, ``actuator:<name>``,
         and a JSON ``info`` record.
 
+        The file is written whole or not at all: to a temporary file, then renamed over ``path``.
+
         Raises:
-            UsageError: a path that cannot be written (checked before writing).
+            UsageError: a path that cannot be written (checked before writing), or a write that
+                failed (a full or read-only disk: ``path`` is then as it was).
         """
         path = output_file(path, field="path", source="SimulationResult.save").with_suffix(
             ".npz"
@@ -203,7 +206,16 @@ class SimulationResult:
         arrays.update({f"monitor:{name}": values for name, values in self.monitors.items()})
         arrays.update({f"distance:{record.key}": record.distance for record in self.regions})
         arrays.update({f"actuator:{name}": values for name, values in self.actuators.items()})
-        np.savez(path, info=json.dumps(info), **arrays)
+        try:
+            replace_atomically(path, lambda temporary: _savez(temporary, info=json.dumps(info), **arrays))
+        except OSError as exc:
+            kept = "the file there is unchanged" if path.exists() else "nothing was written"
+            raise UsageError(
+                f"cannot be written: {write_error(exc)} ({exc.strerror}); {kept}",
+                source="SimulationResult.save",
+                field="path",
+                value=str(path),
+            ) from None
         return path
 
     @classmethod
@@ -315,7 +327,8 @@ _DRAWABLE_SIZES = {
 }
 _POINTS = ("vehicle", "end_effector")
 _NONE = type(None)
-#: The metadata keys uvms-pin writes and reads back (the summary, the plots), and their types; others are kept as they are.
+#: The metadata keys uvms-pin writes and reads back (the summary, the plots), and their types;
+#: others are kept as they are.
 _METADATA = {
     "robot": str,
     "scenario": str,
@@ -350,7 +363,8 @@ class _ArchiveReader:
         if key not in self.archive.files:
             raise self.error(
                 key,
-                f"is missing (the archive holds {', '.join(self.archive.files) or 'nothing'}): not a complete result file",
+                f"is missing (the archive holds {', '.join(self.archive.files) or 'nothing'}): "
+                "not a complete result file",
             )
         try:
             return self.archive[key]
@@ -445,6 +459,12 @@ class _ArchiveReader:
                     f"must be {expected} finite numbers{' > 0' if name == 'size' and positive else ''} for a {kind}",
                     drawable[name],
                 )
+
+
+def _savez(path: Path, **arrays):
+    """``numpy.savez`` to exactly ``path`` (through a file object, so that no ``.npz`` is appended to it)."""
+    with open(path, "wb") as file:
+        np.savez(file, **arrays)
 
 
 def _of_type(value, kind) -> bool:

@@ -11,6 +11,7 @@ boolean where a number is due, a wrong shape or a NaN is refused.
 
 from __future__ import annotations
 
+import errno
 import math
 import os
 import sys
@@ -33,12 +34,14 @@ __all__ = [
     "number",
     "output_directory",
     "output_file",
+    "replace_atomically",
     "samples",
     "string",
     "suggestion",
     "user_stacklevel",
     "vector",
     "warn",
+    "write_error",
 ]
 
 _PACKAGE = str(Path(__file__).resolve().parent)
@@ -192,6 +195,30 @@ def output_file(path, *, field: str, source: str) -> Path:
     if not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
         raise UsageError("cannot be written (no permission)", source=source, field=field, value=str(path))
     return path
+
+
+def replace_atomically(path: Path, write):
+    """``write(temporary)``, then the temporary file renamed to ``path`` (``os.replace``): a reader, or a
+    crash, sees the old file or the new one, never half of one.
+
+    The temporary file, ``.<name>.<pid>.tmp`` beside ``path``, is removed if the write fails.
+
+    Raises:
+        OSError: as ``write`` or the rename raised it (a full or read-only disk); ``path`` is unchanged.
+    """
+    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        write(temporary)
+        os.replace(temporary, path)
+    finally:
+        temporary.unlink(missing_ok=True)
+
+
+def write_error(exc: OSError) -> str:
+    """Why a write failed, in words: ``"the disk is full"``, ``"it is read-only"``, or the system's reason."""
+    if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+        return "the disk is full"
+    return "it is read-only" if exc.errno == errno.EROFS else str(exc.strerror or exc)
 
 
 def output_directory(path, *, field: str, source: str, make: bool = True) -> Path:

@@ -53,7 +53,6 @@ the table with its ``status`` but in no part, so a rerun makes it again.
 
 from __future__ import annotations
 
-import errno
 import json
 import os
 import socket
@@ -64,7 +63,7 @@ from importlib import metadata
 from pathlib import Path
 
 from ..errors import StudyError
-from ..validation import warn
+from ..validation import replace_atomically, warn, write_error
 from .run import METRICS
 from .spec import Run, SweepSpec
 
@@ -258,18 +257,8 @@ class RunStore:
         self._flushed = time.monotonic()
 
     def _write(self, path: Path, write):
-        """``write(temporary path)``, then rename it to ``path``: readers see the old file or the new one.
-        The temporary file is removed if the write fails."""
-        temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-
-        def attempt():
-            try:
-                write(temporary)
-                os.replace(temporary, path)
-            finally:
-                temporary.unlink(missing_ok=True)
-
-        self._writing(attempt)
+        """``write(temporary path)``, then rename it to ``path`` (:func:`~uvms_pin.validation.replace_atomically`)."""
+        self._writing(lambda: replace_atomically(path, write))
 
     def _writing(self, action):
         """``action()``, with a failure to write into the folder as a one-line StudyError naming it."""
@@ -377,9 +366,7 @@ def _remove_temporaries(out: Path):
 
 
 def _disk_error(out: Path, exc: OSError) -> StudyError:
-    full = exc.errno in (errno.ENOSPC, errno.EDQUOT)
-    what = "the disk is full" if full else ("it is read-only" if exc.errno == errno.EROFS else exc.strerror)
-    return StudyError(f"cannot be written: {what} ({exc})", source="sweep", field="out", value=str(out))
+    return StudyError(f"cannot be written: {write_error(exc)} ({exc})", source="sweep", field="out", value=str(out))
 
 
 def _column_order(columns, identity: list[str]) -> list[str]:
