@@ -109,12 +109,13 @@ def test_live_view_serves_the_run_on_localhost(capsys):
     scenario = load_scenario("paper_circle")
     result = scenario.run(duration=5.0, progress=False)
     shown = view(result, speed=5.0)
+    server = shown.server
     try:
         url = shown.meshcat.url()
         assert url.startswith("http://127.0.0.1:") and url in capsys.readouterr().out
     finally:
         shown.close()
-    assert shown.meshcat.window.server_proc.poll() is not None  # the server is stopped
+    assert server.poll() is not None and shown.server is None  # the server is stopped
 
 
 def test_package_meshes_of_an_assembled_arm_are_drawn(tmp_path):

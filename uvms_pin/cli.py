@@ -1,7 +1,7 @@
 """The ``uvms-pin`` command line.
 
     uvms-pin run SCENARIO [--out DIR] [--duration T] [--no-figures] [--html FILE] [--allow-xacro]
-    uvms-pin view RESULT.npz [--speed S]
+    uvms-pin view RESULT.npz [--speed S] [--host ADDRESS]
     uvms-pin info [URDF]
     uvms-pin list
     uvms-pin sweep SPEC.toml [--out DIR] [--workers N | --scheduler ADDRESS] [--allow-xacro]
@@ -149,7 +149,7 @@ def _view(args) -> int:
     from .viz import view
 
     speed = _positive(args.speed, "--speed", "view")
-    view(SimulationResult.load(args.result), speed=speed, block=True)
+    view(SimulationResult.load(args.result), speed=speed, block=True, host=args.host)
     return 0
 
 
@@ -253,6 +253,12 @@ def _parser() -> argparse.ArgumentParser:
     view = command("view", _view, "play a saved result in a live meshcat viewer (Ctrl-C or SIGTERM stops it)")
     view.add_argument("result", help="a result.npz written by 'uvms-pin run'")
     view.add_argument("--speed", type=float, default=1.0, help="playback speed (> 0; default real time)")
+    view.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="the address the web viewer listens on (default 127.0.0.1: this machine only); 0.0.0.0 lets every "
+        "machine that reaches this one watch the run, without a password",
+    )
     info = command("info", _info, "print a model's summary")
     info.add_argument("urdf", nargs="?", help="a URDF file or a bundled model's name (default: the bundled ODIN)")
     command("list", _list, "list the bundled scenarios and models")

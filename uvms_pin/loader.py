@@ -142,6 +142,12 @@ def load(
 ):
     """Load a UVMS from a URDF or xacro file.
 
+    **A xacro file is a program, to be trusted like one**: expanding it runs the
+    Python code of its ``${...}`` expressions (xacro's sandbox for them can be
+    escaped), with the rights of this process. Load only the xacro files you
+    would run as scripts. A ``.urdf`` is only read as XML. Scenarios and sweeps
+    refuse xacro model files unless allowed (``allow_xacro``; docs/architecture.md).
+
     The free-flyer root joint (the vehicle's 6 DoF) is added here, not in the
     file. Hydrodynamics come from the file's UUV Simulator block
     (:mod:`uvms_pin.hydrodynamics.uuv_plugin`).

@@ -1,5 +1,9 @@
 """Xacro input, through the ``xacro`` package (the ``xacro`` extra), without ROS.
 
+A xacro file is a program: expanding it runs the Python of its ``${...}``
+expressions, whose sandbox can be escaped. Expand only files you trust as
+you would a script (docs/architecture.md, "Trust").
+
 ``$(find package)`` is resolved from a map the caller gives, instead of a ROS
 installation: xacro's one lookup function is swapped for the map while the
 file is expanded, and put back afterwards.

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..errors import ResultError, UsageError
 from ..validation import boolean, number, output_file
+from .server import LOOPBACK
 from .viewer import Viewer, _meshcat
 
 __all__ = ["REPLAY_SECONDS", "default_speed", "export_html", "motion_end", "scene", "view"]
@@ -23,7 +24,7 @@ __all__ = ["REPLAY_SECONDS", "default_speed", "export_html", "motion_end", "scen
 REPLAY_SECONDS = 60.0
 
 
-def scene(result, robot=None, viewer=None, arrows: bool = True) -> Viewer:
+def scene(result, robot=None, viewer=None, arrows: bool = True, host: str = LOOPBACK) -> Viewer:
     """A :class:`Viewer` holding a run: robot, regions, paths, arrows and camera.
 
     Args:
@@ -33,6 +34,8 @@ def scene(result, robot=None, viewer=None, arrows: bool = True) -> Viewer:
             the result holds (it must have the result's ``nq``).
         viewer: an existing ``meshcat.Visualizer``.
         arrows: draw the control force and the buoyancy arrows.
+        host: without ``viewer``, the address the new server's web viewer
+            listens on (:class:`~uvms_pin.viz.viewer.Viewer`; loopback by default).
 
     Raises:
         ResultError: ``result`` is not a result, or ``robot`` (or the one the
@@ -51,7 +54,7 @@ def scene(result, robot=None, viewer=None, arrows: bool = True) -> Viewer:
     robot = result.robot() if robot is None else robot
     result.check_robot(robot, "viz.scene")
     with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL
-        shown = Viewer(robot, viewer)
+        shown = Viewer(robot, viewer, host=host)
     try:
         middle = 0.5 * (result.eta[:, :3].min(axis=0) + result.eta[:, :3].max(axis=0))
         span = float(np.ptp(np.r_[result.eta[:, :3], result.p_e[:, :3]], axis=0).max())
@@ -134,12 +137,15 @@ def default_speed(result) -> float:
     return max(1.0, (motion_end(result) - result.t[0]) / REPLAY_SECONDS)
 
 
-def view(result, robot=None, speed: float = 1.0, block: bool = False) -> Viewer:
-    """Play ``result`` in a live meshcat viewer (a server on localhost); print its URL.
+def view(result, robot=None, speed: float = 1.0, block: bool = False, host: str = LOOPBACK) -> Viewer:
+    """Play ``result`` in a live meshcat viewer; print its URL.
 
+    The viewer's server (:mod:`.server`) listens on ``host``: loopback by
+    default, this machine only; ``"0.0.0.0"`` lets every machine that can
+    reach this one watch the scene, without a password. It is a process of
+    its own, and it stops when this process ends, however it ends.
     With ``block``, wait until stopped, by Ctrl-C (SIGINT) or SIGTERM alike,
-    then stop the server: the meshcat server is a process of its own, and
-    it must not outlive the view.
+    then stop the server.
 
     Raises:
         UsageError: a ``speed`` that is not > 0.
@@ -147,14 +153,15 @@ def view(result, robot=None, speed: float = 1.0, block: bool = False) -> Viewer:
     """
     speed = _speed(speed, "view")
     if not block:
-        shown = _playing(result, robot, speed)
+        shown = _playing(result, robot, speed, host)
         print(f"meshcat viewer: {shown.meshcat.url()}  (playing at {speed:g}x real time)", flush=True)
         return shown
     with _terminate_as_interrupt():
-        shown = _playing(result, robot, speed)
+        shown = _playing(result, robot, speed, host)
         try:
             print(
-                f"meshcat viewer: {shown.meshcat.url()}  (playing at {speed:g}x real time; Ctrl-C (or SIGTERM) stops it)",
+                f"meshcat viewer: {shown.meshcat.url()}  (playing at {speed:g}x real time; "
+                "Ctrl-C (or SIGTERM) stops it)",
                 flush=True,
             )
             while True:
@@ -166,9 +173,9 @@ def view(result, robot=None, speed: float = 1.0, block: bool = False) -> Viewer:
     return shown
 
 
-def _playing(result, robot, speed: float) -> Viewer:
+def _playing(result, robot, speed: float, host: str) -> Viewer:
     """A scene of ``result`` with its animation loaded; its server stopped if that fails."""
-    shown = scene(result, robot)
+    shown = scene(result, robot, host=host)
     try:
         shown.animate(result, speed=speed, until=motion_end(result))
     except BaseException:

@@ -14,6 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..conventions import STANDARD_GRAVITY
+from .server import LOOPBACK, start
 from .shapes import arrow_objects, arrow_transform, path_object, region_objects
 
 __all__ = ["CURRENT_SCALE", "NED_TO_MESHCAT", "Viewer"]
@@ -46,20 +47,35 @@ class Viewer:
 
     Args:
         robot: a :class:`uvms_pin.robot.Robot`.
-        viewer: an existing ``meshcat.Visualizer``; a new one (with its own
-            local server) if None.
+        viewer: an existing ``meshcat.Visualizer``; if None, a new one, with a
+            server of its own (:mod:`.server`) that this viewer owns: it stops
+            with :meth:`close`, or when this process ends, however it ends.
         force_scale: arrow length per newton (m/N); by default 1 m for the
             largest buoyancy force.
+        host: the address the new server's web viewer listens on: loopback by
+            default (this machine only); ``"0.0.0.0"`` lets every machine that
+            reaches this one watch the scene, without a password.
     """
 
-    def __init__(self, robot, viewer=None, force_scale: float | None = None):
+    def __init__(self, robot, viewer=None, force_scale: float | None = None, host: str = LOOPBACK):
         meshcat = _meshcat()
-        from pinocchio.visualize import MeshcatVisualizer
 
         self.robot = robot
         largest = max((self._lift(b) for b in robot.hydrodynamics.bodies), default=0.0)
         self.force_scale = force_scale if force_scale is not None else 1.0 / max(largest, 1.0)
-        self.meshcat = meshcat.Visualizer() if viewer is None else viewer
+        #: the meshcat server process this viewer started and owns (None with a ``viewer`` given, or once closed)
+        self.server, zmq_url = start(host) if viewer is None else (None, None)
+        try:
+            self.meshcat = meshcat.Visualizer(zmq_url=zmq_url) if viewer is None else viewer
+            self._build()
+        except BaseException:
+            self.close()  # the server is a process of its own: never leave it behind
+            raise
+
+    def _build(self):
+        from pinocchio.visualize import MeshcatVisualizer
+
+        robot = self.robot
         visual = pin.buildGeomFromUrdfString(
             robot.model, robot.urdf, pin.GeometryType.VISUAL, package_dirs=list(robot.package_dirs)
         )
@@ -187,11 +203,14 @@ class Viewer:
         return animation
 
     def close(self):
-        """Stop the meshcat server this viewer started, if any."""
-        process = getattr(self.meshcat.window, "server_proc", None)
-        if process is not None:
-            process.kill()
-            process.wait()
+        """Stop the meshcat server this viewer started, if any (not the server of a ``viewer`` given to it)."""
+        if self.server is not None:
+            self.server.kill()
+            self.server.wait()
+            for pipe in (self.server.stdout, self.server.stderr):
+                if pipe is not None:
+                    pipe.close()
+            self.server = None
 
 
 def _set_scale(node, scale):
