@@ -87,18 +87,59 @@ def test_the_server_dies_with_its_owner(how):
         owner.wait()
 
 
+def _new_children(before: set[int]) -> list:
+    return [
+        child
+        for child in psutil.Process().children()
+        if child.pid not in before and child.is_running() and child.status() != psutil.STATUS_ZOMBIE
+    ]
+
+
 def test_a_viewer_that_fails_leaves_no_server(odin, monkeypatch):
-    """A viewer whose robot cannot be drawn (here, geometry that fails to build) stops the server it started."""
-    import pinocchio as pin
+    """A viewer that fails once its server runs (here, drawing the robot) stops that server: three
+    failed attempts in one long-lived process leave none."""
+    from pinocchio.visualize import MeshcatVisualizer
 
     before = {child.pid for child in psutil.Process().children()}
 
-    def broken(*args, **kwargs):
-        raise ValueError("assimp: cannot read the mesh")
+    def broken(self, *args, **kwargs):
+        raise RuntimeError("the browser's scene could not be loaded")
 
-    monkeypatch.setattr(pin, "buildGeomFromUrdfString", broken)
-    for _ in range(3):  # one server per attempt, before
-        with pytest.raises(ValueError, match="assimp"):
+    monkeypatch.setattr(MeshcatVisualizer, "loadViewerModel", broken)
+    for _ in range(3):
+        with pytest.raises(RuntimeError, match="could not be loaded"):
             Viewer(odin)
-    left = [child for child in psutil.Process().children() if child.pid not in before and child.is_running()]
-    assert all(child.status() == psutil.STATUS_ZOMBIE for child in left), left
+    assert _new_children(before) == []
+
+
+BAD_MESH = '<visual><geometry><mesh filename="{}"/></geometry></visual>'
+
+
+@pytest.mark.parametrize("content", [None, b"solid nothing but garbage"])
+def test_a_mesh_the_view_cannot_read_is_a_typed_error_before_any_server_or_run(tmp_path, content, capsys):
+    """A missing or unreadable mesh: DescriptionError naming the robot's file and the mesh, before a server
+    starts (view, export_html) and before a run (uvms-pin run --html), not assimp's raw ValueError."""
+    from conftest import ODIN_URDF, scenario_variant
+
+    from uvms_pin import load
+    from uvms_pin.cli import EXIT_ERROR, main
+    from uvms_pin.errors import DescriptionError
+
+    mesh = tmp_path / "hull.stl"
+    if content is not None:
+        mesh.write_bytes(content)
+    urdf = tmp_path / "odin.urdf"
+    urdf.write_text(ODIN_URDF.read_text().replace("<visual>", BAD_MESH.format(mesh) + "<visual>", 1))
+    robot = load(urdf)
+    before = {child.pid for child in psutil.Process().children()}
+    with pytest.raises(
+        DescriptionError, match=r"has a mesh that the 3-D view cannot read \(Could not load resource"
+    ) as e:
+        Viewer(robot)
+    assert str(e.value).startswith(f"{urdf}: <visual><mesh> = '{mesh}'") and "\n" not in str(e.value)
+    assert _new_children(before) == []
+    scenario = scenario_variant(tmp_path, 'vehicle = "odin_arm"', f'vehicle = "{urdf}"')
+    out = tmp_path / "out"
+    assert main(["run", str(scenario), "--out", str(out), "--html", str(tmp_path / "page.html")]) == EXIT_ERROR
+    said = capsys.readouterr()
+    assert "DescriptionError" in said.err and "hull.stl" in said.err and not out.exists()  # no run was made

@@ -61,6 +61,10 @@ def _run(args) -> int:
     duration = _positive(args.duration, "--duration", "run")
     html = None if args.html is None else output_file(args.html, field="--html", source="uvms-pin run")
     scenario = load_scenario(args.scenario, allow_xacro=args.allow_xacro)
+    if html is not None:
+        from .viz.viewer import visual_model
+
+        visual_model(scenario.robot)  # the page's meshes, checked before the run
     out = output_directory(
         Path("out") / scenario.name if args.out is None else args.out, field="--out", source="uvms-pin run", make=False
     )

@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import os
 import re
+import stat
 import sys
 import tempfile
 import threading
@@ -61,7 +62,16 @@ from .hydrodynamics.body import HydrodynamicBody
 from .hydrodynamics.model import HydrodynamicModel
 from .hydrodynamics.uuv_plugin import UUV_DEFAULT_FLUID_DENSITY, read_uuv_plugin
 from .resources import bundled_model, bundled_models
-from .urdf_checks import check_moving_mass, check_urdf, joint_axis, link_masses, number_text, vector_text
+from .urdf_checks import (
+    INERTIA_KEYS,
+    check_inertial,
+    check_moving_mass,
+    check_urdf,
+    joint_axis,
+    link_masses,
+    number_text,
+    vector_text,
+)
 from .validation import string, suggestion, warn
 
 __all__ = [
@@ -108,9 +118,13 @@ def read_description(
 
     Raises:
         ModelFileNotFoundError: the file does not exist.
-        DescriptionError: xacro failed (with the file or argument at fault).
+        DescriptionError: the path is a directory, a device, a FIFO or a socket (it says which),
+            or xacro failed (with the file or argument at fault).
     """
     path = Path(path)
+    kind = _not_a_file(path)
+    if kind:
+        raise DescriptionError(f"is {kind}, not a URDF or xacro file", source=path, field="path", value=str(path))
     if not path.is_file():
         names = (
             f" (bundled models: {', '.join(bundled_models())}){suggestion(path.stem, bundled_models())}"
@@ -131,6 +145,25 @@ def read_description(
             field="path",
             value=str(path),
         ) from None
+
+
+#: What a path that exists but is not a regular file is, by its stat mode's test.
+_FILE_KINDS = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def _not_a_file(path: Path) -> str:
+    """What ``path`` is if it exists and is not a regular file (``"a directory"``...); "" otherwise."""
+    try:
+        mode = path.stat().st_mode
+    except OSError:
+        return ""
+    return next((kind for test, kind in _FILE_KINDS if test(mode)), "")
 
 
 def load(
@@ -213,6 +246,7 @@ def load_string(
     root = parse_urdf(urdf, source)
     convention = frame_convention_of(root, frame_convention, source)
     plugins, model_notes = _fix_joints(root, source)
+    model_notes += _massless_inertias(root, source)
     vehicle = root_link(root)
     masses = link_masses(root, source)
     model_notes += _frictionless_joint_notes(root, source)
@@ -241,7 +275,7 @@ def load_string(
         "package_dirs": [str(d) for d in package_dirs],
         "notes": list(notes),
     }
-    return Robot(
+    robot = Robot(
         model,
         HydrodynamicModel(model, bodies, density),
         frame,
@@ -254,6 +288,8 @@ def load_string(
         description=rebuild,
         thrusters=_placed_thrusters(model, plugins, source),
     )
+    _warn_ill_conditioned(robot, source)
+    return robot
 
 
 def _pinocchio_model(urdf: str, source: str) -> pin.Model:
@@ -279,7 +315,8 @@ def _pinocchio_model(urdf: str, source: str) -> pin.Model:
         )
     if _DROPPED.search(message):
         raise DescriptionError(
-            f"urdfdom (Pinocchio's URDF parser) dropped part of it, so the model would not be the one checked ({message})",
+            f"urdfdom (Pinocchio's URDF parser) dropped part of it, so the model would not be the one checked "
+            f"({message})",
             source=source,
             field="<robot>",
             value=None,
@@ -295,7 +332,8 @@ _DROPPED = re.compile(r"could not parse inertial|inertial:", re.IGNORECASE)
 
 
 def _urdfdom_message(text: str) -> str:
-    """urdfdom's lines in one: ``Error:`` prefixes and the C++ file positions (``at line 176 in joint.cpp``) left out."""
+    """urdfdom's lines in one: ``Error:`` prefixes and the C++ file positions (``at line 176 in joint.cpp``)
+    left out."""
     lines = (line.strip().removeprefix("Error:").strip() for line in text.splitlines())
     return "; ".join(line for line in lines if line and not line.startswith("at line "))
 
@@ -667,6 +705,62 @@ def _placed_thrusters(model: pin.Model, plugins, source: str) -> tuple:
             )
         thrusters.append(plugin.placed(frame.placement))
     return tuple(thrusters)
+
+
+def _massless_inertias(root: ET.Element, source: str) -> tuple[str, ...]:
+    """Drop the ``<inertial>`` of links of mass 0 that give a non-zero inertia, with a warning and a note.
+
+    A body without mass has no rotational inertia, so such a link is no body at all.
+    Gazebo reads a zero-mass URDF link as a massless frame: its URDF conversion drops the
+    link's inertial (sdformat's "URDF to SDF: zero mass links"), and uvms-pin does the same.
+    Refusing the file would refuse descriptions that Gazebo runs. Keeping the inertia, as
+    Pinocchio would, would simulate a body that cannot exist. If the part is then left with
+    neither mass nor added mass, :func:`~uvms_pin.urdf_checks.check_moving_mass` refuses it.
+    """
+    dropped = []
+    for link in root.findall("link"):
+        inertial = link.find("inertial")
+        inertia = None if inertial is None else inertial.find("inertia")
+        if inertia is None or check_inertial(link, source) != 0.0:
+            continue
+        if not any(float(inertia.get(key)) for key in INERTIA_KEYS):  # numbers: check_urdf has read them
+            continue
+        link.remove(inertial)  # a link without <inertial>: what Gazebo makes of it
+        dropped.append(link.get("name"))
+    if not dropped:
+        return ()
+    note = (
+        f"links of mass 0 with a non-zero <inertia>, which no body has: {', '.join(dropped)}; their inertia is "
+        "ignored, as Gazebo ignores it (a zero-mass URDF link is a massless frame there)"
+    )
+    warn(f"{source}: {note}")
+    return (note,)
+
+
+#: cond(M) above which a model is said to be ill-conditioned. Solving ``M a = f`` loses about
+#: ``log10 cond(M)`` of double precision's 16 digits: beyond 1e8, fewer than 8 are left, less than
+#: the default relative tolerance of a run (1e-8) asks of each step. The bundled models are at
+#: 2.7e4 (ODIN), 6.1 (the work-class ROV) and 6.1e6 (the work-class ROV with the Bravo 7 mounted).
+ILL_CONDITIONED = 1e8
+
+
+def _warn_ill_conditioned(robot, source: str):
+    """Warn of a mass matrix ``M`` (rigid plus added, at the neutral configuration) of condition number above
+    :data:`ILL_CONDITIONED`, naming the link that moves most in the motion ``M`` resists least."""
+    moments, modes = np.linalg.eigh(robot.mass_matrix(robot.neutral_configuration))
+    condition = moments[-1] / moments[0] if moments[0] > 0 else np.inf
+    if condition <= ILL_CONDITIONED:
+        return
+    velocity = int(np.argmax(np.abs(modes[:, 0])))
+    model = robot.model
+    joint = next(j for j in range(1, model.njoints) if model.idx_vs[j] <= velocity < model.idx_vs[j] + model.nvs[j])
+    link = next(f.name for f in model.frames if f.parentJoint == joint and f.type == pin.FrameType.BODY)
+    warn(
+        f"{source}: M(q) is ill-conditioned: condition number {condition:.3g} at the neutral configuration, above "
+        f"{ILL_CONDITIONED:g}; the motion it resists least (inertia {moments[0]:.3g}) moves link '{link}' most "
+        f"(velocity {velocity}, joint '{model.names[joint]}'). Accelerations lose about {np.log10(condition):.0f} "
+        "of 16 digits, and a run may stop as diverged: give that link more mass, or added mass"
+    )
 
 
 def _warn_zero_efforts(model: pin.Model, source: str):

@@ -480,7 +480,8 @@ def _model(path: Path, table: TableReader):
         )
         table.string("arm")  # checked
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # the defaults are kept in robot.notes
+            # the collision defaults are kept in robot.notes; any other warning is the user's to see
+            warnings.filterwarnings("ignore", "^.*default hydrodynamics from collision geometry", UserWarning)
             return assemble(
                 vehicle_path,
                 sources["arm"],

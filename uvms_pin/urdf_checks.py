@@ -47,6 +47,7 @@ import pinocchio as pin
 from .errors import DescriptionError, ParameterError, UnknownLinkError
 
 __all__ = [
+    "INERTIA_KEYS",
     "JOINT_TYPES",
     "LARGEST_INERTIA",
     "LARGEST_MASS",
@@ -71,7 +72,8 @@ _AXIS_TYPES = ("revolute", "continuous", "prismatic", "planar")
 #: triangle inequality, by this fraction of the largest moment (a thin disc written to four
 #: digits misses ``I1 + I2 = I3`` by about 1e-4 of it) before it counts as impossible.
 _INERTIA_ROUNDING = 1e-3
-_INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+#: The six entries of a URDF ``<inertia>``.
+INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 #: The largest link mass (kg) and inertia entry (kg m^2) taken: a thousand times the largest ship
 #: (about 6.6e8 kg), and that mass at 1 km. Far larger finite values (1e300) make M(q) overflow,
 #: which would otherwise surface later as "M(q) is not positive definite".
@@ -194,7 +196,8 @@ def check_tree(root: ET.Element, source: str):
         parent, child = (_end(joint, tag, links, source) for tag in ("parent", "child"))
         if child in parents:
             raise DescriptionError(
-                f"is the child of joints '{parents[child][1]}' and '{joint.get('name')}': a link has one parent in a tree",
+                f"is the child of joints '{parents[child][1]}' and '{joint.get('name')}': "
+                "a link has one parent in a tree",
                 source=source,
                 field=f"joint '{joint.get('name')}' <child link>",
                 value=child,
@@ -220,7 +223,8 @@ def check_tree(root: ET.Element, source: str):
 
 
 def _cycle(link: str, parents: dict) -> list[str]:
-    """The joints of the loop met going up from ``link`` (a link no root reaches), from each link's ``(parent, joint)``."""
+    """The joints of the loop met going up from ``link`` (a link no root reaches), from each link's
+    ``(parent, joint)``."""
     path = []
     while link not in path:
         path.append(link)
@@ -344,8 +348,9 @@ def check_no_mimic(joint: ET.Element, source: str):
     mimic = joint.find("mimic")
     if mimic is not None:
         raise DescriptionError(
-            f"is not supported: on mimic joints Pinocchio {pin.__version__}'s Coriolis matrix is wrong (C zeta != n - g) and its potential "
-            "energy refuses them, and ignoring the tag would make the joint an independent degree of freedom; make it a joint of its own, or fixed",
+            f"is not supported: on mimic joints Pinocchio {pin.__version__}'s Coriolis matrix is wrong "
+            "(C zeta != n - g) and its potential energy refuses them, and ignoring the tag would make the joint "
+            "an independent degree of freedom; make it a joint of its own, or fixed",
             source=source,
             field=f"joint '{joint.get('name')}' <mimic joint>",
             value=mimic.get("joint"),
@@ -373,12 +378,13 @@ def check_inertial(link: ET.Element, source: str) -> float:
     if element is None:
         return mass
     entries = {
-        key: number_text(element.get(key), source, f"{where} <inertia {key}>") for key in _INERTIA_KEYS
+        key: number_text(element.get(key), source, f"{where} <inertia {key}>") for key in INERTIA_KEYS
     }  # urdfdom needs all six
     for key, entry in entries.items():
         if abs(entry) > LARGEST_INERTIA:
             raise ParameterError(
-                f"is above {LARGEST_INERTIA:g} kg m^2 in size, beyond any vehicle or arm (products in M(q) would overflow)",
+                f"is above {LARGEST_INERTIA:g} kg m^2 in size, beyond any vehicle or arm "
+                "(products in M(q) would overflow)",
                 source=source,
                 field=f"{where} <inertia {key}>",
                 value=element.get(key),
@@ -391,7 +397,7 @@ def check_inertial(link: ET.Element, source: str) -> float:
         ]
     )
     tolerance = _INERTIA_ROUNDING * max(abs(moments).max(), np.finfo(float).tiny)
-    text = " ".join(f"{key}={element.get(key)}" for key in _INERTIA_KEYS)
+    text = " ".join(f"{key}={element.get(key)}" for key in INERTIA_KEYS)
     if moments[0] < -tolerance:
         raise ParameterError(
             f"is not positive semi-definite (principal moments {_moments(moments)} kg m^2)",
@@ -401,7 +407,8 @@ def check_inertial(link: ET.Element, source: str) -> float:
         )
     if moments[0] + moments[1] < moments[2] - tolerance:
         raise ParameterError(
-            f"is not the inertia of a body: its principal moments {_moments(moments)} kg m^2 break the triangle inequality I1 + I2 >= I3",
+            f"is not the inertia of a body: its principal moments {_moments(moments)} kg m^2 "
+            "break the triangle inequality I1 + I2 >= I3",
             source=source,
             field=f"{where} <inertia>",
             value=text,
@@ -466,7 +473,8 @@ def check_moving_mass(root: ET.Element, bodies, source: str):
         moved = _below(link, parents)
         if moved <= inert:
             raise DescriptionError(
-                "moves links that have neither mass nor added mass, so M(q) would be singular: give one an <inertial> or a hydrodynamic entry",
+                "moves links that have neither mass nor added mass, so M(q) would be singular: "
+                "give one an <inertial> or a hydrodynamic entry",
                 source=source,
                 field=mover,
                 value=sorted(moved),

@@ -256,8 +256,9 @@ def _file_digest(source) -> str:
     if not isinstance(source, Path):
         return "name"
     try:
-        return hashlib.sha256(source.read_bytes()).hexdigest()
-    except OSError:  # not there, or not a file: the run itself says what is wrong
+        # a regular file only: /dev/zero or a FIFO would never end; the run itself says what is wrong
+        return hashlib.sha256(source.read_bytes()).hexdigest() if source.is_file() else "missing"
+    except OSError:
         return "missing"
 
 

@@ -10,14 +10,17 @@ depth points down on screen.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pinocchio as pin
 
 from ..conventions import STANDARD_GRAVITY
+from ..errors import DescriptionError
 from .server import LOOPBACK, start
 from .shapes import arrow_objects, arrow_transform, path_object, region_objects
 
-__all__ = ["CURRENT_SCALE", "NED_TO_MESHCAT", "Viewer"]
+__all__ = ["CURRENT_SCALE", "NED_TO_MESHCAT", "Viewer", "visual_model"]
 
 #: From the NED earth frame to meshcat's z-up frame: a half turn about x (north).
 NED_TO_MESHCAT = np.diag([1.0, -1.0, -1.0, 1.0])
@@ -42,6 +45,30 @@ def _meshcat():
     return meshcat
 
 
+def visual_model(robot) -> pin.GeometryModel:
+    """The robot's visual geometry, its meshes read (as the 3-D view and a replay page read them).
+
+    Raises:
+        DescriptionError: a mesh that is missing or that assimp cannot read, named with assimp's reason
+            (instead of assimp's raw ``ValueError``).
+    """
+    try:
+        return pin.buildGeomFromUrdfString(
+            robot.model, robot.urdf, pin.GeometryType.VISUAL, package_dirs=list(robot.package_dirs)
+        )
+    except ValueError as exc:
+        said = str(exc)
+        said = said[said.find("message:") :].removeprefix("message:") if "message:" in said else said
+        reason = "; ".join(line.strip() for line in said.splitlines() if line.strip())
+        mesh = re.search(r"Could not load resource (\S+)", said)
+        raise DescriptionError(
+            f"has a mesh that the 3-D view cannot read ({reason})",
+            source=robot.source,
+            field="<visual><mesh>",
+            value=mesh.group(1) if mesh else None,
+        ) from None
+
+
 class Viewer:
     """A meshcat scene with a robot, its regions, its paths and force arrows.
 
@@ -55,6 +82,9 @@ class Viewer:
         host: the address the new server's web viewer listens on: loopback by
             default (this machine only); ``"0.0.0.0"`` lets every machine that
             reaches this one watch the scene, without a password.
+
+    Raises:
+        DescriptionError: a mesh the view cannot read (:func:`visual_model`), found before a server starts.
     """
 
     def __init__(self, robot, viewer=None, force_scale: float | None = None, host: str = LOOPBACK):
@@ -63,6 +93,7 @@ class Viewer:
         self.robot = robot
         largest = max((self._lift(b) for b in robot.hydrodynamics.bodies), default=0.0)
         self.force_scale = force_scale if force_scale is not None else 1.0 / max(largest, 1.0)
+        self._visual = visual_model(robot)  # its meshes read before a server starts
         #: the meshcat server process this viewer started and owns (None with a ``viewer`` given, or once closed)
         self.server, zmq_url = start(host) if viewer is None else (None, None)
         try:
@@ -76,10 +107,7 @@ class Viewer:
         from pinocchio.visualize import MeshcatVisualizer
 
         robot = self.robot
-        visual = pin.buildGeomFromUrdfString(
-            robot.model, robot.urdf, pin.GeometryType.VISUAL, package_dirs=list(robot.package_dirs)
-        )
-        self.visualizer = MeshcatVisualizer(robot.model, pin.GeometryModel(), visual)
+        self.visualizer = MeshcatVisualizer(robot.model, pin.GeometryModel(), self._visual)
         self.visualizer.initViewer(viewer=self.meshcat)
         self.visualizer.loadViewerModel(rootNodeName="uvms/robot")
         self.root = self.meshcat["uvms"]
