@@ -272,8 +272,11 @@ class SimulationResult:
         """Refuse a robot this result's configurations do not fit (a view, a page).
 
         Raises:
-            ResultError: ``robot`` has another ``nq`` or ``nv``, or a sample's
-                configuration is not one of its (a quaternion off unit norm).
+            ResultError: ``robot`` has another ``nq`` or ``nv``, a sample's
+                configuration is not one of its (a quaternion off unit norm), or
+                it puts the end effector elsewhere than the result recorded on
+                the first, middle and last samples (another arm of the same
+                ``nq``: a description that is not the one the run was made with).
         """
         nq, nv = self.q.shape[1], self.zeta.shape[1]
         if (robot.nq, robot.nv) != (nq, nv):
@@ -292,6 +295,27 @@ class SimulationResult:
                 field="q",
                 value=self.q[bad[0]],
             )
+        self._check_end_effector(robot, source)
+
+    def _check_end_effector(self, robot, source: str):
+        """The end-effector positions ``robot`` gives on a few samples are those the result recorded."""
+        for k in sorted({0, len(self.t) // 2, len(self.t) - 1}):
+            if not np.all(np.isfinite(self.q[k])) or not np.all(np.isfinite(self.p_e[k, :3])):
+                continue
+            recorded = self.p_e[k, :3]
+            gap = float(np.abs(robot.end_effector(self.q[k])[:3] - recorded).max())
+            # the run recorded p_e from q by the same forward kinematics, so the robot it was made with gives
+            # it again to round-off (1e-15 m per m of reach); a micrometre allows for a description read
+            # back through another path, and another arm is off by the difference of its links (cm)
+            if gap > _SAME_END_EFFECTOR * (1.0 + np.abs(recorded).max()):
+                raise ResultError(
+                    f"puts the end effector {gap:.3g} m from where the result recorded it at t = {self.t[k]:.6g} s "
+                    f"(sample {k}): not the robot the run was made with (does the result's description name "
+                    "another arm?)",
+                    source=source,
+                    field="robot",
+                    value=robot.name,
+                )
 
     @property
     def current(self) -> np.ndarray | None:
@@ -326,6 +350,8 @@ _DRAWABLE_SIZES = {
     "halfspace": (lambda k: (k,), False),
 }
 _POINTS = ("vehicle", "end_effector")
+#: How far (m, per m from the origin) a robot may put the end effector from a result's record (check_robot).
+_SAME_END_EFFECTOR = 1e-6
 _NONE = type(None)
 #: The metadata keys uvms-pin writes and reads back (the summary, the plots), and their types;
 #: others are kept as they are.
