@@ -19,9 +19,19 @@ At the terminal:
 * arguments and output paths are checked before a run starts
   (:class:`~uvms_pin.errors.UsageError`); a mistyped command, scenario,
   model or allocator is told the closest name;
+* ``run`` writes ``result.npz`` whole or not at all (a temporary file, then
+  a rename), so a full disk leaves the old result, its summary and figures
+  as they were, and says so in one line; a new result first removes the
+  old summary, figures and page, so that those in ``--out`` always belong
+  to the result beside them; ``--html`` checks the page's meshes before the
+  run;
 * Ctrl-C during ``run`` saves what was simulated so far as a partial
   result (and its summary), says where in one line, and exits with 130;
-* ``view`` stops its meshcat server on Ctrl-C and on SIGTERM alike.
+* ``view`` stops its meshcat server on Ctrl-C and on SIGTERM alike, and the
+  server stops by itself if ``view`` is killed; it listens on 127.0.0.1
+  unless ``--host`` says otherwise (docs/architecture.md, "Trust");
+* ``run`` and ``sweep`` refuse a xacro model file unless ``--allow-xacro``
+  is given: expanding one runs the code it holds.
 """
 
 from __future__ import annotations
