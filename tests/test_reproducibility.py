@@ -10,6 +10,7 @@ fresh ones (whose heaps lie elsewhere: address-space layout is randomised per pr
 from __future__ import annotations
 
 import hashlib
+import os
 import subprocess
 import sys
 
@@ -76,16 +77,20 @@ def test_proxsuite_baseline_build_is_loaded():
     assert out == ["proxsuite.proxsuite_pywrap", "True"]
 
 
-def test_same_run_same_bits_in_one_process_and_in_three_others():
-    """5 s of paper_square_thrusters, twice here and once in each of three fresh processes."""
+def test_same_run_same_bits_in_one_process_and_in_three_others(tmp_path):
+    """5 s of paper_square_thrusters, twice here and once in each of three fresh processes; the first of
+    those compiles every numba kernel anew (an empty NUMBA_CACHE_DIR), the others load them from the
+    cache: kernels compiled and kernels loaded give the same bits."""
     here = [
         _fingerprint(load_scenario("paper_square_thrusters", {"scenario.duration": _SECONDS}).run(progress=False))
         for _ in range(2)
     ]
+    fresh = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
     others = [
-        subprocess.run([sys.executable, "-c", _RUN], capture_output=True, text=True, check=True).stdout.split()
-        for _ in range(3)
+        subprocess.run([sys.executable, "-c", _RUN], capture_output=True, text=True, check=True, env=env).stdout.split()
+        for env in (fresh, None, None)
     ]
+    assert any((tmp_path / "numba").rglob("*.nbi")), "the first process did not compile its kernels"
     assert here[0] == here[1]
     assert all((int(n), digest) == here[0] for n, digest in others), (here, others)
 
