@@ -104,3 +104,18 @@ def test_solver_failure_names_the_wrench(odin):
         allocator.allocate(wrench)
     assert caught.value.field == "wrench"
     assert caught.value.value == wrench.tolist()
+
+
+def test_a_sweep_of_thruster_runs_equals_the_runs_made_alone(tmp_path):
+    """The issue's sweep: its rows differed from the same runs made alone. Two 3 s runs on a local worker."""
+    pytest.importorskip("distributed")
+    from uvms_pin.study import read_spec, sweep
+
+    spec = {
+        "sweep": {"scenario": "paper_square_thrusters", "duration": 3.0},
+        "grid": {"vehicle.0.gain": [2.5, 3.5]},
+    }
+    table = sweep(spec, out=tmp_path / "out", workers=1, progress=False)
+    for run, n_rhs, tau in zip(read_spec(spec).runs, table["n_rhs"], table["max_abs_tau"]):
+        alone = load_scenario("paper_square_thrusters", run.overrides).run(progress=False)
+        assert (int(n_rhs), float(tau)) == (alone.n_rhs, float(np.abs(alone.tau).max()))
