@@ -87,7 +87,7 @@ def sweep(
         ``max_abs_tau``, ``n_rhs`` and ``wall_time`` (docs/studies.md).
 
     Raises:
-        ImportError: Dask, pandas or pyarrow are not installed.
+        ImportError: Dask, pandas, pyarrow or tomli-w are not installed.
         StudyError: a bad spec, both ``workers`` and ``scheduler``, a xacro model without
             ``allow_xacro``, an ``out`` that another sweep is writing, that holds another
             study, or that cannot be written (:mod:`.store`).

@@ -31,7 +31,8 @@ def scene(result, robot=None, viewer=None, arrows: bool = True, host: str = LOOP
         result: a :class:`uvms_pin.result.SimulationResult`; its robot and
             regions come from the result itself.
         robot: the robot, to draw it from another description than the one
-            the result holds (it must have the result's ``nq``).
+            the result holds (it must have the result's ``nq`` and put the end
+            effector where the result recorded it).
         viewer: an existing ``meshcat.Visualizer``.
         arrows: draw the control force and the buoyancy arrows.
         host: without ``viewer``, the address the new server's web viewer
