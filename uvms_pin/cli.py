@@ -1,11 +1,11 @@
 """The ``uvms-pin`` command line.
 
-    uvms-pin run SCENARIO [--out DIR] [--duration T] [--no-figures] [--html FILE]
-    uvms-pin view RESULT.npz [--speed S]
+    uvms-pin run SCENARIO [--out DIR] [--duration T] [--no-figures] [--html FILE] [--allow-xacro]
+    uvms-pin view RESULT.npz [--speed S] [--host ADDRESS]
     uvms-pin info [URDF]
     uvms-pin hydro MODEL --out FILE [--replace] [--panels N]
     uvms-pin list
-    uvms-pin sweep SPEC.toml [--out DIR] [--workers N | --scheduler ADDRESS]
+    uvms-pin sweep SPEC.toml [--out DIR] [--workers N | --scheduler ADDRESS] [--allow-xacro]
     uvms-pin plot-sweep DIR --x KEY [--y KEY] --metric COLUMN [--kind auto|heatmap|scatter] [--output FILE]
     uvms-pin --version
 
@@ -20,9 +20,19 @@ At the terminal:
 * arguments and output paths are checked before a run starts
   (:class:`~uvms_pin.errors.UsageError`); a mistyped command, scenario,
   model or allocator is told the closest name;
+* ``run`` writes ``result.npz`` whole or not at all (a temporary file, then
+  a rename), so a full disk leaves the old result, its summary and figures
+  as they were, and says so in one line; a new result first removes the
+  old summary, figures and page, so that those in ``--out`` always belong
+  to the result beside them; ``--html`` checks the page's meshes before the
+  run;
 * Ctrl-C during ``run`` saves what was simulated so far as a partial
   result (and its summary), says where in one line, and exits with 130;
-* ``view`` stops its meshcat server on Ctrl-C and on SIGTERM alike.
+* ``view`` stops its meshcat server on Ctrl-C and on SIGTERM alike, and the
+  server stops by itself if ``view`` is killed; it listens on 127.0.0.1
+  unless ``--host`` says otherwise (docs/architecture.md, "Trust");
+* ``run`` and ``sweep`` refuse a xacro model file unless ``--allow-xacro``
+  is given: expanding one runs the code it holds.
 """
 
 from __future__ import annotations
@@ -61,7 +71,11 @@ def _run(args) -> int:
 
     duration = _positive(args.duration, "--duration", "run")
     html = None if args.html is None else output_file(args.html, field="--html", source="uvms-pin run")
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario(args.scenario, allow_xacro=args.allow_xacro)
+    if html is not None:
+        from .viz.viewer import visual_model
+
+        visual_model(scenario.robot)  # the page's meshes, checked before the run
     out = output_directory(
         Path("out") / scenario.name if args.out is None else args.out, field="--out", source="uvms-pin run", make=False
     )
@@ -70,26 +84,68 @@ def _run(args) -> int:
     except SimulationInterrupted as stopped:
         result, interrupted = stopped.result, True
     output_directory(out, field="--out", source="uvms-pin run")
-    written = [result.save(out / "result.npz")]
     text = summary(result)
-    (out / "summary.txt").write_text(text + "\n")
-    written.append(out / "summary.txt")
+    written = _write_run(result, text, out, not (args.no_figures or interrupted), None if interrupted else html)
     if interrupted:
         meta = result.metadata
         print(
-            f"uvms-pin: interrupted at t = {meta['interrupted_at']:.6g} s of {meta['t_final']:g} s; the partial result is in {written[0]}",
+            f"uvms-pin: interrupted at t = {meta['interrupted_at']:.6g} s of {meta['t_final']:g} s; "
+            f"the partial result is in {written[0]}",
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
-    if not args.no_figures:
-        written += _figures(result, out)
-    if html is not None:
-        from .viz import export_html
-
-        written.append(export_html(result, html))
     print(text)
     print("  written: " + ", ".join(str(path) for path in written))
     return 0
+
+
+def _write_run(result, text: str, out: Path, figures: bool, html: Path | None) -> list[Path]:
+    """``result.npz``, its summary ``text``, figures and page, so that those in ``out`` always belong to
+    the result beside them.
+
+    The result is first written whole beside ``result.npz`` (:meth:`~uvms_pin.result.SimulationResult.save`);
+    if that fails (a full disk), the old result and its files are as they were. Then the old summary,
+    figures and page are removed, the new result renamed into place, and its files written. If one of
+    those cannot be written, none is left, and the error says that the result is written.
+    """
+    from .plotting import FIGURES
+    from .validation import replace_atomically, write_error
+
+    path = out / "result.npz"
+    try:
+        written = [result.save(out / f".result.{os.getpid()}.tmp.npz")]
+    except UsageError as exc:
+        raise UsageError(
+            f"the new result cannot be written there ({exc.reason}): {path} and the files beside it are as they were",
+            source="uvms-pin run",
+            field="--out",
+            value=str(out),
+        ) from None
+    companions = [out / "summary.txt", *(out / name for name in FIGURES), *([html] if html else [])]
+    for companion in companions:
+        companion.unlink(missing_ok=True)
+    os.replace(written[0], path)
+    written[0] = path
+    try:
+        replace_atomically(out / "summary.txt", lambda file: file.write_text(text + "\n"))
+        written.append(out / "summary.txt")
+        if figures:
+            written += _figures(result, out)
+        if html is not None:
+            from .viz import export_html
+
+            written.append(export_html(result, html))
+    except OSError as exc:
+        for companion in companions:
+            companion.unlink(missing_ok=True)
+        raise UsageError(
+            f"cannot be written: {write_error(exc)} ({exc.strerror}); {path} is written, and no summary, "
+            "figure or page is left beside it",
+            source="uvms-pin run",
+            field="--out",
+            value=str(out),
+        ) from None
+    return written
 
 
 def _figures(result, out: Path) -> list[Path]:
@@ -108,7 +164,7 @@ def _view(args) -> int:
     from .viz import view
 
     speed = _positive(args.speed, "--speed", "view")
-    view(SimulationResult.load(args.result), speed=speed, block=True)
+    view(SimulationResult.load(args.result), speed=speed, block=True, host=args.host)
     return 0
 
 
@@ -165,7 +221,7 @@ def _sweep(args) -> int:
         make=False,
     )
     try:
-        table = sweep(args.spec, workers=args.workers, scheduler=args.scheduler, out=out)
+        table = sweep(args.spec, workers=args.workers, scheduler=args.scheduler, out=out, allow_xacro=args.allow_xacro)
     except KeyboardInterrupt:
         print(
             f"uvms-pin: interrupted; the finished runs are in {out}, and the same command makes the others",
@@ -199,6 +255,9 @@ class _Parser(argparse.ArgumentParser):
         sys.exit(EXIT_ERROR)
 
 
+_ALLOW_XACRO = "build .xacro model files: expanding one runs the Python code it holds (trust it as a program)"
+
+
 def _parser() -> argparse.ArgumentParser:
     from . import __version__
 
@@ -221,9 +280,16 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--duration", type=float, help="simulated time (s, > 0), instead of the scenario's")
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument("--html", help="also write a standalone HTML replay page of the run")
+    run.add_argument("--allow-xacro", action="store_true", help=_ALLOW_XACRO)
     view = command("view", _view, "play a saved result in a live meshcat viewer (Ctrl-C or SIGTERM stops it)")
     view.add_argument("result", help="a result.npz written by 'uvms-pin run'")
     view.add_argument("--speed", type=float, default=1.0, help="playback speed (> 0; default real time)")
+    view.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="the address the web viewer listens on (default 127.0.0.1: this machine only); 0.0.0.0 lets every "
+        "machine that reaches this one watch the run, without a password",
+    )
     info = command("info", _info, "print a model's summary")
     info.add_argument("urdf", nargs="?", help="a URDF file or a bundled model's name (default: the bundled ODIN)")
     hydro = command(
@@ -242,6 +308,7 @@ def _parser() -> argparse.ArgumentParser:
     where = study.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
     where.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://host:8786")
+    study.add_argument("--allow-xacro", action="store_true", help=_ALLOW_XACRO)
     plot = command(
         "plot-sweep", _plot_sweep, "draw a column of a sweep's table against its keys (a heatmap or a scatter)"
     )
@@ -296,7 +363,8 @@ def main(argv=None) -> int:
         return EXIT_PIPE
     except Exception as exc:  # noqa: BLE001 - the terminal gets one line; --debug gives the traceback
         print(
-            f"uvms-pin: {type(exc).__name__}: {_one_line(exc)} (not an error uvms-pin expected: run again with --debug for the traceback, and report it)",
+            f"uvms-pin: {type(exc).__name__}: {_one_line(exc)} (not an error uvms-pin expected: "
+            "run again with --debug for the traceback, and report it)",
             file=sys.stderr,
         )
         return EXIT_FAILURE

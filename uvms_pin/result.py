@@ -27,11 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import DescriptionError, ModelFileNotFoundError, ResultError
+from .errors import DescriptionError, ModelFileNotFoundError, ResultError, UsageError
 from .loader import load_description
 from .options import SimOptions
 from .regions import Drawable
-from .validation import output_file
+from .validation import output_file, replace_atomically, write_error
 
 __all__ = ["CURRENT_MONITORS", "RegionRecord", "RunInfo", "SimulationResult"]
 
@@ -233,8 +233,11 @@ class SimulationResult:
         ``monitor:<name>``, ``distance:<point>:<region>``, ``actuator:<name>``,
         and a JSON ``info`` record.
 
+        The file is written whole or not at all: to a temporary file, then renamed over ``path``.
+
         Raises:
-            UsageError: a path that cannot be written (checked before writing).
+            UsageError: a path that cannot be written (checked before writing), or a write that
+                failed (a full or read-only disk: ``path`` is then as it was).
         """
         path = output_file(path, field="path", source="SimulationResult.save").with_suffix(
             ".npz"
@@ -252,7 +255,16 @@ class SimulationResult:
         arrays.update({f"monitor:{name}": values for name, values in self.monitors.items()})
         arrays.update({f"distance:{record.key}": record.distance for record in self.regions})
         arrays.update({f"actuator:{name}": values for name, values in self.actuators.items()})
-        np.savez(path, info=json.dumps(info), **arrays)
+        try:
+            replace_atomically(path, lambda temporary: _savez(temporary, info=json.dumps(info), **arrays))
+        except OSError as exc:
+            kept = "the file there is unchanged" if path.exists() else "nothing was written"
+            raise UsageError(
+                f"cannot be written: {write_error(exc)} ({exc.strerror}); {kept}",
+                source="SimulationResult.save",
+                field="path",
+                value=str(path),
+            ) from None
         return path
 
     @classmethod
@@ -320,8 +332,11 @@ class SimulationResult:
         """Refuse a robot this result's configurations do not fit (a view, a page).
 
         Raises:
-            ResultError: ``robot`` has another ``nq`` or ``nv``, or a sample's
-                configuration is not one of its (a quaternion off unit norm).
+            ResultError: ``robot`` has another ``nq`` or ``nv``, a sample's
+                configuration is not one of its (a quaternion off unit norm), or
+                it puts the end effector elsewhere than the result recorded on
+                the first, middle and last samples (another arm of the same
+                ``nq``: a description that is not the one the run was made with).
         """
         nq, nv = self.q.shape[1], self.zeta.shape[1]
         if (robot.nq, robot.nv) != (nq, nv):
@@ -340,6 +355,27 @@ class SimulationResult:
                 field="q",
                 value=self.q[bad[0]],
             )
+        self._check_end_effector(robot, source)
+
+    def _check_end_effector(self, robot, source: str):
+        """The end-effector positions ``robot`` gives on a few samples are those the result recorded."""
+        for k in sorted({0, len(self.t) // 2, len(self.t) - 1}):
+            if not np.all(np.isfinite(self.q[k])) or not np.all(np.isfinite(self.p_e[k, :3])):
+                continue
+            recorded = self.p_e[k, :3]
+            gap = float(np.abs(robot.end_effector(self.q[k])[:3] - recorded).max())
+            # the run recorded p_e from q by the same forward kinematics, so the robot it was made with gives
+            # it again to round-off (1e-15 m per m of reach); a micrometre allows for a description read
+            # back through another path, and another arm is off by the difference of its links (cm)
+            if gap > _SAME_END_EFFECTOR * (1.0 + np.abs(recorded).max()):
+                raise ResultError(
+                    f"puts the end effector {gap:.3g} m from where the result recorded it at t = {self.t[k]:.6g} s "
+                    f"(sample {k}): not the robot the run was made with (does the result's description name "
+                    "another arm?)",
+                    source=source,
+                    field="robot",
+                    value=robot.name,
+                )
 
     @property
     def current(self) -> np.ndarray | None:
@@ -374,6 +410,8 @@ _DRAWABLE_SIZES = {
     "halfspace": (lambda k: (k,), False),
 }
 _POINTS = ("vehicle", "end_effector")
+#: How far (m, per m from the origin) a robot may put the end effector from a result's record (check_robot).
+_SAME_END_EFFECTOR = 1e-6
 _NONE = type(None)
 #: The metadata keys uvms-pin writes and reads back (the summary, the plots), and their types;
 #: others are kept as they are.
@@ -411,8 +449,8 @@ class _ArchiveReader:
         if key not in self.archive.files:
             raise self.error(
                 key,
-                f"is missing (the archive holds {', '.join(self.archive.files) or 'nothing'}): not a complete result "
-                "file",
+                f"is missing (the archive holds {', '.join(self.archive.files) or 'nothing'}): "
+                "not a complete result file",
             )
         try:
             return self.archive[key]
@@ -507,6 +545,12 @@ class _ArchiveReader:
                     f"must be {expected} finite numbers{' > 0' if name == 'size' and positive else ''} for a {kind}",
                     drawable[name],
                 )
+
+
+def _savez(path: Path, **arrays):
+    """``numpy.savez`` to exactly ``path`` (through a file object, so that no ``.npz`` is appended to it)."""
+    with open(path, "wb") as file:
+        np.savez(file, **arrays)
 
 
 def _of_type(value, kind) -> bool:

@@ -1,5 +1,9 @@
 """Xacro input, through the ``xacro`` package (the ``xacro`` extra), without ROS.
 
+A xacro file is a program: expanding it runs the Python of its ``${...}``
+expressions, whose sandbox can be escaped. Expand only files you trust as
+you would a script (docs/architecture.md, "Trust").
+
 ``$(find package)`` is resolved from a map the caller gives, instead of a ROS
 installation: xacro's one lookup function is swapped for the map while the
 file is expanded, and put back afterwards.
@@ -32,7 +36,8 @@ def _packages_from(packages: Mapping[str, str], source: Path):
         if package not in packages:
             known = ", ".join(sorted(packages)) or "none given"
             raise DescriptionError(
-                f"$(find {package}) names a package with no directory; pass packages={{'{package}': path}} (known: {known})",
+                f"$(find {package}) names a package with no directory; pass packages={{'{package}': path}} "
+                f"(known: {known})",
                 source=source,
                 field="packages",
                 value=package,
