@@ -408,7 +408,9 @@ def test_a_fins_angle_follows_its_limited_command_as_a_first_order_lag(eca_a9):
 
 def test_the_compiled_fluid_kernel_holds_to_its_twin_with_forward_speed_damping(eca_a9, rng):
     """tests/test_kernels.py holds the kernel to its twin on the bundled models, which have no D_F."""
-    from uvms_pin.kernels.fluid import fluid_terms, fluid_terms_reference
+    from reference import fluid_terms_reference
+
+    from uvms_pin.kernels.fluid import fluid_terms
 
     fluid = eca_a9.hydrodynamics.kernel
     assert np.any(fluid.body_forward_damping)

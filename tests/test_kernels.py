@@ -1,6 +1,6 @@
 """Every compiled kernel against its plain-numpy twin, on every model (Crocoddyl's ``*Derived`` pattern).
 
-The twins (``*_reference`` in each module of :mod:`uvms_pin.kernels`) follow
+The twins (``*_reference`` in ``tests/reference.py``) follow
 the formulas line by line with numpy; the kernels are loops written for
 speed. Both sum the same terms in a different order, so they agree to
 round-off: 1e-12 relative to each quantity's size. CI runs this file a
@@ -17,6 +17,16 @@ import pinocchio as pin
 import pytest
 from conftest import random_state
 from numba import njit
+from reference import (
+    body_wrenches_reference,
+    cholesky_solve_reference,
+    fluid_terms_reference,
+    forward_reference,
+    quadratic_potentials_reference,
+    region_control_reference,
+    state_status_reference,
+    task_space_positions_reference,
+)
 
 from uvms_pin.kernels import bind
 from uvms_pin.kernels.checks import (
@@ -28,18 +38,11 @@ from uvms_pin.kernels.checks import (
     STATE_QUATERNION,
     STATE_SECOND,
     state_status,
-    state_status_reference,
 )
-from uvms_pin.kernels.dynamics import cholesky_solve, cholesky_solve_reference, forward, forward_reference
-from uvms_pin.kernels.fluid import Flow, fluid_terms, fluid_terms_reference
-from uvms_pin.kernels.kinematics import task_space_positions, task_space_positions_reference
-from uvms_pin.kernels.potentials import (
-    QuadraticStack,
-    quadratic_potentials,
-    quadratic_potentials_reference,
-    region_control,
-    region_control_reference,
-)
+from uvms_pin.kernels.dynamics import cholesky_solve, forward
+from uvms_pin.kernels.fluid import BODY_PARTS, Flow, body_wrenches, fluid_terms
+from uvms_pin.kernels.kinematics import task_space_positions
+from uvms_pin.kernels.potentials import QuadraticStack, quadratic_potentials, region_control
 
 N_STATES = 8
 #: Same terms summed in another order: agreement to 1e-12 of the quantity's size.
@@ -86,6 +89,21 @@ def test_fluid_terms_match_the_reference(model, rng, current):
         fluid_terms_reference(jacobians, rates, zeta, zeta_dot, fluid, flow, expected_mass, expected_force)
         close(mass, expected_mass)
         close(force, expected_force)
+
+
+@pytest.mark.parametrize("current", [False, True], ids=["still water", "current"])
+def test_body_wrenches_match_the_reference(model, rng, current):
+    fluid = model.hydrodynamics.kernel
+    for _ in range(N_STATES):
+        q, zeta = random_state(model, rng)
+        zeta_dot = rng.normal(size=model.nv)
+        jacobians, rates, _ = joint_blocks(model, q, zeta)
+        flow = random_flow(model, q, rng) if current else None
+        parts = np.full((len(BODY_PARTS), len(model.hydrodynamics.bodies), 6), np.nan)  # every entry must be written
+        body_wrenches(jacobians, rates, zeta, zeta_dot, fluid, flow, parts)
+        expected = body_wrenches_reference(jacobians, rates, zeta, zeta_dot, fluid, flow)
+        for name, values in zip(BODY_PARTS, parts):
+            close(values, expected[name])
 
 
 def test_forward_matches_the_reference(model, rng):

@@ -31,7 +31,7 @@ import pinocchio as pin
 from .conventions import STANDARD_GRAVITY, euler_from_rotation, euler_rate_matrix
 from .errors import StateError
 from .kernels import STATE_OK, all_finite, bind, cholesky_solve, forward, task_space_positions
-from .kernels.fluid import body_damping_matrix, body_twists_reference, body_wrenches_reference, cross_star
+from .kernels.fluid import BODY_PARTS, body_damping_matrix, body_wrenches, cross_star
 from .validation import boolean, plain_vector, vector
 
 __all__ = ["FluidWrenches", "Terms"]
@@ -364,16 +364,17 @@ class Terms:
     # -- bodies ----------------------------------------------------------------
     def _twists(self):
         """Each body's twist and relative twist in its ``h``, (m, 6) each."""
-        return body_twists_reference(
-            self._joint_blocks()[0], self._zeta, self._robot.hydrodynamics.kernel, self._flow_arrays()
-        )
+        parts = self._body_parts()
+        return parts["twist"], parts["relative_twist"]
 
     def _body_parts(self, zeta_dot=None) -> dict:
+        """The parts of :func:`~uvms_pin.kernels.fluid.body_wrenches` by name (m, 6) each, at ``zeta_dot``."""
         jacobians, rates = self._joint_blocks()
         zeta_dot = self._robot.zero_v if zeta_dot is None else zeta_dot
-        return body_wrenches_reference(
-            jacobians, rates, self._zeta, zeta_dot, self._robot.hydrodynamics.kernel, self._flow_arrays()
-        )
+        fluid = self._robot.hydrodynamics.kernel
+        parts = np.empty((len(BODY_PARTS), fluid.body_block.shape[0], 6))
+        body_wrenches(jacobians, rates, self._zeta, zeta_dot, fluid, self._flow_arrays(), parts)
+        return dict(zip(BODY_PARTS, parts))
 
     @property
     def body_positions(self) -> np.ndarray:

@@ -7,14 +7,15 @@ than a third of Pinocchio's whole ``aba``), so these loops are compiled with
 numba instead.
 
 Every module here follows one pattern, as Crocoddyl keeps a Python
-``*Derived`` twin of each C++ model:
+``*Derived`` twin of each C++ model in its unit tests:
 
 * the module docstring states the formula, with its source;
-* the compiled kernel implements it;
+* the compiled kernel implements it, and is the one runtime path;
 * a ``*_reference`` function with the same signature implements it again in
-  plain numpy, loop by loop as the formula reads. ``tests/test_kernels.py``
-  holds every kernel to its reference on every bundled model, and CI runs
-  those tests once more with ``NUMBA_BOUNDSCHECK=1``.
+  plain numpy, loop by loop as the formula reads, in ``tests/reference.py``
+  (test code, not the package's). ``tests/test_kernels.py`` holds every
+  kernel to its twin on every bundled model, and CI runs those tests once
+  more with ``NUMBA_BOUNDSCHECK=1``.
 
 Kernels take named structures (:class:`FluidModel`, :class:`Flow`,
 :class:`QuadraticStack`: namedtuples of arrays) rather than long tuples of

@@ -31,9 +31,7 @@ __all__ = [
     "STATE_Q_NOT_FINITE",
     "STATE_SECOND",
     "all_finite",
-    "all_finite_reference",
     "state_status",
-    "state_status_reference",
 ]
 
 #: Codes returned by :func:`state_status`.
@@ -49,11 +47,6 @@ def all_finite(values) -> bool:
         if not np.isfinite(value):
             return False
     return True
-
-
-def all_finite_reference(values) -> bool:
-    """Plain twin of :func:`all_finite`."""
-    return bool(np.all(np.isfinite(values)))
 
 
 @njit(cache=True)
@@ -75,20 +68,5 @@ def state_status(q, first, second, quaternion_tolerance):
     if not all_finite(first):
         return STATE_FIRST
     if not all_finite(second):
-        return STATE_SECOND
-    return STATE_OK
-
-
-def state_status_reference(q, first, second, quaternion_tolerance):
-    """Plain twin of :func:`state_status`."""
-    if not all_finite_reference(q):
-        return STATE_Q_NOT_FINITE
-    if np.abs(q[:3]).max() > POSITION_LIMIT:
-        return STATE_FAR
-    if abs(q[3:7] @ q[3:7] - 1.0) > quaternion_tolerance:
-        return STATE_QUATERNION
-    if not all_finite_reference(first):
-        return STATE_FIRST
-    if not all_finite_reference(second):
         return STATE_SECOND
     return STATE_OK

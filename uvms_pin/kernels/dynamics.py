@@ -16,9 +16,9 @@ import numpy as np
 from numba import njit
 
 from .checks import STATE_OK, STATE_SECOND, all_finite
-from .fluid import fluid_terms, fluid_terms_reference
+from .fluid import fluid_terms
 
-__all__ = ["cholesky_solve", "cholesky_solve_reference", "forward", "forward_reference"]
+__all__ = ["cholesky_solve", "forward"]
 
 
 @njit(cache=True)
@@ -43,12 +43,6 @@ def cholesky_solve(mass, rhs):
             s -= L[j, i] * x[j]
         x[i] = s / L[i, i]
     return x
-
-
-def cholesky_solve_reference(mass, rhs):
-    """Plain twin of :func:`cholesky_solve` (raises the same LinAlgError)."""
-    np.linalg.cholesky(mass)
-    return np.linalg.solve(mass, rhs)
 
 
 @njit(cache=True)
@@ -78,12 +72,3 @@ def forward(tau, jacobians, rates, zeta, fluid, flow, mass, force, buoyancy):
     for i in range(n):
         rhs[i] = tau[i] - force[i]
     return STATE_OK, cholesky_solve(mass, rhs)
-
-
-def forward_reference(tau, jacobians, rates, zeta, fluid, flow, mass, force, buoyancy):
-    """Plain twin of :func:`forward`."""
-    if not np.all(np.isfinite(tau)):
-        return STATE_SECOND, np.empty(0)
-    force += buoyancy
-    fluid_terms_reference(jacobians, rates, zeta, np.zeros_like(zeta), fluid, flow, mass, force)
-    return STATE_OK, cholesky_solve_reference(mass, tau - force)

@@ -54,13 +54,11 @@ from numba import njit
 __all__ = [
     "Flow",
     "FluidModel",
+    "BODY_PARTS",
     "body_damping_matrix",
-    "body_twists_reference",
-    "body_wrenches_reference",
+    "body_wrenches",
     "cross_star",
     "fluid_terms",
-    "fluid_terms_reference",
-    "still_water",
 ]
 
 
@@ -305,62 +303,64 @@ def fluid_terms(jacobians, rates, zeta, zeta_dot, fluid, flow, mass, force):
                     mass[col, row] += s
 
 
-# -- the plain twin -----------------------------------------------------------
+#: The parts :func:`body_wrenches` gives, in the order of its output's first axis.
+BODY_PARTS = ("twist", "relative_twist", "inertia", "coriolis", "damping", "froude_krylov")
 
 
-def still_water(fluid: FluidModel) -> Flow:
-    """The :class:`Flow` of still water (the kernels take None for it)."""
-    m = fluid.body_block.shape[0]
-    return Flow(np.eye(3), np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3, 3)))
+@njit(cache=True)
+def body_wrenches(jacobians, rates, zeta, zeta_dot, fluid, flow, parts):
+    """Each body's twist and the fluid's wrench on it, part by part, in its frame ``h`` (module docstring).
+
+    Args:
+        jacobians, rates, zeta, zeta_dot, fluid, flow: as for :func:`fluid_terms`.
+        parts: (6, m, 6), filled in the order of :data:`BODY_PARTS`: the twist
+            ``u_b`` and the relative twist ``u_r`` (m/s, rad/s), then the
+            wrenches the fluid *exerts on* the body (N, N m): ``-M_A a_r``,
+            ``-u_r x* (M_A u_r)``, ``-D(u_r) u_r`` and ``[F_FK; r_B x F_FK]``.
+    """
+    work = np.zeros(72)
+    joint_twist, joint_acceleration, u, a, momentum, w = (
+        work[0:6],
+        work[6:12],
+        work[12:18],
+        work[18:24],
+        work[24:30],
+        work[30:36],
+    )
+    scratch = work[36:72]  # the Froude-Krylov wrench, then the current's working space
+    for b in range(fluid.body_block.shape[0]):
+        k, X = fluid.body_block[b], fluid.body_transform[b]
+        _matvec(jacobians[k], zeta, joint_twist)
+        _matvec(jacobians[k], zeta_dot, joint_acceleration)
+        _matvec(rates[k], zeta, joint_acceleration, True)
+        _matvec(X, joint_twist, u)
+        _matvec(X, joint_acceleration, a)
+        parts[0, b, :] = u
+        parts[5, b, :] = 0.0
+        if flow is not None:
+            _relative_to_flow(b, jacobians[k], X, u, a, flow, fluid, scratch)
+            parts[5, b, :] = scratch[6:12]
+        parts[1, b, :] = u
+        M_A = fluid.body_added_mass[b]
+        _matvec(M_A, a, w)
+        parts[2, b, :] = -w
+        _matvec(M_A, u, momentum)
+        w[:] = 0.0
+        _add_cross_star(u, momentum, w)
+        parts[3, b, :] = -w
+        _matvec(fluid.body_linear_damping[b], u, w)
+        _matvec(fluid.body_forward_damping[b], u, momentum)
+        for i in range(6):
+            w[i] += u[0] * momentum[i] + fluid.body_quadratic_damping[b, i] * abs(u[i]) * u[i]
+        parts[4, b, :] = -w
+
+
+# -- plain helpers for the analyses ---------------------------------------------
 
 
 def cross_star(v: np.ndarray, h: np.ndarray) -> np.ndarray:
     """``v x* h`` for a twist ``v = [v; omega]`` and a momentum ``h = [p; L]`` (Featherstone's dual cross)."""
     return np.r_[np.cross(v[3:], h[:3]), np.cross(v[:3], h[:3]) + np.cross(v[3:], h[3:])]
-
-
-def body_twists_reference(jacobians, zeta, fluid, flow) -> tuple[np.ndarray, np.ndarray]:
-    """Each body's twist ``u_b`` and relative twist ``u_b - [R_b^T v_c; 0]`` in its frame ``h``, (m, 6) each."""
-    m = fluid.body_block.shape[0]
-    flow = still_water(fluid) if flow is None else flow
-    joint_twists = np.array([J @ zeta for J in jacobians])
-    u = np.einsum("bij,bj->bi", fluid.body_transform, joint_twists[fluid.body_block]).reshape(m, 6)
-    relative = u.copy()
-    for b, k in enumerate(fluid.body_block):
-        relative[b, :3] -= (fluid.body_transform[b] @ jacobians[k])[:3, :3] @ flow.rotation.T @ flow.velocity[b]
-    return u, relative
-
-
-def body_wrenches_reference(jacobians, rates, zeta, zeta_dot, fluid, flow) -> dict[str, np.ndarray]:
-    """The fluid's wrench on each body, part by part, in its frame ``h`` about its origin (module docstring).
-
-    Returns:
-        ``{"twist", "relative_twist", "inertia", "coriolis", "damping",
-        "froude_krylov"}``, each (m, 6). The last four are the wrenches the
-        fluid *exerts on* the body (N, N m): ``-M_A a_r``,
-        ``-u_r x* (M_A u_r)``, ``-D(u_r) u_r`` (:func:`body_damping_matrix`) and
-        ``[F_FK; r_B x F_FK]``.
-    """
-    flow = still_water(fluid) if flow is None else flow
-    parts = {name: [] for name in ("twist", "relative_twist", "inertia", "coriolis", "damping", "froude_krylov")}
-    for b, k in enumerate(fluid.body_block):
-        X, J = fluid.body_transform[b], jacobians[k]
-        u = X @ J @ zeta
-        a = X @ (J @ zeta_dot + rates[k] @ zeta)
-        to_body = (X @ J)[:3, :3] @ flow.rotation.T  # R_b^T
-        c = to_body @ flow.velocity[b]
-        path_velocity = to_body.T @ u[:3]
-        c_dot = -np.cross(u[3:], c) + to_body @ (flow.time_rate[b] + flow.gradient[b] @ path_velocity)
-        u_r, a_r = u - np.r_[c, np.zeros(3)], a - np.r_[c_dot, np.zeros(3)]
-        F = fluid.body_displaced_mass[b] * to_body @ (flow.time_rate[b] + flow.gradient[b] @ flow.velocity[b])
-        M_A = fluid.body_added_mass[b]
-        parts["twist"].append(u)
-        parts["relative_twist"].append(u_r)
-        parts["inertia"].append(-M_A @ a_r)
-        parts["coriolis"].append(-cross_star(u_r, M_A @ u_r))
-        parts["damping"].append(-body_damping_matrix(fluid, b, u_r) @ u_r)
-        parts["froude_krylov"].append(np.r_[F, np.cross(fluid.body_buoyancy_centre[b], F)])
-    return {name: np.array(values).reshape(-1, 6) for name, values in parts.items()}
 
 
 def body_damping_matrix(fluid: FluidModel, b: int, u_r: np.ndarray) -> np.ndarray:
@@ -375,13 +375,3 @@ def body_damping_matrix(fluid: FluidModel, b: int, u_r: np.ndarray) -> np.ndarra
         + u_r[0] * fluid.body_forward_damping[b]
         + np.diag(fluid.body_quadratic_damping[b] * np.abs(u_r))
     )
-
-
-def fluid_terms_reference(jacobians, rates, zeta, zeta_dot, fluid, flow, mass, force):
-    """Plain twin of :func:`fluid_terms`, from the per-body wrenches of :func:`body_wrenches_reference`."""
-    parts = body_wrenches_reference(jacobians, rates, zeta, zeta_dot, fluid, flow)
-    on_fluid = -(parts["inertia"] + parts["coriolis"] + parts["damping"] + parts["froude_krylov"])
-    for b, k in enumerate(fluid.body_block):
-        force += jacobians[k].T @ fluid.body_transform[b].T @ on_fluid[b]
-    for J, M_A in zip(jacobians, fluid.block_added_mass):
-        mass += J.T @ M_A @ J

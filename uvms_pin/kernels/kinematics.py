@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from numba import njit
 
-__all__ = ["task_space_positions", "task_space_positions_reference"]
+__all__ = ["task_space_positions"]
 
 
 @njit(cache=True)
@@ -38,13 +38,3 @@ def task_space_positions(q, rotation, translation, frame_jacobian, out):
             out[(6 + i) * nv + col] = frame_jacobian[i, col]
         out[12 * nv + i] = q[i]
         out[12 * nv + 6 + i] = translation[i]
-
-
-def task_space_positions_reference(q, rotation, translation, frame_jacobian, out):
-    """Plain twin of :func:`task_space_positions`."""
-    nv = frame_jacobian.shape[1]
-    J = out[: 12 * nv].reshape(12, nv)
-    J[0:3, 0:3] = rotation
-    J[6:9] = frame_jacobian[:3]
-    out[12 * nv : 12 * nv + 3] = q[:3]
-    out[12 * nv + 6 : 12 * nv + 9] = translation

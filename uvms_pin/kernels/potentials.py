@@ -35,11 +35,8 @@ __all__ = [
     "DISTANCE",
     "PAPER",
     "QuadraticStack",
-    "distance_excess",
     "quadratic_potentials",
-    "quadratic_potentials_reference",
     "region_control",
-    "region_control_reference",
 ]
 
 
@@ -65,46 +62,6 @@ class QuadraticStack(NamedTuple):
     d: np.ndarray
     gain: np.ndarray
     shape: np.ndarray
-
-
-def distance_excess(s: np.ndarray, A: np.ndarray, b: np.ndarray, d: float) -> tuple[float, np.ndarray]:
-    """``(e, de/ds)``: how far the offset ``s`` lies outside ``s^T A s + b^T s + d <= 0``, and its gradient.
-
-    The objectives of uvms-pin's regions are of four kinds, told apart by
-    ``(A, b, d)``; ``n`` is the norm of ``s`` on the components ``A`` acts on:
-
-    * a plane (``A = 0``): ``e = (b.s + d) / |b|``, the signed distance;
-    * an ellipsoid, sphere or box axis (``A >= 0``, ``d < 0``), with
-      ``q = s^T A s / (-d)``: ``e = n (1 - q^-1/2)`` outside (``q > 1``),
-      the distance to the surface along the ray from the centre (exact for a
-      sphere and a box axis, an upper bound for an ellipsoid);
-    * a point (``A >= 0``, ``d = 0``): ``e = (s^T A s)^1/2``;
-    * the outside of a sphere (``A <= 0``, ``d > 0``), with
-      ``q = s^T A s / (-d)``: ``e = n (q^-1/2 - 1)`` inside it.
-
-    ``e <= 0`` (and a zero gradient) where the objective holds.
-    """
-    if not np.any(A):
-        norm = np.linalg.norm(b)
-        return (b @ s + d) / norm, b / norm
-    As = A @ s
-    q = s @ As
-    mask = np.diag(A) != 0
-    n = np.linalg.norm(s[mask])
-    s_P = np.where(mask, s, 0.0)
-    if d == 0.0:
-        e = np.sqrt(max(q, 0.0))
-        return e, (As / e if e > 0 else np.zeros(6))
-    q_hat = q / -d
-    if d < 0.0:
-        if q_hat <= 1.0:
-            return 0.0, np.zeros(6)
-        return n * (1 - q_hat**-0.5), (1 - q_hat**-0.5) * s_P / n + n * q_hat**-1.5 * As / -d
-    if q_hat >= 1.0:
-        return 0.0, np.zeros(6)
-    if n == 0.0:  # the centre of a keep-out sphere: no direction to push
-        return np.sqrt(d), np.zeros(6)
-    return n * (q_hat**-0.5 - 1), (q_hat**-0.5 - 1) * s_P / n - n * q_hat**-1.5 * As / -d
 
 
 @njit(cache=True, inline="always")
@@ -200,33 +157,6 @@ def quadratic_potentials(x, stack, values, potentials, gradient):
     return total
 
 
-def _offset(x, c):
-    s = np.asarray(x, float) - c
-    s[3:] -= 2.0 * np.pi * np.floor((s[3:] + np.pi) / (2.0 * np.pi))
-    return s
-
-
-def quadratic_potentials_reference(x, stack, values, potentials, gradient):
-    """Plain twin of :func:`quadratic_potentials`."""
-    gradient[:] = 0.0
-    potentials[:] = 0.0
-    for j, (A, b, c, d, k, shape) in enumerate(zip(*stack)):
-        s = _offset(x, c)
-        f = s @ A @ s + b @ s + d
-        values[j] = f
-        if f <= 0:
-            continue
-        if shape == PAPER:
-            potentials[j] = 0.5 * k * f**2
-            gradient += k * f * (2 * A @ s + b)
-        else:
-            e, de = distance_excess(s, A, b, d)
-            if e > 0:
-                potentials[j] = 0.5 * k * e**2
-                gradient += k * e * de
-    return float(np.sum(potentials))
-
-
 @njit(cache=True)
 def region_control(zeta, J, eta, p_e, damping, compensation, vehicle, end_effector, extra_gradient):
     """``tau`` (nv,) of eq. (23).
@@ -255,13 +185,3 @@ def region_control(zeta, J, eta, p_e, damping, compensation, vehicle, end_effect
             s -= J[row, col] * gradient[row]
         tau[col] = s
     return tau
-
-
-def region_control_reference(zeta, J, eta, p_e, damping, compensation, vehicle, end_effector, extra_gradient):
-    """Plain twin of :func:`region_control`."""
-    gradient = np.array(extra_gradient, dtype=float)
-    for stack, x, rows in ((vehicle, eta, slice(0, 6)), (end_effector, p_e, slice(6, 12))):
-        part = np.zeros(6)
-        quadratic_potentials_reference(x, stack, np.zeros(len(stack.d)), np.zeros(len(stack.d)), part)
-        gradient[rows] += part
-    return compensation - J.T @ gradient - damping * zeta

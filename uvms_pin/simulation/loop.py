@@ -35,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..controller import Controller
-from ..errors import SimulationError, StateError
+from ..errors import AllocationError, SimulationError, StateError
 from .plant import Actuated, Plant
 
 __all__ = ["ClosedLoop"]
@@ -143,7 +143,7 @@ class ClosedLoop:
             else:
                 actuated = self.actuate(terms, y)
                 zeta_dot, rotor_rate = terms.acceleration(actuated.applied), actuated.rotor_rate
-        except StateError as exc:
+        except (StateError, AllocationError) as exc:  # a controller's bad force, an allocation that failed
             raise SimulationError(
                 f"failed at t = {t:.6g} s: {exc}", source="simulate", field="state", value=y
             ) from None
