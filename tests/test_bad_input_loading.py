@@ -1,4 +1,4 @@
-"""Bad input outside the simulation loop, answered (issue 22, item 6): a link of mass 0 with an
+"""Bad input outside the simulation loop, answered: a link of mass 0 with an
 inertia, an ill-conditioned mass matrix, a model path that is not a file, and a result drawn
 with a robot that is not the one it was made with.
 """

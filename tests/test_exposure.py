@@ -1,4 +1,4 @@
-"""Nothing exposed, nothing left running (issue 22, item 5): the meshcat server of a view listens on
+"""Nothing exposed, nothing left running: the meshcat server of a view listens on
 loopback unless told otherwise, dies with its owner however the owner dies, and is not left behind
 by a view that fails.
 """

@@ -55,7 +55,7 @@ def _gains(**options):
 NAN6 = np.full(6, np.nan)
 
 REGION_CASES = {
-    # A3: the finite-difference check of a user gradient may not be skipped
+    # the finite-difference check of a user gradient may not be skipped
     "custom_samples_none": (
         lambda r: CustomRegion(_square, lambda y: 30.0 * y, ("x",), None),
         errors.RegionError,
@@ -88,7 +88,7 @@ REGION_CASES = {
         errors.RegionError,
         "custom: function = array([-0.5])",
     ),
-    # B4: sizes whose squares overflow a float
+    # sizes whose squares overflow a float
     "sphere_radius_1e308": (lambda r: Sphere([0, 0], 1e308, ("x", "z")), errors.RegionError, "sphere: radius = 1e+308"),
     "repulsive_margin_1e200": (
         lambda r: RepulsiveSphere([0, 0], 1.0, ("x", "z"), margin=1e200),
@@ -105,13 +105,12 @@ REGION_CASES = {
         errors.RegionError,
         "ellipsoid: semi_axes = 1e+200",
     ),
-    # B5
     "ellipsoid_ragged_semi_axes": (
         lambda r: Ellipsoid([0, 0], [[1.0], [0, 1.0]], ("x", "z")),
         errors.RegionError,
         "ellipsoid: semi_axes = [[1.0], [0, 1.0]]",
     ),
-    # A4 and B9: a point that is not 6 finite numbers
+    # a point that is not 6 finite numbers
     "region_set_evaluate_nan": (
         lambda r: RegionSet([_box()], "vehicle").evaluate(NAN6),
         errors.StateError,
@@ -150,7 +149,7 @@ REGION_CASES = {
     ),
     "box_distance_rows_of_five": (lambda r: _box().distance(np.zeros((2, 5))), errors.StateError, "b.distance: x = "),
     "custom_potential_nan": (lambda r: _custom().potential(NAN6), errors.StateError, "custom.potential: x = "),
-    # A5: booleans are not gains
+    # booleans are not gains
     "damping_booleans": (_gains(damping=(True, True)), errors.GainError, "RegionController: damping = (True, True)"),
     "damping_numpy_booleans": (
         _gains(damping=np.ones(8, dtype=bool)),
@@ -167,7 +166,7 @@ REGION_CASES = {
         errors.GainError,
         "RegionController: integral_gain = True",
     ),
-    # B10: the controller's methods take an evaluation, and a state of its own shape
+    # the controller's methods take an evaluation, and a state of its own shape
     "torque_of_a_string": (
         lambda r: _controller(r).torque("t"),
         errors.StateError,
@@ -234,7 +233,7 @@ REGION_CASES = {
         "Terms.task_space: attitude = 'yes'",
     ),
     "task_space_attitude_one": (lambda r: _terms(r).task_space(1), errors.StateError, "Terms.task_space: attitude = 1"),
-    # D1: a time that is not finite is refused by name, not blamed on q
+    # a time that is not finite is refused by name, not blamed on q
     "forward_dynamics_t_nan": (
         lambda r: r.forward_dynamics(*_state(r), np.zeros(r.nv), current=GaussMarkov(), t=np.nan),
         errors.StateError,
@@ -358,14 +357,14 @@ def test_bad_controller_for_simulate(odin, controller, error, field):
 
 @pytest.mark.parametrize("rtol", [1.0, 2.5, 1e308])
 def test_a_relative_tolerance_of_one_or_more_is_refused(odin, rtol):
-    # D2: with rtol >= 1 any step passes, and the run "diverges" for no reason of its own
+    # with rtol >= 1 any step passes, and the run "diverges" for no reason of its own
     with pytest.raises(errors.StateError, match=r"simulate: rtol = .*: must be below 1"):
         uvms_pin.simulate(odin, None, None, None, 0.1, rtol=rtol, progress=False)
 
 
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # the start's record() sees the same overflow
 def test_a_gain_whose_potential_overflows_at_the_start_is_named(odin):
-    # D9: k max(0, f) df/dx overflows for k = 1e308 with f = 25 m^2 at the start
+    # k max(0, f) df/dx overflows for k = 1e308 with f = 25 m^2 at the start
     controller = RegionController(
         odin, vehicle=[_box(gain=1e308)], end_effector=[], damping=(35, 0.1), check_reachability=False
     )
@@ -379,7 +378,7 @@ def test_a_gain_whose_potential_overflows_at_the_start_is_named(odin):
 
 # -- the valid edge cases next to them ------------------------------------------------------------
 def test_no_regions_are_trivially_reachable_and_a_run_without_them_holds_still(odin):
-    # B1: with gravity compensation and no potential, a start at rest stays at rest
+    # with gravity compensation and no potential, a start at rest stays at rest
     controller = RegionController(odin, vehicle=[], end_effector=[], damping=(1, 1))
     assert np.array_equal(controller.check_reachability(), odin.neutral_configuration)
     q0 = odin.configuration([0.5, 0, 0.5, 0.1, 0.2, 0.3], [-1.6, 1.2])

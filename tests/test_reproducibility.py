@@ -1,4 +1,4 @@
-"""The same input gives the same answer, bit for bit (issue 22, item 3).
+"""The same input gives the same answer, bit for bit.
 
 ProxSuite's vectorised builds (AVX2, AVX-512) give answers whose last bits depend on where
 the solver's workspace lies in memory, so the bounded least-squares allocator was not

@@ -1,4 +1,4 @@
-"""A result file is written whole or not at all, and the files beside it belong to it (issue 22, item 2).
+"""A result file is written whole or not at all, and the files beside it belong to it.
 
 The full disk is a 1 MB tmpfs (conftest.small_disk): a result of paper_square over 1 s is about
 75 kB, its three figures about 175 kB, so a first run fits and a filled disk takes nothing more.

@@ -1,4 +1,4 @@
-"""A study's table is never lost or mixed (issue 22, item 1): rebuilt tables, the study's record,
+"""A study's table is never lost or mixed: rebuilt tables, the study's record,
 one study and one sweep per folder, run ids that cover the model files, damaged parts, full and
 read-only disks, and xacro model files refused unless allowed.
 
