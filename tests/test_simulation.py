@@ -152,3 +152,12 @@ def test_regions_reached_at_the_start_count_as_entered_at_zero(odin, square):
     q0 = odin.configuration([5.5, 0, 5.3, 0, 0, 0], [-1.6167, 1.1726])
     run = uvms_pin.simulate(odin, square.controller, q0, None, 2.0)
     assert run.entry_times["vehicle:vehicle square"] == 0.0
+
+
+def test_the_right_hand_side_reads_a_strided_state_as_a_contiguous_one(square, rng):
+    # scipy's implicit methods estimate their Jacobian on columns of a matrix: strided views of y
+    loop = uvms_pin.ClosedLoop(uvms_pin.Plant(square.robot), square.controller, square.q0)
+    y = np.r_[0.01 * rng.normal(size=square.robot.nv), 0.1 * rng.normal(size=square.robot.nv)]
+    columns = np.repeat(y[:, None], 3, axis=1)
+    assert not columns[:, 1].flags.c_contiguous
+    assert np.array_equal(loop.rhs(0.0, columns[:, 1]), loop.rhs(0.0, y))

@@ -128,6 +128,7 @@ class ClosedLoop:
     def rhs(self, t, y) -> np.ndarray:
         """``dy/dt`` at ``(t, y)``: evaluate, torque, actuate, accelerate (module docstring)."""
         self.n_rhs += 1
+        y = np.ascontiguousarray(y)  # the implicit methods' Jacobian passes strided columns; the kernels read C order
         robot, controller = self.robot, self.controller
         model, nv = robot.model, robot.nv
         zeta = y[nv : 2 * nv]
