@@ -20,9 +20,12 @@ $(BENCH_INSTALLED): $(INSTALLED)
 
 install: $(INSTALLED)
 
+# ruff (from the dev extra) checks lint and format first, with pyproject.toml's configuration.
 # The kernel tests run a second time with numba's bounds checking on (and their own
 # cache, so that no unchecked compiled code is reused).
 test: $(INSTALLED)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest
 	NUMBA_BOUNDSCHECK=1 NUMBA_CACHE_DIR=$(VENV)/numba-boundscheck $(BIN)/python -m pytest -q tests/test_kernels.py
 

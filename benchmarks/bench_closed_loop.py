@@ -140,7 +140,8 @@ def main(argv=None) -> dict:
     )
     print(
         f"  wall time (median of {args.repeats}), integration plus recording the samples: {wall:.2f} s = "
-        f"{factor:.0f}x real time (target >= {TARGET_REAL_TIME_FACTOR:g}x: {'met' if factor >= TARGET_REAL_TIME_FACTOR else 'NOT met'})"
+        f"{factor:.0f}x real time "
+        f"(target >= {TARGET_REAL_TIME_FACTOR:g}x: {'met' if factor >= TARGET_REAL_TIME_FACTOR else 'NOT met'})"
     )
     print(f"  of which the integration alone: {run.wall_time:.2f} s = {run.real_time_factor:.0f}x real time")
     print(f"  right-hand-side evaluations: {run.n_rhs}")
@@ -153,12 +154,15 @@ def main(argv=None) -> dict:
         f"{rhs_current / rhs:.2f}x the still-water one"
     )
     print(
-        f"  the same through ODIN's eight thrusters (bounded least squares, first-order rotors): {rhs_thrusters:.1f} us = "
+        "  the same through ODIN's eight thrusters "
+        f"(bounded least squares, first-order rotors): {rhs_thrusters:.1f} us = "
         f"{rhs_thrusters / aba:.1f}x pinocchio.aba, {rhs_thrusters / rhs:.2f}x the direct one"
     )
     print(
-        f"  paper_square_thrusters (saturated for {saturated_runs[-1].actuators['saturated'].mean() * saturated.duration:.1f} s): "
-        f"{saturated_wall:.2f} s = {saturated.duration / saturated_wall:.0f}x real time, {saturated_runs[-1].n_rhs} right-hand sides"
+        "  paper_square_thrusters (saturated for "
+        f"{saturated_runs[-1].actuators['saturated'].mean() * saturated.duration:.1f} s): "
+        f"{saturated_wall:.2f} s = {saturated.duration / saturated_wall:.0f}x "
+        f"real time, {saturated_runs[-1].n_rhs} right-hand sides"
     )
     peer = mujoco_wall(scenario.duration, args.repeats)
     if peer is None:

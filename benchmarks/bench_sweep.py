@@ -66,7 +66,10 @@ def warm_cluster(workers: int, stack: contextlib.ExitStack):
 
 
 def timed_sweep(cluster, client, runs: int, seed: int) -> dict:
-    """One sweep of ``runs`` runs into a fresh directory: its rate, its runs' wall times, the workers' CPU time per run."""
+    """One sweep of ``runs`` runs into a fresh directory.
+
+    Returns its rate, its runs' wall times and the workers' CPU time per run.
+    """
     before = sum(s["cpu"] for s in client.run(worker_stats).values())
     with tempfile.TemporaryDirectory() as out:
         began, own = time.perf_counter(), time.process_time()
@@ -116,15 +119,19 @@ def main(argv=None) -> dict:
     memory = float(np.median(one["memory"] + two["memory"]))
     cpu = float(np.median([one["cpu"], two["cpu"]]))
     print(
-        f"{SCENARIO} shortened to {DURATION:g} s, {args.runs} runs per sweep, medians of {args.repeats} sweeps each, table written as it goes"
+        f"{SCENARIO} shortened to {DURATION:g} s, "
+        f"{args.runs} runs per sweep, medians of {args.repeats} sweeps each, table written as it goes"
     )
     print(
-        f"  load average over the last minute: {load:.2f} before, {os.getloadavg()[0]:.2f} after, on {os.cpu_count()} cores"
+        f"  load average over the last minute: {load:.2f} before, "
+        f"{os.getloadavg()[0]:.2f} after, on {os.cpu_count()} cores"
     )
     for workers, f in figures.items():
         print(
-            f"  {workers} worker{'s' if workers > 1 else ''}: {f['rate']:.2f} runs/s ({', '.join(f'{r:.2f}' for r in f['rates'])}); "
-            f"one run {f['run_time']:.2f} s wall, {f['cpu']:.2f} s CPU on its worker; start-up and warm-up {f['startup']:.1f} s; "
+            f"  {workers} worker{'s' if workers > 1 else ''}: {f['rate']:.2f} runs/s "
+            f"({', '.join(f'{r:.2f}' for r in f['rates'])}); "
+            f"one run {f['run_time']:.2f} s wall, {f['cpu']:.2f} s CPU on its worker; "
+            f"start-up and warm-up {f['startup']:.1f} s; "
             f"memory {', '.join(f'{m:.0f}' for m in f['memory'])} MB per worker"
         )
     print(f"  scaling efficiency, 2 workers against 1: {efficiency:.0%}")
@@ -134,7 +141,8 @@ def main(argv=None) -> dict:
     print(f"  sizing: {STUDY_RUNS:,} runs = {STUDY_RUNS * cpu / 3600:.1f} worker-hours at {cpu:.2f} s of CPU per run;")
     for workers in (10, 50, 100):
         print(
-            f"    on {workers} workers at {scaling:.0%} efficiency: {STUDY_RUNS * cpu / (workers * scaling) / 60:.0f} min, "
+            f"    on {workers} workers at {scaling:.0%} efficiency: "
+            f"{STUDY_RUNS * cpu / (workers * scaling) / 60:.0f} min, "
             f"{workers * memory / 1024:.1f} GB of worker memory"
         )
     return {

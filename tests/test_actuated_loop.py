@@ -152,8 +152,9 @@ def test_a_robot_without_thrusters_has_no_actuation():
 
 
 def test_the_power_balance_uses_the_force_the_plant_received():
-    """Saturated, with lagging rotors: V's rate is ``zeta . (tau - n) + ...`` with the applied tau, not the requested one.
+    """Saturated, with lagging rotors: V's rate is taken with the applied tau, not the requested one.
 
+    That rate is ``zeta . (tau - n) + ...``.
     Integrated with the trapezoid rule at 400 Hz, the recorded rate must give back V's change. The
     rule's error is at most h^2 T max|V''| / 12, about 0.02 J here (h = 2.5 ms, T = 2.5 s,
     |V''| up to about 1.6e4 W/s in the first tenth of a second); the requested force, up to

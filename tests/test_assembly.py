@@ -21,11 +21,14 @@ WORKCLASS = REPO / "urdf" / "workclass_rov" / "workclass_rov.urdf"
 FORWARD = pin.SE3(pin.rpy.rpyToMatrix(0, -np.pi / 2, 0), np.array([1.3, 0.0, -0.6]))
 
 ARM = """<robot name="stick">
-  <link name="base"><inertial><mass value="1.0"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+  <link name="base"><inertial><mass value="1.0"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
     <collision><origin xyz="0 0 0.05"/><geometry><box size="0.1 0.08 0.06"/></geometry></collision></link>
-  <joint name="shoulder" type="revolute"><parent link="base"/><child link="stick"/><origin xyz="0 0 0.1"/><axis xyz="0 1 0"/>
+  <joint name="shoulder" type="revolute"><parent link="base"/><child link="stick"/>
+    <origin xyz="0 0 0.1"/><axis xyz="0 1 0"/>
     <limit lower="-3" upper="3" effort="10" velocity="1"/></joint>
-  <link name="stick"><inertial><origin xyz="0 0 0.25"/><mass value="2.0"/><inertia ixx="0.04" iyy="0.04" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial>
+  <link name="stick"><inertial><origin xyz="0 0 0.25"/><mass value="2.0"/>
+    <inertia ixx="0.04" iyy="0.04" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial>
     <collision><origin xyz="0 0 0.25"/><geometry><cylinder radius="0.03" length="0.5"/></geometry></collision></link>
 </robot>"""
 
@@ -129,7 +132,8 @@ def test_arm_with_its_own_hydrodynamic_block(tmp_path):
 def test_unknown_arm_name_lists_the_available_ones():
     with pytest.raises(
         errors.UnknownModelError,
-        match=r"assemble: arm = 'bravo9': is neither a URDF file nor an example-robot-data robot \(names: .*bravo7_no_ee.*ur5.*z1",
+        match=r"assemble: arm = 'bravo9': is neither a URDF file nor an example-robot-data robot "
+        r"\(names: .*bravo7_no_ee.*ur5.*z1",
     ):
         uvms_pin.assemble(WORKCLASS, "bravo9")
 
@@ -137,18 +141,23 @@ def test_unknown_arm_name_lists_the_available_ones():
 def test_mount_link_that_does_not_exist():
     with pytest.raises(
         errors.UnknownLinkError,
-        match=r"workclass_rov.urdf: mount_link = 'front_plate': is not a link of the vehicle \(links: base_link, thruster_0, .*thruster_7\)",
+        match=r"workclass_rov.urdf: mount_link = 'front_plate': is not a link of the vehicle "
+        r"\(links: base_link, thruster_0, .*thruster_7\)",
     ):
         uvms_pin.assemble(WORKCLASS, "bravo7_no_ee", mount_link="front_plate")
 
 
 def test_hydrodynamic_block_for_a_link_absent_from_the_assembled_model(tmp_path):
-    entry = '<link name="oberon7/link1"><volume>0.01</volume><hydrodynamic_model><type>fossen</type></hydrodynamic_model></link>\n    </plugin>'
+    entry = (
+        '<link name="oberon7/link1"><volume>0.01</volume>'
+        "<hydrodynamic_model><type>fossen</type></hydrodynamic_model></link>\n    </plugin>"
+    )
     vehicle = write_urdf(tmp_path, WORKCLASS.read_text().replace("</plugin>", entry, 1), "rov.urdf")
     with (
         pytest.raises(
             errors.UnknownLinkError,
-            match=r"rov.urdf\+example-robot-data:bravo7_no_ee: <plugin><link name> = 'oberon7/link1': is not a link of this model \(links: .*bravo_link1",
+            match=r"rov.urdf\+example-robot-data:bravo7_no_ee: <plugin><link name> = 'oberon7/link1': "
+            r"is not a link of this model \(links: .*bravo_link1",
         ),
         warnings.catch_warnings(),
     ):

@@ -199,7 +199,8 @@ def test_currents_are_reported_as_unused(tmp_path):
     density = "<fluid_density>1000.0</fluid_density>"
     with pytest.warns(
         UserWarning,
-        match=r"<plugin> <flow_velocity_topic> is not read: uvms-pin takes the current from simulate\(..., current=...\)",
+        match=r"<plugin> <flow_velocity_topic> is not read: "
+        r"uvms-pin takes the current from simulate\(..., current=...\)",
     ):
         load_variant(
             tmp_path, density, density + "<flow_velocity_topic>hydrodynamics/current_velocity</flow_velocity_topic>"

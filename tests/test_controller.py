@@ -105,8 +105,10 @@ def test_stall_where_the_pulls_cancel_is_reported(tmp_path):
     vehicle = uvms_pin.load_string(
         '<robot name="block"><uvms_pin frame_convention="frd"/><link name="hull"><inertial><mass value="10"/>'
         '<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>'
-        '<gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so"><link name="hull"><volume>0.01</volume>'
-        "<hydrodynamic_model><type>fossen</type><linear_damping>-5 -5 -5 -1 -1 -1</linear_damping></hydrodynamic_model></link>"
+        '<gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so">'
+        '<link name="hull"><volume>0.01</volume>'
+        "<hydrodynamic_model><type>fossen</type>"
+        "<linear_damping>-5 -5 -5 -1 -1 -1</linear_damping></hydrodynamic_model></link>"
         "</plugin></gazebo></robot>",
         source="block",
     )

@@ -41,7 +41,8 @@ def neutral_ball():
     return uvms_pin.load_string(
         f'<robot name="ball"><uvms_pin frame_convention="frd"/><link name="hull"><inertial><mass value="{mass!r}"/>'
         f'<inertia ixx="{inertia!r}" iyy="{inertia!r}" izz="{inertia!r}" ixy="0" ixz="0" iyz="0"/></inertial></link>'
-        '<gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so"><fluid_density>1000</fluid_density>'
+        '<gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so">'
+        "<fluid_density>1000</fluid_density>"
         f'<link name="hull"><hydrodynamic_model><type>sphere</type><radius>{radius}</radius>'
         "<linear_damping>-20 -20 -20 -1 -1 -1</linear_damping></hydrodynamic_model></link>"
         "</plugin></gazebo></robot>",
@@ -63,7 +64,10 @@ def test_a_neutral_body_left_in_a_current_ends_moving_with_the_water():
 
 
 def test_an_accelerating_current_pushes_with_the_displaced_and_the_added_mass():
-    """Held still in water accelerating at a: F = (rho V + m_a) a, 3/2 rho V a for a sphere (Froude-Krylov + added mass)."""
+    """Held still in water accelerating at a: F = (rho V + m_a) a, 3/2 rho V a for a sphere.
+
+    The two parts are the Froude-Krylov force and the added mass.
+    """
     ball = neutral_ball()
     accelerating = Uniform([[0.0, 0.0, 0.0], [1.0, -0.5, 0.2]], times=[0.0, 10.0])  # a = (0.1, -0.05, 0.02) m/s^2
     q = ball.configuration(np.zeros(6))

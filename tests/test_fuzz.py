@@ -969,7 +969,8 @@ def test_other_joint_types_load_and_run(text, nq, nv):
 def test_zero_mass_frames_are_fine():
     # a chain of massless sensor frames on fixed joints, as UUV Simulator's snippets add them
     frames = "".join(
-        f'<link name="sensor_{k}"/><joint name="sensor_{k}_joint" type="fixed"><parent link="{"base_link" if k == 0 else f"sensor_{k - 1}"}"/>'
+        f'<link name="sensor_{k}"/><joint name="sensor_{k}_joint" type="fixed">'
+        f'<parent link="{"base_link" if k == 0 else f"sensor_{k - 1}"}"/>'
         f'<child link="sensor_{k}"/><origin xyz="0.1 0 0"/></joint>'
         for k in range(3)
     )

@@ -64,7 +64,11 @@ def test_bad_scenario_file(tmp_path, old, new, message):
 
 
 def test_keys_that_place_an_arm_need_one(tmp_path):
-    text = '[scenario]\nduration = 1.0\n\n[model]\nvehicle = "workclass_rov"\nmount_xyz = "abc"\n\n[initial]\neta = [0, 0, 10, 0, 0, 0]\n\n[controller]\ndamping = [20.0, 0.1]\n'
+    text = (
+        "[scenario]\nduration = 1.0\n\n"
+        '[model]\nvehicle = "workclass_rov"\nmount_xyz = "abc"\n\n'
+        "[initial]\neta = [0, 0, 10, 0, 0, 0]\n\n[controller]\ndamping = [20.0, 0.1]\n"
+    )
     path = tmp_path / "alone.toml"
     path.write_text(text)
     with pytest.raises(errors.ScenarioError, match=r"alone.toml: model.mount_xyz = 'abc': needs model.arm"):

@@ -30,7 +30,11 @@ ORIGIN = '<origin xyz="0.20 0 0.20"'
 DENSITY = "<fluid_density>1000.0</fluid_density>"
 VOLUME = "<volume>0.12479</volume>"
 RADIUS = "<radius>0.02</radius>"
-THRUSTER_AXIS = '<joint name="thruster_0_joint" type="continuous">\n    <origin xyz="-0.890895 0.334385 0.528822" rpy="0 -1.3007938915 -0.9286896950"/>\n    <axis xyz="1 0 0"/>'
+THRUSTER_AXIS = (
+    '<joint name="thruster_0_joint" type="continuous">\n    '
+    '<origin xyz="-0.890895 0.334385 0.528822" rpy="0 -1.3007938915 -0.9286896950"/>\n    '
+    '<axis xyz="1 0 0"/>'
+)
 SDF = "<world><plugin><constant_current><velocity><mean>0.2</mean></velocity></constant_current></plugin></world>"
 
 
@@ -164,10 +168,13 @@ SIZE_CASES = {
 def test_a_huge_collision_size_is_refused_by_assemble(tmp_path):
     arm = tmp_path / "arm.urdf"
     arm.write_text(
-        '<robot name="arm"><link name="root"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>'
-        '<link name="tip"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>'
+        '<robot name="arm"><link name="root">'
+        '<inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>'
+        '<link name="tip"><inertial><mass value="1"/>'
+        '<inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>'
         '<collision><geometry><cylinder radius="1e200" length="1"/></geometry></collision></link>'
-        '<joint name="j" type="revolute"><parent link="root"/><child link="tip"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+        '<joint name="j" type="revolute"><parent link="root"/><child link="tip"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
     )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)

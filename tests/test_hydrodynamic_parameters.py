@@ -82,7 +82,11 @@ def test_default_fluid_density_is_uuvs(tmp_path):
 
 
 def test_neutrally_buoyant_link_floats_at_its_own_weight(tmp_path):
-    block = '<link name="load"><center_of_buoyancy>0.025 0 0</center_of_buoyancy><neutrally_buoyant>1</neutrally_buoyant><hydrodynamic_model><type>fossen</type></hydrodynamic_model></link>'
+    block = (
+        '<link name="load"><center_of_buoyancy>0.025 0 0</center_of_buoyancy>'
+        "<neutrally_buoyant>1</neutrally_buoyant>"
+        "<hydrodynamic_model><type>fossen</type></hydrodynamic_model></link>"
+    )
     robot = uvms_pin.load(write_urdf(tmp_path, replace_block(odin_text(), "load", block)))
     load = robot.hydrodynamics.bodies[-1]
     assert 1000.0 * load.volume == pytest.approx(0.05)

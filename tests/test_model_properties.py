@@ -188,8 +188,10 @@ def conservative_odin(tmp_path):
         X[1, 5], X[2, 4] = c, -c
         M_o = X.T @ M @ X
         block = (
-            f'<link name="{link}"><center_of_buoyancy>{c} 0 0</center_of_buoyancy><neutrally_buoyant>1</neutrally_buoyant>'
-            f"<hydrodynamic_model><type>fossen</type><added_mass>{' '.join(f'{v:.17g}' for v in M_o.ravel())}</added_mass>"
+            f'<link name="{link}"><center_of_buoyancy>{c} 0 0</center_of_buoyancy>'
+            "<neutrally_buoyant>1</neutrally_buoyant>"
+            "<hydrodynamic_model><type>fossen</type>"
+            f"<added_mass>{' '.join(f'{v:.17g}' for v in M_o.ravel())}</added_mass>"
             "</hydrodynamic_model></link>"
         )
         text = replace_block(text, link, block)

@@ -69,7 +69,8 @@ HULL = """<?xml version="1.0"?>
     <uvms_pin frame_convention="frd"/>
     <link name="base_link">
       <inertial><origin xyz="0 0 0.02"/><mass value="${mass}"/>
-        <inertia ixx="${0.4*mass*radius**2}" iyy="${0.4*mass*radius**2}" izz="${0.4*mass*radius**2}" ixy="0" ixz="0" iyz="0"/></inertial>
+        <inertia ixx="${0.4*mass*radius**2}" iyy="${0.4*mass*radius**2}"
+          izz="${0.4*mass*radius**2}" ixy="0" ixz="0" iyz="0"/></inertial>
     </link>
     <gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so">
       <fluid_density>1000</fluid_density>

@@ -42,7 +42,8 @@ def test_overrides_reach_every_table_and_array():
 
 def test_override_in_an_intersections_part(tmp_path):
     text = SQUARE.read_text().replace(
-        'type = "box"\nname = "vehicle square"\naxes = ["x", "z"]\ncenter = [5.5, 5.3]\nhalf_widths = [0.1, 0.1]\ngain = 2.5',
+        'type = "box"\nname = "vehicle square"\naxes = ["x", "z"]\n'
+        "center = [5.5, 5.3]\nhalf_widths = [0.1, 0.1]\ngain = 2.5",
         'type = "intersection"\nname = "lens"\nparts = [\n'
         '  { type = "sphere", name = "a", axes = ["x", "z"], center = [5.45, 5.3], radius = 0.1, gain = 2.5 },\n'
         '  { type = "sphere", name = "b", axes = ["x", "z"], center = [5.55, 5.3], radius = 0.1, gain = 2.5 },\n]',
@@ -59,7 +60,10 @@ def test_override_in_an_intersections_part(tmp_path):
     [
         (
             "controller.dampin",
-            r"controller.dampin = \[1.0\]: the scenario has no such key to override; did you mean 'controller.damping'\?",
+            (
+                r"controller.dampin = \[1.0\]: the scenario has no such key to override; "
+                r"did you mean 'controller.damping'\?"
+            ),
         ),
         ("vehicle.1.gain", r"vehicle.1.gain = \[1.0\]: the scenario has no such key.*did you mean 'vehicle.0.gain'\?"),
         ("vehicle.gain", r"vehicle.gain = .*the scenario has no such key"),

@@ -434,7 +434,8 @@ def stopped_sweep(scheduler: str, tmp_path: Path, how: int) -> tuple[Path, int, 
     """
     path = tmp_path / "study.toml"
     path.write_text(
-        '[sweep]\nscenario = "paper_square"\nduration = 120.0\nsamples = 8\nseed = 5\n\n[random]\n"model.damping_scale" = { uniform = [0.8, 1.2] }\n'
+        '[sweep]\nscenario = "paper_square"\nduration = 120.0\nsamples = 8\nseed = 5\n\n'
+        '[random]\n"model.damping_scale" = { uniform = [0.8, 1.2] }\n'
     )
     out = tmp_path / "out"
     command = [sys.executable, "-m", "uvms_pin.cli", "sweep", str(path), "--out", str(out), "--scheduler", scheduler]
@@ -527,7 +528,8 @@ def test_cli_sweep_on_its_own_local_cluster_and_plot(tmp_path, capsys):
     pytest.importorskip("matplotlib")
     path = tmp_path / "gains.toml"
     path.write_text(
-        '[sweep]\nscenario = "paper_square"\nduration = 2.0\n\n[grid]\n"vehicle.0.gain" = [2.0, 3.0]\n"end_effector.0.gain" = [0.5, 0.7]\n'
+        '[sweep]\nscenario = "paper_square"\nduration = 2.0\n\n'
+        '[grid]\n"vehicle.0.gain" = [2.0, 3.0]\n"end_effector.0.gain" = [0.5, 0.7]\n'
     )
     out = tmp_path / "out"
     assert main(["sweep", str(path), "--out", str(out), "--workers", "1"]) == 0

@@ -33,11 +33,16 @@ TAM = (
     / "rexrov"
     / "TAM.yaml"
 )
-HULL = """<link name="base_link"><inertial><mass value="50"/><inertia ixx="2" iyy="3" izz="4" ixy="0" ixz="0" iyz="0"/></inertial></link>
-  <gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so"><fluid_density>1000</fluid_density>
+HULL = """<link name="base_link"><inertial><mass value="50"/>
+  <inertia ixx="2" iyy="3" izz="4" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so">
+    <fluid_density>1000</fluid_density>
     <link name="base_link"><volume>0.05</volume><hydrodynamic_model><type>sphere</type><radius>0.2</radius>
       <linear_damping>-10 -10 -10 -1 -1 -1</linear_damping></hydrodynamic_model></link></plugin></gazebo>"""
-FIRST_ORDER_BASIC = "<dynamics><type>FirstOrder</type><timeConstant>0.1</timeConstant></dynamics><conversion><type>Basic</type><rotorConstant>0.001</rotorConstant></conversion>"
+FIRST_ORDER_BASIC = (
+    "<dynamics><type>FirstOrder</type><timeConstant>0.1</timeConstant></dynamics>"
+    "<conversion><type>Basic</type><rotorConstant>0.001</rotorConstant></conversion>"
+)
 
 
 def thruster_xml(i, xyz, rpy, extra="", axis="1 0 0", chain=FIRST_ORDER_BASIC):
@@ -247,7 +252,10 @@ BAD_PLUGINS = {
     "unknown_dynamics": (
         GOOD.replace("<type>FirstOrder<", "<type>SecondOrder<"),
         errors.ParameterError,
-        r"thruster plugin 't0_model' <dynamics> <type> = 'SecondOrder': must be one of ZeroOrder, FirstOrder, Yoerger, Bessa",
+        (
+            r"thruster plugin 't0_model' <dynamics> <type> = 'SecondOrder': "
+            r"must be one of ZeroOrder, FirstOrder, Yoerger, Bessa"
+        ),
     ),
     "unknown_conversion": (
         GOOD.replace("<type>Basic<", "<type>Quadratic<"),
@@ -315,7 +323,8 @@ BAD_PLUGINS = {
             "1 0 0",
             "0 0 0",
             chain=FIRST_ORDER_BASIC.split("<conversion>")[0]
-            + "<conversion><type>LinearInterp</type><inputValues>0 2 1</inputValues><outputValues>0 1 2</outputValues></conversion>",
+            + "<conversion><type>LinearInterp</type><inputValues>0 2 1</inputValues>"
+            "<outputValues>0 1 2</outputValues></conversion>",
         ),
         errors.ParameterError,
         r"<conversion> <inputValues> = \[0.0, 2.0, 1.0\]: must be strictly increasing",
@@ -326,7 +335,8 @@ BAD_PLUGINS = {
             "1 0 0",
             "0 0 0",
             chain=FIRST_ORDER_BASIC.split("<conversion>")[0]
-            + "<conversion><type>LinearInterp</type><inputValues>0 1 2</inputValues><outputValues>0 1</outputValues></conversion>",
+            + "<conversion><type>LinearInterp</type><inputValues>0 1 2</inputValues>"
+            "<outputValues>0 1</outputValues></conversion>",
         ),
         errors.ParameterError,
         r"<outputValues> = \[0.0, 1.0\]: has 2 values and <inputValues> 3",
@@ -337,7 +347,8 @@ BAD_PLUGINS = {
             "1 0 0",
             "0 0 0",
             chain=FIRST_ORDER_BASIC.split("<conversion>")[0]
-            + "<conversion><type>LinearInterp</type><inputValues>0 1 2</inputValues><outputValues>0 2 1</outputValues></conversion>",
+            + "<conversion><type>LinearInterp</type><inputValues>0 1 2</inputValues>"
+            "<outputValues>0 2 1</outputValues></conversion>",
         ),
         errors.ParameterError,
         r"<outputValues> = \[0.0, 2.0, 1.0\]: must be monotonic",
@@ -348,7 +359,8 @@ BAD_PLUGINS = {
             "1 0 0",
             "0 0 0",
             chain=FIRST_ORDER_BASIC.split("<conversion>")[0]
-            + "<conversion><type>Bessa</type><rotorConstantL>1</rotorConstantL><rotorConstantR>1</rotorConstantR><deltaL>5</deltaL><deltaR>5</deltaR></conversion>",
+            + "<conversion><type>Bessa</type><rotorConstantL>1</rotorConstantL><rotorConstantR>1</rotorConstantR>"
+            "<deltaL>5</deltaL><deltaR>5</deltaR></conversion>",
         ),
         errors.ParameterError,
         r"<conversion> <deltaL> = 5.0: must be <= 0",
@@ -378,13 +390,15 @@ def test_bad_thruster_plugin(plugins, error, message):
 
 
 def test_a_thruster_on_an_arm_link_is_refused():
-    arm = """<link name="arm"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+    arm = """<link name="arm"><inertial><mass value="1"/>
+      <inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
       <joint name="shoulder" type="revolute"><parent link="base_link"/><child link="arm"/><axis xyz="0 1 0"/>
       <limit lower="-1" upper="1" effort="10" velocity="1"/></joint>"""
     mounted = GOOD.replace('<parent link="base_link"/>', '<parent link="arm"/>')
     with pytest.raises(
         errors.DescriptionError,
-        match=r"thruster plugin 't0_model' <linkName> = 't0': moves with joint 'shoulder': a thruster on an arm link is not supported",
+        match=r"thruster plugin 't0_model' <linkName> = 't0': moves with joint 'shoulder': "
+        r"a thruster on an arm link is not supported",
     ):
         load(vehicle(mounted, arm=arm))
 
@@ -392,7 +406,8 @@ def test_a_thruster_on_an_arm_link_is_refused():
 def test_equal_bounds_mean_no_bounds_with_a_warning():
     with pytest.warns(
         UserWarning,
-        match=r"boat.urdf: thruster plugin 't0_model' <clampMin> = <clampMax> = 0: UUV Simulator reads equal bounds as no bounds",
+        match=r"boat.urdf: thruster plugin 't0_model' <clampMin> = <clampMax> = 0: "
+        r"UUV Simulator reads equal bounds as no bounds",
     ):
         robot = uvms_pin.load_string(
             vehicle(thruster_xml(0, "1 0 0", "0 0 0", "<clampMin>0</clampMin><clampMax>0</clampMax>")),
@@ -412,8 +427,14 @@ def test_a_thruster_made_by_hand_is_checked():
 
 def test_actuation_of_mixed_chains_matches_each_thruster_on_its_own(rng):
     """Thrusters of three chains (one without a rotor state), computed group by group on arrays."""
-    zero_order = "<dynamics><type>ZeroOrder</type></dynamics><conversion><type>Basic</type><rotorConstant>0.002</rotorConstant></conversion>"
-    yoerger = "<dynamics><type>Yoerger</type><alpha>0.01</alpha><beta>5</beta></dynamics><conversion><type>Basic</type><rotorConstant>0.001</rotorConstant></conversion>"
+    zero_order = (
+        "<dynamics><type>ZeroOrder</type></dynamics>"
+        "<conversion><type>Basic</type><rotorConstant>0.002</rotorConstant></conversion>"
+    )
+    yoerger = (
+        "<dynamics><type>Yoerger</type><alpha>0.01</alpha><beta>5</beta></dynamics>"
+        "<conversion><type>Basic</type><rotorConstant>0.001</rotorConstant></conversion>"
+    )
     chains = (FIRST_ORDER_BASIC, zero_order, FIRST_ORDER_BASIC, yoerger)
     robot = load(vehicle(*(layout.replace(FIRST_ORDER_BASIC, chain) for layout, chain in zip(LAYOUT, chains))))
     actuation = Actuation(robot)

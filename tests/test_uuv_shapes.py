@@ -50,8 +50,10 @@ def test_k1_and_k2_from_lambs_integrals_by_quadrature(ratio):
 
 @pytest.mark.parametrize("ratio", [1.2, 2.0, 5.0, 12.0])
 def test_rotational_added_inertia_matches_fossens_closed_form(ratio):
-    """Fossen (2011, ch. 6, the prolate spheroid): A_55 = 1/5 (b^2 - a^2)^2 (beta_0 - alpha_0) m / (2 (a^2 - b^2) - (a^2 + b^2)(beta_0 - alpha_0))
-    with m = rho V: a second, independent form of Lamb's k' times the fluid's moment of inertia."""
+    """Fossen (2011, ch. 6, the prolate spheroid), with m = rho V:
+
+    A_55 = 1/5 (b^2 - a^2)^2 (beta_0 - alpha_0) m / (2 (a^2 - b^2) - (a^2 + b^2)(beta_0 - alpha_0)),
+    a second, independent form of Lamb's k' times the fluid's moment of inertia."""
     a, b = ratio, 1.0
     alpha, beta = lamb_integrals(a, b)
     mass = RHO * 4 / 3 * np.pi * a * b**2
@@ -159,7 +161,8 @@ def test_a_fossen_block_with_a_box_warns_that_it_is_unused(tmp_path):
     text = odin_text().replace("<volume>0.12479</volume>", "<volume>0.12479</volume>" + BOX, 1)
     with pytest.warns(
         UserWarning,
-        match=r"link 'base_link' <box> is not used by a fossen model: UUV Simulator uses it there only for partial submergence",
+        match=r"link 'base_link' <box> is not used by a fossen model: "
+        r"UUV Simulator uses it there only for partial submergence",
     ):
         uvms_pin.load(write_urdf(tmp_path, text))
 

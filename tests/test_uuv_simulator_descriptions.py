@@ -143,12 +143,17 @@ def test_the_description_rebuilds_the_same_robot(rexrov_oberon7):
 # -- locked joints, in a description small enough to check by hand ------------------------
 LOCKED = """<robot name="locked">
   <uvms_pin frame_convention="frd"/>
-  <link name="base_link"><inertial><mass value="10"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
-  <link name="tilted"><inertial><origin xyz="0.1 0 0"/><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
-  <link name="slid"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
-  <link name="free"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="base_link"><inertial><mass value="10"/>
+    <inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="tilted"><inertial><origin xyz="0.1 0 0"/><mass value="1"/>
+    <inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="slid"><inertial><mass value="1"/>
+    <inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="free"><inertial><mass value="1"/>
+    <inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
   <joint name="tilt" type="revolute"><parent link="base_link"/><child link="tilted"/>
-    <origin xyz="0.5 0 0" rpy="0.2 0 0"/><axis xyz="0 0 1"/><limit lower="0.3" upper="0.3" effort="0" velocity="0"/></joint>
+    <origin xyz="0.5 0 0" rpy="0.2 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="0.3" upper="0.3" effort="0" velocity="0"/></joint>
   <joint name="slide" type="prismatic"><parent link="tilted"/><child link="slid"/>
     <origin xyz="0 0.2 0"/><axis xyz="0 2 0"/><limit lower="-0.05" upper="-0.05" effort="0" velocity="0"/></joint>
   <joint name="unbounded" type="revolute"><parent link="slid"/><child link="free"/>
@@ -185,7 +190,9 @@ def test_several_moving_tips_need_an_end_effector(tmp_path):
     text = LOCKED.replace('lower="0.3" upper="0.3"', 'lower="-1" upper="1"').replace(
         "</robot>",
         (
-            '<link name="other"><inertial><mass value="0.1"/><inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+            '<link name="other">'
+            '<inertial><mass value="0.1"/>'
+            '<inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/></inertial></link>'
             '<joint name="second" type="continuous"><parent link="base_link"/><child link="other"/></joint></robot>'
         ),
     )

@@ -66,7 +66,8 @@ def arm_description(arm) -> tuple[str, str, tuple[str, ...]]:
     loaders = _example_robot_data()
     if not isinstance(arm, str) or arm not in loaders.ROBOTS:
         raise UnknownModelError(
-            f"is neither a URDF file nor an example-robot-data robot{suggestion(arm, sorted(loaders.ROBOTS))} (names: {', '.join(sorted(loaders.ROBOTS))})",
+            "is neither a URDF file nor an example-robot-data robot"
+            f"{suggestion(arm, sorted(loaders.ROBOTS))} (names: {', '.join(sorted(loaders.ROBOTS))})",
             source="assemble",
             field="arm",
             value=arm,
@@ -143,7 +144,8 @@ def assemble(
         bodies, defaults = _collision_defaults(arm_text, prefix, package_dirs, density, covered, source)
         notes += defaults
         warn(
-            f"{source}: default hydrodynamics from collision geometry for {len(bodies)} arm bodies (robot.notes lists them)"
+            f"{source}: default hydrodynamics from collision geometry for {len(bodies)} arm bodies "
+            "(robot.notes lists them)"
         )
     urdf = ET.tostring(vehicle_root, encoding="unicode")
     if end_effector is None or end_effector in arm_links:

@@ -76,7 +76,8 @@ def _run(args) -> int:
     if interrupted:
         meta = result.metadata
         print(
-            f"uvms-pin: interrupted at t = {meta['interrupted_at']:.6g} s of {meta['t_final']:g} s; the partial result is in {written[0]}",
+            f"uvms-pin: interrupted at t = {meta['interrupted_at']:.6g} s of {meta['t_final']:g} s; "
+            f"the partial result is in {written[0]}",
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
@@ -272,7 +273,8 @@ def main(argv=None) -> int:
         return EXIT_PIPE
     except Exception as exc:  # noqa: BLE001 - the terminal gets one line; --debug gives the traceback
         print(
-            f"uvms-pin: {type(exc).__name__}: {_one_line(exc)} (not an error uvms-pin expected: run again with --debug for the traceback, and report it)",
+            f"uvms-pin: {type(exc).__name__}: {_one_line(exc)} "
+            "(not an error uvms-pin expected: run again with --debug for the traceback, and report it)",
             file=sys.stderr,
         )
         return EXIT_FAILURE

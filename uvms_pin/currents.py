@@ -301,7 +301,8 @@ class GaussMarkov(Current):
         self.seed = integer(seed, field="seed", source="GaussMarkov", error=ParameterError, minimum=0)
         if self.duration / self.step > _MAX_DRAWS:
             raise ParameterError(
-                f"asks for {self.duration / self.step:.3g} draws of each process ({self.duration:g} s every {self.step:g} s), more than "
+                f"asks for {self.duration / self.step:.3g} draws of each process "
+                f"({self.duration:g} s every {self.step:g} s), more than "
                 f"{_MAX_DRAWS:.0e}: lengthen step or shorten duration",
                 source="GaussMarkov",
                 field="duration",
@@ -545,7 +546,8 @@ def from_table(table: dict, source: str = "current") -> Current:
     for key in table:
         if key not in _TABLE_KEYS[kind]:
             raise ParameterError(
-                f"is not a key of a {kind} current (keys: {', '.join(sorted(_TABLE_KEYS[kind]))}){suggestion(key, sorted(_TABLE_KEYS[kind]))}",
+                f"is not a key of a {kind} current (keys: {', '.join(sorted(_TABLE_KEYS[kind]))})"
+                f"{suggestion(key, sorted(_TABLE_KEYS[kind]))}",
                 source=source,
                 field=f"current.{key}",
                 value=table[key],

@@ -97,7 +97,8 @@ def check_within(robot, q, *, source: str, field: str, error=StateError):
         position = float(q[limit.index])
         if limit.excess(position) > 0:
             raise error(
-                f"puts joint '{limit.joint}' at {position:g} {limit.unit}, outside its limits {limit.describe()} (the description's <limit>): "
+                f"puts joint '{limit.joint}' at {position:g} {limit.unit}, outside its limits {limit.describe()} "
+                "(the description's <limit>): "
                 "a run may not start outside them",
                 source=source,
                 field=field,

@@ -273,7 +273,8 @@ def _pinocchio_model(urdf: str, source: str) -> pin.Model:
         )
     if _DROPPED.search(message):
         raise DescriptionError(
-            f"urdfdom (Pinocchio's URDF parser) dropped part of it, so the model would not be the one checked ({message})",
+            "urdfdom (Pinocchio's URDF parser) dropped part of it, "
+            f"so the model would not be the one checked ({message})",
             source=source,
             field="<robot>",
             value=None,
@@ -289,7 +290,10 @@ _DROPPED = re.compile(r"could not parse inertial|inertial:", re.IGNORECASE)
 
 
 def _urdfdom_message(text: str) -> str:
-    """urdfdom's lines in one: ``Error:`` prefixes and the C++ file positions (``at line 176 in joint.cpp``) left out."""
+    """urdfdom's lines in one.
+
+    The ``Error:`` prefixes and the C++ file positions (``at line 176 in joint.cpp``) are left out.
+    """
     lines = (line.strip().removeprefix("Error:").strip() for line in text.splitlines())
     return "; ".join(line for line in lines if line and not line.startswith("at line "))
 

@@ -194,7 +194,8 @@ def check_tree(root: ET.Element, source: str):
         parent, child = (_end(joint, tag, links, source) for tag in ("parent", "child"))
         if child in parents:
             raise DescriptionError(
-                f"is the child of joints '{parents[child][1]}' and '{joint.get('name')}': a link has one parent in a tree",
+                f"is the child of joints '{parents[child][1]}' and '{joint.get('name')}'"
+                ": a link has one parent in a tree",
                 source=source,
                 field=f"joint '{joint.get('name')}' <child link>",
                 value=child,
@@ -220,7 +221,10 @@ def check_tree(root: ET.Element, source: str):
 
 
 def _cycle(link: str, parents: dict) -> list[str]:
-    """The joints of the loop met going up from ``link`` (a link no root reaches), from each link's ``(parent, joint)``."""
+    """The joints of the loop met going up from ``link`` (a link no root reaches).
+
+    Read from each link's ``(parent, joint)``.
+    """
     path = []
     while link not in path:
         path.append(link)
@@ -344,8 +348,10 @@ def check_no_mimic(joint: ET.Element, source: str):
     mimic = joint.find("mimic")
     if mimic is not None:
         raise DescriptionError(
-            f"is not supported: on mimic joints Pinocchio {pin.__version__}'s Coriolis matrix is wrong (C zeta != n - g) and its potential "
-            "energy refuses them, and ignoring the tag would make the joint an independent degree of freedom; make it a joint of its own, or fixed",
+            f"is not supported: on mimic joints Pinocchio {pin.__version__}'s Coriolis matrix is wrong "
+            "(C zeta != n - g) and its potential energy refuses them, "
+            "and ignoring the tag would make the joint an independent degree of freedom; "
+            "make it a joint of its own, or fixed",
             source=source,
             field=f"joint '{joint.get('name')}' <mimic joint>",
             value=mimic.get("joint"),
@@ -378,7 +384,8 @@ def check_inertial(link: ET.Element, source: str) -> float:
     for key, entry in entries.items():
         if abs(entry) > LARGEST_INERTIA:
             raise ParameterError(
-                f"is above {LARGEST_INERTIA:g} kg m^2 in size, beyond any vehicle or arm (products in M(q) would overflow)",
+                f"is above {LARGEST_INERTIA:g} kg m^2 in size, "
+                "beyond any vehicle or arm (products in M(q) would overflow)",
                 source=source,
                 field=f"{where} <inertia {key}>",
                 value=element.get(key),
@@ -401,7 +408,8 @@ def check_inertial(link: ET.Element, source: str) -> float:
         )
     if moments[0] + moments[1] < moments[2] - tolerance:
         raise ParameterError(
-            f"is not the inertia of a body: its principal moments {_moments(moments)} kg m^2 break the triangle inequality I1 + I2 >= I3",
+            f"is not the inertia of a body: its principal moments {_moments(moments)} kg m^2 "
+            "break the triangle inequality I1 + I2 >= I3",
             source=source,
             field=f"{where} <inertia>",
             value=text,
@@ -466,7 +474,8 @@ def check_moving_mass(root: ET.Element, bodies, source: str):
         moved = _below(link, parents)
         if moved <= inert:
             raise DescriptionError(
-                "moves links that have neither mass nor added mass, so M(q) would be singular: give one an <inertial> or a hydrodynamic entry",
+                "moves links that have neither mass nor added mass, so M(q) would be singular: "
+                "give one an <inertial> or a hydrodynamic entry",
                 source=source,
                 field=mover,
                 value=sorted(moved),

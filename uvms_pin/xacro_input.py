@@ -32,7 +32,8 @@ def _packages_from(packages: Mapping[str, str], source: Path):
         if package not in packages:
             known = ", ".join(sorted(packages)) or "none given"
             raise DescriptionError(
-                f"$(find {package}) names a package with no directory; pass packages={{'{package}': path}} (known: {known})",
+                f"$(find {package}) names a package with no directory; pass packages={{'{package}': path}} "
+                f"(known: {known})",
                 source=source,
                 field="packages",
                 value=package,

@@ -207,7 +207,8 @@ class _PseudoInverse(Allocator):
         if outside.size:
             i = int(outside[0])
             raise ParameterError(
-                f"must contain 0 for a pseudo-inverse allocation (thruster {i} is [{self.lower[i]:g}, {self.upper[i]:g}] N)",
+                "must contain 0 for a pseudo-inverse allocation "
+                f"(thruster {i} is [{self.lower[i]:g}, {self.upper[i]:g}] N)",
                 source=type(self).__name__,
                 field=f"limits[{i}]",
                 value=(float(self.lower[i]), float(self.upper[i])),

@@ -203,7 +203,8 @@ def _warn_currents(plugin: ET.Element, source: str):
     for tag in ("flow_velocity_topic", "use_global_current"):
         if plugin.find(tag) is not None:
             warn(
-                f"{source}: <plugin> <{tag}> is not read: uvms-pin takes the current from simulate(..., current=...) or a scenario's [current] table"
+                f"{source}: <plugin> <{tag}> is not read: uvms-pin takes the current from simulate(..., current=...) "
+                "or a scenario's [current] table"
             )
 
 
@@ -392,7 +393,8 @@ def _shape(kind, model, reader: _Reader, density, box) -> tuple[shapes.ShapeCoef
         raise reader.error(
             "length",
             length,
-            f"must be >= 2 <radius> = {2.0 * radius:g} m: the spheroid is prolate (length 2a along its axis, radius b across)",
+            f"must be >= 2 <radius> = {2.0 * radius:g} m"
+            ": the spheroid is prolate (length 2a along its axis, radius b across)",
         )
     return shapes.spheroid(radius, length, axis, density), _box_note(kind, taken)
 

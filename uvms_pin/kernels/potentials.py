@@ -159,7 +159,10 @@ def _distance(j, s, stack, scratch):
 
 @njit(cache=True)
 def quadratic_potentials(x, stack, values, gradient):
-    """The potential ``P(x)`` (J) of a stack; fills ``values`` (m,) with each ``f_j`` and ``gradient`` (6,) with ``dP/dx``."""
+    """The potential ``P(x)`` (J) of a stack.
+
+    Fills ``values`` (m,) with each ``f_j`` and ``gradient`` (6,) with ``dP/dx``.
+    """
     total = 0.0
     gradient[:] = 0.0
     s = np.empty(6)

@@ -71,7 +71,10 @@ def check_size(value: float, name: str, field_name: str) -> float:
 
 
 def point(x, source: str) -> np.ndarray:
-    """The point ``x`` (6,) a region is asked about: finite (a NaN would read as 'outside, no pull'), else a StateError naming ``x``."""
+    """The point ``x`` (6,) a region is asked about.
+
+    Finite (a NaN would read as 'outside, no pull'), else a StateError naming ``x``.
+    """
     x = plain_vector(x, 6, field="x", source=source)
     if not all_finite(x):
         raise StateError("has a NaN or infinite entry", source=source, field="x", value=x)

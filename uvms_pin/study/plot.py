@@ -30,7 +30,10 @@ _ENTRY = re.compile(r"^(.*)\[(\d+)\]$")
 
 
 def read_table(source):
-    """A sweep's table: a ``pandas.DataFrame`` as it is, or read from ``DIR`` (its ``runs.parquet``) or a ``.parquet`` file."""
+    """A sweep's table.
+
+    A ``pandas.DataFrame`` as it is, or read from ``DIR`` (its ``runs.parquet``) or a ``.parquet`` file.
+    """
     import pandas as pd
 
     if isinstance(source, pd.DataFrame):

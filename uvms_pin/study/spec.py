@@ -351,7 +351,8 @@ def _check_runs(source: str, spec: SweepSpec):
     if count > MAX_RUNS:
         field = "sweep.samples" if spec.samples > 1 else ("grid" if spec.grid else "cases")
         raise StudyError(
-            f"makes {count:,} runs, more than the {MAX_RUNS:,} one spec may ask for (about {count * 0.65 / 3600:,.0f} worker-hours at the "
+            f"makes {count:,} runs, more than the {MAX_RUNS:,} one spec may ask for "
+            f"(about {count * 0.65 / 3600:,.0f} worker-hours at the "
             "measured 0.65 s per 60 s run): split the study into several sweeps",
             source=source,
             field=field,
@@ -382,7 +383,8 @@ def _values(source: str, field: str, values) -> list:
     kinds = {_kind(value) for value in values}
     if None in kinds or len(kinds) > 1:
         raise StudyError(
-            "must all be of one kind: finite numbers (integers within 64 bits), strings, booleans, or lists of numbers (or of strings)",
+            "must all be of one kind: finite numbers (integers within 64 bits), "
+            "strings, booleans, or lists of numbers (or of strings)",
             source=source,
             field=field,
             value=values,

@@ -120,7 +120,8 @@ def _checked_cluster(workers, scheduler) -> int | None:
     workers = integer(workers, field="workers", source="sweep", error=StudyError, minimum=1)
     if workers > MAX_WORKERS_PER_CORE * cores:
         raise StudyError(
-            f"is more than {MAX_WORKERS_PER_CORE} processes for each of this machine's {cores} cores (about 300 MB each, and beyond the "
+            f"is more than {MAX_WORKERS_PER_CORE} processes for each of this machine's {cores} cores "
+            "(about 300 MB each, and beyond the "
             "cores they only take turns); for more, run a cluster and pass its scheduler",
             source="sweep",
             field="workers",

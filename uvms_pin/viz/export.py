@@ -154,7 +154,8 @@ def view(result, robot=None, speed: float = 1.0, block: bool = False) -> Viewer:
         shown = _playing(result, robot, speed)
         try:
             print(
-                f"meshcat viewer: {shown.meshcat.url()}  (playing at {speed:g}x real time; Ctrl-C (or SIGTERM) stops it)",
+                f"meshcat viewer: {shown.meshcat.url()}  "
+                f"(playing at {speed:g}x real time; Ctrl-C (or SIGTERM) stops it)",
                 flush=True,
             )
             while True:
