@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import hashlib
+import os
 import re
+import shutil
+import sys
 import warnings
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -11,9 +15,44 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-import uvms_pin
-
 REPO = Path(__file__).resolve().parents[1]
+
+
+def key_numba_cache_on_kernels():
+    """Point numba's cache (``NUMBA_CACHE_DIR``) at a directory named after the kernels' sources.
+
+    numba checks a cached function against its own file only: a kernel that
+    inlines another module's function (``dynamics.forward`` inlines
+    ``fluid.py``) kept its stale machine code when that module changed, and a
+    sign flip in ``fluid.py`` passed the Fossen closed-form tests. Keyed on a
+    hash of every ``uvms_pin/kernels/*.py``, any edit there starts an empty
+    cache (recompiling every kernel costs about 27 s of CPU, measured on
+    ``tests/test_kernels.py``: 2 s warm); unchanged sources reuse it. The
+    directory is ``$NUMBA_CACHE_DIR/<hash>`` when the caller set one (the
+    Makefile's bounds-checked run), else ``.pytest_cache/numba/<hash>``, where
+    other keys are removed. Subprocesses (the CLI, notebook kernels, Dask
+    workers) inherit the variable. Must run before ``uvms_pin`` is imported:
+    numba binds a kernel to its cache when the module decorates it.
+    """
+    digest = hashlib.sha256()
+    for source in sorted((REPO / "uvms_pin" / "kernels").glob("*.py")):
+        digest.update(source.name.encode() + b"\0" + source.read_bytes())
+    key = digest.hexdigest()[:16]
+    given = os.environ.get("NUMBA_CACHE_DIR")
+    if given and Path(given).name == key:
+        return
+    base = Path(given) if given else REPO / ".pytest_cache" / "numba"
+    for stale in () if given else base.glob("*"):
+        if stale.name != key:
+            shutil.rmtree(stale, ignore_errors=True)
+    os.environ["NUMBA_CACHE_DIR"] = str(base / key)
+    assert "uvms_pin.kernels" not in sys.modules, "uvms_pin was imported before its numba cache was keyed"
+
+
+key_numba_cache_on_kernels()
+
+import uvms_pin  # after the cache is keyed: the kernels bind to it at import
+
 ODIN_URDF = REPO / "urdf" / "odin_arm" / "odin_arm.urdf"
 WORKCLASS_URDF = REPO / "urdf" / "workclass_rov" / "workclass_rov.urdf"
 #: The Bravo 7 on the work-class ROV, as scenarios/workclass_bravo.toml mounts it.
