@@ -9,7 +9,7 @@ from conftest import REPO, random_state
 
 import uvms_pin
 from uvms_pin import errors
-from uvms_pin.currents import GaussMarkov, Process, Profile, Uniform, from_table
+from uvms_pin.currents import Current, GaussMarkov, Process, Profile, Uniform, from_table
 from uvms_pin.regions import Box, Sphere
 from uvms_pin.report import summary
 from uvms_pin.scenario import load_scenario
@@ -77,6 +77,99 @@ def test_an_accelerating_current_pushes_with_the_displaced_and_the_added_mass():
     )  # still water at t = 0: no drag
     expected = -1.5 * rho_V * np.array([0.1, -0.05, 0.02])  # what must hold the body against the fluid's push
     np.testing.assert_allclose(hold[:3] - ball.restoring_forces(q)[:3], expected, rtol=1e-12, atol=1e-12)
+
+
+class LinearCurrent(Current):
+    """``v_c(p, t) = v_0 + w t + G p``, G symmetric: a linear shear, irrotational as the model takes water to be."""
+
+    def __init__(self, v_0, w, G):
+        self.v_0, self.w, self.G = (np.asarray(x, dtype=float) for x in (v_0, w, G))
+        assert np.array_equal(self.G, self.G.T)
+
+    def velocity(self, t, position):
+        return self.v_0 + self.w * t + self.G @ position
+
+    def time_rate(self, t, position):
+        return self.w
+
+    def gradient(self, t, position):
+        return self.G
+
+
+SHEAR = np.array([[0.0, 0.0, 0.2], [0.0, -0.1, 0.05], [0.2, 0.05, 0.1]])  # 1/s
+
+
+def test_a_ball_crossing_a_shear_current_feels_its_closed_form_force():
+    """A neutral sphere at constant velocity ``V`` through the steady shear ``v_c = v_0 + G p``.
+
+    Along its path the water it meets changes at ``G V``, so the added mass
+    ``m_a = rho V / 2`` pushes with ``m_a G V``; the water's own acceleration
+    ``G v_c`` pushes with ``rho V G v_c`` (Froude-Krylov); the drag is
+    ``-(20 u_r + d_Q |u_r| u_r)`` on the relative velocity ``u_r`` in the
+    body frame (``d_Q`` the sphere's quadratic drag, from UUV Simulator's
+    drag coefficient). Not turning, with its centres at its centre, it needs
+    no torque, and a pure translation has no rigid or Kirchhoff force
+    (``u x* (m u) = 0`` for a diagonal ``m``). At 30 deg of yaw, forces in
+    the body frame.
+    """
+    ball = neutral_ball()
+    rho_V = ball.hydrodynamics.displaced_mass()
+    current = LinearCurrent([0.1, -0.2, 0.05], np.zeros(3), SHEAR)
+    position, V = np.array([1.5, -2.0, 4.0]), np.array([0.4, 0.3, -0.2])
+    q = ball.configuration(np.r_[position, 0.0, 0.0, np.radians(30.0)])
+    R = pin.XYZQUATToSE3(q[:7]).rotation
+    v_c = current.velocity(0.0, position)
+    u_r, d_Q = R.T @ (V - v_c), ball.hydrodynamics.bodies[0].quadratic_damping[:3]
+    held = ball.inverse_dynamics(q, np.r_[R.T @ V, np.zeros(3)], np.zeros(6), current=current)
+    expected = R.T @ (-0.5 * rho_V * SHEAR @ V - rho_V * SHEAR @ v_c) + 20.0 * u_r + d_Q * np.abs(u_r) * u_r
+    # forces of ~100 N from sums of ~10 terms: round-off 100 x 10 x 1.1e-16 ~ 1e-13 N (measured: 5e-15 N)
+    np.testing.assert_allclose(held[:3] - ball.restoring_forces(q)[:3], expected, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(held[3:] - ball.restoring_forces(q)[3:], 0.0, rtol=0, atol=1e-13)
+
+
+def test_each_body_sees_a_linear_current_change_along_its_own_path(model, rng):
+    """Every model in ``v_c = v_0 + w t + G p``, checked by finite differences in time along the motion.
+
+    The added-mass inertia ``-M_A a_r`` must hold the rate of each body's
+    relative twist ``u_r = u - [R_b^T v_c(p_b, t); 0]``, differentiated
+    along the motion (``u_r`` only asks the current's velocity); the
+    Froude-Krylov push, ``rho V R_b^T Dv_c/Dt`` at the centre of buoyancy,
+    the water's material derivative, differentiated along the water's own
+    path from the body's centre.
+    """
+    current = LinearCurrent([0.2, -0.1, 0.05], [0.01, 0.02, -0.01], SHEAR)
+    hydro, data = model.hydrodynamics, model.model.createData()
+    frames = [model.model.getFrameId(body.link, pin.BODY) for body in hydro.bodies]
+    t, h = 3.0, 1e-6
+    for _ in range(4):
+        q, zeta = random_state(model, rng)
+        zeta_dot = rng.normal(size=model.nv)
+        parts = model.evaluate(q, zeta, t=t, current=current).fluid_wrenches(zeta_dot)
+        ahead, behind = (
+            model.evaluate(model.integrate(q, zeta, s), zeta + s * zeta_dot, t=t + s, current=current)
+            .fluid_wrenches(zeta_dot)
+            .relative_twist
+            for s in (h, -h)
+        )
+        rates = (ahead - behind) / (2 * h)
+        pin.framesForwardKinematics(model.model, data, q)
+        for b, (body, frame) in enumerate(zip(hydro.bodies, frames)):
+            pose = data.oMf[frame] * body.placement  # the body's frame h in the earth frame
+            p, v_c = pose.translation, current.velocity(t, pose.translation)
+            material = (current.velocity(t + h, p + h * v_c) - current.velocity(t - h, p - h * v_c)) / (2 * h)
+            force = hydro.fluid_density * body.volume * pose.rotation.T @ material
+            centre = body.placement.inverse() * body.center_of_buoyancy
+            # u_r up to ~10 m/s from ~10 operations, over 2h: round-off 10 x 10 x 1.1e-16 / (2h) ~ 5e-9 m/s^2
+            # (truncation O(h^2) ~ 1e-12), times |M_A|; measured up to 1.2e-9 |M_A|. The material derivative
+            # of a linear current has no truncation: round-off 1.1e-16 |v_c| / h ~ 1e-10 m/s^2, times rho V
+            size = max(1.0, np.abs(body.added_mass).max())
+            np.testing.assert_allclose(parts.inertia[b], -body.added_mass @ rates[b], rtol=0, atol=1e-8 * size)
+            np.testing.assert_allclose(
+                parts.froude_krylov[b],
+                np.r_[force, np.cross(centre, force)],
+                rtol=0,
+                atol=1e-9 * max(1.0, hydro.fluid_density * body.volume),
+            )
 
 
 def test_kinetic_energy_balance_in_a_current(odin, rng):

@@ -18,6 +18,7 @@ import pytest
 from conftest import odin_text, random_state, replace_block, write_urdf
 
 import uvms_pin
+from uvms_pin.currents import Uniform
 from uvms_pin.hydrodynamics import HydrodynamicModel
 
 N_STATES = 12
@@ -74,6 +75,97 @@ def test_coriolis_matrix_times_zeta_is_the_bias_force(model, rng):
         )
         # two independent code paths (numpy matrices vs the compiled bias): round-off only
         np.testing.assert_allclose(model.bias_forces(q, zeta), expected, rtol=1e-10, atol=1e-10 * scale_of(expected))
+
+
+def tangent_derivatives(f, robot, q, h):
+    """``e_k(f)`` at ``q`` for every tangent direction ``e_k`` (pinocchio.integrate), stacked on axis 0."""
+    return np.array(
+        [
+            (f(pin.integrate(robot.model, q, h * e)) - f(pin.integrate(robot.model, q, -h * e))) / (2 * h)
+            for e in np.eye(robot.nv)
+        ]
+    )
+
+
+def coriolis_from_mass_matrix(robot, q, zeta, h):
+    """``C zeta`` from ``M(q)`` alone: the Euler-Lagrange (Hamel) equations of ``T = 1/2 zeta^T M zeta``.
+
+    With ``zeta`` the coordinates of the velocity on the frame fields ``e_k``
+    that ``pinocchio.integrate`` moves along:
+    ``c_i = sum_jk (e_k(M_ij) - 1/2 e_i(M_jk)) zeta_j zeta_k + sum_jk gamma^k_ij zeta_j (M zeta)_k``.
+    The joints' fields commute; the floating base's are left-invariant on
+    SE(3), whose brackets ``gamma`` give the base rows ``zeta_b x* p_b``
+    (Featherstone's dual cross, here Pinocchio's ``Motion.cross(Force)``)
+    with ``p_b`` the first six entries of ``M zeta``: Euler's ``omega x I omega``
+    for a lone rigid body, Kirchhoff's ``u x* (M_A u)`` for its added mass.
+    """
+    dM = tangent_derivatives(robot.mass_matrix, robot, q, h)  # dM[k, i, j] = e_k(M_ij)
+    c = np.einsum("kij,j,k->i", dM, zeta, zeta) - 0.5 * np.einsum("ijk,j,k->i", dM, zeta, zeta)
+    p = robot.mass_matrix(q) @ zeta
+    c[:6] += pin.Motion(zeta[:6]).cross(pin.Force(p[:6])).vector
+    return c
+
+
+def test_coriolis_force_follows_from_the_mass_matrix_alone(model, rng):
+    """``C zeta`` (the matrix, and the compiled bias ``n - D zeta - g``) against Christoffel symbols of ``M(q)``.
+
+    Independent of how the fluid's Coriolis force is built (Kirchhoff's
+    ``u x* (M_A u)`` per body, projected): a sign or a factor on it breaks this
+    on every model, where the skew-symmetry of ``dM/dt - 2C`` cannot see a
+    skew part scaled.
+    """
+    h = 1e-5
+    for _ in range(N_STATES):
+        q, zeta = random_state(model, rng)
+        expected = coriolis_from_mass_matrix(model, q, zeta, h)
+        # each central difference of M: truncation h^2 |M'''| <= h^2 max|dM| (M goes as sines and cosines
+        # of the angles) and round-off 1.1e-16 |M| / h, times nv^2 products zeta_j zeta_k (|zeta|_1^2 bounds
+        # them); measured: 2 % of it (0 on the vehicle alone, whose M is constant)
+        dM = np.abs(tangent_derivatives(model.mass_matrix, model, q, h)).max()
+        tolerance = (h**2 * dM + 1.1e-16 * scale_of(model.mass_matrix(q)) / h) * np.abs(zeta).sum() ** 2
+        bias = model.bias_forces(q, zeta) - model.damping_matrix(q, zeta) @ zeta - model.restoring_forces(q)
+        np.testing.assert_allclose(model.coriolis_matrix(q, zeta) @ zeta, expected, rtol=0, atol=tolerance)
+        np.testing.assert_allclose(bias, expected, rtol=0, atol=tolerance)
+
+
+def test_froude_krylov_force_on_a_robot_carried_by_accelerating_water(model, rng):
+    """The whole robot translating with a uniform current that accelerates at ``a``: no relative motion.
+
+    Then the fluid pushes only with ``rho V_b a`` at each centre of buoyancy
+    (Froude-Krylov: the pressure gradient of accelerating water), whose
+    generalized force is minus the tangent derivative of the potential
+    ``-sum_b rho V_b a . p_B,b(q)``, with ``p_B,b`` read from Pinocchio's frame
+    placements and the URDF's centres of buoyancy. The rest of ``tau`` is the
+    rigid inertia (Pinocchio's CRBA; a pure translation has no rigid velocity
+    terms) and the restoring forces.
+    """
+    hydro = model.hydrodynamics
+    frames = [model.model.getFrameId(body.link, pin.BODY) for body in hydro.bodies]
+    data = model.model.createData()
+
+    def froude_krylov_potential(q, a):
+        pin.framesForwardKinematics(model.model, data, q)
+        return -sum(
+            hydro.fluid_density * body.volume * a @ (data.oMf[frame] * body.center_of_buoyancy)
+            for body, frame in zip(hydro.bodies, frames)
+        )
+
+    h = 1e-6
+    for _ in range(N_STATES // 3):
+        q, _ = random_state(model, rng)
+        v_0, a = rng.normal(size=(2, 3)) * 0.5
+        current = Uniform([v_0, v_0 + 10.0 * a], times=[0.0, 10.0])  # dv_c/dt = a on (0, 10) s
+        R = pin.XYZQUATToSE3(q[:7]).rotation
+        zeta = np.r_[R.T @ (v_0 + 5.0 * a), np.zeros(model.nv - 3)]
+        zeta_dot = np.r_[R.T @ a, np.zeros(model.nv - 3)]
+        tau = model.inverse_dynamics(q, zeta, zeta_dot, current=current, t=5.0)
+        push = -tangent_derivatives(lambda qk, a=a: froude_krylov_potential(qk, a), model, q, h)
+        expected = pin.crba(model.model, data, q) @ zeta_dot + model.restoring_forces(q) - push
+        # the potential's round-off over 2h: 10 x 1.1e-16 rho V |a| (|x| + 2 m) / h (as for the restoring
+        # forces below), and the sums' round-off relative to their terms; measured: up to 18 % of it
+        size = hydro.displaced_mass() * np.linalg.norm(a) * (np.abs(q[:3]).max() + 2.0)
+        scale = scale_of(pin.crba(model.model, data, q)) * np.linalg.norm(zeta_dot) + np.abs(expected).max()
+        np.testing.assert_allclose(tau, expected, rtol=0, atol=10 * 1.1e-16 * size / h + 1e-12 * scale)
 
 
 def test_damping_is_positive(model, rng):
