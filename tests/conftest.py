@@ -183,3 +183,35 @@ def replace_block(text: str, link: str, new_block: str) -> str:
 def strip_hydrodynamics(text: str) -> str:
     """The description without its UUV hydrodynamic block (its thruster plugins stay)."""
     return re.sub(r"<gazebo>\s*<plugin name=\"uuv_plugin\".*?</gazebo>", "", text, count=1, flags=re.DOTALL)
+
+
+def newton_euler_inverse_dynamics(robot, q, zeta, zeta_dot) -> np.ndarray:
+    """``tau`` of eq. (6) in still water by Newton-Euler: Pinocchio's RNEA with the fluid as external forces.
+
+    An independent route to the model's: each hydrodynamic body's twist ``u``
+    and spatial acceleration ``a`` in its frame ``h`` come from Pinocchio's
+    frame kinematics, the fluid's wrench on it is Kirchhoff's
+    ``-(M_A a + u x* (M_A u))`` (Fossen 2011, eq. 6.43, body form) with the
+    damping ``-(D_L u + d_Q o |u| o u)`` (eq. 6.70), and the buoyancy
+    ``-rho V g`` acts at the URDF's centre of buoyancy; RNEA carries them
+    down the tree, with the dry weight.
+    """
+    model, data, hydro = robot.model, robot.model.createData(), robot.hydrodynamics
+    pin.forwardKinematics(model, data, q, zeta, zeta_dot)
+    pin.updateFramePlacements(model, data)
+    external = pin.StdVec_Force()
+    for _ in range(model.njoints):
+        external.append(pin.Force.Zero())
+    for body in hydro.bodies:
+        index = model.getFrameId(body.link, pin.BODY)
+        frame = model.frames[index]
+        u = body.placement.actInv(pin.getFrameVelocity(model, data, index, pin.LOCAL)).vector
+        a = body.placement.actInv(pin.getFrameAcceleration(model, data, index, pin.LOCAL)).vector
+        M_A = body.added_mass
+        kirchhoff = M_A @ a + pin.Motion(u).cross(pin.Force(M_A @ u)).vector
+        drag = body.linear_damping @ u + body.quadratic_damping * np.abs(u) * u
+        lift = data.oMf[index].rotation.T @ (-hydro.fluid_density * body.volume * model.gravity.linear)
+        buoyancy = pin.Force(lift, np.cross(body.center_of_buoyancy, lift))  # in the link frame
+        on_body = (frame.placement * body.placement).act(pin.Force(-(kirchhoff + drag)))
+        external[frame.parentJoint] += on_body + frame.placement.act(buoyancy)
+    return pin.rnea(model, data, q, zeta, zeta_dot, external)

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from scipy.optimize import lsq_linear
+from scipy.optimize import linprog, lsq_linear
 
 import uvms_pin
 from uvms_pin import errors
@@ -76,6 +76,23 @@ def test_bounded_least_squares_is_exact_whenever_the_wrench_can_be_produced(layo
     assert overshoots >= 10  # the test exercises the case it is about
 
 
+def reference_wrench(cls, B, lower, upper, wrench):
+    """The wrench each allocator must realise, by another route than its own.
+
+    The minimum-norm thrusts ``B^T (B B^T)^-1 tau`` clipped; the largest scale
+    ``s`` in [0, 1] of them within the limits, as a linear program (scipy's
+    HiGHS); the nearest producible wrench, unique as the projection on a
+    convex set, from scipy's BVLS.
+    """
+    free = B.T @ np.linalg.solve(B @ B.T, wrench)
+    if cls is PseudoInverseClipping:
+        return B @ np.clip(free, lower, upper)
+    if cls is DirectionPreservingScaling:
+        scale = linprog([-1.0], A_ub=np.r_[free, -free][:, None], b_ub=np.r_[upper, -lower], bounds=[(0.0, 1.0)])
+        return B @ (scale.x[0] * free)
+    return B @ lsq_linear(B, wrench, bounds=(lower, upper), method="bvls", tol=1e-14).x
+
+
 @pytest.mark.parametrize("cls", ALL)
 def test_every_allocation_respects_the_limits(cls, layout, rng):
     B, lower, upper = layout
@@ -85,8 +102,13 @@ def test_every_allocation_respects_the_limits(cls, layout, rng):
         allocation = allocator.allocate(wrench)
         assert np.all(allocation.thrusts >= lower) and np.all(allocation.thrusts <= upper)
         assert allocation.saturated.any()
-        np.testing.assert_allclose(allocation.realised_wrench, B @ allocation.thrusts, atol=1e-12)
-        np.testing.assert_array_equal(allocation.unrealised_wrench, wrench - allocation.realised_wrench)
+        expected = reference_wrench(cls, B, lower, upper, wrench)
+        # the bounded solution to 1e-7 of the limits' scale (module docstring; measured: 1e-8); the others
+        # to round-off: two pseudo-inverses of a B of condition ~10-100 on thrusts ~10 N, 8 terms per
+        # entry, ~1e-12 (measured: 7e-13; the linear program lands on the same vertex, 5e-14)
+        tolerance = 1e-7 * 10 if cls is BoundedLeastSquares else 1e-11
+        np.testing.assert_allclose(allocation.realised_wrench, expected, rtol=0, atol=tolerance)
+        np.testing.assert_allclose(allocation.unrealised_wrench, wrench - expected, rtol=0, atol=tolerance)
 
 
 def test_scaling_keeps_the_direction(layout, rng):

@@ -172,21 +172,18 @@ def test_each_body_sees_a_linear_current_change_along_its_own_path(model, rng):
             )
 
 
-def test_kinetic_energy_balance_in_a_current(odin, rng):
-    """dT/dt along the motion = zeta . (tau - n) + 1/2 zeta^T (dM/dt) zeta, with n the bias in the current:
-    what the record's dV/dt rests on (V = T + P)."""
+def test_mass_rate_power_is_half_zeta_dM_dt_zeta_in_a_current(model, rng):
+    """``terms.mass_rate_power = 1/2 zeta^T (dM/dt) zeta``, with ``dM/dt`` by central differences of ``T``
+    along ``q_dot = zeta`` at a fixed ``zeta``: the term the record's ``dV/dt`` adds to
+    ``zeta . (tau - n)`` (``V = T + P``), the same in a current as in still water."""
     current = Profile([0.0, 5.0, 12.0], [[0.3, 0.0, 0.0], [0.1, 0.2, 0.0], [-0.1, 0.1, 0.05]])
-    h = 1e-6
+    h = 1e-5
     for _ in range(6):
-        q, zeta = random_state(odin, rng)
-        tau = rng.normal(size=odin.nv) * 10
-        terms = odin.evaluate(q, zeta, current=current)
-        zeta_dot = terms.acceleration(tau)
-        plus = odin.evaluate(odin.integrate(q, zeta, h), zeta + h * zeta_dot)
-        minus = odin.evaluate(odin.integrate(q, zeta, -h), zeta - h * zeta_dot)
-        rate = (plus.kinetic_energy - minus.kinetic_energy) / (2 * h)
-        # T ~ 1e2 J: the difference quotient's round-off ~ 1e-16 * 1e2 / h ~ 1e-8, truncation O(h^2)
-        assert rate == pytest.approx(zeta @ (tau - terms.n) + terms.mass_rate_power, rel=1e-6, abs=1e-6)
+        q, zeta = random_state(model, rng)
+        terms = model.evaluate(q, zeta, current=current)
+        ahead, behind = (model.kinetic_energy(model.integrate(q, zeta, s), zeta) for s in (h, -h))
+        # truncation O(h^2) ~ 1e-10 T, round-off 2 x 1.1e-16 T / (2h) ~ 1e-11 T (measured: up to 1.3e-11 T)
+        assert terms.mass_rate_power == pytest.approx((ahead - behind) / (2 * h), rel=0, abs=2e-10 * abs(ahead))
 
 
 # -- the currents ------------------------------------------------------------------

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import odin_text, random_state, replace_block, write_urdf
+from conftest import newton_euler_inverse_dynamics, odin_text, random_state, replace_block, write_urdf
 
 import uvms_pin
 from uvms_pin.currents import Uniform
@@ -62,9 +62,10 @@ def test_dM_dt_minus_2C_is_skew_symmetric(model, rng):
     for _ in range(N_STATES):
         q, zeta = random_state(model, rng)
         q_plus, q_minus = along_flow(model, q, zeta, h)
+        M = model.mass_matrix(q)
         M_dot = (model.mass_matrix(q_plus) - model.mass_matrix(q_minus)) / (2 * h)
         S = M_dot - 2 * model.coriolis_matrix(q, zeta)
-        assert np.abs(S + S.T).max() < 1e-6 * max(1.0, np.abs(S).max())
+        assert np.abs(S + S.T).max() < 1e-10 * scale_of(M)  # measured: up to 3.4e-11 |M|
 
 
 def test_coriolis_matrix_times_zeta_is_the_bias_force(model, rng):
@@ -177,14 +178,25 @@ def test_damping_is_positive(model, rng):
         assert zeta @ D @ zeta > 0
 
 
-def test_forward_and_inverse_dynamics_are_inverse(model, rng):
+def test_dynamics_match_newton_euler_with_the_fluid_as_external_forces(model, rng):
+    """Forward and inverse dynamics against RNEA with Kirchhoff's per-body wrenches (conftest's reference)."""
     for _ in range(N_STATES):
         q, zeta = random_state(model, rng)
-        tau = rng.normal(size=model.nv) * 10
-        zeta_dot = model.forward_dynamics(q, zeta, tau)
-        M, n = model.mass_matrix(q), model.bias_forces(q, zeta)
-        np.testing.assert_allclose(model.inverse_dynamics(q, zeta, zeta_dot), tau, rtol=1e-9, atol=1e-10 * scale_of(M))
-        np.testing.assert_allclose(zeta_dot, np.linalg.solve(M, tau - n), rtol=1e-8, atol=1e-9)
+        tau, zeta_dot = rng.normal(size=(2, model.nv)) * 10
+        # the same forces summed in another order: ~100 terms' round-off, 100 x 1.1e-16 of the largest of
+        # them, |M| |zeta_dot| and |M| |zeta|^2 (measured: up to 3.4e-16 of it)
+        size = scale_of(model.mass_matrix(q)) * (np.abs(zeta_dot).max() + np.abs(zeta).max() ** 2 + 1.0)
+        np.testing.assert_allclose(
+            model.inverse_dynamics(q, zeta, zeta_dot),
+            newton_euler_inverse_dynamics(model, q, zeta, zeta_dot),
+            rtol=0,
+            atol=1e-14 * size,
+        )
+        reached = model.forward_dynamics(q, zeta, tau)
+        size = scale_of(model.mass_matrix(q)) * (np.abs(reached).max() + np.abs(zeta).max() ** 2 + 1.0)
+        np.testing.assert_allclose(
+            newton_euler_inverse_dynamics(model, q, zeta, reached), tau, rtol=0, atol=1e-14 * size
+        )
 
 
 def test_power_balance(model, rng):
@@ -246,7 +258,9 @@ def test_without_fluid_the_model_is_pinocchios_rigid_body(model, rng):
 
 
 def test_jacobian_matches_finite_differences_of_eta_and_p_e(model, rng):
-    h = 1e-6  # O(h^2) truncation ~1e-12 on O(1) curvatures; round-off ~1e-16 / h ~ 1e-10
+    # O(h^2) truncation ~1e-12 on O(1) curvatures; round-off 2 x 1.1e-16 |pose| / (2h) with |pose| up to
+    # ~5 (m, rad): 5.5e-10 (measured: up to 4.8e-10)
+    h = 1e-6
     for _ in range(N_STATES):
         q, zeta = random_state(model, rng)
         q_plus, q_minus = pin.integrate(model.model, q, h * zeta), pin.integrate(model.model, q, -h * zeta)
@@ -255,7 +269,7 @@ def test_jacobian_matches_finite_differences_of_eta_and_p_e(model, rng):
             return np.r_[model.eta(qk), model.end_effector(qk)]
 
         numeric = (pose(q_plus) - pose(q_minus)) / (2 * h)
-        np.testing.assert_allclose(model.jacobian(q) @ zeta, numeric, rtol=1e-6, atol=1e-7)
+        np.testing.assert_allclose(model.jacobian(q) @ zeta, numeric, rtol=0, atol=1e-9)
 
 
 def conservative_odin(tmp_path):

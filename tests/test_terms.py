@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import random_state
+from conftest import newton_euler_inverse_dynamics, random_state
 
 from uvms_pin import errors
 
@@ -44,17 +44,47 @@ def test_copy_false_keeps_the_arrays_given_and_freezes_them(odin, rng):
     np.testing.assert_array_equal(terms.M, odin.mass_matrix(q))
 
 
-def test_the_getters_are_the_evaluation(model, rng):
+def test_the_getters_and_the_evaluation_against_independent_references(model, rng):
+    """Each getter, and the same term of one evaluation, against a reference that shares no code with them.
+
+    ``M``: Pinocchio's CRBA plus each body's ``M_A`` with its own frame
+    Jacobian; ``n``, ``g`` and the acceleration: Newton-Euler with the fluid
+    as external forces (conftest); ``p_e``: Pinocchio's placement of the
+    end-effector frame, in ZYX angles; ``J``: central differences of the pose.
+    """
     q, zeta = random_state(model, rng)
-    tau = rng.normal(size=model.nv)
+    tau, rest = rng.normal(size=model.nv), np.zeros(model.nv)
     terms = model.evaluate(q, zeta)
-    np.testing.assert_array_equal(model.mass_matrix(q), terms.M)
-    np.testing.assert_array_equal(model.bias_forces(q, zeta), terms.n)
-    np.testing.assert_array_equal(model.restoring_forces(q), terms.g)
-    np.testing.assert_array_equal(model.jacobian(q), terms.J)
-    np.testing.assert_array_equal(model.end_effector(q), terms.p_e)
-    np.testing.assert_array_equal(model.forward_dynamics(q, zeta, tau), terms.acceleration(tau))
-    assert model.kinetic_energy(q, zeta) == terms.kinetic_energy
+    jacobians, data = body_jacobians(model, q)  # with the frame placements at q
+    bodies = model.hydrodynamics.bodies
+    M = pin.crba(model.model, data, q) + sum(J.T @ body.added_mass @ J for J, body in zip(jacobians, bodies))
+    frame = data.oMf[model.end_effector_frame]
+    h = 1e-6
+    poses = [np.r_[model.eta(qk), model.end_effector(qk)] for qk in (model.integrate(q, zeta, s) for s in (h, -h))]
+    scale = max(1.0, np.abs(M).max())
+    size = scale * (1.0 + np.abs(zeta).max() ** 2)
+    # sums of ~100 terms in another order: 100 x 1.1e-16 of the largest, |M| |zeta|^2 (the forces) or |M|;
+    # the pose's difference quotient as in test_model_properties (5.5e-10)
+    references = {
+        "M": (M, [model.mass_matrix(q), terms.M], 1e-14 * scale),
+        "n": (newton_euler_inverse_dynamics(model, q, zeta, rest), [model.bias_forces(q, zeta), terms.n], 1e-14 * size),
+        "g": (newton_euler_inverse_dynamics(model, q, rest, rest), [model.restoring_forces(q), terms.g], 1e-14 * size),
+        "p_e": (
+            np.r_[frame.translation, pin.rpy.matrixToRpy(frame.rotation)],
+            [model.end_effector(q), terms.p_e],
+            1e-14 * (1.0 + np.abs(frame.translation).max()),
+        ),
+        "J zeta": ((poses[0] - poses[1]) / (2 * h), [model.jacobian(q) @ zeta, terms.J @ zeta], 1e-9),
+        "T": (0.5 * zeta @ M @ zeta, [model.kinetic_energy(q, zeta), terms.kinetic_energy], 1e-14 * size),
+    }
+    for name, (expected, values, tolerance) in references.items():
+        for value in values:
+            np.testing.assert_allclose(value, expected, rtol=0, atol=tolerance, err_msg=name)
+    for zeta_dot in (model.forward_dynamics(q, zeta, tau), terms.acceleration(tau)):
+        size = scale * (1.0 + np.abs(zeta_dot).max() + np.abs(zeta).max() ** 2)
+        np.testing.assert_allclose(
+            newton_euler_inverse_dynamics(model, q, zeta, zeta_dot), tau, rtol=0, atol=1e-14 * size
+        )
     # the acceleration from M and n read first equals the fused solve
     later = model.evaluate(q, zeta)
     _ = later.M, later.n

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import warnings
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import yaml
 from conftest import flu_description, odin_text
@@ -125,9 +127,19 @@ def test_every_bundled_model_has_eight_thrusters_of_full_rank(model):
     assert len(model.thrusters) == 8
     B = model.thruster_matrix()
     assert B.shape == (6, 8) and np.linalg.matrix_rank(B) == 6
+    # independently of the thrusters' parsed positions and directions: each thruster link's pose from
+    # Pinocchio's kinematics with the vehicle at the origin (the world is then the body frame, FRD), and
+    # the thrust along the URDF joint's <axis> (UUV Simulator's convention)
+    joints = {joint.get("name"): joint for joint in ET.fromstring(model.description["urdf"]).iter("joint")}
+    data = model.model.createData()
+    pin.framesForwardKinematics(model.model, data, model.configuration(np.zeros(6)))
     for column, thruster in zip(B.T, model.thrusters):
-        assert thruster.direction @ thruster.direction == pytest.approx(1.0, abs=1e-12)
-        np.testing.assert_array_equal(column, thruster.unit_wrench)
+        axis = joints[thruster.joint].find("axis")
+        axis = np.array([float(v) for v in ("1 0 0" if axis is None else axis.get("xyz")).split()])
+        pose = data.oMf[model.model.getFrameId(thruster.link)]
+        d = pose.rotation @ axis / np.linalg.norm(axis)
+        # poses composed from a few rotations of unit entries: round-off ~1e-15 m
+        np.testing.assert_allclose(column, np.r_[d, np.cross(pose.translation, d)], rtol=0, atol=1e-14)
 
 
 def test_odin_as_a_ros_description_has_odins_thrusters(odin):
