@@ -36,6 +36,7 @@ bench: $(BENCH_INSTALLED)
 	$(BIN)/python benchmarks/bench_dynamics.py
 	$(BIN)/python benchmarks/bench_closed_loop.py
 	$(BIN)/python benchmarks/bench_sweep.py
+	$(BIN)/python benchmarks/bench_budgets.py
 
 notebooks: $(INSTALLED)
 	$(BIN)/jupyter lab notebooks/

@@ -7,6 +7,7 @@ that its message names the field), and the valid edge cases next to them that mu
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -322,8 +323,12 @@ def test_a_command_that_fails_leaves_no_empty_folder(tmp_path, capsys):
     spec.write_text('[sweep]\nscenario = "paper_square"\n\n[grid]\n"controller.dampin" = [[20.0, 0.1]]\n')
     assert main(["sweep", str(spec), "--out", str(out)]) == 2
     assert "StudyError" in capsys.readouterr().err and not (tmp_path / "new").exists()
+
+
+def test_an_output_folder_that_cannot_be_made_is_refused(tmp_path, capsys):
     locked = tmp_path / "locked"
     locked.mkdir(mode=0o500)
-    if not __import__("os").access(locked, __import__("os").W_OK):  # root can write anywhere
-        assert main(["run", "paper_square", "--duration", "0.1", "--out", str(locked / "x")]) == 2
-        assert "cannot be made in" in capsys.readouterr().err
+    if os.access(locked, os.W_OK):
+        pytest.skip("this user (root) can write into a read-only directory: no folder is refused to it")
+    assert main(["run", "paper_square", "--duration", "0.1", "--out", str(locked / "x")]) == 2
+    assert "cannot be made in" in capsys.readouterr().err

@@ -1,8 +1,7 @@
-"""Every notebook runs headless and quickly; a notebook that raises fails the suite."""
+"""Every notebook runs headless; a notebook that raises fails the suite (benchmarks/bench_budgets.py times them)."""
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import pytest
@@ -23,10 +22,8 @@ def test_notebook_runs_headless(path, monkeypatch):
     assert not any(cell.get("outputs") for cell in notebook.cells if cell.cell_type == "code"), "stored with outputs"
     monkeypatch.setenv("UVMS_PIN_HEADLESS", "1")
     monkeypatch.setenv("MPLBACKEND", "Agg")
-    start = time.perf_counter()
     nbclient.NotebookClient(
         notebook, timeout=120, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}
     ).execute()
-    assert time.perf_counter() - start < 60, "each notebook should run in under a minute"
     texts = [o.get("text", "") for c in notebook.cells if c.cell_type == "code" for o in c.get("outputs", [])]
     assert any("meshcat view skipped" in t for t in texts)

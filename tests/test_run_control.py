@@ -7,8 +7,6 @@ import os
 import signal
 import subprocess
 import sys
-import threading
-import time
 import warnings
 from pathlib import Path
 
@@ -67,22 +65,20 @@ def test_the_bundled_scenarios_are_not_stiff():
     assert result.n_rhs / 30.0 < simulation.STIFF_RHS_RATE / 10 and "stiff" not in result.metadata
 
 
-def _interrupt_after(seconds: float):
-    timer = threading.Timer(seconds, os.kill, (os.getpid(), signal.SIGINT))
-    timer.start()
-    return timer
+def _interrupt_at_the_stiffness_hint(message, *args, **kwargs):
+    """A ``warnings.showwarning`` that answers the stiffness hint with Ctrl-C (SIGINT to this process)."""
+    if "looks stiff" in str(message):
+        os.kill(os.getpid(), signal.SIGINT)
 
 
 def test_ctrl_c_stops_a_run_and_keeps_what_it_simulated(tmp_path):
+    """Ctrl-C comes when the run warns that it looks stiff: under way for certain, and far from its end."""
     scenario = load_scenario("paper_square", STIFF)
-    timer = _interrupt_after(1.5)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # the stiffness hint
-            with pytest.raises(SimulationInterrupted) as caught:
-                scenario.run(duration=600.0, progress=False)
-    finally:
-        timer.cancel()
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", UserWarning)
+        warnings.showwarning = _interrupt_at_the_stiffness_hint  # restored by catch_warnings
+        with pytest.raises(SimulationInterrupted) as caught:
+            scenario.run(duration=600.0, progress=False)
     result = caught.value.result
     assert isinstance(caught.value, KeyboardInterrupt)  # a script stops as it always did
     stopped = result.metadata["interrupted_at"]
@@ -183,13 +179,21 @@ def test_the_memory_estimate_covers_what_a_result_holds(odin):
 
 
 def test_a_run_too_long_for_memory_is_refused_before_anything_is_allocated(odin):
-    started = time.perf_counter()
+    """Refused up front, before the integration asks the controller for anything."""
+
+    class Counting:
+        calls = 0
+
+        def torque(self, terms):
+            Counting.calls += 1
+            return np.zeros(odin.nv)
+
     with pytest.raises(
         errors.SimulationError,
         match=r"sample_rate = 10.0: asks for 1e\+13 samples .* about [\d.e+]+ TiB to keep them, more than the",
     ):
-        uvms_pin.simulate(odin, None, None, None, 1e12, sample_rate=10.0)
-    assert time.perf_counter() - started < 5.0  # refused up front, not after an allocation or a run
+        uvms_pin.simulate(odin, Counting(), None, None, 1e12, sample_rate=10.0)
+    assert Counting.calls == 0  # a run that started would have asked for a torque at t = 0
 
 
 def test_the_viewer_stops_its_server_on_sigterm(tmp_path):

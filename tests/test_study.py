@@ -9,6 +9,8 @@ import subprocess
 import sys
 import threading
 import time
+import uuid
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -423,56 +425,101 @@ def _idle(client, timeout=60.0):
         time.sleep(0.1)
 
 
-def stopped_sweep(scheduler: str, tmp_path: Path, how: int) -> tuple[Path, int, str]:
-    """A command-line sweep of 8 runs, sent ``how`` (a signal) once its first runs are written:
+def hold_runs(allowed: int, event: str):
+    """Run on a worker (``client.run``): its runs after its first ``allowed`` set the Dask event
+    ``event`` and wait, before they load their scenario, until :func:`release_runs`.
+
+    A test then acts while a run is certainly under way, whatever the machine's load.
+    """
+    from uvms_pin.study import run
+
+    gate, original, started = threading.Event(), run.load_scenario, [0]
+
+    def held(*args, **kwargs):
+        started[0] += 1
+        if started[0] > allowed:
+            distributed.Event(event).set()
+            gate.wait()
+        return original(*args, **kwargs)
+
+    held.release = (gate, original)
+    run.load_scenario = held
+
+
+def release_runs():
+    """Undo :func:`hold_runs` on a worker, letting its held runs go on (nothing to do on a fresh worker)."""
+    from uvms_pin.study import run
+
+    gate, original = getattr(run.load_scenario, "release", (threading.Event(), run.load_scenario))
+    run.load_scenario = original
+    gate.set()
+
+
+@contextmanager
+def held_runs(client, first: int):
+    """Every run held (:func:`hold_runs`) but the first ``first`` of the first worker; the holds go on exit.
+
+    Yields the Dask event that the first held run sets.
+    """
+    workers = sorted(client.scheduler_info()["workers"])
+    event = f"held-{uuid.uuid4().hex}"
+    client.run(hold_runs, first, event, workers=workers[:1])
+    client.run(hold_runs, 0, event, workers=workers[1:])
+    try:
+        yield distributed.Event(event, client=client)
+    finally:
+        client.run(release_runs, on_error="ignore")  # a worker killed inside has nothing to release
+
+
+def stopped_sweep(client, scheduler: str, tmp_path: Path, how: int) -> tuple[Path, int, str]:
+    """A command-line sweep of 8 runs, sent ``how`` (a signal) once its first run is written:
     its spec, its exit code and what it wrote to stderr.
 
-    Each run is 120 s simulated, about a second of CPU: when the first part is written, the
-    others still need seconds on the two workers, while the signal follows within 20 ms. With
-    40 s runs, a loaded machine's client once saw all eight in its first batch, and the sweep
-    ended before the signal came.
+    Every run but the first waits (:func:`held_runs`) until the signal has been sent, so exactly
+    one run is finished when it comes, on any machine: the wait for that run's part races nothing.
     """
     path = tmp_path / "study.toml"
     path.write_text(
-        '[sweep]\nscenario = "paper_square"\nduration = 120.0\nsamples = 8\nseed = 5\n\n'
+        '[sweep]\nscenario = "paper_square"\nduration = 2.0\nsamples = 8\nseed = 5\n\n'
         '[random]\n"model.damping_scale" = { uniform = [0.8, 1.2] }\n'
     )
     out = tmp_path / "out"
     command = [sys.executable, "-m", "uvms_pin.cli", "sweep", str(path), "--out", str(out), "--scheduler", scheduler]
-    process = subprocess.Popen(
-        command,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-        env={**os.environ, "PYTHONPATH": str(REPO)},
-    )
-    deadline = time.monotonic() + 120
-    while not ((out / "parts").is_dir() and list((out / "parts").glob("*.parquet"))) and time.monotonic() < deadline:
-        time.sleep(0.02)
-    process.send_signal(how)
-    _, errors_written = process.communicate(timeout=60)
+    with held_runs(client, first=1) as held:
+        process = subprocess.Popen(
+            command,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+            env={**os.environ, "PYTHONPATH": str(REPO)},
+        )
+        assert held.wait(timeout=120), "no run was held"
+        deadline = time.monotonic() + 120
+        while not ((out / "parts").is_dir() and list((out / "parts").glob("*.parquet"))):
+            assert time.monotonic() < deadline, "the first run was never written"
+            time.sleep(0.02)
+        process.send_signal(how)
+        _, errors_written = process.communicate(timeout=60)
     return path, process.returncode, errors_written
 
 
 def test_an_interrupted_sweep_saves_its_table(cluster, tmp_path):
     local, client = cluster
-    _, code, written = stopped_sweep(local.scheduler_address, tmp_path, signal.SIGINT)  # Ctrl-C
+    _, code, written = stopped_sweep(client, local.scheduler_address, tmp_path, signal.SIGINT)  # Ctrl-C
     assert code == 130 and "interrupted; the finished runs are in" in written
     saved = pd.read_parquet(tmp_path / "out" / "runs.parquet")
-    assert 1 <= len(saved) < 8 and sorted(saved["run_id"]) == sorted(
-        row["run_id"] for row in part_rows(tmp_path / "out")
-    )
+    assert len(saved) == 1 and sorted(saved["run_id"]) == sorted(row["run_id"] for row in part_rows(tmp_path / "out"))
     _idle(client)
 
 
 def test_a_killed_sweep_resumes_with_only_the_missing_runs(cluster, tmp_path):
     local, client = cluster
-    path, _, _ = stopped_sweep(local.scheduler_address, tmp_path, signal.SIGKILL)  # the worst case: no clean-up at all
+    path, _, _ = stopped_sweep(client, local.scheduler_address, tmp_path, signal.SIGKILL)  # no clean-up at all
     out = tmp_path / "out"
     parts = out / "parts"
     kept = {p: p.stat().st_mtime_ns for p in parts.glob("*.parquet")}
     finished = len(part_rows(out))
-    assert 1 <= finished < 8
+    assert finished == 1
     _idle(client)
     before = sum(s["runs"] for s in client.run(worker_stats).values())
     table = sweep(path, scheduler=local.scheduler_address, out=out)
@@ -547,18 +594,17 @@ def test_cli_sweep_on_its_own_local_cluster_and_plot(tmp_path, capsys):
 def test_a_worker_that_dies_has_its_run_retried(cluster, tmp_path):
     """Kills a worker process while it makes a run; its nanny starts another, and the run is made again."""
     local, client = cluster
-    plan = read_spec(spec(sweep={"duration": 150.0, "samples": 2}, random={MASS: {"uniform": [0.9, 1.1]}}))
+    plan = read_spec(spec(sweep={"samples": 2}, random={MASS: {"uniform": [0.9, 1.1]}}))
     outcome = {}
     thread = threading.Thread(
         target=lambda: outcome.update(table=sweep(plan, scheduler=local.scheduler_address, out=tmp_path))
     )
-    thread.start()
-    deadline = time.monotonic() + 60
-    while not any(client.processing().values()) and time.monotonic() < deadline:
-        time.sleep(0.02)
-    victim = next(address for address, tasks in client.processing().items() if tasks)
-    pid = client.run(os.getpid, workers=[victim])[victim]
-    os.kill(pid, signal.SIGKILL)
+    with held_runs(client, first=0) as held:  # both runs wait: the worker is killed mid-run, on any machine
+        thread.start()
+        assert held.wait(timeout=60), "no run was held"
+        victim = next(address for address, tasks in client.processing().items() if tasks)
+        pid = client.run(os.getpid, workers=[victim])[victim]
+        os.kill(pid, signal.SIGKILL)
     thread.join(timeout=180)
     table = outcome["table"]
     assert len(table) == 2 and set(table["status"]) == {"ok"}
