@@ -121,7 +121,7 @@ def test_what_urdfdom_would_drop_from_an_inertial_is_an_error(monkeypatch):
 
 @pytest.mark.parametrize("written", [" 0.45", "+0.45", ".45", "45e-2", "4.5E-1", "00.45", "0.450000000000000000001"])
 def test_numbers_urdfdom_reads_keep_loading_with_the_same_mass(odin, written):
-    # the brief's guard: what urdfdom takes must still load, and give exactly the same model (the same double)
+    # what urdfdom takes must still load, and give exactly the same model (the same double)
     robot = load_variant(variant(LINK_2_MASS, f'<mass value="{written}"/>'))
     assert robot.model.inertias[3].mass == odin.model.inertias[3].mass
 

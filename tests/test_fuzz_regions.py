@@ -1,8 +1,8 @@
 """Bad input to the regions, the region controller and ``simulate``'s controller protocol.
 
-The cases of the adversarial probe (notes: A3-A5, B1, B4, B5, B9, B10, D1,
-D2, D9) in the style of test_fuzz.py: each one asserts the error's class
-and that its message names the field at fault, as ``source: field = value``.
+Adversarial cases in the style of test_fuzz.py: each one asserts the
+error's class and that its message names the field at fault, as
+``source: field = value``.
 The valid edge cases next to them (no regions at all, a NumPy boolean, a
 list for a state) must keep working.
 """
