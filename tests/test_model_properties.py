@@ -74,8 +74,9 @@ def test_coriolis_matrix_times_zeta_is_the_bias_force(model, rng):
         expected = (
             model.coriolis_matrix(q, zeta) @ zeta + model.damping_matrix(q, zeta) @ zeta + model.restoring_forces(q)
         )
-        # two independent code paths (numpy matrices vs the compiled bias): round-off only
-        np.testing.assert_allclose(model.bias_forces(q, zeta), expected, rtol=1e-10, atol=1e-10 * scale_of(expected))
+        # two independent code paths (numpy matrices vs the compiled bias): round-off only, ~100 terms of
+        # 1.1e-16 of the largest (measured: 1.4e-15 of it)
+        np.testing.assert_allclose(model.bias_forces(q, zeta), expected, rtol=0, atol=1e-14 * scale_of(expected))
 
 
 def tangent_derivatives(f, robot, q, h):
@@ -250,8 +251,8 @@ def test_without_fluid_the_model_is_pinocchios_rigid_body(model, rng):
         np.testing.assert_allclose(
             dry.inverse_dynamics(q, zeta, zeta_dot),
             pin.rnea(dry.model, data, q, zeta, zeta_dot),
-            rtol=1e-10,
-            atol=1e-11 * scale_of(M),
+            rtol=0,
+            atol=1e-14 * scale_of(M),  # RNEA against CRBA plus the bias: ~100 terms' round-off (measured 3.9e-15)
         )
         np.testing.assert_allclose(dry.mass_matrix(q), M, rtol=1e-13, atol=1e-13 * scale_of(M))
         assert np.allclose(dry.damping_matrix(q, zeta), 0)
