@@ -105,8 +105,10 @@ def test_stall_where_the_pulls_cancel_is_reported(tmp_path):
     vehicle = uvms_pin.load_string(
         '<robot name="block"><uvms_pin frame_convention="frd"/><link name="hull"><inertial><mass value="10"/>'
         '<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>'
-        '<gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so"><link name="hull"><volume>0.01</volume>'
-        "<hydrodynamic_model><type>fossen</type><linear_damping>-5 -5 -5 -1 -1 -1</linear_damping></hydrodynamic_model></link>"
+        '<gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so">'
+        '<link name="hull"><volume>0.01</volume>'
+        "<hydrodynamic_model><type>fossen</type>"
+        "<linear_damping>-5 -5 -5 -1 -1 -1</linear_damping></hydrodynamic_model></link>"
         "</plugin></gazebo></robot>",
         source="block",
     )
@@ -301,6 +303,6 @@ def test_integral_action_through_the_protocol_holds_a_depth_against_a_vertical_c
     offset = {integral: abs(run.eta[-1, 2] - eta_goal[2]) for integral, run in runs.items()}
     # PD alone: the steady drag over K_p = 200 N/m leaves 1.4 cm (measured), well above 5 mm
     assert offset[False] > 5e-3
-    # with the integral (slow mode K_i / K_p = 0.5 1/s) the error decays within seconds: 1e-7 m measured at 60 s, 40 s run
+    # with the integral (slow mode K_i / K_p = 0.5 1/s) the error decays within seconds: 1e-7 m measured
     assert offset[True] < 1e-3
     assert np.abs(runs[True].eta[-50:, 2] - eta_goal[2]).max() < 1e-3

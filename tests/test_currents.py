@@ -9,7 +9,7 @@ from conftest import REPO, random_state
 
 import uvms_pin
 from uvms_pin import errors
-from uvms_pin.currents import GaussMarkov, Process, Profile, Uniform, from_table
+from uvms_pin.currents import Current, GaussMarkov, Process, Profile, Uniform, from_table
 from uvms_pin.regions import Box, Sphere
 from uvms_pin.report import summary
 from uvms_pin.scenario import load_scenario
@@ -41,7 +41,8 @@ def neutral_ball():
     return uvms_pin.load_string(
         f'<robot name="ball"><uvms_pin frame_convention="frd"/><link name="hull"><inertial><mass value="{mass!r}"/>'
         f'<inertia ixx="{inertia!r}" iyy="{inertia!r}" izz="{inertia!r}" ixy="0" ixz="0" iyz="0"/></inertial></link>'
-        '<gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so"><fluid_density>1000</fluid_density>'
+        '<gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so">'
+        "<fluid_density>1000</fluid_density>"
         f'<link name="hull"><hydrodynamic_model><type>sphere</type><radius>{radius}</radius>'
         "<linear_damping>-20 -20 -20 -1 -1 -1</linear_damping></hydrodynamic_model></link>"
         "</plugin></gazebo></robot>",
@@ -63,7 +64,10 @@ def test_a_neutral_body_left_in_a_current_ends_moving_with_the_water():
 
 
 def test_an_accelerating_current_pushes_with_the_displaced_and_the_added_mass():
-    """Held still in water accelerating at a: F = (rho V + m_a) a, 3/2 rho V a for a sphere (Froude-Krylov + added mass)."""
+    """Held still in water accelerating at a: F = (rho V + m_a) a, 3/2 rho V a for a sphere.
+
+    The two parts are the Froude-Krylov force and the added mass.
+    """
     ball = neutral_ball()
     accelerating = Uniform([[0.0, 0.0, 0.0], [1.0, -0.5, 0.2]], times=[0.0, 10.0])  # a = (0.1, -0.05, 0.02) m/s^2
     q = ball.configuration(np.zeros(6))
@@ -75,21 +79,111 @@ def test_an_accelerating_current_pushes_with_the_displaced_and_the_added_mass():
     np.testing.assert_allclose(hold[:3] - ball.restoring_forces(q)[:3], expected, rtol=1e-12, atol=1e-12)
 
 
-def test_kinetic_energy_balance_in_a_current(odin, rng):
-    """dT/dt along the motion = zeta . (tau - n) + 1/2 zeta^T (dM/dt) zeta, with n the bias in the current:
-    what the record's dV/dt rests on (V = T + P)."""
+class LinearCurrent(Current):
+    """``v_c(p, t) = v_0 + w t + G p``, G symmetric: a linear shear, irrotational as the model takes water to be."""
+
+    def __init__(self, v_0, w, G):
+        self.v_0, self.w, self.G = (np.asarray(x, dtype=float) for x in (v_0, w, G))
+        assert np.array_equal(self.G, self.G.T)
+
+    def velocity(self, t, position):
+        return self.v_0 + self.w * t + self.G @ position
+
+    def time_rate(self, t, position):
+        return self.w
+
+    def gradient(self, t, position):
+        return self.G
+
+
+SHEAR = np.array([[0.0, 0.0, 0.2], [0.0, -0.1, 0.05], [0.2, 0.05, 0.1]])  # 1/s
+
+
+def test_a_ball_crossing_a_shear_current_feels_its_closed_form_force():
+    """A neutral sphere at constant velocity ``V`` through the steady shear ``v_c = v_0 + G p``.
+
+    Along its path the water it meets changes at ``G V``, so the added mass
+    ``m_a = rho V / 2`` pushes with ``m_a G V``; the water's own acceleration
+    ``G v_c`` pushes with ``rho V G v_c`` (Froude-Krylov); the drag is
+    ``-(20 u_r + d_Q |u_r| u_r)`` on the relative velocity ``u_r`` in the
+    body frame (``d_Q`` the sphere's quadratic drag, from UUV Simulator's
+    drag coefficient). Not turning, with its centres at its centre, it needs
+    no torque, and a pure translation has no rigid or Kirchhoff force
+    (``u x* (m u) = 0`` for a diagonal ``m``). At 30 deg of yaw, forces in
+    the body frame.
+    """
+    ball = neutral_ball()
+    rho_V = ball.hydrodynamics.displaced_mass()
+    current = LinearCurrent([0.1, -0.2, 0.05], np.zeros(3), SHEAR)
+    position, V = np.array([1.5, -2.0, 4.0]), np.array([0.4, 0.3, -0.2])
+    q = ball.configuration(np.r_[position, 0.0, 0.0, np.radians(30.0)])
+    R = pin.XYZQUATToSE3(q[:7]).rotation
+    v_c = current.velocity(0.0, position)
+    u_r, d_Q = R.T @ (V - v_c), ball.hydrodynamics.bodies[0].quadratic_damping[:3]
+    held = ball.inverse_dynamics(q, np.r_[R.T @ V, np.zeros(3)], np.zeros(6), current=current)
+    expected = R.T @ (-0.5 * rho_V * SHEAR @ V - rho_V * SHEAR @ v_c) + 20.0 * u_r + d_Q * np.abs(u_r) * u_r
+    # forces of ~100 N from sums of ~10 terms: round-off 100 x 10 x 1.1e-16 ~ 1e-13 N (measured: 5e-15 N)
+    np.testing.assert_allclose(held[:3] - ball.restoring_forces(q)[:3], expected, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(held[3:] - ball.restoring_forces(q)[3:], 0.0, rtol=0, atol=1e-13)
+
+
+def test_each_body_sees_a_linear_current_change_along_its_own_path(model, rng):
+    """Every model in ``v_c = v_0 + w t + G p``, checked by finite differences in time along the motion.
+
+    The added-mass inertia ``-M_A a_r`` must hold the rate of each body's
+    relative twist ``u_r = u - [R_b^T v_c(p_b, t); 0]``, differentiated
+    along the motion (``u_r`` only asks the current's velocity); the
+    Froude-Krylov push, ``rho V R_b^T Dv_c/Dt`` at the centre of buoyancy,
+    the water's material derivative, differentiated along the water's own
+    path from the body's centre.
+    """
+    current = LinearCurrent([0.2, -0.1, 0.05], [0.01, 0.02, -0.01], SHEAR)
+    hydro, data = model.hydrodynamics, model.model.createData()
+    frames = [model.model.getFrameId(body.link, pin.BODY) for body in hydro.bodies]
+    t, h = 3.0, 1e-6
+    for _ in range(4):
+        q, zeta = random_state(model, rng)
+        zeta_dot = rng.normal(size=model.nv)
+        parts = model.evaluate(q, zeta, t=t, current=current).fluid_wrenches(zeta_dot)
+        ahead, behind = (
+            model.evaluate(model.integrate(q, zeta, s), zeta + s * zeta_dot, t=t + s, current=current)
+            .fluid_wrenches(zeta_dot)
+            .relative_twist
+            for s in (h, -h)
+        )
+        rates = (ahead - behind) / (2 * h)
+        pin.framesForwardKinematics(model.model, data, q)
+        for b, (body, frame) in enumerate(zip(hydro.bodies, frames)):
+            pose = data.oMf[frame] * body.placement  # the body's frame h in the earth frame
+            p, v_c = pose.translation, current.velocity(t, pose.translation)
+            material = (current.velocity(t + h, p + h * v_c) - current.velocity(t - h, p - h * v_c)) / (2 * h)
+            force = hydro.fluid_density * body.volume * pose.rotation.T @ material
+            centre = body.placement.inverse() * body.center_of_buoyancy
+            # u_r up to ~10 m/s from ~10 operations, over 2h: round-off 10 x 10 x 1.1e-16 / (2h) ~ 5e-9 m/s^2
+            # (truncation O(h^2) ~ 1e-12), times |M_A|; measured up to 1.2e-9 |M_A|. The material derivative
+            # of a linear current has no truncation: round-off 1.1e-16 |v_c| / h ~ 1e-10 m/s^2, times rho V
+            size = max(1.0, np.abs(body.added_mass).max())
+            np.testing.assert_allclose(parts.inertia[b], -body.added_mass @ rates[b], rtol=0, atol=1e-8 * size)
+            np.testing.assert_allclose(
+                parts.froude_krylov[b],
+                np.r_[force, np.cross(centre, force)],
+                rtol=0,
+                atol=1e-9 * max(1.0, hydro.fluid_density * body.volume),
+            )
+
+
+def test_mass_rate_power_is_half_zeta_dM_dt_zeta_in_a_current(model, rng):
+    """``terms.mass_rate_power = 1/2 zeta^T (dM/dt) zeta``, with ``dM/dt`` by central differences of ``T``
+    along ``q_dot = zeta`` at a fixed ``zeta``: the term the record's ``dV/dt`` adds to
+    ``zeta . (tau - n)`` (``V = T + P``), the same in a current as in still water."""
     current = Profile([0.0, 5.0, 12.0], [[0.3, 0.0, 0.0], [0.1, 0.2, 0.0], [-0.1, 0.1, 0.05]])
-    h = 1e-6
+    h = 1e-5
     for _ in range(6):
-        q, zeta = random_state(odin, rng)
-        tau = rng.normal(size=odin.nv) * 10
-        terms = odin.evaluate(q, zeta, current=current)
-        zeta_dot = terms.acceleration(tau)
-        plus = odin.evaluate(odin.integrate(q, zeta, h), zeta + h * zeta_dot)
-        minus = odin.evaluate(odin.integrate(q, zeta, -h), zeta - h * zeta_dot)
-        rate = (plus.kinetic_energy - minus.kinetic_energy) / (2 * h)
-        # T ~ 1e2 J: the difference quotient's round-off ~ 1e-16 * 1e2 / h ~ 1e-8, truncation O(h^2)
-        assert rate == pytest.approx(zeta @ (tau - terms.n) + terms.mass_rate_power, rel=1e-6, abs=1e-6)
+        q, zeta = random_state(model, rng)
+        terms = model.evaluate(q, zeta, current=current)
+        ahead, behind = (model.kinetic_energy(model.integrate(q, zeta, s), zeta) for s in (h, -h))
+        # truncation O(h^2) ~ 1e-10 T, round-off 2 x 1.1e-16 T / (2h) ~ 1e-11 T (measured: up to 1.3e-11 T)
+        assert terms.mass_rate_power == pytest.approx((ahead - behind) / (2 * h), rel=0, abs=2e-10 * abs(ahead))
 
 
 # -- the currents ------------------------------------------------------------------

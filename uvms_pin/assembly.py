@@ -70,7 +70,8 @@ def arm_description(arm) -> tuple[str, str, tuple[str, ...]]:
     loaders = _example_robot_data()
     if not isinstance(arm, str) or arm not in loaders.ROBOTS:
         raise UnknownModelError(
-            f"is neither a URDF file nor an example-robot-data robot{suggestion(arm, sorted(loaders.ROBOTS))} (names: {', '.join(sorted(loaders.ROBOTS))})",
+            "is neither a URDF file nor an example-robot-data robot"
+            f"{suggestion(arm, sorted(loaders.ROBOTS))} (names: {', '.join(sorted(loaders.ROBOTS))})",
             source="assemble",
             field="arm",
             value=arm,
