@@ -21,6 +21,11 @@ how each body sees the current, are in :mod:`uvms_pin.kernels.fluid` and
 * :class:`Profile`: a depth-stratified table of velocities, linearly
   interpolated (DAVE's stratified current; :meth:`Profile.read_dave` reads
   DAVE's CSV file).
+
+Waves are currents too: :class:`~uvms_pin.waves.AiryWave` and
+:class:`~uvms_pin.waves.IrregularSea` live in :mod:`uvms_pin.waves` and are
+re-exported here. Currents add: ``a + b`` (or ``sum(currents)``) is a
+:class:`Sum`.
 """
 
 from __future__ import annotations
@@ -39,7 +44,16 @@ from .errors import DescriptionError, ModelFileNotFoundError, ParameterError
 from .kernels import Flow
 from .validation import choice, integer, keywords, matrix, number, suggestion, vector
 
-__all__ = ["CURRENT_KEYS", "Current", "GaussMarkov", "Process", "Profile", "Uniform", "from_table"]
+__all__ = [
+    "CURRENT_KEYS",
+    "Current",
+    "GaussMarkov",
+    "Process",
+    "Profile",
+    "Sum",
+    "Uniform",
+    "from_table",
+]
 
 _ZERO3 = np.zeros(3)
 _FLOAT = np.dtype(np.float64)
@@ -81,14 +95,28 @@ class Current(ABC):
         robot, t = terms.robot, terms.t
         m = len(robot.hydrodynamics.bodies)
         rotation = np.ascontiguousarray(pin.XYZQUATToSE3(terms.q[:7]).rotation)
-        if self.uniform:
-            velocity, rate, gradient = self._uniform_rows(t, m)
-        else:
-            centres = terms.body_positions
-            velocity, rate, gradient = (
-                self._outputs(method, [getattr(self, method)(t, p) for p in centres], m) for method in _OUTPUT_SHAPES
-            )
-        return Flow(rotation, velocity, rate, gradient)
+        self._observe(terms)
+        rows = self._uniform_rows(t, m) if self.uniform else self._body_rows(t, terms.body_positions, m)
+        return Flow(rotation, *rows)
+
+    def _observe(self, terms) -> None:
+        """Look at an evaluation before its flow is given (waves check that the bodies are below their surface)."""
+
+    def _body_rows(self, t, centres, m):
+        """The velocity, time rate and gradient at each of the ``m`` body centres (m, 3) at ``t``, one row per body."""
+        return tuple(
+            self._outputs(method, [getattr(self, method)(t, p) for p in centres], m) for method in _OUTPUT_SHAPES
+        )
+
+    def __add__(self, other):
+        if not isinstance(other, Current):
+            return NotImplemented
+        return Sum(self, other)
+
+    def __radd__(self, other):
+        if isinstance(other, int) and other == 0:  # sum(currents) starts from 0
+            return self
+        return NotImplemented
 
     def _uniform_rows(self, t, m):
         """The velocity, time rate and gradient at ``t``, one row per body (C-contiguous, as the kernels read them)."""
@@ -504,6 +532,69 @@ class Profile(Current):
         return f"Profile({self.depths.size} depths from {self.depths[0]:g} to {self.depths[-1]:g} m)"
 
 
+class Sum(Current):
+    """Currents added (``a + b``, or ``sum(currents)``): the velocities, time rates and gradients add.
+
+    A sum of sums is flattened into one list of parts. It is uniform when
+    every part is, and each part is evaluated as it would be alone (a
+    uniform one once per evaluation, a wave at all the bodies in one call).
+
+    Args:
+        *parts: one or more currents.
+
+    Raises:
+        ParameterError: no part, or a part that is not a :class:`Current`.
+    """
+
+    def __init__(self, *parts):
+        flat = []
+        for i, part in enumerate(parts):
+            if not isinstance(part, Current):
+                raise ParameterError(
+                    "must be a uvms_pin.currents.Current", source="Sum", field=f"parts[{i}]", value=part
+                )
+            flat.extend(part.parts if isinstance(part, Sum) else (part,))
+        if not flat:
+            raise ParameterError("needs at least one current", source="Sum", field="parts", value=parts)
+        self.parts = tuple(flat)
+        self.uniform = all(part.uniform for part in self.parts)
+
+    def _total(self, method, t, position):
+        return np.sum([part._outputs(method, getattr(part, method)(t, position)) for part in self.parts], axis=0)
+
+    def velocity(self, t, position=None):
+        return self._total("velocity", t, position)
+
+    def time_rate(self, t, position=None):
+        return self._total("time_rate", t, position)
+
+    def gradient(self, t, position=None):
+        return self._total("gradient", t, position)
+
+    def _observe(self, terms):
+        for part in self.parts:
+            part._observe(terms)
+
+    def _uniform_rows(self, t, m):
+        return _added(part._uniform_rows(t, m) for part in self.parts)
+
+    def _body_rows(self, t, centres, m):
+        return _added(
+            part._uniform_rows(t, m) if part.uniform else part._body_rows(t, centres, m) for part in self.parts
+        )
+
+    def describe(self):
+        return {"type": "sum", "parts": [part.describe() for part in self.parts]}
+
+    def __repr__(self):
+        return " + ".join(repr(part) for part in self.parts)
+
+
+def _added(rows):
+    """The element-wise sum of several ``(velocity, time_rate, gradient)`` row triples (new arrays)."""
+    return tuple(np.sum(group, axis=0) for group in zip(*rows))
+
+
 def _depth(position, source: str) -> float:
     """The depth ``z`` (m) of an earth position (3,); the position checked only if it cannot be read
     (this runs once per body at every evaluation)."""
@@ -565,3 +656,15 @@ def from_table(table: dict, source: str = "current") -> Current:
             )
         processes[name] = Process(**entry)
     return GaussMarkov(**processes, **table)
+
+
+#: The waves, currents too, live in :mod:`uvms_pin.waves` (which needs :class:`Current`) and are re-exported here.
+_WAVES = ("AiryWave", "IrregularSea", "LinearWaves")
+
+
+def __getattr__(name):
+    if name in _WAVES:
+        from . import waves
+
+        return getattr(waves, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

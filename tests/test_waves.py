@@ -1,0 +1,360 @@
+"""Waves: Airy kinematics against their closed forms, irregular seas, sums of currents, and bodies in waves."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+from scipy import stats
+from scipy.integrate import cumulative_trapezoid
+
+import uvms_pin
+from uvms_pin import errors
+from uvms_pin.conventions import STANDARD_GRAVITY as G
+from uvms_pin.currents import AiryWave, Current, IrregularSea, Sum, Uniform
+from uvms_pin.waves import BAND, dispersion, from_table
+
+EPS = np.finfo(float).eps
+
+
+def ball(radius=0.3, density=1000.0):
+    """A sphere of the water's density, its centre of buoyancy at its centre of gravity (a fluid particle's twin)."""
+    mass = density * 4 / 3 * np.pi * radius**3
+    inertia = 0.4 * mass * radius**2
+    return uvms_pin.load_string(
+        f'<robot name="ball"><uvms_pin frame_convention="frd"/><link name="hull"><inertial><mass value="{mass!r}"/>'
+        f'<inertia ixx="{inertia!r}" iyy="{inertia!r}" izz="{inertia!r}" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+        '<gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so">'
+        f'<fluid_density>{density}</fluid_density><link name="hull"><hydrodynamic_model><type>sphere</type>'
+        f"<radius>{radius}</radius><linear_damping>-20 -20 -20 -1 -1 -1</linear_damping></hydrodynamic_model>"
+        "</link></plugin></gazebo></robot>",
+        source="ball",
+    )
+
+
+def closed_form(wave: AiryWave, t, p):
+    """Velocity, time rate and gradient of one Airy wave written with cosh and sinh (Faltinsen 1990, table 2.1),
+    ``z`` down: nothing shared with the implementation's exponential form."""
+    a, omega, k, h = wave.height / 2, 2 * math.pi / wave.period, wave.wavenumber, wave.water_depth
+    d = np.array([math.cos(wave.direction), math.sin(wave.direction)])
+    theta = k * d @ p[:2] - omega * t + wave.phase
+    if math.isinf(h):
+        A = B = math.exp(-k * p[2])
+    else:
+        A, B = math.cosh(k * (h - p[2])) / math.sinh(k * h), math.sinh(k * (h - p[2])) / math.sinh(k * h)
+    c, s = math.cos(theta), math.sin(theta)
+    velocity = a * omega * np.r_[A * c * d, -B * s]
+    rate = a * omega**2 * np.r_[A * s * d, B * c]
+    gradient = np.zeros((3, 3))
+    gradient[:2, :2] = -a * omega * k * A * s * np.outer(d, d)
+    gradient[:2, 2] = gradient[2, :2] = -a * omega * k * B * c * d
+    gradient[2, 2] = a * omega * k * A * s
+    return velocity, rate, gradient
+
+
+WAVES = [
+    AiryWave(2.0, 8.0, direction=0.7, phase=0.3),
+    AiryWave(1.5, 6.0, direction=-2.0, water_depth=12.0),
+    AiryWave(0.8, 10.0, direction=3.0, water_depth=5.0, phase=-1.0),
+]
+
+
+@pytest.mark.parametrize("wave", WAVES, ids=repr)
+def test_airy_kinematics_match_the_closed_forms(wave, rng):
+    depth = min(wave.water_depth, 30.0)
+    for _ in range(20):
+        t, p = rng.uniform(0, 100), np.r_[rng.uniform(-50, 50, 2), rng.uniform(0, depth)]
+        velocity, rate, gradient = closed_form(wave, t, p)
+        scale = wave.height / 2 * (2 * math.pi / wave.period) / math.tanh(wave.wavenumber * depth)  # a omega A(0)
+        # the two forms differ by round-off in the phase (k |x| ~ 10 rad: 10 eps) and in the profiles (a few eps)
+        tolerance = 64 * EPS * scale
+        np.testing.assert_allclose(wave.velocity(t, p), velocity, rtol=0, atol=tolerance)
+        np.testing.assert_allclose(wave.time_rate(t, p), rate, rtol=0, atol=tolerance * 2 * math.pi / wave.period)
+        np.testing.assert_allclose(wave.gradient(t, p), gradient, rtol=0, atol=tolerance * wave.wavenumber)
+        eta = (
+            wave.height
+            / 2
+            * math.cos(
+                wave.wavenumber * (p[0] * math.cos(wave.direction) + p[1] * math.sin(wave.direction))
+                - 2 * math.pi / wave.period * t
+                + wave.phase
+            )
+        )
+        assert wave.elevation(t, p[0], p[1]) == pytest.approx(eta, abs=64 * EPS * wave.height)
+
+
+def central(f, x, h):
+    return (f(x + h) - f(x - h)) / (2 * h)
+
+
+@pytest.mark.parametrize(
+    "wave",
+    [*WAVES, IrregularSea(2.0, 8.0, spreading=5.0, seed=3, components=50, water_depth=40.0)],
+    ids=repr,
+)
+def test_gradient_and_time_rate_are_the_derivatives_of_the_velocity(wave, rng):
+    """Central differences of the velocity; the tolerance is their truncation error h^2/6 |v'''| plus round-off."""
+    a_omega = float(np.sum(wave.amplitudes * wave.frequencies))  # bounds |v| near the surface (A(0) <= coth kh)
+    k, omega = wave.wavenumbers.max(), wave.frequencies.max()
+    coth = 1 / math.tanh(k * min(wave.water_depth, 1e3))
+    h_x, h_t = 1e-2, 1e-2
+    for _ in range(10):
+        t, p = rng.uniform(0, 100), np.r_[rng.uniform(-50, 50, 2), rng.uniform(0.5, min(wave.water_depth, 20.0))]
+        # each derivative brings a factor k (in space) or omega (in time): |v'''| <= a omega coth(kh) k^3
+        space = 2 * (h_x**2 / 6 * a_omega * coth * k**3 + 4 * EPS * a_omega * coth / h_x)
+        time = 2 * (h_t**2 / 6 * a_omega * coth * omega**3 + 4 * EPS * a_omega * coth / h_t)
+        for j in range(3):
+            step = np.eye(3)[j]
+            numeric = central(lambda s, t=t, p=p, step=step: wave.velocity(t, p + s * step), 0.0, h_x)
+            np.testing.assert_allclose(wave.gradient(t, p)[:, j], numeric, rtol=0, atol=space)
+        numeric = central(lambda s, t=t, p=p: wave.velocity(t + s, p), 0.0, h_t)
+        np.testing.assert_allclose(wave.time_rate(t, p), numeric, rtol=0, atol=time)
+
+
+@pytest.mark.parametrize("wave", [*WAVES, IrregularSea(2.0, 8.0, spreading=2.0, seed=1, water_depth=25.0)], ids=repr)
+def test_the_field_is_divergence_free_and_irrotational(wave, rng):
+    n = wave.amplitudes.size
+    for _ in range(20):
+        t, p = rng.uniform(0, 1000), np.r_[rng.uniform(-100, 100, 2), rng.uniform(0, min(wave.water_depth, 30.0))]
+        gradient = wave.gradient(t, p)
+        # the trace sums 2 n terms of size at most a omega k coth(kh): round-off of that sum
+        size = float(np.sum(wave.amplitudes * wave.frequencies * wave.wavenumbers)) / math.tanh(
+            wave.wavenumbers.min() * min(wave.water_depth, 1e3)
+        )
+        assert abs(np.trace(gradient)) <= 4 * n * EPS * size
+        np.testing.assert_allclose(gradient, gradient.T, rtol=0, atol=4 * n * EPS * size)
+
+
+def test_the_dispersion_relation_holds_to_round_off():
+    for period in np.geomspace(1.0, 30.0, 12):
+        omega = 2 * math.pi / period
+        assert dispersion(omega) == omega**2 / G
+        for depth in np.geomspace(0.5, 5000.0, 15):
+            k = dispersion(omega, depth)
+            assert abs(G * k * math.tanh(k * depth) - omega**2) <= 1e-12 * omega**2
+
+
+def test_deep_and_shallow_limits():
+    # kh = 30: tanh(kh) = 1 - 2e-26, so the finite-depth wave is the deep one to round-off
+    deep, finite = AiryWave(1.0, 4.0), AiryWave(1.0, 4.0, water_depth=30.0 / (4 * math.pi**2 / 16 / G))
+    assert finite.wavenumber * finite.water_depth == pytest.approx(30.0)
+    assert finite.wavenumber == deep.wavenumber
+    for z in (0.0, 3.0, 20.0):
+        p = np.array([2.0, -1.0, z])
+        np.testing.assert_allclose(finite.velocity(1.3, p), deep.velocity(1.3, p), rtol=1e-14, atol=1e-16)
+        np.testing.assert_allclose(finite.gradient(1.3, p), deep.gradient(1.3, p), rtol=1e-14, atol=1e-16)
+    # shallow water, kh ~ 0.02: k = omega / sqrt(g h) (1 + (kh)^2 / 6 + O(kh)^4)
+    shallow = AiryWave(0.1, 60.0, water_depth=2.0)
+    kh = shallow.wavenumber * 2.0
+    assert kh < 0.05
+    assert shallow.wavenumber / (2 * math.pi / 60.0 / math.sqrt(G * 2.0)) - 1 == pytest.approx(kh**2 / 6, rel=0.01)
+    # the sea bed is impermeable: no vertical velocity at z = h
+    for wave in WAVES[1:]:
+        for t in np.linspace(0.0, 10.0, 7):
+            assert abs(wave.velocity(t, [3.0, 1.0, wave.water_depth])[2]) <= 16 * EPS * wave.height / wave.period
+
+
+def test_a_neutral_ball_follows_the_particle_orbit():
+    """A body of the water's density, CB at CG, started with the water's velocity, moves as a fluid particle:
+    in deep water its vertical excursion is 2 a e^(-k z), z the orbit's mean depth (Faltinsen 1990, table 2.1)."""
+    body = ball()
+    wave = AiryWave(0.5, 6.0, direction=0.4)
+    start = np.array([1.0, 2.0, 5.0])
+    result = uvms_pin.simulate(
+        body,
+        None,
+        body.configuration(np.r_[start, 0.0, 0.0, 0.0]),
+        np.r_[wave.velocity(0.0, start), 0.0, 0.0, 0.0],
+        12.0,
+        current=wave,
+        sample_rate=50.0,
+        progress=False,
+    )
+    z = result.q[:, 2]
+    mean_depth = (z.max() + z.min()) / 2
+    expected = 2 * wave.height / 2 * math.exp(-wave.wavenumber * mean_depth)
+    # linear theory's orbit is closed to O(k a e^(-kz))^2 ~ 1e-4 (measured: 1e-4); 2 % is the issue's bound
+    assert z.max() - z.min() == pytest.approx(expected, rel=0.02)
+    assert result.metadata["current"] == wave.describe()
+
+
+# -- irregular seas --------------------------------------------------------------------------
+
+
+def test_an_irregular_sea_has_the_variance_of_its_spectrum_and_a_seed_makes_it_again():
+    t = np.arange(0.0, 1800.0, 0.25)
+    sea = IrregularSea(2.0, 8.0, seed=0)
+    record = sea.elevation(t, 0.0, 0.0)
+    # the sea's variance sum a^2/2 is hs^2/16 by construction; the sample variance of one 30-min record
+    # scatters about it by 3.3 % (measured over seeds 0-99), so 10 % is three of its standard deviations
+    assert np.sum(sea.amplitudes**2) / 2 == pytest.approx(2.0**2 / 16, rel=1e-12)
+    assert record.var() == pytest.approx(2.0**2 / 16, rel=0.10)
+    again = IrregularSea(2.0, 8.0, seed=0)
+    np.testing.assert_array_equal(again.elevation(t, 0.0, 0.0), record)
+    np.testing.assert_array_equal(again.velocity(3.0, [1.0, 2.0, 4.0]), sea.velocity(3.0, [1.0, 2.0, 4.0]))
+    assert not np.array_equal(IrregularSea(2.0, 8.0, seed=1).elevation(t, 0.0, 0.0), record)
+
+
+def test_the_record_does_not_repeat():
+    """Frequencies on a grid of step dw would repeat the record after 2 pi / dw; drawn within their bins they do not."""
+    sea = IrregularSea(2.0, 8.0, seed=4)
+    low, high = (edge * 2 * math.pi / 8.0 for edge in BAND)
+    period = 2 * math.pi / ((high - low) / sea.components)
+    t = np.arange(0.0, 600.0, 0.25)
+    correlation = np.corrcoef(sea.elevation(t, 0.0, 0.0), sea.elevation(t + period, 0.0, 0.0))[0, 1]
+    assert abs(correlation) < 0.3
+    assert np.all(np.diff(sea.frequencies) > 0) and not np.allclose(
+        np.diff(sea.frequencies), np.diff(sea.frequencies)[0]
+    )
+
+
+def test_the_spectra():
+    wp = 2 * math.pi / 8.0
+    omega = np.linspace(0.3, 3.0, 50)
+    pm = IrregularSea(2.0, 8.0, spectrum="pierson_moskowitz")
+    # Pierson-Moskowitz in hs and tp is normalised as written (DNV-RP-C205 eq. 3.5.5.1)
+    np.testing.assert_allclose(
+        pm.spectrum(omega), 5 / 16 * 4.0 * wp**4 * omega**-5 * np.exp(-1.25 * (wp / omega) ** 4), rtol=1e-12
+    )
+    for gamma in (1.0, 2.0, 3.3, 5.0, 7.0):
+        jonswap = IrregularSea(2.0, 8.0, gamma=gamma)
+        # the computed normalisation against DNV's approximation 1 - 0.287 ln gamma, good to 2 % for 1 <= gamma <= 7
+        ratio = jonswap.spectrum(wp) / (pm.spectrum(wp) * gamma)
+        assert ratio == pytest.approx(1 - 0.287 * math.log(gamma), rel=0.02)
+        assert omega[np.argmax(jonswap.spectrum(omega))] == pytest.approx(wp, abs=omega[1] - omega[0])
+
+
+def test_cos_2s_spreading_draws_its_distribution():
+    s = 4.0
+    sea = IrregularSea(2.0, 8.0, spreading=s, direction=1.0, components=10_000, seed=5)
+    spread = np.angle(np.exp(1j * (sea.headings - 1.0)))
+    grid = np.linspace(-math.pi, math.pi, 20001)
+    density = np.cos(grid / 2) ** (2 * s)
+    cdf = cumulative_trapezoid(density, grid, initial=0.0)
+    # a Kolmogorov-Smirnov test against D ~ cos^2s(theta/2), integrated here on a grid, not through the Beta law
+    assert stats.kstest(spread, lambda x: np.interp(x, grid, cdf / cdf[-1])).pvalue > 1e-3
+    long_crested = IrregularSea(2.0, 8.0, direction=1.0, seed=5)
+    np.testing.assert_array_equal(long_crested.headings, 1.0)
+
+
+# -- sums of currents ----------------------------------------------------------------------------
+
+
+class Swirl(Current):
+    """A user's current that varies in space: a solid-body rotation about the z axis."""
+
+    def velocity(self, t, position):
+        return 0.01 * np.array([-position[1], position[0], 0.0])
+
+    def gradient(self, t, position):
+        return 0.01 * np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+
+
+def test_currents_add():
+    steady, wave, swirl = Uniform([0.2, -0.1, 0.0]), WAVES[1], Swirl()
+    total = steady + wave + swirl
+    assert isinstance(total, Sum) and total.parts == (steady, wave, swirl) and not total.uniform
+    assert (Uniform([0.1, 0, 0]) + Uniform([0, 0.1, 0])).uniform
+    assert sum([steady, wave]).parts == (steady, wave)
+    p = np.array([3.0, -2.0, 4.0])
+    for method in ("velocity", "time_rate", "gradient"):
+        parts = sum(np.asarray(getattr(c, method)(2.5, p)) for c in (steady, wave, swirl))
+        np.testing.assert_allclose(getattr(total, method)(2.5, p), parts, rtol=0, atol=1e-15)
+    assert total.describe() == {"type": "sum", "parts": [steady.describe(), wave.describe(), swirl.describe()]}
+    assert repr(total) == f"{steady!r} + {wave!r} + Swirl()"
+    with pytest.raises(TypeError):
+        steady + 1.0
+    with pytest.raises(errors.ParameterError, match=r"Sum: parts\[1\] = 3: must be a uvms_pin.currents.Current"):
+        Sum(steady, 3)
+
+
+def test_the_bodies_of_a_model_see_the_sum(odin, rng):
+    """Each body's flow in a sum is the sum of its parts' flows: the uniform rows, the per-body rows and the waves'."""
+    total = Uniform([0.1, 0.0, 0.05]) + WAVES[0] + Swirl()
+    q = odin.configuration(np.r_[2.0, 1.0, 6.0, 0.1, -0.1, 0.4], [0.3, -0.5])
+    terms = odin.evaluate(q, rng.normal(size=odin.nv), t=4.0, current=total)
+    flow = total.flow(terms)
+    for i, centre in enumerate(terms.body_positions):
+        np.testing.assert_allclose(flow.velocity[i], total.velocity(4.0, centre), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(flow.gradient[i], total.gradient(4.0, centre), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(flow.time_rate[i], total.time_rate(4.0, centre), rtol=0, atol=1e-15)
+    still = odin.forward_dynamics(q, np.zeros(odin.nv), np.zeros(odin.nv), current=Uniform([0.0, 0.0, 0.0]))
+    assert not np.allclose(odin.forward_dynamics(q, np.zeros(odin.nv), np.zeros(odin.nv), current=total, t=4.0), still)
+
+
+# -- where the physics stops -----------------------------------------------------------------------
+
+
+def test_a_body_above_the_surface_is_told_once_with_the_time():
+    body, wave = ball(), AiryWave(1.0, 6.0)
+    q = body.configuration(np.r_[0.0, 0.0, 0.2, 0.0, 0.0, 0.0])  # 0.2 m below the mean surface
+    zero = np.zeros(6)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        body.forward_dynamics(q, zero, zero, current=wave, t=0.0)  # under a crest: below the surface
+    trough = 3.0  # eta = -0.5 m at x = 0: the centre is above the surface
+    with pytest.warns(
+        UserWarning,
+        match=r"body 'hull' is at depth z = 0.2 m, above the instantaneous surface "
+        r"\(elevation -0.5 m\), at t = 3 s: .*partial submergence is not modelled",
+    ):
+        body.forward_dynamics(q, zero, zero, current=wave, t=trough)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        body.forward_dynamics(q, zero, zero, current=Uniform([0.1, 0, 0]) + wave, t=trough)  # the same wave: told
+
+
+def test_a_body_below_the_sea_bed_is_told():
+    body, wave = ball(), AiryWave(1.0, 6.0, water_depth=10.0)
+    q = body.configuration(np.r_[0.0, 0.0, 10.5, 0.0, 0.0, 0.0])
+    with pytest.warns(UserWarning, match=r"below the sea bed \(10 m\), at t = 1 s"):
+        body.forward_dynamics(q, np.zeros(6), np.zeros(6), current=wave, t=1.0)
+
+
+def test_steep_waves_are_warned():
+    with pytest.warns(UserWarning, match="steeper than 1/7"):
+        AiryWave(10.0, 4.0)
+    with pytest.warns(UserWarning, match="above the 1/15 of DNV-RP-C205"):
+        IrregularSea(8.0, 6.0)
+
+
+@pytest.mark.parametrize(
+    ("build", "message"),
+    [
+        (lambda: AiryWave(-1.0, 8.0), r"AiryWave: height = -1.0: must be > 0"),
+        (lambda: AiryWave(1.0, "8"), r"AiryWave: period = '8': must be a number, not str"),
+        (lambda: AiryWave(1.0, 8.0, water_depth=float("nan")), r"water_depth = nan: must be a number or \+-inf"),
+        (lambda: AiryWave(1.0, 8.0, water_depth=-3.0), r"water_depth = -3.0: must be > 0"),
+        (lambda: AiryWave(1.0, 8.0, direction=math.inf), r"direction = inf: must be a finite number"),
+        (lambda: IrregularSea(2.0, 8.0, gamma=0.5), r"IrregularSea: gamma = 0.5: must be >= 1"),
+        (lambda: IrregularSea(2.0, 8.0, spectrum="pierson_moskowitz", gamma=2.0), r"gamma = 2.0: .*Pierson-Moskowitz"),
+        (lambda: IrregularSea(2.0, 8.0, spectrum="jonswapp"), r"spectrum = 'jonswapp'.*did you mean 'jonswap'"),
+        (lambda: IrregularSea(2.0, 8.0, components=0), r"components = 0: must be >= 1"),
+        (lambda: IrregularSea(2.0, 8.0, components=2.5), r"components = 2.5: must be an integer"),
+        (lambda: IrregularSea(2.0, 8.0, components=10**6), r"components = 1000000: must be at most 10000"),
+        (lambda: IrregularSea(2.0, 8.0, spreading=-1.0), r"spreading = -1.0: must be > 0"),
+        (lambda: IrregularSea(2.0, 8.0, seed=-2), r"seed = -2: must be >= 0"),
+        (lambda: dispersion(0.0), r"dispersion: omega = 0.0: must be > 0"),
+    ],
+)
+def test_bad_waves_are_refused_by_name(build, message):
+    with pytest.raises(errors.ParameterError, match=message):
+        build()
+
+
+def test_from_table_builds_each_kind_of_waves():
+    sea = from_table({"hs": 2.0, "tp": 8.0, "seed": 3, "spreading": 4.0, "water_depth": 50.0})
+    assert isinstance(sea, IrregularSea) and sea.seed == 3 and sea.water_depth == 50.0
+    wave = from_table({"type": "airy", "height": 1.0, "period": 7.0, "direction": 0.5})
+    assert isinstance(wave, AiryWave) and wave.direction == 0.5
+    for table, message in [
+        ({"hs": 2.0}, r"waves: waves.tp: is required for irregular waves"),
+        ({"hs": 2.0, "tp": 8.0, "hieght": 1.0}, r"waves.hieght = 1.0: is not a key of irregular waves"),
+        ({"type": "airy", "height": 1.0, "period": 7.0, "hs": 2.0}, r"waves.hs = 2.0: is not a key of airy waves"),
+        ({"type": "stokes", "hs": 2.0}, r"waves.type = 'stokes': must be one of irregular, airy"),
+        ({"hs": 2.0, "tp": -8.0}, r"waves.tp = -8.0: must be > 0"),
+    ]:
+        with pytest.raises(errors.ParameterError, match=message):
+            from_table(table)
