@@ -358,3 +358,67 @@ def test_from_table_builds_each_kind_of_waves():
     ]:
         with pytest.raises(errors.ParameterError, match=message):
             from_table(table)
+
+
+# -- scenarios and sweeps ------------------------------------------------------------------------
+
+WAVES_TABLE = "\n[waves]\nhs = 2.0\ntp = 8.0\nseed = 1\nwater_depth = 60.0\n"
+
+
+def wave_scenario(tmp_path, extra="", head=""):
+    """The paper's square run with ``extra`` appended (and ``head`` before its first table)."""
+    from conftest import REPO
+
+    path = tmp_path / "waves.toml"
+    path.write_text(head + (REPO / "scenarios" / "paper_square.toml").read_text() + extra)
+    return path
+
+
+def test_a_scenario_runs_in_its_waves_and_its_current_added(tmp_path):
+    from uvms_pin.report import summary
+    from uvms_pin.scenario import load_scenario
+
+    current = '\n[current]\ntype = "uniform"\nvelocity = [-0.2, 0.0, 0.0]\n'
+    scenario = load_scenario(wave_scenario(tmp_path, WAVES_TABLE + current))
+    sea = scenario.options["current"]
+    assert isinstance(sea, Sum) and [type(part) for part in sea.parts] == [Uniform, IrregularSea]
+    assert sea.parts[1].describe() == IrregularSea(2.0, 8.0, seed=1, water_depth=60.0).describe()
+    result = scenario.run(duration=2.0, progress=False)
+    assert result.metadata["current"] == sea.describe()
+    # the vehicle at 0.5 m depth sees the orbital velocity on top of the current
+    assert np.ptp(result.monitors["current:down"]) > 0.05
+    assert "current: sum" in summary(result)
+    alone = load_scenario(wave_scenario(tmp_path, WAVES_TABLE), {"waves.hs": 1.0, "waves.tp": 6.0})
+    assert isinstance(alone.options["current"], IrregularSea)
+    assert (alone.options["current"].hs, alone.options["current"].tp) == (1.0, 6.0)
+
+
+@pytest.mark.parametrize(
+    ("table", "message"),
+    [
+        ("\n[waves]\nhs = -2.0\ntp = 8.0\n", r"waves.toml: waves.hs = -2.0: must be > 0"),
+        ("\n[waves]\nhs = 2.0\ntp = 8.0\nseeds = 1\n", r"waves.seeds = 1: is not a key of irregular waves.*'seed'"),
+        ("\n[waves]\nhs = 2.0\n", r"waves.tp: is required"),
+        ("waves = 3\n", r"waves = 3: must be a table"),
+        ('\n[waves]\ntype = "airy"\nheight = 1.0\nperiod = "8"\n', r"waves.period = '8': must be a number"),
+    ],
+)
+def test_a_bad_waves_table_is_refused_by_name(tmp_path, table, message):
+    from uvms_pin.scenario import load_scenario
+
+    with pytest.raises(errors.ScenarioError, match=message):
+        head = table if table.startswith("waves =") else ""
+        load_scenario(wave_scenario(tmp_path, "" if head else table, head))
+
+
+def test_a_sweep_takes_the_wave_keys(tmp_path):
+    pytest.importorskip("pandas")
+    from uvms_pin.study import read_spec
+
+    path = wave_scenario(tmp_path, WAVES_TABLE)
+    plan = read_spec(
+        {"sweep": {"scenario": str(path), "duration": 2.0}, "grid": {"waves.hs": [1.0, 2.0], "waves.tp": [6.0, 8.0]}}
+    )
+    assert len(plan.runs) == 4 and plan.parameters == ["waves.hs", "waves.tp"]
+    with pytest.raises(errors.StudyError, match=r"waves.hz.*did you mean 'waves.hs'"):
+        read_spec({"sweep": {"scenario": str(path), "duration": 2.0}, "grid": {"waves.hz": [1.0]}})

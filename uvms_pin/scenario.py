@@ -45,6 +45,10 @@ A scenario file reads::
     type = "uniform"            # uniform, gauss_markov or profile
     velocity = [-0.2, 0.0, 0.0] # m/s, NED
 
+    [waves]                     # optional: surface waves (uvms_pin.waves.from_table), added to any [current]
+    hs = 2.0                    # m; type = "irregular" (JONSWAP by default), or "airy" with height, period
+    tp = 8.0                    # s
+
 Regions take ``margin`` (m) and ``potential`` (``"paper"`` or ``"distance"``);
 ``[controller]`` takes ``integral_gain`` (1/s) and ``integral_limit`` (N)
 for region integral action (docs/currents.md).
@@ -89,6 +93,8 @@ from .regions import Box, Ellipsoid, HalfSpace, Intersection, Region, RepulsiveS
 from .resources import bundled, bundled_scenarios
 from .simulation import DEFAULT_ATOL, DEFAULT_RTOL, METHODS, SimulationInterrupted, SimulationResult, simulate
 from .validation import TableReader, number, suggestion
+from .waves import WAVE_KEYS
+from .waves import from_table as waves_from_table
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -127,6 +133,7 @@ _TABLES = {
     "simulation": _SIMULATION_KEYS,
     "actuation": _ACTUATION_KEYS,
     "current": CURRENT_KEYS,
+    "waves": WAVE_KEYS,
 }
 _REGION_LISTS = ("vehicle", "end_effector")
 _SECTIONS = {*_TABLES, *_REGION_LISTS}
@@ -510,16 +517,25 @@ def _actuation(path: Path, document: dict, robot):
 
 
 def _current(path: Path, document: dict):
-    """The ``[current]`` table's current (:func:`uvms_pin.currents.from_table`), or None for still water."""
-    if "current" not in document:
-        return None
-    table = document["current"]
+    """The water's motion: the ``[current]`` table's current, plus the ``[waves]`` table's waves
+    (:mod:`uvms_pin.currents`, :mod:`uvms_pin.waves`), or None for still water."""
+    parts = [
+        _flow_table(path, document, section, build)
+        for section, build in (("current", from_table), ("waves", waves_from_table))
+        if section in document
+    ]
+    return sum(parts) if parts else None
+
+
+def _flow_table(path: Path, document: dict, section: str, build):
+    """What ``build`` makes of the table ``section``, its errors as the scenario's."""
+    table = document[section]
     if not isinstance(table, dict):
-        raise ScenarioError("must be a table", source=path, field="current", value=table)
+        raise ScenarioError("must be a table", source=path, field=section, value=table)
     try:
-        return from_table(table, source=str(path))
+        return build(table, source=str(path))
     except UvmsPinError as exc:
-        field = exc.field if str(exc.field).startswith("current.") else f"current.{exc.field}"
+        field = exc.field if str(exc.field).startswith(f"{section}.") else f"{section}.{exc.field}"
         raise ScenarioError(exc.reason, source=path, field=field, value=exc.value) from None
 
 
