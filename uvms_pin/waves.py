@@ -109,15 +109,29 @@ class LinearWaves(Current):
     """
 
     def _components(self, amplitudes, frequencies, headings, phases, water_depth):
-        """Keep the components (n,) and precompute what every evaluation needs."""
+        """Keep the components (n,) and the weights every evaluation multiplies by (the closed forms' factors)."""
         self.amplitudes, self.frequencies, self.headings, self.phases = (
             np.asarray(values, dtype=float) for values in (amplitudes, frequencies, headings, phases)
         )
         self.water_depth = water_depth
-        self.wavenumbers = np.array([dispersion(omega, water_depth) for omega in self.frequencies])
-        self._directions = np.column_stack([np.cos(self.headings), np.sin(self.headings)])  # (n, 2)
-        self._outer = self._directions[:, :, None] * self._directions[:, None, :]  # (n, 2, 2): d d^T
-        self._speed = self.amplitudes * self.frequencies  # a omega (m/s)
+        self.wavenumbers = k = np.array([dispersion(omega, water_depth) for omega in self.frequencies])
+        d = np.column_stack([np.cos(self.headings), np.sin(self.headings)])  # (n, 2)
+        self._kd = k[:, None] * d  # (n, 2): theta = x . kd - omega t + phi
+        speed = self.amplitudes * self.frequencies  # a omega (m/s)
+        sw, sk = speed * self.frequencies, speed * k
+        dd = (d[:, :, None] * d[:, None, :]).reshape(-1, 4)  # d d^T, row-major
+        # (A cos) @ -> horizontal velocity; (A sin) @ -> horizontal rate, horizontal gradient, G_zz;
+        # (B cos) @ -> vertical rate, G_xz and G_yz; (B sin) @ -> vertical velocity
+        self._weights = (
+            speed[:, None] * d,
+            np.column_stack([sw[:, None] * d, -sk[:, None] * dd, sk]),
+            np.column_stack([sw, -sk[:, None] * d]),
+            -speed,
+        )
+        if not math.isinf(water_depth):
+            scale = 1.0 / -np.expm1(-2.0 * k * water_depth)  # 1 / (1 - e^(-2kh))
+            self._far = (k, 2.0 * water_depth, scale)
+        self._last = (None, None)
         self._warned = set()
 
     def elevation(self, t, x, y):
@@ -125,37 +139,44 @@ class LinearWaves(Current):
 
         The arguments broadcast: a grid of points, a series of times, or both.
         """
-        theta = self._phase(*(np.asarray(value, dtype=float)[..., None] for value in (t, x, y)))
+        t, x, y = (np.asarray(value, dtype=float)[..., None] for value in (t, x, y))
+        theta = x * self._kd[:, 0] + y * self._kd[:, 1] - self.frequencies * t + self.phases
         return np.cos(theta) @ self.amplitudes
 
-    def _phase(self, t, x, y):
-        d = self._directions
-        return self.wavenumbers * (x * d[:, 0] + y * d[:, 1]) - self.frequencies * t + self.phases
+    def _trig(self, t, centres):
+        """``cos theta`` and ``sin theta`` (m, n) at the centres (m, 3), kept for the next call at the same time
+        and centres (an evaluation's surface check and its flow ask in turn)."""
+        key = (t, centres.tobytes())
+        last_key, last = self._last
+        if key == last_key:
+            return last
+        theta = centres[:, :2] @ self._kd.T + (self.phases - self.frequencies * t)
+        trig = (np.cos(theta), np.sin(theta))
+        self._last = (key, trig)  # one assignment: safe for threads that share the waves
+        return trig
 
     def _profiles(self, z):
-        """``A(z)`` and ``B(z)`` (m, n) at the depths ``z`` (m, 1)."""
-        k, h = self.wavenumbers, self.water_depth
-        near = np.exp(-k * z)
-        far = np.exp(-k * (2.0 * h - z))  # 0 in deep water
-        scale = 1.0 / -np.expm1(-2.0 * k * h)  # 1 / (1 - e^(-2kh)), 1 in deep water
+        """``A(z)`` and ``B(z)`` (m, n) at the depths ``z`` (m, 1) (equal, ``e^(-kz)``, in deep water)."""
+        near = np.exp(-self.wavenumbers * z)
+        if math.isinf(self.water_depth):
+            return near, near
+        k, twice, scale = self._far
+        far = np.exp(-k * (twice - z))
         return (near + far) * scale, (near - far) * scale
 
     def _body_rows(self, t, centres, m):
         centres = np.asarray(centres, dtype=float).reshape(m, 3)
-        theta = self._phase(t, centres[:, :1], centres[:, 1:2])  # (m, n)
+        cos, sin = self._trig(t, centres)
         A, B = self._profiles(centres[:, 2:])
-        cos, sin = np.cos(theta), np.sin(theta)
-        speed, omega, k, d = self._speed, self.frequencies, self.wavenumbers, self._directions
-        velocity, rate, gradient = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3, 3))
-        velocity[:, :2] = (speed * A * cos) @ d
-        velocity[:, 2] = -(speed * B * sin).sum(axis=1)
-        rate[:, :2] = (speed * omega * A * sin) @ d
-        rate[:, 2] = (speed * omega * B * cos).sum(axis=1)
-        horizontal = speed * k * A * sin  # a omega k A sin theta
-        vertical = speed * k * B * cos  # a omega k B cos theta
-        gradient[:, :2, :2] = -np.tensordot(horizontal, self._outer, axes=1)
-        gradient[:, :2, 2] = gradient[:, 2, :2] = -vertical @ d
-        gradient[:, 2, 2] = horizontal.sum(axis=1)
+        horizontal_cos, horizontal_sin, vertical_cos, vertical_sin = self._weights
+        along_sin = (A * sin) @ horizontal_sin  # (m, 7)
+        along_cos = (B * cos) @ vertical_cos  # (m, 3)
+        velocity = np.column_stack([(A * cos) @ horizontal_cos, (B * sin) @ vertical_sin])
+        rate = np.column_stack([along_sin[:, :2], along_cos[:, 0]])
+        gradient = np.empty((m, 3, 3))
+        gradient[:, :2, :2] = along_sin[:, 2:6].reshape(m, 2, 2)
+        gradient[:, :2, 2] = gradient[:, 2, :2] = along_cos[:, 1:]
+        gradient[:, 2, 2] = along_sin[:, 6]
         return velocity, rate, gradient
 
     def _at(self, t, position, which: int):
@@ -175,10 +196,10 @@ class LinearWaves(Current):
         """Warn once (each kind) when a body's centre is above the instantaneous surface or below the sea bed."""
         if len(self._warned) == 2:
             return
-        centres = np.asarray(terms.body_positions).reshape(-1, 3)
+        centres = np.asarray(terms.body_positions, dtype=float).reshape(-1, 3)
         if not len(centres):
             return
-        eta = self.elevation(terms.t, centres[:, 0], centres[:, 1])
+        eta = self._trig(terms.t, centres)[0] @ self.amplitudes
         checks = {
             "surface": (centres[:, 2] < -eta, "above the instantaneous surface (elevation {eta:.3g} m)"),
             "bed": (centres[:, 2] > self.water_depth, f"below the sea bed ({self.water_depth:g} m)"),
