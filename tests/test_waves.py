@@ -387,7 +387,7 @@ def test_a_scenario_runs_in_its_waves_and_its_current_added(tmp_path):
     assert result.metadata["current"] == sea.describe()
     # the vehicle at 0.5 m depth sees the orbital velocity on top of the current
     assert np.ptp(result.monitors["current:down"]) > 0.05
-    assert "current: sum" in summary(result)
+    assert "current: uniform + irregular-sea, mean" in summary(result)
     alone = load_scenario(wave_scenario(tmp_path, WAVES_TABLE), {"waves.hs": 1.0, "waves.tp": 6.0})
     assert isinstance(alone.options["current"], IrregularSea)
     assert (alone.options["current"].hs, alone.options["current"].tp) == (1.0, 6.0)

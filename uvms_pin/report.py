@@ -123,7 +123,7 @@ def summary(result) -> str:
 def describe_current(description: dict, series) -> str:
     """A current in words: its kind, and the velocity (N, 3) the vehicle met (NED, m/s)."""
     names = ("north", "east", "down")
-    kind = description.get("type", "current").replace("_", "-")
+    kind = _kind(description)
     if series is None:
         return kind
     series = series.T
@@ -133,6 +133,13 @@ def describe_current(description: dict, series) -> str:
         speed = np.linalg.norm(series, axis=0)
         return f"{kind}, mean {words} at the vehicle, speed {speed.min():.3g} to {speed.max():.3g} m/s"
     return f"{kind}, {words}"
+
+
+def _kind(description: dict) -> str:
+    """A current's kind in words; a sum's as its parts' (``uniform + irregular-sea``)."""
+    if description.get("type") == "sum":
+        return " + ".join(_kind(part) for part in description.get("parts", []))
+    return str(description.get("type", "current")).replace("_", "-")
 
 
 def describe_actuation(description: dict, result) -> str:

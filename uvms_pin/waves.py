@@ -33,14 +33,13 @@ finite water alike and never overflows.
 
 **Where the physics stops.** The kinematics are linear: they hold below
 the mean surface for waves of small steepness. Between the mean surface and
-a crest the same formulas are used as they are (extrapolated; Wheeler
-stretching is left out on purpose: it changes the velocity of the crest
-region only, which a body of the toolkit, submerged below its own size,
-does not reach). A body whose centre rises above the instantaneous surface
-(or, in finite depth, goes below the sea bed) is told once, with the time:
-partial submergence is not modelled, and such a body keeps all its
-buoyancy. ``g`` is :data:`uvms_pin.conventions.STANDARD_GRAVITY`, the one
-the models are built with.
+a crest the same formulas are used as they are; Wheeler stretching is left
+out on purpose (``docs/currents.md`` says why). A body whose centre rises
+above the instantaneous surface (or, in finite depth, goes below the sea
+bed) is told once, with the time: partial submergence is not modelled, and
+such a body keeps all its buoyancy. ``g`` is
+:data:`uvms_pin.conventions.STANDARD_GRAVITY`, the one the models are built
+with.
 """
 
 from __future__ import annotations
