@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import base64
 import math
+import re
 import warnings
 
 import numpy as np
@@ -422,3 +424,66 @@ def test_a_sweep_takes_the_wave_keys(tmp_path):
     assert len(plan.runs) == 4 and plan.parameters == ["waves.hs", "waves.tp"]
     with pytest.raises(errors.StudyError, match=r"waves.hz.*did you mean 'waves.hs'"):
         read_spec({"sweep": {"scenario": str(path), "duration": 2.0}, "grid": {"waves.hz": [1.0]}})
+
+
+# -- views ---------------------------------------------------------------------------------------
+
+
+def test_a_description_rebuilds_its_waves_bit_for_bit():
+    from uvms_pin.waves import waves_in
+
+    sea, wave = IrregularSea(2.0, 8.0, seed=4, spreading=3.0, water_depth=40.0), WAVES[0]
+    rebuilt = waves_in((Uniform([0.1, 0.0, 0.0]) + sea + wave).describe())
+    assert [type(w) for w in rebuilt] == [IrregularSea, AiryWave]
+    for old, new in zip((sea, wave), rebuilt):
+        for name in ("amplitudes", "frequencies", "headings", "phases", "wavenumbers"):
+            np.testing.assert_array_equal(getattr(new, name), getattr(old, name))
+        assert new.water_depth == old.water_depth
+    assert waves_in(Uniform([0.1, 0.0, 0.0]).describe()) == [] and waves_in(None) == []
+
+
+def test_the_view_draws_the_moving_surface(tmp_path):
+    pytest.importorskip("meshcat")
+    umsgpack = pytest.importorskip("umsgpack")
+    from uvms_pin.viz import export_html, scene
+
+    body, wave = ball(), AiryWave(1.0, 6.0, direction=0.5)
+    start = np.array([0.0, 0.0, 3.0])
+    result = uvms_pin.simulate(
+        body, None, body.configuration(np.r_[start, 0, 0, 0]), None, 2.0, current=wave, sample_rate=10.0, progress=False
+    )
+    shown = scene(result)
+    try:
+        waves, centres, heading = shown._surface
+        assert heading == 0.5 and len(centres) == 16
+        from uvms_pin.viz.shapes import surface_transforms
+
+        for t in (0.0, 1.3):
+            transforms = surface_transforms(waves, t, centres, heading)
+            for T, centre in zip(transforms, centres):
+                # each strip sits on the surface (z = -eta, NED), tilted along the slope, its normal up (-z)
+                assert T[2, 3] == pytest.approx(-wave.elevation(t, *centre), abs=1e-12)
+                np.testing.assert_allclose(T[:3, :3].T @ T[:3, :3], np.eye(3), atol=1e-12)
+                theta = wave.wavenumber * (centre @ [math.cos(0.5), math.sin(0.5)]) - 2 * math.pi / 6.0 * t
+                slope = -wave.height / 2 * wave.wavenumber * math.sin(theta)  # d eta / d s along the heading
+                # the strip's axis along the heading rises with the surface; a 5 cm central difference: (k h)^2/6 ~ 1e-4
+                assert -T[2, 0] / math.hypot(*T[:2, 0]) == pytest.approx(slope, rel=1e-3, abs=1e-9)
+                assert T[2, 2] < 0
+    finally:
+        shown.close()
+    # the replay page's scene commands (msgpack, base64) set the strips and animate them
+    commands = [
+        umsgpack.unpackb(base64.b64decode(blob))
+        for blob in re.findall(r'base64,([A-Za-z0-9+/=]+)"', export_html(result, tmp_path / "waves.html").read_text())
+    ]
+    assert {c["path"] for c in commands if c["type"] == "set_object"} >= {
+        f"/meshcat/uvms/surface/{k}" for k in range(16)
+    }
+    animated = {a["path"] for c in commands if c["type"] == "set_animation" for a in c["animations"]}
+    assert {f"/meshcat/uvms/surface/{k}" for k in range(16)} <= animated
+    still = uvms_pin.simulate(body, None, body.configuration(np.r_[start, 0, 0, 0]), None, 0.5, progress=False)
+    shown = scene(still)
+    try:
+        assert shown._surface is None
+    finally:
+        shown.close()

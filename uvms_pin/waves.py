@@ -58,7 +58,7 @@ from .currents import Current
 from .errors import ParameterError
 from .validation import choice, integer, number, suggestion, warn
 
-__all__ = ["WAVE_KEYS", "AiryWave", "IrregularSea", "LinearWaves", "dispersion", "from_table"]
+__all__ = ["WAVE_KEYS", "AiryWave", "IrregularSea", "LinearWaves", "dispersion", "from_table", "waves_in"]
 
 #: The frequency band an irregular sea is discretised on, in units of the peak frequency:
 #: below 0.5 the spectra hold 2e-9 of their variance, above 3 about 1 % (JONSWAP) to 1.5 % (Pierson-Moskowitz).
@@ -483,3 +483,31 @@ def from_table(table: dict, source: str = "waves") -> LinearWaves:
         return cls(**table)
     except ParameterError as exc:
         raise ParameterError(exc.reason, source=source, field=f"waves.{exc.field}", value=exc.value) from None
+
+
+#: A description's ``type`` -> the waves it rebuilds.
+_DESCRIBED = {"airy_wave": AiryWave, "irregular_sea": IrregularSea}
+
+
+def waves_in(description) -> list[LinearWaves]:
+    """The waves of a current's :meth:`~uvms_pin.currents.Current.describe` dict (a run's
+    ``metadata["current"]``), rebuilt: none, one, or those among the parts of a sum.
+
+    The draws of an irregular sea come from its seed, so the sea rebuilt is the
+    one the run met, bit for bit. Views use it to draw the surface from a
+    result alone.
+
+    Raises:
+        ParameterError: a wave's description that does not build (named as its constructor names it).
+    """
+    if not isinstance(description, dict):
+        return []
+    kind = description.get("type")
+    if kind == "sum":
+        return [wave for part in description.get("parts", []) for wave in waves_in(part)]
+    if kind not in _DESCRIBED:
+        return []
+    fields = {key: value for key, value in description.items() if key != "type"}
+    if fields.get("water_depth") is None:
+        fields["water_depth"] = math.inf
+    return [_DESCRIBED[kind](**fields)]

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..errors import ResultError, UsageError
 from ..validation import boolean, number, output_file
+from ..waves import waves_in
 from .viewer import Viewer, _meshcat
 
 __all__ = ["REPLAY_SECONDS", "default_speed", "export_html", "motion_end", "scene", "view"]
@@ -24,7 +25,7 @@ REPLAY_SECONDS = 60.0
 
 
 def scene(result, robot=None, viewer=None, arrows: bool = True) -> Viewer:
-    """A :class:`Viewer` holding a run: robot, regions, paths, arrows and camera.
+    """A :class:`Viewer` holding a run: robot, regions, paths, arrows, camera, and the sea's surface if it had waves.
 
     Args:
         result: a :class:`uvms_pin.result.SimulationResult`; its robot and
@@ -59,6 +60,9 @@ def scene(result, robot=None, viewer=None, arrows: bool = True) -> Viewer:
         shown.draw_paths(result)
         if arrows:
             shown.add_arrows(current=result.current is not None)
+        waves = waves_in(result.metadata.get("current"))
+        if waves:
+            shown.draw_surface(waves, middle, waves[0].direction, extent=max(8.0, 2.0 * span), t=float(result.t[0]))
         shown.set_camera(middle, distance=max(3.0, 1.2 * span))
     except BaseException:
         shown.close()  # the server is a process of its own: never leave it behind

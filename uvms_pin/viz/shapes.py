@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["arrow_objects", "arrow_transform", "path_object", "region_objects"]
+__all__ = ["arrow_objects", "arrow_transform", "path_object", "region_objects", "surface_strip", "surface_transforms"]
 
 GOAL_COLOUR = 0x2E9E52
+SEA_COLOUR = 0x3A8FD9
 REPULSIVE_COLOUR = 0xE8590C
 #: Thickness (m) of the flat shapes that show a planar region in its plane.
 FLAT = 0.01
@@ -126,3 +127,34 @@ def arrow_transform(origin: np.ndarray, vector: np.ndarray) -> tuple[np.ndarray,
     T[:3, :3] = np.c_[x, y, np.cross(x, y)]
     T[:3, 3] = origin
     return T, max(length, 1e-6)
+
+
+def surface_strip(width: float, length: float):
+    """One strip of the sea's surface: a translucent thin box ``width`` along its x, ``length`` along its y (m)."""
+    mg = _geometry()
+    material = mg.MeshLambertMaterial(color=SEA_COLOUR, transparent=True, opacity=0.35)
+    return mg.Box([width, length, FLAT]), material
+
+
+def surface_transforms(waves, t: float, centres: np.ndarray, heading: float) -> np.ndarray:
+    """(n, 4, 4) transforms that lay the strips (centred at ``centres`` (n, 2), north and east, m) on the
+    surface at time ``t``: each at the depth ``-eta`` of its centre and tilted by the slope along ``heading``
+    (rad from north), the direction the strips are stacked along. ``waves`` is a list of
+    :class:`~uvms_pin.waves.LinearWaves`, their elevations added.
+    """
+    centres = np.asarray(centres, dtype=float)
+    d = np.array([np.cos(heading), np.sin(heading)])
+    step = 0.05  # m: the shortest component of a sea (at 3 omega_p) is metres long
+
+    def elevation(points):
+        return sum(wave.elevation(t, points[:, 0], points[:, 1]) for wave in waves)
+
+    eta = elevation(centres)
+    slope = (elevation(centres + step * d) - elevation(centres - step * d)) / (2 * step)  # d eta / d s
+    transforms = np.tile(np.eye(4), (len(centres), 1, 1))
+    for T, centre, height, rise in zip(transforms, centres, eta, slope):
+        along = np.r_[d, -rise] / np.hypot(1.0, rise)  # NED: the surface rises (z falls) where eta grows
+        across = np.array([d[1], -d[0], 0.0])  # so that the third axis, the normal, points up (-z)
+        T[:3, :3] = np.c_[along, across, np.cross(along, across)]
+        T[:3, 3] = [centre[0], centre[1], -height]
+    return transforms

@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..conventions import STANDARD_GRAVITY
-from .shapes import arrow_objects, arrow_transform, path_object, region_objects
+from .shapes import arrow_objects, arrow_transform, path_object, region_objects, surface_strip, surface_transforms
 
 __all__ = ["CURRENT_SCALE", "NED_TO_MESHCAT", "Viewer"]
 
@@ -72,6 +72,7 @@ class Viewer:
         self.meshcat["/Grid"].set_property("visible", False)
         self.meshcat["/Axes"].set_property("visible", False)
         self._arrows: dict = {}  # name -> None (the control force) or (body, its frame id)
+        self._surface = None  # (waves, strip centres (n, 2), heading) once draw_surface has run
         self._data = robot.model.createData()
 
     # -- static content --------------------------------------------------------
@@ -107,6 +108,39 @@ class Viewer:
                 node = self.root["arrows"][name][part]
                 node.set_object(geometry, material)
                 node.set_transform(transform)
+
+    def draw_surface(self, waves, centre, heading: float, extent: float, strips: int = 16, t: float = 0.0):
+        """The sea's surface as a translucent sheet that moves with the waves (see :meth:`animate`).
+
+        Meshcat animates transforms, not vertices, so the sheet is ``strips``
+        flat strips stacked along ``heading`` (the waves' mean direction, rad
+        from north), each at the elevation of its centre and tilted by the
+        slope there: exact for a long-crested sea along ``heading``, the
+        centre line's profile for a spread one.
+
+        Args:
+            waves: the :class:`~uvms_pin.waves.LinearWaves` of the run (their elevations add).
+            centre: (2,) north, east (m) of the sheet's middle.
+            heading: rad from north.
+            extent: the sheet's side (m).
+            strips: how many strips.
+            t: the time (s) it is drawn at.
+        """
+        d = np.array([np.cos(heading), np.sin(heading)])
+        offsets = (np.arange(strips) + 0.5) / strips - 0.5
+        centres = np.asarray(centre, dtype=float)[:2] + extent * offsets[:, None] * d
+        geometry, material = surface_strip(1.02 * extent / strips, extent)  # a little overlap: no seams at slopes
+        for k in range(strips):
+            self.root["surface"][str(k)].set_object(geometry, material)
+        self._surface = (list(waves), centres, float(heading))
+        self._show_surface(self.meshcat, t)
+
+    def _show_surface(self, target, t: float):
+        if self._surface is None:
+            return
+        waves, centres, heading = self._surface
+        for k, transform in enumerate(surface_transforms(waves, t, centres, heading)):
+            target["uvms"]["surface"][str(k)].set_transform(transform)
 
     def set_camera(self, target_ned, distance: float = 6.0):
         """Look at ``target_ned`` (earth frame) from the east, a little from above: the
@@ -183,6 +217,7 @@ class Viewer:
             water = None if currents is None else (1 - u) * currents[k] + u * currents[after]
             with animation.at_frame(self.meshcat, frame) as target:
                 self._show(target, q, tau, water)
+                self._show_surface(target, t)
         self.meshcat.set_animation(animation, play=play, repetitions=1)
         return animation
 
