@@ -440,6 +440,8 @@ def test_a_description_rebuilds_its_waves_bit_for_bit():
             np.testing.assert_array_equal(getattr(new, name), getattr(old, name))
         assert new.water_depth == old.water_depth
     assert waves_in(Uniform([0.1, 0.0, 0.0]).describe()) == [] and waves_in(None) == []
+    pm = IrregularSea(1.0, 6.0, spectrum="pierson_moskowitz", seed=2)
+    np.testing.assert_array_equal(waves_in(pm.describe())[0].amplitudes, pm.amplitudes)
 
 
 def test_the_view_draws_the_moving_surface(tmp_path):

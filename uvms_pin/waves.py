@@ -401,7 +401,7 @@ class IrregularSea(LinearWaves):
             "hs": self.hs,
             "tp": self.tp,
             "spectrum": self.spectrum_name,
-            "gamma": self.gamma,
+            "gamma": self.gamma if self.spectrum_name == "jonswap" else None,
             "components": self.components,
             "spreading": self.spreading,
             "seed": self.seed,
