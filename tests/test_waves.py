@@ -216,7 +216,7 @@ def test_the_spectra():
     wp = 2 * math.pi / 8.0
     omega = np.linspace(0.3, 3.0, 50)
     pm = IrregularSea(2.0, 8.0, spectrum="pierson_moskowitz")
-    # Pierson-Moskowitz in hs and tp is normalised as written (DNV-RP-C205 eq. 3.5.5.1)
+    # Pierson-Moskowitz in hs and tp is normalised as written (DNV-RP-C205, 2010, sec. 3.5.5)
     np.testing.assert_allclose(
         pm.spectrum(omega), 5 / 16 * 4.0 * wp**4 * omega**-5 * np.exp(-1.25 * (wp / omega) ** 4), rtol=1e-12
     )
@@ -318,8 +318,13 @@ def test_a_body_below_the_sea_bed_is_told():
 def test_steep_waves_are_warned():
     with pytest.warns(UserWarning, match="steeper than 1/7"):
         AiryWave(10.0, 4.0)
-    with pytest.warns(UserWarning, match="above the 1/15 of DNV-RP-C205"):
+    with pytest.warns(UserWarning, match=r"above DNV-RP-C205's 0.0667 \(1/15\)"):
         IrregularSea(8.0, 6.0)
+    with pytest.warns(UserWarning, match=r"above DNV-RP-C205's 0.04 \(1/25\)"):
+        IrregularSea(18.0, 16.0)  # steepness 0.045: below 1/15, above the long waves' 1/25
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        IrregularSea(14.0, 16.0)  # 0.035
 
 
 @pytest.mark.parametrize(

@@ -66,9 +66,10 @@ BAND = (0.5, 3.0)
 #: The most components an irregular sea may have (each evaluation costs bodies x components cosines).
 MAX_COMPONENTS = 10_000
 #: Breaking limits (warned, not refused): a regular wave steeper than H / L = 1/7 (Michell), and a sea state
-#: steeper than 2 pi Hs / (g Tp^2) = 1/15 (DNV-RP-C205, 2010, sec. 3.5.5.4).
+#: steeper than 2 pi Hs / (g Tp^2) = 1/15 at Tp <= 8 s to 1/25 at Tp >= 15 s, linear in Tp between
+#: (DNV-RP-C205, 2010, sec. 3.5.5).
 _BREAKING_STEEPNESS = 1.0 / 7.0
-_SEA_STEEPNESS = 1.0 / 15.0
+_SEA_STEEPNESS = ((8.0, 1.0 / 15.0), (15.0, 1.0 / 25.0))
 _SPECTRA = ("jonswap", "pierson_moskowitz")
 _SCIPY = str(Path(scipy.__file__).resolve().parent)
 
@@ -318,7 +319,8 @@ class IrregularSea(LinearWaves):
         ParameterError: a value that is not of its kind, or out of range (named).
 
     Warns:
-        UserWarning: a sea steeper than ``2 pi hs / (g tp^2) = 1/15``.
+        UserWarning: a sea steeper than DNV-RP-C205's limit, ``2 pi hs / (g tp^2)`` from 1/15 (``tp <= 8 s``)
+            to 1/25 (``tp >= 15 s``).
     """
 
     def __init__(
@@ -353,10 +355,12 @@ class IrregularSea(LinearWaves):
         self.direction = number(direction, field="direction", source=where, error=ParameterError)
         depth = _water_depth(water_depth, where)
         steepness = 2 * math.pi * self.hs / (STANDARD_GRAVITY * self.tp**2)
-        if steepness > _SEA_STEEPNESS:
+        (short, steep), (long, gentle) = _SEA_STEEPNESS
+        limit = float(np.interp(self.tp, [short, long], [steep, gentle]))
+        if steepness > limit:
             warn(
                 f"IrregularSea: hs = {self.hs:g} m at tp = {self.tp:g} s has a steepness 2 pi hs / (g tp^2) = "
-                f"{steepness:.3g}, above the 1/15 of DNV-RP-C205: such a sea breaks"
+                f"{steepness:.3g}, above DNV-RP-C205's {limit:.3g} (1/{1 / limit:.3g}): such a sea breaks"
             )
         self.peak_frequency = 2 * math.pi / self.tp
         self._scale = 1.0
