@@ -70,10 +70,11 @@ def test_airy_kinematics_match_the_closed_forms(wave, rng):
         t, p = rng.uniform(0, 100), np.r_[rng.uniform(-50, 50, 2), rng.uniform(0, depth)]
         velocity, rate, gradient = closed_form(wave, t, p)
         scale = wave.height / 2 * (2 * math.pi / wave.period) / math.tanh(wave.wavenumber * depth)  # a omega A(0)
-        # the two forms differ by round-off in the phase (k |x| ~ 10 rad: 10 eps) and in the profiles (a few eps)
-        tolerance = 64 * EPS * scale
+        # the two forms differ by a few ulp of the phase (|k x| + omega t + phi, up to 80 rad here) and of the profiles
+        omega = 2 * math.pi / wave.period
+        tolerance = 8 * EPS * (wave.wavenumber * np.abs(p[:2]).sum() + omega * t + abs(wave.phase) + 4) * scale
         np.testing.assert_allclose(wave.velocity(t, p), velocity, rtol=0, atol=tolerance)
-        np.testing.assert_allclose(wave.time_rate(t, p), rate, rtol=0, atol=tolerance * 2 * math.pi / wave.period)
+        np.testing.assert_allclose(wave.time_rate(t, p), rate, rtol=0, atol=tolerance * omega)
         np.testing.assert_allclose(wave.gradient(t, p), gradient, rtol=0, atol=tolerance * wave.wavenumber)
         eta = (
             wave.height
@@ -84,7 +85,46 @@ def test_airy_kinematics_match_the_closed_forms(wave, rng):
                 + wave.phase
             )
         )
-        assert wave.elevation(t, p[0], p[1]) == pytest.approx(eta, abs=64 * EPS * wave.height)
+        assert wave.elevation(t, p[0], p[1]) == pytest.approx(eta, abs=tolerance / scale * wave.height)
+
+
+def test_direction_is_the_heading_travelled_toward_and_z_is_down():
+    """Toward the east (psi = pi/2): crests move east, and under a crest the water moves east; below the
+    surface the motion decays with depth (z down), and in the wave's front the water rises (v_z < 0)."""
+    wave = AiryWave(1.0, 8.0, direction=math.pi / 2)
+    c = 2 * math.pi / 8.0 / wave.wavenumber  # phase speed (m/s)
+    y = np.linspace(-c, 3 * c, 4001)
+    crest = [y[np.argmax(wave.elevation(t, 0.0, y))] for t in (0.0, 1.0)]
+    assert crest[1] - crest[0] == pytest.approx(c, abs=2 * (y[1] - y[0]))
+    under = wave.velocity(0.0, [0.0, 0.0, 0.0])
+    assert under[1] == pytest.approx(0.5 * 2 * math.pi / 8.0) and abs(under[0]) < 1e-15
+    assert np.linalg.norm(wave.velocity(0.0, [0.0, 0.0, 10.0])) < np.linalg.norm(under)
+    front = wave.velocity(0.0, [0.0, -0.25 * wave.wavelength, 1.0])  # a quarter wavelength ahead of the crest...
+    assert front[2] > 0  # ...is behind it: the crest moves east, so at y < 0 the surface falls; ahead it rises
+    assert wave.velocity(0.0, [0.0, 0.25 * wave.wavelength, 1.0])[2] < 0
+
+
+def test_an_irregular_sea_is_the_sum_of_its_airy_components(rng):
+    """The vectorised sum against one AiryWave per component (frequencies, headings, phases of the sea)."""
+    sea = IrregularSea(1.5, 7.0, spreading=3.0, components=12, seed=8, water_depth=35.0)
+    parts = [
+        AiryWave(2 * a, 2 * math.pi / w, direction=b, water_depth=35.0, phase=p)
+        for a, w, b, p in zip(sea.amplitudes, sea.frequencies, sea.headings, sea.phases)
+    ]
+    total = sum(parts)
+    w, k = sea.frequencies.max(), sea.wavenumbers.max()
+    coth = 1 / math.tanh(sea.wavenumbers.min() * 35.0)
+    for _ in range(10):
+        t, p = rng.uniform(0, 600), np.r_[rng.uniform(-80, 80, 2), rng.uniform(0, 35.0)]
+        # the phases, computed in another order, differ by a few ulp of their size |k x| + omega t + 2 pi
+        # (1e-13 rad at t = 600 s): that times each quantity's scale
+        phase = 8 * EPS * (k * np.abs(p[:2]).sum() + w * t + 2 * math.pi)
+        size = float(np.sum(sea.amplitudes)) * coth
+        for method, scale in (("velocity", w), ("time_rate", w * w), ("gradient", w * k)):
+            expected = getattr(total, method)(t, p)
+            np.testing.assert_allclose(getattr(sea, method)(t, p), expected, rtol=0, atol=phase * size * scale)
+        elevation = sum(wave.elevation(t, p[0], p[1]) for wave in parts)
+        assert sea.elevation(t, p[0], p[1]) == pytest.approx(elevation, abs=phase * size)
 
 
 def central(f, x, h):
