@@ -70,6 +70,8 @@ class HydrodynamicModel:
         # The free-flyer root (joint 1) always has a block, empty if need be, so
         # that the compiled kernels never see an empty tuple.
         self.joints = tuple(sorted(set(parents) | {1}))
+        #: the joints after the root, whose Jacobians an evaluation computes (the root's is constant)
+        self.moving_joints = self.joints[1:]
         self.h_to_joint = tuple(
             model.frames[frame].placement * body.placement for frame, body in zip(self.frames, self.bodies)
         )
@@ -89,6 +91,7 @@ class HydrodynamicModel:
             body_buoyancy_centre=np.array(
                 [body.placement.actInv(body.center_of_buoyancy) for body in self.bodies]
             ).reshape(m, 3),
+            body_forward_damping=np.array([body.forward_speed_damping for body in self.bodies]).reshape(m, 6, 6),
         )
         self.fluid_model = self._fluid_model(model)
 
