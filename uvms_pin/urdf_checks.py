@@ -49,6 +49,7 @@ import pinocchio as pin
 from .errors import DescriptionError, ParameterError, UnknownLinkError
 
 __all__ = [
+    "INERTIA_KEYS",
     "JOINT_TYPES",
     "LARGEST_INERTIA",
     "LARGEST_MASS",
@@ -74,7 +75,8 @@ _AXIS_TYPES = ("revolute", "continuous", "prismatic", "planar")
 #: triangle inequality, by this fraction of the largest moment (a thin disc written to four
 #: digits misses ``I1 + I2 = I3`` by about 1e-4 of it) before it counts as impossible.
 _INERTIA_ROUNDING = 1e-3
-_INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+#: The six entries of a URDF ``<inertia>``.
+INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 #: The largest link mass (kg) and inertia entry (kg m^2) taken: a thousand times the largest ship
 #: (about 6.6e8 kg), and that mass at 1 km. Far larger finite values (1e300) make M(q) overflow,
 #: which would otherwise surface later as "M(q) is not positive definite".
@@ -197,7 +199,8 @@ def check_tree(root: ET.Element, source: str):
         parent, child = (_end(joint, tag, links, source) for tag in ("parent", "child"))
         if child in parents:
             raise DescriptionError(
-                f"is the child of joints '{parents[child][1]}' and '{joint.get('name')}': a link has one parent in a tree",
+                f"is the child of joints '{parents[child][1]}' and '{joint.get('name')}': "
+                "a link has one parent in a tree",
                 source=source,
                 field=f"joint '{joint.get('name')}' <child link>",
                 value=child,
@@ -223,7 +226,8 @@ def check_tree(root: ET.Element, source: str):
 
 
 def _cycle(link: str, parents: dict) -> list[str]:
-    """The joints of the loop met going up from ``link`` (a link no root reaches), from each link's ``(parent, joint)``."""
+    """The joints of the loop met going up from ``link`` (a link no root reaches), from each link's
+    ``(parent, joint)``."""
     path = []
     while link not in path:
         path.append(link)
@@ -347,8 +351,9 @@ def check_no_mimic(joint: ET.Element, source: str):
     mimic = joint.find("mimic")
     if mimic is not None:
         raise DescriptionError(
-            f"is not supported: on mimic joints Pinocchio {pin.__version__}'s Coriolis matrix is wrong (C zeta != n - g) and its potential "
-            "energy refuses them, and ignoring the tag would make the joint an independent degree of freedom; make it a joint of its own, or fixed",
+            f"is not supported: on mimic joints Pinocchio {pin.__version__}'s Coriolis matrix is wrong "
+            "(C zeta != n - g) and its potential energy refuses them, and ignoring the tag would make the joint "
+            "an independent degree of freedom; make it a joint of its own, or fixed",
             source=source,
             field=f"joint '{joint.get('name')}' <mimic joint>",
             value=mimic.get("joint"),
@@ -416,12 +421,13 @@ def _principal_moments(inertial: ET.Element, source: str, where: str) -> np.ndar
     if element is None:
         return None
     entries = {
-        key: number_text(element.get(key), source, f"{where} <inertia {key}>") for key in _INERTIA_KEYS
+        key: number_text(element.get(key), source, f"{where} <inertia {key}>") for key in INERTIA_KEYS
     }  # urdfdom needs all six
     for key, entry in entries.items():
         if abs(entry) > LARGEST_INERTIA:
             raise ParameterError(
-                f"is above {LARGEST_INERTIA:g} kg m^2 in size, beyond any vehicle or arm (products in M(q) would overflow)",
+                f"is above {LARGEST_INERTIA:g} kg m^2 in size, beyond any vehicle or arm "
+                "(products in M(q) would overflow)",
                 source=source,
                 field=f"{where} <inertia {key}>",
                 value=element.get(key),
@@ -442,7 +448,7 @@ def _tolerance(moments: np.ndarray) -> float:
 
 def _inertia_text(inertial: ET.Element) -> str:
     element = inertial.find("inertia")
-    return " ".join(f"{key}={element.get(key)}" for key in _INERTIA_KEYS)
+    return " ".join(f"{key}={element.get(key)}" for key in INERTIA_KEYS)
 
 
 def _mass(text, source: str, field: str) -> float:
@@ -502,7 +508,8 @@ def check_moving_mass(root: ET.Element, bodies, source: str):
         moved = _below(link, parents)
         if moved <= inert:
             raise DescriptionError(
-                "moves links that have neither mass nor added mass, so M(q) would be singular: give one an <inertial> or a hydrodynamic entry",
+                "moves links that have neither mass nor added mass, so M(q) would be singular: "
+                "give one an <inertial> or a hydrodynamic entry",
                 source=source,
                 field=mover,
                 value=sorted(moved),

@@ -10,13 +10,17 @@ depth points down on screen.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pinocchio as pin
 
 from ..conventions import STANDARD_GRAVITY
+from ..errors import DescriptionError
+from .server import LOOPBACK, start
 from .shapes import arrow_objects, arrow_transform, path_object, region_objects, surface_strip, surface_transforms
 
-__all__ = ["CURRENT_SCALE", "NED_TO_MESHCAT", "Viewer"]
+__all__ = ["CURRENT_SCALE", "NED_TO_MESHCAT", "Viewer", "visual_model"]
 
 #: From the NED earth frame to meshcat's z-up frame: a half turn about x (north).
 NED_TO_MESHCAT = np.diag([1.0, -1.0, -1.0, 1.0])
@@ -41,29 +45,69 @@ def _meshcat():
     return meshcat
 
 
+def visual_model(robot) -> pin.GeometryModel:
+    """The robot's visual geometry, its meshes read (as the 3-D view and a replay page read them).
+
+    Raises:
+        DescriptionError: a mesh that is missing or that assimp cannot read, named with assimp's reason
+            (instead of assimp's raw ``ValueError``).
+    """
+    try:
+        return pin.buildGeomFromUrdfString(
+            robot.model, robot.urdf, pin.GeometryType.VISUAL, package_dirs=list(robot.package_dirs)
+        )
+    except ValueError as exc:
+        said = str(exc)
+        said = said[said.find("message:") :].removeprefix("message:") if "message:" in said else said
+        reason = "; ".join(line.strip() for line in said.splitlines() if line.strip())
+        mesh = re.search(r"Could not load resource (\S+)", said)
+        raise DescriptionError(
+            f"has a mesh that the 3-D view cannot read ({reason})",
+            source=robot.source,
+            field="<visual><mesh>",
+            value=mesh.group(1) if mesh else None,
+        ) from None
+
+
 class Viewer:
     """A meshcat scene with a robot, its regions, its paths and force arrows.
 
     Args:
         robot: a :class:`uvms_pin.robot.Robot`.
-        viewer: an existing ``meshcat.Visualizer``; a new one (with its own
-            local server) if None.
+        viewer: an existing ``meshcat.Visualizer``; if None, a new one, with a
+            server of its own (:mod:`.server`) that this viewer owns: it stops
+            with :meth:`close`, or when this process ends, however it ends.
         force_scale: arrow length per newton (m/N); by default 1 m for the
             largest buoyancy force.
+        host: the address the new server's web viewer listens on: loopback by
+            default (this machine only); ``"0.0.0.0"`` lets every machine that
+            reaches this one watch the scene, without a password.
+
+    Raises:
+        DescriptionError: a mesh the view cannot read (:func:`visual_model`), found before a server starts.
     """
 
-    def __init__(self, robot, viewer=None, force_scale: float | None = None):
+    def __init__(self, robot, viewer=None, force_scale: float | None = None, host: str = LOOPBACK):
         meshcat = _meshcat()
-        from pinocchio.visualize import MeshcatVisualizer
 
         self.robot = robot
         largest = max((self._lift(b) for b in robot.hydrodynamics.bodies), default=0.0)
         self.force_scale = force_scale if force_scale is not None else 1.0 / max(largest, 1.0)
-        self.meshcat = meshcat.Visualizer() if viewer is None else viewer
-        visual = pin.buildGeomFromUrdfString(
-            robot.model, robot.urdf, pin.GeometryType.VISUAL, package_dirs=list(robot.package_dirs)
-        )
-        self.visualizer = MeshcatVisualizer(robot.model, pin.GeometryModel(), visual)
+        self._visual = visual_model(robot)  # its meshes read before a server starts
+        #: the meshcat server process this viewer started and owns (None with a ``viewer`` given, or once closed)
+        self.server, zmq_url = start(host) if viewer is None else (None, None)
+        try:
+            self.meshcat = meshcat.Visualizer(zmq_url=zmq_url) if viewer is None else viewer
+            self._build()
+        except BaseException:
+            self.close()  # the server is a process of its own: never leave it behind
+            raise
+
+    def _build(self):
+        from pinocchio.visualize import MeshcatVisualizer
+
+        robot = self.robot
+        self.visualizer = MeshcatVisualizer(robot.model, pin.GeometryModel(), self._visual)
         self.visualizer.initViewer(viewer=self.meshcat)
         self.visualizer.loadViewerModel(rootNodeName="uvms/robot")
         self.root = self.meshcat["uvms"]
@@ -222,11 +266,14 @@ class Viewer:
         return animation
 
     def close(self):
-        """Stop the meshcat server this viewer started, if any."""
-        process = getattr(self.meshcat.window, "server_proc", None)
-        if process is not None:
-            process.kill()
-            process.wait()
+        """Stop the meshcat server this viewer started, if any (not the server of a ``viewer`` given to it)."""
+        if self.server is not None:
+            self.server.kill()
+            self.server.wait()
+            for pipe in (self.server.stdout, self.server.stderr):
+                if pipe is not None:
+                    pipe.close()
+            self.server = None
 
 
 def _set_scale(node, scale):
