@@ -40,7 +40,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.interpolate import PchipInterpolator
 
-from .errors import DescriptionError, ModelFileNotFoundError, ParameterError
+from .errors import DescriptionError, ModelFileNotFoundError, ParameterError, StateError
 from .kernels import Flow
 from .validation import choice, integer, keywords, matrix, number, suggestion, vector
 
@@ -52,6 +52,7 @@ __all__ = [
     "Profile",
     "Sum",
     "Uniform",
+    "checked",
     "from_table",
 ]
 
@@ -620,6 +621,22 @@ _TABLE_KEYS = {
 }
 #: Every key a ``[current]`` table may hold (scenario overrides check them).
 CURRENT_KEYS = {"type"}.union(*_TABLE_KEYS.values())
+
+
+def checked(current, source: str) -> Current | None:
+    """``current`` itself if it is a :class:`Current` or None (still water).
+
+    Raises:
+        StateError: anything else, named ``current`` in ``source``.
+    """
+    if current is not None and not isinstance(current, Current):
+        raise StateError(
+            "must be a uvms_pin.currents.Current, or None for still water",
+            source=source,
+            field="current",
+            value=type(current).__name__,
+        )
+    return current
 
 
 def from_table(table: dict, source: str = "current") -> Current:

@@ -38,7 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from .conventions import STANDARD_GRAVITY, euler_from_rotation
-from .currents import Current
+from .currents import checked as checked_current
 from .errors import ParameterError, StateError
 from .hydrodynamics.model import HydrodynamicModel
 from .kernels import (
@@ -368,13 +368,7 @@ class Robot:
         where = "Robot.evaluate"
         copy = boolean(copy, field="copy", source=where)
         t = number(t, field="t", source=where)
-        if current is not None and not isinstance(current, Current):
-            raise StateError(
-                "must be a uvms_pin.currents.Current, or None for still water",
-                source=where,
-                field="current",
-                value=type(current).__name__,
-            )
+        current = checked_current(current, where)
         if data is None:
             data = self.create_data()
         elif not isinstance(data, RobotData) or data.model is not self.model:
@@ -429,13 +423,7 @@ class Robot:
         q = _taken(q, self.nq, "q", where, _BORROW)
         zeta = self.zero_v if zeta is None else _taken(zeta, self.nv, "zeta", where, _BORROW)
         t = number(t, field="t", source=where)
-        if current is not None and not isinstance(current, Current):
-            raise StateError(
-                "must be a uvms_pin.currents.Current, or None for still water",
-                source=where,
-                field="current",
-                value=type(current).__name__,
-            )
+        current = checked_current(current, where)
         return self.evaluation(q, zeta, t, current, self._scratch, where)
 
     # -- configuration -------------------------------------------------------

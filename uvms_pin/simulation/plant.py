@@ -8,6 +8,7 @@ import numpy as np
 
 from ..actuation import Actuation
 from ..currents import Current
+from ..currents import checked as checked_current
 from ..errors import StateError
 from ..robot import Robot
 
@@ -39,14 +40,7 @@ class Plant:
         """
         if not isinstance(robot, Robot):
             raise StateError("must be a uvms_pin Robot", source=source, field="robot", value=type(robot).__name__)
-        if current is not None and not isinstance(current, Current):
-            raise StateError(
-                "must be a uvms_pin.currents.Current, or None for still water",
-                source=source,
-                field="current",
-                value=type(current).__name__,
-            )
-        return cls(robot, current, _actuation(robot, actuation, source))
+        return cls(robot, checked_current(current, source), _actuation(robot, actuation, source))
 
     @property
     def rotor_size(self) -> int:
