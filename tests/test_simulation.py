@@ -161,3 +161,20 @@ def test_the_right_hand_side_reads_a_strided_state_as_a_contiguous_one(square, r
     columns = np.repeat(y[:, None], 3, axis=1)
     assert not columns[:, 1].flags.c_contiguous
     assert np.array_equal(loop.rhs(0.0, columns[:, 1]), loop.rhs(0.0, y))
+
+
+def test_a_stiff_run_is_not_reported_as_diverged(monkeypatch):
+    # An arm damping of 3e3 makes the explicit method's trial stages overshoot far past max_speed while
+    # every accepted step stays below 1 m/s: the bound is checked on accepted steps only, so the run ends
+    # with the stiffness hint, not "diverged at t = 0.0001 s" as when trial stages were checked.
+    monkeypatch.setattr(uvms_pin.simulation.watch, "_STIFF_MIN_CALLS", 2000)  # the rate is reached within 0.05 s
+    scenario = load_scenario("paper_square", {"controller.damping": [35.0, 3000.0], "simulation.sample_rate": 100.0})
+    with pytest.warns(UserWarning, match="the run looks stiff"):
+        result = scenario.run(duration=0.05, progress=False)
+    assert np.abs(result.zeta).max() < 1.0 and result.metadata["stiff"] > uvms_pin.simulation.STIFF_RHS_RATE
+
+
+def test_a_start_past_the_speed_bound_has_diverged_at_once(odin):
+    zeta0 = np.r_[2000.0, np.zeros(odin.nv - 1)]
+    with pytest.raises(errors.SimulationError, match=r"diverged at t = 0 s: \|zeta\| > 1000"):
+        uvms_pin.simulate(odin, None, None, zeta0, 1.0, progress=False)
