@@ -306,3 +306,19 @@ def test_integral_action_through_the_protocol_holds_a_depth_against_a_vertical_c
     # with the integral (slow mode K_i / K_p = 0.5 1/s) the error decays within seconds: 1e-7 m measured
     assert offset[True] < 1e-3
     assert np.abs(runs[True].eta[-50:, 2] - eta_goal[2]).max() < 1e-3
+
+
+def test_a_region_controller_refuses_a_plant_it_was_not_built_for(odin):
+    rov = uvms_pin.load(REPO / "urdf" / "workclass_rov" / "workclass_rov.urdf")
+    controller = controller_3d(odin, check_reachability=False)
+    with pytest.raises(errors.StateError, match=r"simulate: controller = 'RegionController': was built for 'odin"):
+        uvms_pin.simulate(rov, controller, None, None, 0.1, progress=False)
+    # a perturbed copy of its own robot (model errors) is the same plant structure: accepted
+    uvms_pin.simulate(odin.perturbed(added_mass=1.1), controller, None, None, 0.1, progress=False)
+
+
+def test_a_nan_in_the_integral_state_is_named_as_the_state(odin):
+    controller = controller_3d(odin, check_reachability=False, integral_gain=0.1, integral_limit=10.0)
+    terms = odin.evaluate(odin.neutral_configuration)
+    with pytest.raises(errors.StateError, match=r"RegionController.torque: state: has a NaN"):
+        controller.torque(terms, np.r_[np.nan, np.zeros(11)])

@@ -33,7 +33,7 @@ import pinocchio as pin
 from scipy.optimize import least_squares
 
 from ..errors import GainError, RegionError, StateError, UnreachableRegionError
-from ..kernels import bind, region_control
+from ..kernels import all_finite, bind, region_control
 from ..regions import Box, RegionSet
 from ..regions.objective import axis_indices, check_gain
 from ..result import RegionRecord
@@ -262,6 +262,8 @@ class RegionController(Controller):
         if self.integral_gain is not None:
             if state is not None:
                 state = plain_vector(state, 12, field="state", source="RegionController.torque")
+                if not all_finite(state):  # a NaN would pass into the law and be blamed on tau
+                    raise StateError("has a NaN or infinite entry", source="RegionController.torque", field="state")
                 extra = extra + np.clip(state, -self.integral_limit, self.integral_limit)
         elif state is not None and np.size(state):
             _no_state(state, "RegionController.torque")
@@ -355,11 +357,22 @@ class RegionController(Controller):
         ]
 
     def check_start(self, terms: Terms, state) -> None:
-        """Name the region gain whose potential gradient overflows at the start, if one does.
+        """Refuse a plant this controller was not built for, and name the region gain whose potential
+        gradient overflows at the start, if one does.
 
         Raises:
+            StateError: the plant's joints are not this controller's robot's (a perturbed copy's are).
             GainError: an objective's ``k max(0, f) df/dx`` is not finite at the start.
         """
+        plant, own = terms.robot, self.robot
+        if plant is not own and list(plant.model.names) != list(own.model.names):
+            raise StateError(
+                f"was built for {own.name!r} (nv = {own.nv}, joints {list(own.model.names)[1:]}), not for the plant "
+                f"{plant.name!r} (nv = {plant.nv}, joints {list(plant.model.names)[1:]})",
+                source="simulate",
+                field="controller",
+                value=type(self).__name__,
+            )
         for region_set in self.region_sets:
             x = terms.eta if region_set.point == "vehicle" else terms.p_e
             for objective in region_set.objectives:
