@@ -1,0 +1,173 @@
+"""The native plant: a :class:`~uvms_pin.robot.Robot`'s equation of motion evaluated in one C++ call.
+
+:class:`NativePlant` holds the compiled model of ``uvms_pin._native`` (the
+C++ sources are ``cpp/``; ``docs/architecture.md``, "The native core", says
+how it is built and why so). It computes what the robot's getters compute
+(paper eq. 6, :mod:`uvms_pin.robot`)::
+
+    M(q) zeta_dot + n(q, zeta) = tau,    n = C zeta + D zeta + g
+
+with Pinocchio's CRBA and RNEA (C++ API), the fluid's terms body by body
+(:mod:`uvms_pin.kernels.fluid`), the buoyancy, and a Cholesky solve, in still
+water or in a current. The arrays it is built from are the robot's own: the
+Pinocchio models (passed in Pinocchio's binary archive, so the C++ model is
+the Python one to the last bit) and ``robot.hydrodynamics.kernel``.
+
+This module is the Python boundary: the C++ side checks sizes and values
+(cheaply, in the same call) and refuses with ``_native.InputError``; this
+module then raises the error the Python path raises for the same input, by
+running the Python path's own checks.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .currents import Current
+from .errors import ParameterError, StateError
+from .kernels import POSITION_LIMIT
+from .robot import QUATERNION_TOLERANCE, _finite
+from .validation import number
+
+try:
+    from . import _native
+except ImportError as exc:  # a source checkout on the path that was never built
+    raise ImportError(
+        "uvms_pin._native is not built: install uvms-pin with pip (`make install`), which compiles cpp/"
+    ) from exc
+
+__all__ = ["NativePlant"]
+
+
+def _binary(model: pin.Model) -> bytes:
+    """``model`` in Pinocchio's binary archive (what the C++ side's ``loadFromBinary`` reads)."""
+    buffer = pin.serialization.StreamBuffer()
+    model.saveToBinary(buffer)
+    return buffer.tobytes()
+
+
+def _fluid_arrays(kernel) -> _native.FluidModel:
+    """The C++ copy of a :class:`~uvms_pin.kernels.FluidModel` (C-contiguous float64, int64 blocks)."""
+    arrays = [np.ascontiguousarray(value, dtype=float) for value in kernel]
+    arrays[1] = np.ascontiguousarray(kernel.body_block, dtype=np.int64)
+    return _native.FluidModel(*arrays)
+
+
+class NativePlant:
+    """The compiled plant of one :class:`~uvms_pin.robot.Robot`.
+
+    Built once from the robot (it copies the models and the fluid arrays: a
+    robot changed afterwards, or a :meth:`~uvms_pin.robot.Robot.perturbed`
+    twin, needs its own plant). Not thread-safe, like the robot: it keeps one
+    working memory.
+
+    Args:
+        robot: the robot whose equation of motion to compile.
+    """
+
+    def __init__(self, robot):
+        hydrodynamics = robot.hydrodynamics
+        self.robot = robot
+        self.nq, self.nv = robot.nq, robot.nv
+        self._bodies = len(hydrodynamics.bodies)
+        self._plant = _native.Plant(
+            _binary(robot.model),
+            _binary(hydrodynamics.fluid_model),
+            [int(joint) for joint in hydrodynamics.joints],
+            _fluid_arrays(hydrodynamics.kernel),
+            QUATERNION_TOLERANCE,
+            POSITION_LIMIT,
+        )
+
+    # -- the calls ---------------------------------------------------------------
+    def forward_dynamics(self, q, zeta, tau, *, current=None, t: float = 0.0) -> np.ndarray:
+        """Acceleration ``zeta_dot`` (nv,) of eq. (6), as :meth:`Robot.forward_dynamics
+        <uvms_pin.robot.Robot.forward_dynamics>` (same arguments, units and errors)."""
+        out = np.empty(self.nv)
+        try:
+            if current is None:
+                self._plant.forward_dynamics(q, zeta, tau, out)
+            else:
+                self._plant.forward_dynamics_in_flow(q, zeta, tau, *self._flow(current, t, q, zeta), out)
+        except (TypeError, ValueError) as exc:
+            self._refuse(exc, "NativePlant.forward_dynamics", q, zeta, tau, current, t)
+        return out
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """``M(q)`` (nv, nv): rigid plus added mass (kg, kg m, kg m^2), as :meth:`Robot.mass_matrix
+        <uvms_pin.robot.Robot.mass_matrix>`."""
+        out = np.empty((self.nv, self.nv))
+        try:
+            self._plant.mass_matrix(q, out)
+        except (TypeError, ValueError) as exc:
+            self._refuse(exc, "NativePlant.mass_matrix", q)
+        return out
+
+    def bias_forces(self, q, zeta, *, current=None, t: float = 0.0) -> np.ndarray:
+        """``n(q, zeta) = C zeta + D zeta + g`` (nv,), as :meth:`Robot.bias_forces
+        <uvms_pin.robot.Robot.bias_forces>` (in a current, the fluid acts on the relative velocity)."""
+        out = np.empty(self.nv)
+        try:
+            if current is None:
+                self._plant.bias_forces(q, zeta, out)
+            else:
+                self._plant.bias_forces_in_flow(q, zeta, *self._flow(current, t, q, zeta), out)
+        except (TypeError, ValueError) as exc:
+            self._refuse(exc, "NativePlant.bias_forces", q, zeta, None, current, t)
+        return out
+
+    def restoring_forces(self, q) -> np.ndarray:
+        """``g(eta, q)`` (nv,): gravity on the dry mass and buoyancy, in eq. (6)'s sign, as
+        :meth:`Robot.restoring_forces <uvms_pin.robot.Robot.restoring_forces>`."""
+        out = np.empty(self.nv)
+        try:
+            self._plant.gravity(q, out)
+        except (TypeError, ValueError) as exc:
+            self._refuse(exc, "NativePlant.restoring_forces", q)
+        return out
+
+    # -- the current -------------------------------------------------------------
+    def _flow(self, current, t, q, zeta):
+        """``(velocity, time_rate, gradient)``, one row per body, of ``current`` at time ``t``.
+
+        A uniform current is read once for all bodies, as the Python path
+        reads it (:meth:`Current.flow <uvms_pin.currents.Current.flow>`); any
+        other is read at each body's centre, placed by one Python evaluation at ``(q, zeta)``.
+        """
+        if type(t) is not float or t - t != 0.0:  # O(1): t - t is NaN for a NaN or infinite t
+            t = number(t, field="t", source="NativePlant")
+        if not isinstance(current, Current):
+            raise StateError(
+                "must be a uvms_pin.currents.Current, or None for still water",
+                source="NativePlant",
+                field="current",
+                value=type(current).__name__,
+            )
+        if current.uniform:
+            return current._uniform_rows(t, self._bodies)
+        return current.flow(self.robot.evaluate(q, zeta, t=t, current=current))[1:]
+
+    # -- refusals ----------------------------------------------------------------
+    def _refuse(self, exc, where, q, zeta=None, tau=None, current=None, t=0.0):
+        """Raise the uvms_pin error for the input the C++ side refused (``exc``).
+
+        The Python path's own checks run first, so that a bad state gets the
+        very error :class:`~uvms_pin.robot.Robot` raises; what they let pass
+        is what only the C++ side sees (a flow of the wrong size, a singular
+        ``M`` or a result that overflows).
+        """
+        robot = self.robot
+        if tau is None:
+            robot._state(where, q, zeta)
+        else:
+            robot._state(where, q, zeta, tau)
+        field, _, reason = str(exc).partition(": ")
+        if field == "M(q)":
+            raise StateError(f"is not positive definite at q = {np.round(np.asarray(q), 6).tolist()}", source=where, field=field)
+        if field == "result":
+            inputs = {name: np.asarray(value) for name, value in (("q", q), ("zeta", zeta), ("tau", tau)) if value is not None}
+            _finite(np.array([np.nan]), where, "the result", **inputs)
+        if field == "flow":
+            raise ParameterError(reason, source=type(current).__name__, field="flow", value=current)
+        raise StateError(reason or str(exc), source=where, field=field or None) from exc
