@@ -8,27 +8,32 @@ namespace uvms_native {
 
 bool cholesky_solve(const RowMatrixX &mass, RowMatrixX &factor, const In &rhs, VectorX &x) {
   const Eigen::Index n = mass.rows();
+  const double *A = mass.data();
+  double *L = factor.data(), *y = x.data();
   for (Eigen::Index i = 0; i < n; ++i) {  // M = L L^T, row by row (Cholesky-Banachiewicz)
+    double *Li = L + i * n;
     for (Eigen::Index j = 0; j <= i; ++j) {
-      double s = mass(i, j);
-      for (Eigen::Index l = 0; l < j; ++l) s -= factor(i, l) * factor(j, l);
+      const double *Lj = L + j * n;
+      double s = A[i * n + j];
+      for (Eigen::Index l = 0; l < j; ++l) s -= Li[l] * Lj[l];
       if (j < i) {
-        factor(i, j) = s / factor(j, j);
+        Li[j] = s / Lj[j];
       } else {
         if (!(s > 0.0)) return false;  // also refuses a NaN
-        factor(i, i) = std::sqrt(s);
+        Li[i] = std::sqrt(s);
       }
     }
   }
   for (Eigen::Index i = 0; i < n; ++i) {  // L y = rhs
+    const double *Li = L + i * n;
     double s = rhs[i];
-    for (Eigen::Index j = 0; j < i; ++j) s -= factor(i, j) * x[j];
-    x[i] = s / factor(i, i);
+    for (Eigen::Index j = 0; j < i; ++j) s -= Li[j] * y[j];
+    y[i] = s / Li[i];
   }
-  for (Eigen::Index i = n - 1; i >= 0; --i) {  // L^T x = y
-    double s = x[i];
-    for (Eigen::Index j = i + 1; j < n; ++j) s -= factor(j, i) * x[j];
-    x[i] = s / factor(i, i);
+  for (Eigen::Index i = n - 1; i >= 0; --i) {  // L^T x = y, in place
+    double s = y[i];
+    for (Eigen::Index j = i + 1; j < n; ++j) s -= L[j * n + i] * y[j];
+    y[i] = s / L[i * n + i];
   }
   return true;
 }

@@ -58,9 +58,12 @@ void add_fluid_terms(const FluidModel &fluid, Blocks &blocks, const Vector3 &flu
     w.tail<3>() -= froude_krylov.tail<3>() + fluid.body_buoyancy_centre[b].cross(buoyancy);
     blocks.wrenches[k].noalias() += X.transpose() * w;
   }
-  // J_k^T w_k and J_k^T M_A,k J_k on the columns that move block k (J_k is zero on the others); the
-  // product is symmetric: one triangle, mirrored
-  for (std::size_t k = 0; k < blocks.jacobians.size(); ++k) {
+  // the root block's Jacobian is [I 0]: J_0^T w_0 and J_0^T M_A,0 J_0 are w_0 and M_A,0 in the vehicle's rows
+  force.head<6>() += blocks.wrenches[0];
+  mass.topLeftCorner<6, 6>() += fluid.block_added_mass[0];
+  // the others: J_k^T w_k and J_k^T M_A,k J_k on the columns that move block k (J_k is zero on the rest);
+  // the product is symmetric: one triangle, mirrored
+  for (std::size_t k = 1; k < blocks.jacobians.size(); ++k) {
     const Matrix6x &J = blocks.jacobians[k];
     const std::vector<Eigen::Index> &support = blocks.support[k];
     for (Eigen::Index c : support) {

@@ -39,6 +39,9 @@ except ImportError as exc:  # a source checkout on the path that was never built
 
 __all__ = ["NativePlant"]
 
+#: What each native call computes, named as the robot's getters name it in their errors.
+_RESULTS = {"forward_dynamics": "zeta_dot", "mass_matrix": "M(q)", "bias_forces": "n(q, zeta)", "gravity": "g(eta, q)"}
+
 
 def _binary(model: pin.Model) -> bytes:
     """``model`` in Pinocchio's binary archive (what the C++ side's ``loadFromBinary`` reads)."""
@@ -84,47 +87,45 @@ class NativePlant:
     def forward_dynamics(self, q, zeta, tau, *, current=None, t: float = 0.0) -> np.ndarray:
         """Acceleration ``zeta_dot`` (nv,) of eq. (6), as :meth:`Robot.forward_dynamics
         <uvms_pin.robot.Robot.forward_dynamics>` (same arguments, units and errors)."""
-        out = np.empty(self.nv)
-        try:
-            if current is None:
-                self._plant.forward_dynamics(q, zeta, tau, out)
-            else:
-                self._plant.forward_dynamics_in_flow(q, zeta, tau, *self._flow(current, t, q, zeta), out)
-        except (TypeError, ValueError) as exc:
-            self._refuse(exc, "NativePlant.forward_dynamics", q, zeta, tau, current, t)
-        return out
+        return self._call("forward_dynamics", (self.nv,), q, zeta, tau, current, t)
 
     def mass_matrix(self, q) -> np.ndarray:
         """``M(q)`` (nv, nv): rigid plus added mass (kg, kg m, kg m^2), as :meth:`Robot.mass_matrix
         <uvms_pin.robot.Robot.mass_matrix>`."""
-        out = np.empty((self.nv, self.nv))
-        try:
-            self._plant.mass_matrix(q, out)
-        except (TypeError, ValueError) as exc:
-            self._refuse(exc, "NativePlant.mass_matrix", q)
-        return out
+        return self._call("mass_matrix", (self.nv, self.nv), q)
 
     def bias_forces(self, q, zeta, *, current=None, t: float = 0.0) -> np.ndarray:
         """``n(q, zeta) = C zeta + D zeta + g`` (nv,), as :meth:`Robot.bias_forces
         <uvms_pin.robot.Robot.bias_forces>` (in a current, the fluid acts on the relative velocity)."""
-        out = np.empty(self.nv)
-        try:
-            if current is None:
-                self._plant.bias_forces(q, zeta, out)
-            else:
-                self._plant.bias_forces_in_flow(q, zeta, *self._flow(current, t, q, zeta), out)
-        except (TypeError, ValueError) as exc:
-            self._refuse(exc, "NativePlant.bias_forces", q, zeta, None, current, t)
-        return out
+        return self._call("bias_forces", (self.nv,), q, zeta, None, current, t)
 
     def restoring_forces(self, q) -> np.ndarray:
         """``g(eta, q)`` (nv,): gravity on the dry mass and buoyancy, in eq. (6)'s sign, as
         :meth:`Robot.restoring_forces <uvms_pin.robot.Robot.restoring_forces>`."""
-        out = np.empty(self.nv)
+        return self._call("gravity", (self.nv,), q)
+
+    def _call(self, method: str, shape, q, zeta=None, tau=None, current=None, t=0.0, converted=False) -> np.ndarray:
+        """One native call into a new array of ``shape``; the arguments as the robot's getters take them."""
+        out = np.empty(shape)
         try:
-            self._plant.gravity(q, out)
-        except (TypeError, ValueError) as exc:
-            self._refuse(exc, "NativePlant.restoring_forces", q)
+            if current is not None:
+                states = (q, zeta) if tau is None else (q, zeta, tau)  # a call in a current always has zeta
+                getattr(self._plant, method + "_in_flow")(*states, *self._flow(current, t, q, zeta), out)
+            elif tau is not None:
+                getattr(self._plant, method)(q, zeta, tau, out)
+            elif zeta is not None:
+                getattr(self._plant, method)(q, zeta, out)
+            else:
+                getattr(self._plant, method)(q, out)
+        except TypeError as exc:  # not float64 vectors: the Python path's checks and conversions, then once more
+            where = f"NativePlant.{method}"
+            q, first, second = self.robot._state(where, q, zeta, tau)
+            if converted:
+                raise StateError(str(exc), source=where) from exc
+            zeta, tau = (None if zeta is None else first), (None if tau is None else second)
+            return self._call(method, shape, q, zeta, tau, current, t, converted=True)
+        except ValueError as exc:
+            self._refuse(exc, f"NativePlant.{method}", _RESULTS[method], q, zeta, tau, current)
         return out
 
     # -- the current -------------------------------------------------------------
@@ -149,25 +150,25 @@ class NativePlant:
         return current.flow(self.robot.evaluate(q, zeta, t=t, current=current))[1:]
 
     # -- refusals ----------------------------------------------------------------
-    def _refuse(self, exc, where, q, zeta=None, tau=None, current=None, t=0.0):
-        """Raise the uvms_pin error for the input the C++ side refused (``exc``).
+    def _refuse(self, exc, where, what, q, zeta, tau, current):
+        """Raise the uvms_pin error for the input the C++ side refused (``exc``, an ``InputError``).
 
         The Python path's own checks run first, so that a bad state gets the
         very error :class:`~uvms_pin.robot.Robot` raises; what they let pass
-        is what only the C++ side sees (a flow of the wrong size, a singular
-        ``M`` or a result that overflows).
+        is what only the C++ side sees: a singular ``M``, a result that
+        overflows, or a current's rows of the wrong size.
         """
-        robot = self.robot
-        if tau is None:
-            robot._state(where, q, zeta)
-        else:
-            robot._state(where, q, zeta, tau)
+        self.robot._state(where, q, zeta, tau)
         field, _, reason = str(exc).partition(": ")
         if field == "M(q)":
-            raise StateError(f"is not positive definite at q = {np.round(np.asarray(q), 6).tolist()}", source=where, field=field)
+            raise StateError(
+                f"is not positive definite at q = {np.round(np.asarray(q), 6).tolist()}", source=where, field=field
+            ) from None
         if field == "result":
-            inputs = {name: np.asarray(value) for name, value in (("q", q), ("zeta", zeta), ("tau", tau)) if value is not None}
-            _finite(np.array([np.nan]), where, "the result", **inputs)
+            inputs = {name: value for name, value in (("q", q), ("zeta", zeta), ("tau", tau)) if value is not None}
+            _finite(np.array([np.nan]), where, what, **{k: np.asarray(v) for k, v in inputs.items()})
         if field == "flow":
-            raise ParameterError(reason, source=type(current).__name__, field="flow", value=current)
+            raise ParameterError(
+                reason, source=type(current).__name__, field="flow(t, position)", value=current
+            ) from None
         raise StateError(reason or str(exc), source=where, field=field or None) from exc
