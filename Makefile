@@ -6,9 +6,10 @@ BIN := $(VENV)/bin
 INSTALLED := $(VENV)/.installed
 BENCH_INSTALLED := $(VENV)/.installed-bench
 
-.PHONY: install test demo bench notebooks docs clean
+.PHONY: install native test demo bench notebooks docs clean
 
-$(INSTALLED): pyproject.toml
+# the native core (cpp/) is compiled by the install: a change to it re-installs, which recompiles what changed
+$(INSTALLED): pyproject.toml CMakeLists.txt $(wildcard cpp/*.cpp cpp/*.hpp)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e ".[all]"
@@ -19,6 +20,12 @@ $(BENCH_INSTALLED): $(INSTALLED)
 	touch $@
 
 install: $(INSTALLED)
+
+# After a change to cpp/: recompile only the files that changed, in build/ (an install in pip's isolated
+# build environment recompiles everything, its paths being new each time).
+native: $(INSTALLED)
+	$(BIN)/python -m pip install --quiet $$($(BIN)/python -c 'import shlex, tomllib; print(shlex.join(tomllib.load(open("pyproject.toml", "rb"))["build-system"]["requires"]))')
+	$(BIN)/python -m pip install --quiet --no-build-isolation --no-deps -e .
 
 # The kernel tests run a second time with numba's bounds checking on (and their own
 # cache, so that no unchecked compiled code is reused).
@@ -31,6 +38,7 @@ demo: $(INSTALLED)
 
 bench: $(BENCH_INSTALLED)
 	$(BIN)/python benchmarks/bench_dynamics.py
+	$(BIN)/python benchmarks/bench_native.py
 	$(BIN)/python benchmarks/bench_closed_loop.py
 	$(BIN)/python benchmarks/bench_sweep.py
 
