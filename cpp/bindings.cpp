@@ -7,6 +7,7 @@
 #include <nanobind/stl/vector.h>
 
 #include "plant.hpp"
+#include "regions.hpp"
 
 namespace nb = nanobind;
 using namespace uvms_native;
@@ -52,6 +53,23 @@ FluidModel fluid_model(Array<-1, 6, 6> block_added_mass, nb::ndarray<const std::
   return fluid;
 }
 
+using Int64s = nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+
+QuadraticStack quadratic_stack(Array<-1, 6, 6> A, Array<-1, 6> b, Array<-1, 6> c, Array<-1> d, Array<-1> gain,
+                               Int64s shape) {
+  const std::size_t m = A.shape(0);
+  if (b.shape(0) != m || c.shape(0) != m || d.shape(0) != m || gain.shape(0) != m || shape.shape(0) != m)
+    throw InputError("QuadraticStack", "needs one entry of each array per objective");
+  QuadraticStack stack;
+  stack.A = rows<Matrix6>(A);
+  stack.b = rows<Vector6>(b);
+  stack.c = rows<Vector6>(c);
+  stack.d.assign(d.data(), d.data() + m);
+  stack.gain.assign(gain.data(), gain.data() + m);
+  stack.shape.assign(shape.data(), shape.data() + m);
+  return stack;
+}
+
 FlowView flow_view(const Plant &plant, const Rows3 &velocity, const Rows3 &time_rate, const Rows33 &gradient) {
   plant.check_flow_rows(static_cast<long>(velocity.shape(0)), static_cast<long>(time_rate.shape(0)),
                         static_cast<long>(gradient.shape(0)));
@@ -73,6 +91,17 @@ NB_MODULE(_native, m) {
            nb::arg("block_added_mass"), nb::arg("body_block"), nb::arg("body_transform"), nb::arg("body_added_mass"),
            nb::arg("body_linear_damping"), nb::arg("body_quadratic_damping"), nb::arg("body_displaced_mass"),
            nb::arg("body_buoyancy_centre"));
+
+  nb::class_<QuadraticStack>(m, "QuadraticStack", "The arrays of uvms_pin.kernels.QuadraticStack, copied.")
+      .def("__init__",
+           [](QuadraticStack *self, Array<-1, 6, 6> A, Array<-1, 6> b, Array<-1, 6> c, Array<-1> d, Array<-1> gain,
+              Int64s shape) { new (self) QuadraticStack(quadratic_stack(A, b, c, d, gain, shape)); },
+           nb::arg("A"), nb::arg("b"), nb::arg("c"), nb::arg("d"), nb::arg("gain"), nb::arg("shape"));
+
+  m.def("region_control", &region_control, nb::arg("zeta"), nb::arg("J"), nb::arg("eta"), nb::arg("p_e"),
+        nb::arg("damping"), nb::arg("compensation"), nb::arg("vehicle"), nb::arg("end_effector"),
+        nb::arg("extra_gradient"), nb::arg("tau"),
+        "tau of eq. (23) into `tau`, as uvms_pin.kernels.potentials.region_control computes it (cpp/regions.cpp).");
 
   nb::class_<Plant>(m, "Plant", "The plant of eq. (6): M, n, g and the forward dynamics (cpp/plant.hpp).")
       .def("__init__",

@@ -26,7 +26,11 @@ import uvms_pin
 from uvms_pin import _native
 from uvms_pin.currents import Current, Profile, Uniform
 from uvms_pin.errors import StateError
-from uvms_pin.native import NativePlant
+from uvms_pin.kernels.potentials import QuadraticStack
+from uvms_pin.kernels.potentials import region_control as compiled_region_control
+from uvms_pin.native import NativePlant, quadratic_stack, region_control
+from uvms_pin.resources import bundled, bundled_scenarios
+from uvms_pin.scenario import load_scenario
 
 RELATIVE = 1e-12
 STATES = 8
@@ -214,3 +218,72 @@ def test_a_plant_is_built_from_a_perturbed_robot_as_it_is(odin_pair, rng):
     assert relative_error(twin_plant.forward_dynamics(q, zeta, tau), twin.forward_dynamics(q, zeta, tau)) < RELATIVE
     assert relative_error(plant.forward_dynamics(q, zeta, tau), robot.forward_dynamics(q, zeta, tau)) < RELATIVE
     assert relative_error(twin_plant.forward_dynamics(q, zeta, tau), plant.forward_dynamics(q, zeta, tau)) > 1e-3
+
+
+# -- the region control law ---------------------------------------------------------------------------------
+
+
+def random_stack(rng, m: int) -> QuadraticStack:
+    """``m`` objectives of every kind distance_excess tells apart, each with either potential shape."""
+    A, b, d = np.zeros((m, 6, 6)), np.zeros((m, 6)), np.zeros(m)
+    for j in range(m):
+        kind = j % 5
+        axes = rng.choice(6, size=rng.integers(1, 4), replace=False)
+        if kind == 0:  # a plane
+            b[j], d[j] = rng.normal(size=6), rng.normal()
+        elif kind in (1, 2):  # an ellipsoid, or a box axis
+            A[j][axes, axes] = rng.uniform(0.5, 4.0, axes.size) if kind == 1 else 1.0
+            d[j] = -rng.uniform(0.1, 1.0)
+        elif kind == 3:  # a point
+            A[j][axes, axes] = rng.uniform(0.5, 4.0, axes.size)
+        else:  # the outside of a sphere
+            A[j][axes, axes] = -1.0
+            d[j] = rng.uniform(0.5, 2.0)
+    c = rng.normal(0.0, 0.5, (m, 6))
+    return QuadraticStack(A, b, c, d, rng.uniform(1.0, 50.0, m), rng.integers(0, 2, m).astype(np.int64))
+
+
+def _stacks(rng):
+    """The stacks of every bundled scenario's controller, and random ones."""
+    for name in bundled_scenarios():
+        controller = load_scenario(bundled("scenarios", f"{name}.toml")).controller
+        yield name, controller.vehicle_regions.quadratic_stack, controller.end_effector_regions.quadratic_stack
+    for m in (1, 5, 10):
+        yield f"random {m}", random_stack(rng, m), random_stack(rng, m)
+
+
+def test_region_control_is_the_compiled_law(rng):
+    """Both follow the same operations in the same order: they agree to rounding, far inside RELATIVE."""
+    for name, vehicle, end_effector in _stacks(rng):
+        native_vehicle, native_end_effector = quadratic_stack(vehicle), quadratic_stack(end_effector)
+        active = 0  # states where a potential pushes: the law's region part is exercised, not only K_v and g_c
+        for _ in range(STATES):
+            nv = int(rng.integers(6, 14))
+            zeta, damping, compensation = rng.normal(size=nv), rng.uniform(0, 100, nv), rng.normal(0, 10, nv)
+            J, extra = rng.normal(size=(12, nv)), rng.normal(size=12)
+            eta, p_e = (
+                np.r_[rng.normal(0, 2, 3), rng.uniform(-4, 4, 3)],
+                np.r_[rng.normal(0, 2, 3), rng.uniform(-4, 4, 3)],
+            )
+            arguments = (zeta, J, eta, p_e, damping, compensation)
+            expected = compiled_region_control(*arguments, vehicle, end_effector, extra)
+            native = region_control(*arguments, native_vehicle, native_end_effector, extra)
+            assert relative_error(native, expected) < RELATIVE, name
+            active += not np.allclose(expected, compensation - damping * zeta - J.T @ extra, rtol=0, atol=1e-9)
+        assert active > 0, name
+
+
+def test_region_control_refuses_a_jacobian_of_the_wrong_size(rng):
+    stack = quadratic_stack(random_stack(rng, 2))
+    with pytest.raises(_native.InputError, match="J \\(12, nv\\)"):
+        region_control(
+            np.zeros(8),
+            np.zeros((12, 7)),
+            np.zeros(6),
+            np.zeros(6),
+            np.zeros(8),
+            np.zeros(8),
+            stack,
+            stack,
+            np.zeros(12),
+        )

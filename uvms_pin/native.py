@@ -37,7 +37,7 @@ except ImportError as exc:  # a source checkout on the path that was never built
         "uvms_pin._native is not built: install uvms-pin with pip (`make install`), which compiles cpp/"
     ) from exc
 
-__all__ = ["NativePlant"]
+__all__ = ["NativePlant", "quadratic_stack", "region_control"]
 
 #: What each native call computes, named as the robot's getters name it in their errors.
 _RESULTS = {"forward_dynamics": "zeta_dot", "mass_matrix": "M(q)", "bias_forces": "n(q, zeta)", "gravity": "g(eta, q)"}
@@ -55,6 +55,26 @@ def _fluid_arrays(kernel) -> _native.FluidModel:
     arrays = [np.ascontiguousarray(value, dtype=float) for value in kernel]
     arrays[1] = np.ascontiguousarray(kernel.body_block, dtype=np.int64)
     return _native.FluidModel(*arrays)
+
+
+def quadratic_stack(stack) -> _native.QuadraticStack:
+    """The C++ copy of a :class:`~uvms_pin.kernels.potentials.QuadraticStack` (made once per controller)."""
+    arrays = [np.ascontiguousarray(value, dtype=float) for value in stack]
+    arrays[-1] = np.ascontiguousarray(stack.shape, dtype=np.int64)
+    return _native.QuadraticStack(*arrays)
+
+
+def region_control(zeta, J, eta, p_e, damping, compensation, vehicle, end_effector, extra_gradient) -> np.ndarray:
+    """``tau`` (nv,) of eq. (23), as :func:`uvms_pin.kernels.potentials.region_control` computes it.
+
+    A kernel, like the numba one: the arguments are float64 arrays of the
+    kernel's shapes (``J`` (12, nv) C-contiguous), ``vehicle`` and
+    ``end_effector`` stacks made by :func:`quadratic_stack`; a wrong size
+    raises ``_native.InputError`` (a ValueError).
+    """
+    tau = np.empty(np.shape(zeta)[0])
+    _native.region_control(zeta, J, eta, p_e, damping, compensation, vehicle, end_effector, extra_gradient, tau)
+    return tau
 
 
 class NativePlant:
