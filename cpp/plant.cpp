@@ -4,7 +4,6 @@
 #include <utility>
 
 #include "pinocchio/algorithm/crba.hpp"
-#include "pinocchio/algorithm/jacobian.hpp"
 #include "pinocchio/algorithm/rnea.hpp"
 #include "plant.hpp"
 
@@ -88,34 +87,33 @@ void Plant::check_flow_rows(long velocity, long time_rate, long gradient) const 
 }
 
 void Plant::rigid_terms(const In &q, const In &zeta) {
-  // Pinocchio's WORLD Jacobians and their rates, moved to each block's joint frame on the columns that move
-  // it, as getJointJacobian and getJointJacobianTimeVariation do in LOCAL (whose rate times zeta is
-  // X^-1 dJ_world zeta: their v x J zeta term is v x v = 0), with no (6, nv) rate matrix formed
-  pinocchio::computeJointJacobiansTimeVariation(model_, data_, q, zeta);
+  // CRBA in the WORLD convention also leaves the placements and the WORLD Jacobians, and RNEA each joint's
+  // acceleration with gravity (a_gf): two passes for M, n, the Jacobians and their rates
+  pinocchio::crba(model_, data_, q, pinocchio::Convention::WORLD);
+  mass_ = data_.M.selfadjointView<Eigen::Upper>();  // CRBA fills the upper triangle
+  force_ = pinocchio::rnea(model_, data_, q, zeta, In(zero_));
+  const pinocchio::Motion &gravity = model_.gravity;
+  // Each block's LOCAL Jacobian (getJointJacobian's: the WORLD columns that move it, in its frame) and
+  // bias acceleration Jdot_k zeta: RNEA's a_gf at zero acceleration less gravity, in the joint frame (the
+  // LOCAL rate of getJointJacobianTimeVariation times zeta, which the Python path uses)
   for (std::size_t k = 1; k < joints_.size(); ++k) {
-    const pinocchio::SE3 &joint_to_earth = data_.oMi[static_cast<std::size_t>(joints_[k])];
+    const std::size_t joint = static_cast<std::size_t>(joints_[k]);
+    const pinocchio::SE3 &joint_to_earth = data_.oMi[joint];
     const Matrix3 to_joint = joint_to_earth.rotation().transpose();
     const Vector3 &origin = joint_to_earth.translation();
-    Vector6 world_bias = Vector6::Zero();
     for (Eigen::Index c : blocks_.support[k]) {
       const auto column = data_.J.col(c);
       auto local = blocks_.jacobians[k].col(c);
       local.head<3>().noalias() = to_joint * (column.head<3>() - origin.cross(column.tail<3>()));
       local.tail<3>().noalias() = to_joint * column.tail<3>();
-      world_bias.noalias() += data_.dJ.col(c) * zeta[c];
     }
-    Vector6 &bias = blocks_.biases[k];
-    bias.head<3>().noalias() = to_joint * (world_bias.head<3>() - origin.cross(world_bias.tail<3>()));
-    bias.tail<3>().noalias() = to_joint * world_bias.tail<3>();
+    blocks_.biases[k] = (data_.a_gf[joint] + joint_to_earth.actInv(gravity)).toVector();
   }
   for (std::size_t k = 0; k < joints_.size(); ++k) {
     blocks_.rotations[k] = data_.oMi[static_cast<std::size_t>(joints_[k])].rotation();
     blocks_.twists[k].setZero();
     for (Eigen::Index c : blocks_.support[k]) blocks_.twists[k].noalias() += blocks_.jacobians[k].col(c) * zeta[c];
   }
-  pinocchio::crba(model_, data_, q);
-  mass_ = data_.M.selfadjointView<Eigen::Upper>();  // CRBA fills the upper triangle
-  force_ = pinocchio::rnea(model_, data_, q, zeta, In(zero_));
 }
 
 void Plant::all_terms(const In &q, const In &zeta, const FlowView *flow) {

@@ -2,18 +2,19 @@
 
 Tolerance: both paths evaluate the same formulas in double precision, in a
 different order (Eigen's products against numba's loops, the LOCAL
-Jacobians rotated column by column, the buoyancy applied body by body
-instead of by Pinocchio's second gravity pass). Each entry of ``M``, ``n``
-and ``g`` is a sum of at most a few hundred products, so the two differ by
-some hundred ulps of the largest term: about 1e-14 of it. The acceleration
+Jacobians rotated column by column, the Jacobians' rates read from RNEA's
+accelerations less gravity, the buoyancy applied body by body instead of by
+Pinocchio's second gravity pass). Each entry of ``M``, ``n`` and ``g`` is a
+sum of at most a few hundred products, so the two differ by some hundred
+ulps of the largest term: about 1e-14 of it. The acceleration
 ``M^-1 (tau - n)`` can amplify that by up to cond(M) (6e6 for the Bravo's
 light wrist on a 2.6 t vehicle), but only along M's softest directions,
 where the acceleration itself is amplified as much: with a generic
 right-hand side (random tau), the error relative to the largest
-acceleration stays that of the inputs. Measured: at most 4e-15 (every model, still water and the four currents).
-``RELATIVE = 1e-12`` leaves a factor of about 50 over that, and sits eight
-orders below any modelling error (a dropped term changes the result at
-1e-4 or more).
+acceleration stays that of the inputs. Measured: at most 2e-14 (every
+model, still water and the four currents). ``RELATIVE = 1e-12`` leaves a
+factor of about 50 over that, and sits eight orders below any modelling
+error (a dropped term changes the result at 1e-4 or more).
 """
 
 from __future__ import annotations
