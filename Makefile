@@ -22,10 +22,12 @@ $(BENCH_INSTALLED): $(INSTALLED)
 install: $(INSTALLED)
 
 # After a change to cpp/: recompile only the files that changed, in build/ (an install in pip's isolated
-# build environment recompiles everything, its paths being new each time).
-native: $(INSTALLED)
-	$(BIN)/python -m pip install --quiet $$($(BIN)/python -c 'import shlex, tomllib; print(shlex.join(tomllib.load(open("pyproject.toml", "rb"))["build-system"]["requires"]))')
+# build environment recompiles everything, its paths being new each time). The build requirements are
+# pyproject.toml's, installed in the venv.
+native: | $(INSTALLED)
+	$(BIN)/python -c 'import subprocess, sys, tomllib; requires = tomllib.load(open("pyproject.toml", "rb"))["build-system"]["requires"]; subprocess.check_call([sys.executable, "-m", "pip", "install", "--quiet", *requires])'
 	$(BIN)/python -m pip install --quiet --no-build-isolation --no-deps -e .
+	touch $(INSTALLED)
 
 # The kernel tests run a second time with numba's bounds checking on (and their own
 # cache, so that no unchecked compiled code is reused).
