@@ -107,7 +107,8 @@ class Plant {
   void check_flow_rows(long velocity, long time_rate, long gradient) const;
 
  private:
-  // The kinematic pass, CRBA and RNEA: fills M (symmetric) and n without the fluid.
+  // CRBA (WORLD convention) and RNEA: M (symmetric) and n without the fluid, and each block's Jacobian,
+  // twist and bias acceleration.
   void rigid_terms(const In &q, const In &zeta);
   // M and n with the fluid and the buoyancy, as forward_dynamics solves with.
   void all_terms(const In &q, const In &zeta, const FlowView *flow);
