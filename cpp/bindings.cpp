@@ -40,7 +40,7 @@ FluidModel fluid_model(Array<-1, 6, 6> block_added_mass, nb::ndarray<const std::
                        nb::device::cpu> body_block, Array<-1, 6, 6> body_transform,
                        Array<-1, 6, 6> body_added_mass, Array<-1, 6, 6> body_linear_damping,
                        Array<-1, 6> body_quadratic_damping, Array<-1> body_displaced_mass,
-                       Array<-1, 3> body_buoyancy_centre) {
+                       Array<-1, 3> body_buoyancy_centre, Array<-1, 6, 6> body_forward_damping) {
   FluidModel fluid;
   fluid.block_added_mass = rows<Matrix6>(block_added_mass);
   fluid.body_block.assign(body_block.data(), body_block.data() + body_block.shape(0));
@@ -50,6 +50,7 @@ FluidModel fluid_model(Array<-1, 6, 6> block_added_mass, nb::ndarray<const std::
   fluid.body_quadratic_damping = rows<Vector6>(body_quadratic_damping);
   fluid.body_displaced_mass.assign(body_displaced_mass.data(), body_displaced_mass.data() + body_displaced_mass.shape(0));
   fluid.body_buoyancy_centre = rows<Vector3>(body_buoyancy_centre);
+  fluid.body_forward_damping = rows<Matrix6>(body_forward_damping);
   return fluid;
 }
 
@@ -87,10 +88,10 @@ NB_MODULE(_native, m) {
            [](FluidModel *self, Array<-1, 6, 6> a, nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig,
                                                                nb::device::cpu> b,
               Array<-1, 6, 6> c, Array<-1, 6, 6> d, Array<-1, 6, 6> e, Array<-1, 6> f, Array<-1> g,
-              Array<-1, 3> h) { new (self) FluidModel(fluid_model(a, b, c, d, e, f, g, h)); },
+              Array<-1, 3> h, Array<-1, 6, 6> i) { new (self) FluidModel(fluid_model(a, b, c, d, e, f, g, h, i)); },
            nb::arg("block_added_mass"), nb::arg("body_block"), nb::arg("body_transform"), nb::arg("body_added_mass"),
            nb::arg("body_linear_damping"), nb::arg("body_quadratic_damping"), nb::arg("body_displaced_mass"),
-           nb::arg("body_buoyancy_centre"));
+           nb::arg("body_buoyancy_centre"), nb::arg("body_forward_damping"));
 
   nb::class_<QuadraticStack>(m, "QuadraticStack", "The arrays of uvms_pin.kernels.QuadraticStack, copied.")
       .def("__init__",

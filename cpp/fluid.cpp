@@ -49,7 +49,9 @@ void add_fluid_terms(const FluidModel &fluid, Blocks &blocks, const Vector3 &flu
     Vector6 froude_krylov = Vector6::Zero();
     if (flow != nullptr) froude_krylov = relative_to_flow(fluid, b, blocks.jacobians[k], X, rotation, *flow, u, a);
     // the wrench on the fluid: Kirchhoff's added-mass force (Fossen 2011, eq. 6.43) plus damping (eq. 6.70)
-    Vector6 w = M_A * a + fluid.body_linear_damping[b] * u + cross_star(u, M_A * u);
+    // (D_L + u_1 D_F) u: UUV Simulator's linear damping that grows with the relative surge speed
+    Vector6 w = M_A * a + fluid.body_linear_damping[b] * u + u[0] * (fluid.body_forward_damping[b] * u) +
+                cross_star(u, M_A * u);
     w.array() += fluid.body_quadratic_damping[b].array() * u.array().abs() * u.array();
     // minus the buoyancy [F; r_B x F], F = rho V R_b^T g_fluid, with R_b^T = (X_b)_lin R_k^T
     const Vector3 buoyancy =

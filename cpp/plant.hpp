@@ -48,6 +48,7 @@ struct FluidModel {
   std::vector<Vector6> body_quadratic_damping;  // d_Q in h
   std::vector<double> body_displaced_mass;   // rho V (kg)
   std::vector<Vector3> body_buoyancy_centre; // r_B in h (m)
+  std::vector<Matrix6> body_forward_damping; // D_F in h: linear damping per m/s of relative surge
 };
 
 // The current at each body's centre, earth frame (uvms_pin.kernels.Flow without its rotation, which the

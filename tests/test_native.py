@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import MODELS, load_model, random_state
+from conftest import ECA_A9_XACRO, MODELS, load_fetched, load_model, random_state
 
 import uvms_pin
 from uvms_pin import _native
@@ -49,11 +49,16 @@ def _rexrov():
     return load_rexrov("rexrov_default")
 
 
-@pytest.fixture(scope="module", params=(*MODELS, "rexrov"))
+def _fetched(name: str):
+    """RexROV, or the ECA A9 (whose Fossen block has a forward-speed damping D_F)."""
+    return _rexrov() if name == "rexrov" else load_fetched(ECA_A9_XACRO)
+
+
+@pytest.fixture(scope="module", params=(*MODELS, "rexrov", "eca_a9"))
 def pair(request):
-    """A robot and its native plant, for every bundled model and UUV Simulator's RexROV."""
+    """A robot and its native plant, for every bundled model, UUV Simulator's RexROV and the ECA A9."""
     if request.param not in _LOADED:
-        robot = _rexrov() if request.param == "rexrov" else load_model(request.param)
+        robot = _fetched(request.param) if request.param in ("rexrov", "eca_a9") else load_model(request.param)
         _LOADED[request.param] = robot, NativePlant(robot)
     return _LOADED[request.param]
 
