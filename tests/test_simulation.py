@@ -178,3 +178,17 @@ def test_a_start_past_the_speed_bound_has_diverged_at_once(odin):
     zeta0 = np.r_[2000.0, np.zeros(odin.nv - 1)]
     with pytest.raises(errors.SimulationError, match=r"diverged at t = 0 s: \|zeta\| > 1000"):
         uvms_pin.simulate(odin, None, None, zeta0, 1.0, progress=False)
+
+
+def test_a_record_value_that_stops_being_a_number_later_in_a_run_is_named(odin):
+    class Late:
+        def torque(self, terms):
+            return terms.g
+
+        def record(self, terms):
+            return {"late": 1.0 if terms.t < 0.5 else "soon"}
+
+    with pytest.raises(
+        errors.StateError, match=r"simulate: controller.record\(\)\['late'\] = 'soon': must be a number"
+    ):
+        uvms_pin.simulate(odin, Late(), None, None, 1.0, progress=False)
