@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import hashlib
+import io
+import json
 import os
 import re
 import shutil
@@ -10,6 +12,7 @@ import subprocess
 import sys
 import warnings
 import xml.etree.ElementTree as ET
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -53,6 +56,7 @@ def key_numba_cache_on_kernels():
 key_numba_cache_on_kernels()
 
 import uvms_pin  # after the cache is keyed: the kernels bind to it at import
+from uvms_pin.scenario import load_scenario
 
 ODIN_URDF = REPO / "urdf" / "odin_arm" / "odin_arm.urdf"
 WORKCLASS_URDF = REPO / "urdf" / "workclass_rov" / "workclass_rov.urdf"
@@ -264,3 +268,50 @@ def newton_euler_inverse_dynamics(robot, q, zeta, zeta_dot) -> np.ndarray:
         on_body = (frame.placement * body.placement).act(pin.Force(-(kirchhoff + drag)))
         external[frame.parentJoint] += on_body + frame.placement.act(buoyancy)
     return pin.rnea(model, data, q, zeta, zeta_dot, external)
+
+
+# -- ODIN's description, edited ----------------------------------------------------------------------
+
+
+ODIN = odin_text()
+
+
+def odin_variant(old: str, new: str, count: int = 1, *, text: str = ODIN) -> str:
+    """``text`` (ODIN's description by default) with ``old``, which it must hold, replaced by ``new``."""
+    assert old in text, old
+    return text.replace(old, new, count)
+
+
+# -- a saved result, and its archive's members -------------------------------------------------------
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory):
+    result = load_scenario("paper_circle").run(duration=1.0, progress=False)
+    return result, result.save(tmp_path_factory.mktemp("result") / "result.npz")
+
+
+def _members(path) -> dict:
+    with zipfile.ZipFile(path) as archive:
+        return {name: archive.read(name) for name in archive.namelist()}
+
+
+def _rewritten(path, target, change):
+    """A copy of the archive at ``path`` with its members passed through ``change(members)``."""
+    members = change(_members(path))
+    with zipfile.ZipFile(target, "w") as archive:
+        for name, data in members.items():
+            archive.writestr(name, data)
+    return target
+
+
+def _npy(data: bytes):
+    return io.BytesIO(data)
+
+
+def _array_bytes(array) -> bytes:
+    buffer = io.BytesIO()
+    np.save(buffer, array, allow_pickle=True)
+    return buffer.getvalue()
+
+
+def _info_of(members) -> dict:
+    return json.loads(str(np.load(_npy(members["info.npy"]))))

@@ -8,6 +8,8 @@ exact to round-off.
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +26,7 @@ from uvms_pin.actuation import (
     DirectionPreservingScaling,
     PseudoInverseClipping,
 )
+from uvms_pin.errors import AllocationError
 
 ALL = (PseudoInverseClipping, DirectionPreservingScaling, BoundedLeastSquares)
 TAM = (
@@ -276,3 +279,65 @@ def test_actuation_needs_thrusters_and_a_known_allocator(odin):
         Actuation(odin, PseudoInverseClipping(np.eye(6, 2), [-1, -1], [1, 1]))
     with pytest.raises(errors.StateError, match=r"Actuation.command: tau = .*: has 6 values, expected 8"):
         Actuation(odin).command(np.zeros(6))
+
+
+# -- bad input ---------------------------------------------------------------------------------------
+
+
+PART_CASES = {
+    "allocator_matrix_a_string": (
+        lambda r: PseudoInverseClipping("B", [0], [1]),
+        errors.ParameterError,
+        "matrix = 'B'",
+    ),
+}
+
+
+@pytest.mark.parametrize("call,error,field", PART_CASES.values(), ids=PART_CASES.keys())
+def test_bad_part(odin, call, error, field):
+    with pytest.raises(error) as caught:
+        call(odin)
+    assert field in str(caught.value)
+
+
+# -- reproducibility ---------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def saturating_wrenches():
+    rng = np.random.default_rng(22)
+    return rng.normal(0.0, 400.0, (40, 6))  # N, N m: far beyond ODIN's +-100 N thrusters, so the QPs are solved
+
+
+def test_allocators_of_one_problem_agree_bit_for_bit(odin, saturating_wrenches):
+    """Twelve allocators (twelve workspaces at other addresses) give the same bits; so does one
+    allocator fed the wrenches in reverse order (no state carried from one solve to the next)."""
+    answers = []
+    for _ in range(12):
+        allocator = BoundedLeastSquares.for_robot(odin)
+        answers.append(np.array([allocator.allocate(w).thrusts for w in saturating_wrenches]))
+    reverse = np.array([allocator.allocate(w).thrusts for w in saturating_wrenches[::-1]])[::-1]
+    assert np.any(np.abs(answers[0]) >= 100.0 - 1e-9), "the wrenches must saturate, or no QP is solved"
+    for answer in [*answers[1:], reverse]:
+        assert answer.tobytes() == answers[0].tobytes()
+
+
+def test_proxsuite_baseline_build_is_loaded():
+    """In a fresh process the allocator loads ProxSuite's baseline build, and leaves its real CPU check importable."""
+    code = (
+        "from uvms_pin.actuation.allocation import _proxqp; _proxqp(); import proxsuite; "
+        "from proxsuite import instructionset; print(proxsuite._submodule.__name__, callable(instructionset.has_AVX2))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["proxsuite.proxsuite_pywrap", "True"]
+
+
+def test_solver_failure_names_the_wrench(odin):
+    """A QP stopped at its iteration limit raises AllocationError naming the stage and the wrench asked for."""
+    allocator = BoundedLeastSquares.for_robot(odin)
+    allocator._nearest.settings.max_iter = 1  # one iteration cannot reach the 1e-10 tolerance on a saturated command
+    wrench = np.array([900.0, -300.0, 250.0, 40.0, -30.0, 60.0])
+    with pytest.raises(AllocationError, match=r"PROXQP_MAX_ITER_REACHED, nearest wrench stage") as caught:
+        allocator.allocate(wrench)
+    assert caught.value.field == "wrench"
+    assert caught.value.value == wrench.tolist()

@@ -171,3 +171,59 @@ def test_arm_with_several_tips_needs_an_end_effector():
         match=r"end_effector = \['contact_point', 'end_effector_ball'\]: the arm has several tips",
     ):
         uvms_pin.assemble(WORKCLASS, "bravo7_no_ee")
+
+
+# -- bad input ---------------------------------------------------------------------------------------
+
+
+def test_a_huge_collision_size_is_refused_by_assemble(tmp_path):
+    arm = tmp_path / "arm.urdf"
+    arm.write_text(
+        '<robot name="arm"><link name="root">'
+        '<inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>'
+        '<link name="tip"><inertial><mass value="1"/>'
+        '<inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>'
+        '<collision><geometry><cylinder radius="1e200" length="1"/></geometry></collision></link>'
+        '<joint name="j" type="revolute"><parent link="root"/><child link="tip"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        with pytest.raises(errors.ParameterError, match=r"link 'arm_tip' <collision> cylinder radius = 1e\+200"):
+            uvms_pin.assemble("odin_arm", arm, mount_link="base_link")
+
+
+# -- assemble: the mount and the prefix (findings A8, D6) -----------------------------------------------
+ASSEMBLE_CASES = {
+    "mount_scaled": (
+        {"mount": pin.SE3(2.0 * np.eye(3), np.zeros(3))},
+        r"assemble: mount\.rotation = .*: has a rotation that is not a rotation matrix",
+    ),
+    "mount_reflected": ({"mount": pin.SE3(np.diag([1.0, 1.0, -1.0]), np.zeros(3))}, r"assemble: mount\.rotation"),
+    "mount_sheared": (
+        {"mount": pin.SE3(np.array([[1.0, 0.1, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]), np.zeros(3))},
+        r"assemble: mount\.rotation",
+    ),
+    "prefix_that_clashes_with_a_vehicle_material": (
+        {"prefix": "thruster_"},
+        r"prefix = 'thruster_': makes arm material names the vehicle's own \(thruster_black\)",
+    ),
+}
+
+
+@pytest.mark.parametrize("options,field", ASSEMBLE_CASES.values(), ids=ASSEMBLE_CASES.keys())
+def test_bad_assembly(options, field):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        with pytest.raises(errors.DescriptionError, match=field):
+            uvms_pin.assemble("odin_arm", "bravo7_no_ee", end_effector="contact_point", **options)
+
+
+def test_a_mount_rotation_typed_to_eight_digits_is_still_a_rotation():
+    rotation = np.round(pin.rpy.rpyToMatrix(0.1, -0.4, 0.3), 8)  # R^T R - I about 1e-8, below the 1e-6 allowed
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        robot = uvms_pin.assemble(
+            "odin_arm", "bravo7_no_ee", end_effector="contact_point", mount=pin.SE3(rotation, np.zeros(3))
+        )
+    assert robot.nv > 6

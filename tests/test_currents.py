@@ -9,10 +9,12 @@ from conftest import REPO, random_state
 
 import uvms_pin
 from uvms_pin import errors
+from uvms_pin.cli import main
 from uvms_pin.currents import Current, GaussMarkov, Process, Profile, Uniform, from_table
 from uvms_pin.regions import Box, Sphere
 from uvms_pin.report import summary
 from uvms_pin.scenario import load_scenario
+from uvms_pin.viz import scene
 
 DATA = REPO / "tests" / "data"
 
@@ -447,7 +449,6 @@ velocity = [-0.2, 0.0, 0.0]
 
 
 def test_the_cli_runs_a_scenario_with_a_current_and_integral_action(tmp_path, capsys):
-    from uvms_pin.cli import main
 
     path = tmp_path / "integral.toml"
     path.write_text(INTEGRAL_SCENARIO)
@@ -489,7 +490,6 @@ def test_bad_region_and_integral_options(tmp_path, old, new, message):
 
 def test_the_view_draws_the_current(tmp_path):
     pytest.importorskip("meshcat")
-    from uvms_pin.viz import scene
 
     path = tmp_path / "integral.toml"
     path.write_text(INTEGRAL_SCENARIO.replace("duration = 120.0", "duration = 2.0"))
@@ -502,3 +502,151 @@ def test_the_view_draws_the_current(tmp_path):
         np.testing.assert_allclose(transform[:3, 1], [-1.0, 0.0, 0.0], atol=1e-12)  # along the water's velocity
     finally:
         shown.close()
+
+
+# -- bad input ---------------------------------------------------------------------------------------
+
+
+PART_CASES = {
+    "uniform_current_a_string": (lambda r: Uniform("north"), errors.ParameterError, "velocity = 'north'"),
+    "uniform_current_table_of_strings": (
+        lambda r: Uniform([["a", 0, 0]], times=[0.0]),
+        errors.ParameterError,
+        "velocity = ",
+    ),
+    "profile_velocities_a_string": (
+        lambda r: Profile([0.0, 1.0], "still"),
+        errors.ParameterError,
+        "velocities = 'still'",
+    ),
+    "gauss_markov_negative_seed": (lambda r: GaussMarkov(seed=-1), errors.ParameterError, "seed = -1"),
+    "gauss_markov_seed_a_string": (lambda r: GaussMarkov(seed="a"), errors.ParameterError, "seed = 'a'"),
+    "gauss_markov_speed_a_dict": (lambda r: GaussMarkov(speed={"mean": 0.2}), errors.ParameterError, "speed = "),
+    "gauss_markov_too_many_draws": (lambda r: GaussMarkov(duration=1e12), errors.ParameterError, "duration = "),
+    "current_table_none": (lambda r: from_table(None), errors.ParameterError, "current"),
+    "current_table_mistyped_key": (
+        lambda r: from_table({"type": "uniform", "velocty": [0, 0, 0]}),
+        errors.ParameterError,
+        "did you mean 'velocity'",
+    ),
+    "current_sdf_none": (lambda r: GaussMarkov.from_sdf(None), errors.DescriptionError, "<sdf>"),
+}
+
+
+@pytest.mark.parametrize("call,error,field", PART_CASES.values(), ids=PART_CASES.keys())
+def test_bad_part(odin, call, error, field):
+    with pytest.raises(error) as caught:
+        call(odin)
+    assert field in str(caught.value)
+
+
+SDF = "<world><plugin><constant_current><velocity><mean>0.2</mean></velocity></constant_current></plugin></world>"
+
+
+DAVE_HEADER = "north,east,depth\n# stratified current\n# m/s, m/s, m\n"
+
+
+def test_a_dave_table_that_is_not_utf8_is_refused(tmp_path):
+    path = tmp_path / "dave.csv"
+    path.write_bytes(DAVE_HEADER.encode() + b"0.1,0.0,\xff\n")
+    with pytest.raises(errors.ParameterError, match=r"dave\.csv: path = .*: is not UTF-8 text"):
+        Profile.read_dave(path)
+
+
+def test_a_dave_table_with_only_its_header_says_so(tmp_path):
+    path = tmp_path / "dave.csv"
+    path.write_text(DAVE_HEADER)
+    with pytest.raises(errors.ParameterError, match=r"dave\.csv: path = .*: has no data rows"):
+        Profile.read_dave(path)
+
+
+# -- custom currents that return the wrong thing (findings A2, B10) -------------------------------------
+def _current(uniform: bool, **methods):
+    return type(
+        "Custom", (Current,), {"uniform": uniform, "velocity": lambda self, t, p: np.array([0.1, 0.0, 0.0]), **methods}
+    )()
+
+
+CURRENT_CASES = {
+    "uniform_velocity_of_two": (
+        _current(True, velocity=lambda self, t, p: np.array([0.1, 0.0])),
+        r"Custom: velocity\(t, position\) = .*shape \(3,\)",
+    ),
+    "uniform_gradient_of_three": (
+        _current(True, gradient=lambda self, t, p: np.zeros(3)),
+        r"Custom: gradient\(t, position\) = .*shape \(3, 3\)",
+    ),
+    "uniform_gradient_two_by_two": (
+        _current(True, gradient=lambda self, t, p: np.zeros((2, 2))),
+        r"Custom: gradient\(t, position\)",
+    ),
+    "uniform_time_rate_a_string": (
+        _current(True, time_rate=lambda self, t, p: "abc"),
+        r"Custom: time_rate\(t, position\) = 'abc'",
+    ),
+    "field_velocity_a_string": (
+        _current(False, velocity=lambda self, t, p: "abc"),
+        r"Custom: velocity\(t, position\) = 'abc'",
+    ),
+    "field_velocity_of_four": (
+        _current(False, velocity=lambda self, t, p: np.zeros(4)),
+        r"Custom: velocity\(t, position\) = array",
+    ),
+    "field_time_rate_of_two": (
+        _current(False, time_rate=lambda self, t, p: np.zeros(2)),
+        r"Custom: time_rate\(t, position\) = array\(\[0\., 0\.\]\)",
+    ),
+}
+
+
+@pytest.mark.parametrize("current,field", CURRENT_CASES.values(), ids=CURRENT_CASES.keys())
+def test_a_custom_current_of_the_wrong_shape_is_refused(odin, current, field):
+    q = odin.configuration([0.5, 0, 0.5, 0.1, 0.2, 0.3], [-1.6, 1.2])
+    with pytest.raises(errors.ParameterError, match=field):
+        odin.forward_dynamics(q, np.full(odin.nv, 0.1), np.zeros(odin.nv), current=current)
+
+
+@pytest.mark.parametrize("uniform", [True, False])
+def test_a_custom_current_returning_lists_equals_uniform(odin, uniform):
+    q, zeta = odin.configuration([0.5, 0, 0.5, 0.1, 0.2, 0.3], [-1.6, 1.2]), np.full(odin.nv, 0.1)
+    custom = _current(uniform, velocity=lambda self, t, p: [0.1, 0, 0], gradient=lambda self, t, p: [[0] * 3] * 3)
+    expected = odin.forward_dynamics(q, zeta, np.zeros(odin.nv), current=Uniform([0.1, 0.0, 0.0]))
+    # the same flow rows reach the same kernels: equal to round-off only
+    np.testing.assert_allclose(
+        odin.forward_dynamics(q, zeta, np.zeros(odin.nv), current=custom), expected, rtol=1e-12, atol=1e-12
+    )
+
+
+CURRENT_ARGUMENT_CASES = {
+    "profile_velocity_without_a_position": (
+        lambda: Profile([0.0, 1.0], [[0, 0, 0], [1, 0, 0]]).velocity(0, None),
+        errors.StateError,
+        r"Profile\.velocity: position: is missing",
+    ),
+    "profile_gradient_at_a_string": (
+        lambda: Profile([0.0, 1.0], [[0, 0, 0], [1, 0, 0]]).gradient(0, "abc"),
+        errors.StateError,
+        r"Profile\.gradient: position = 'abc'",
+    ),
+    "profile_table_without_depths": (
+        lambda: from_table({"type": "profile"}),
+        errors.ParameterError,
+        r"Profile: depths: is required",
+    ),
+    "read_dave_of_none": (
+        lambda: Profile.read_dave(None),
+        errors.ParameterError,
+        r"Profile\.read_dave: path: must be the path",
+    ),
+    "from_sdf_with_an_unknown_keyword": (
+        lambda: GaussMarkov.from_sdf(SDF, foo=1),
+        errors.ParameterError,
+        r"GaussMarkov\.from_sdf: foo = 1: is not a keyword here \(keywords: seed, step, duration\)",
+    ),
+}
+
+
+@pytest.mark.parametrize("call,error,field", CURRENT_ARGUMENT_CASES.values(), ids=CURRENT_ARGUMENT_CASES.keys())
+def test_bad_current_argument(call, error, field):
+    with pytest.raises(error, match=field):
+        call()

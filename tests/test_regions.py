@@ -162,3 +162,48 @@ def test_attitude_bounds_are_measured_the_short_way_round():
     f = 0.15**2 - 0.1**2
     assert regions.potential(outside) == pytest.approx(0.5 * 10.0 * f**2, rel=1e-12)
     assert regions.gradient(outside)[5] == pytest.approx(10.0 * f * 2 * 0.15, rel=1e-12)  # pulls psi back past pi
+
+
+# -- bad input ---------------------------------------------------------------------------------------
+
+
+PART_CASES = {
+    "box_axes_a_string": (lambda r: _box_of(axes="xz"), errors.RegionError, "axes = 'xz'"),
+    "box_axes_none": (lambda r: _box_of(axes=None), errors.RegionError, "axes"),
+    "box_gain_a_boolean": (lambda r: _box_of(gain=True), errors.GainError, "gain = True"),
+    "box_named_by_a_number": (lambda r: _box_of(name=3), errors.RegionError, "name = 3"),
+    "box_centre_of_strings": (lambda r: _box_of(center=["1", "2"]), errors.RegionError, "center = "),
+    "sphere_radius_nan": (lambda r: Sphere([1.0, 2.0], float("nan"), ("x", "z")), errors.RegionError, "radius = nan"),
+    "empty_intersection": (lambda r: Intersection(), errors.RegionError, "parts"),
+    "intersection_of_a_string": (lambda r: Intersection("sphere"), errors.RegionError, "parts[0]"),
+    "ellipsoid_semi_axes_a_string": (
+        lambda r: Ellipsoid([0.0, 0.0], "round", ("x", "z")),
+        errors.RegionError,
+        "semi_axes = 'round'",
+    ),
+    "custom_region_function_not_callable": (
+        lambda r: CustomRegion("x**2 - 1", lambda y: 2 * y, ("x",), [[0.0]]),
+        errors.RegionError,
+        "function = 'str'",
+    ),
+}
+
+
+@pytest.mark.parametrize("call,error,field", PART_CASES.values(), ids=PART_CASES.keys())
+def test_bad_part(odin, call, error, field):
+    with pytest.raises(error) as caught:
+        call(odin)
+    assert field in str(caught.value)
+
+
+# -- regions, controllers, currents, actuation -----------------------------------------------------
+def _box_of(**changes):
+    arguments = {
+        "center": [1.0, 2.0],
+        "half_widths": [0.1, 0.1],
+        "axes": ("x", "z"),
+        "gain": 1.0,
+        "name": "b",
+        **changes,
+    }
+    return Box(**arguments)

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import hashlib
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -161,3 +166,108 @@ def test_the_right_hand_side_reads_a_strided_state_as_a_contiguous_one(square, r
     columns = np.repeat(y[:, None], 3, axis=1)
     assert not columns[:, 1].flags.c_contiguous
     assert np.array_equal(loop.rhs(0.0, columns[:, 1]), loop.rhs(0.0, y))
+
+
+# -- bad options -------------------------------------------------------------------------------------
+
+
+# -- the simulation's options --------------------------------------------------------------------
+class _NoTorque:
+    def force(self, terms):
+        return terms.g
+
+
+SIMULATE_CASES = {
+    "t_final_infinite": ({"t_final": float("inf")}, errors.StateError, "t_final = inf"),
+    "t_final_a_string": ({"t_final": "10"}, errors.StateError, "t_final = '10'"),
+    "t_final_none": ({"t_final": None}, errors.StateError, "t_final"),
+    "t_final_negative": ({"t_final": -1.0}, errors.StateError, "t_final = -1.0"),
+    "t_final_that_does_not_fit_in_memory": ({"t_final": 1e12}, errors.SimulationError, "sample_rate = 10.0"),
+    "sample_rate_zero": ({"sample_rate": 0}, errors.StateError, "sample_rate = 0"),
+    "sample_rate_with_no_sample_after_the_start": ({"sample_rate": 0.01}, errors.StateError, "sample_rate = 0.01"),
+    "rtol_negative": ({"rtol": -1e-8}, errors.StateError, "rtol = -1e-08"),
+    "atol_a_string": ({"atol": "1e-9"}, errors.StateError, "atol = '1e-9'"),
+    "method_unknown": ({"method": "Euler"}, errors.StateError, "method = 'Euler'"),
+    "method_mistyped": ({"method": "radau"}, errors.StateError, "did you mean 'Radau'"),
+    "method_none": ({"method": None}, errors.StateError, "method: must be one of"),
+    "controller_without_torque": ({"controller": _NoTorque()}, errors.StateError, "controller = '_NoTorque'"),
+    "progress_a_string": ({"progress": "yes"}, errors.StateError, "progress = 'yes'"),
+    "rest_speed_zero": ({"rest_speed": 0.0}, errors.StateError, "rest_speed = 0.0"),
+    "max_speed_nan": ({"max_speed": float("nan")}, errors.StateError, "max_speed = nan"),
+    "q0_too_short": ({"q0": np.zeros(5)}, errors.StateError, "q0 = "),
+    "q0_outside_the_joint_limits": (
+        {"q0": "outside"},
+        errors.StateError,
+        "q0 = 3.5: puts joint 'arm_joint_1' at 3.5 rad, outside its limits",
+    ),
+    "zeta0_with_nan": ({"zeta0": np.r_[np.nan, np.zeros(7)]}, errors.StateError, "zeta0 = "),
+    "actuation_a_dict": ({"actuation": {"allocator": "x"}}, errors.StateError, "actuation = 'dict'"),
+    "actuation_mistyped": (
+        {"actuation": "pseudo_inverse"},
+        errors.ParameterError,
+        "did you mean 'pseudo_inverse_clipping'",
+    ),
+    "current_a_list": ({"current": [0.1, 0, 0]}, errors.StateError, "current = 'list'"),
+    "robot_a_path": ({"robot": "odin_arm"}, errors.StateError, "robot = 'str'"),
+}
+
+
+@pytest.mark.parametrize("options,error,field", SIMULATE_CASES.values(), ids=SIMULATE_CASES.keys())
+def test_bad_simulation_option(odin, options, error, field):
+    arguments = {"robot": odin, "controller": None, "q0": None, "zeta0": None, "t_final": 1.0, **options}
+    if isinstance(arguments["q0"], str):
+        arguments["q0"] = odin.configuration(np.zeros(6), [3.5, 0.0])
+    with pytest.raises(error) as caught:
+        uvms_pin.simulate(**arguments)
+    assert field in str(caught.value)
+
+
+@pytest.mark.parametrize("rtol", [1.0, 2.5, 1e308])
+def test_a_relative_tolerance_of_one_or_more_is_refused(odin, rtol):
+    # with rtol >= 1 any step passes, and the run "diverges" for no reason of its own
+    with pytest.raises(errors.StateError, match=r"simulate: rtol = .*: must be below 1"):
+        uvms_pin.simulate(odin, None, None, None, 0.1, rtol=rtol, progress=False)
+
+
+# -- reproducibility ---------------------------------------------------------------------------------
+
+
+#: A short run of the thruster scenario: long enough that the allocation saturates and the
+#: adaptive steps depend on every bit of the thrusts (the issue's n_rhs differed within 20 s).
+_SECONDS = 5.0
+
+
+_RUN = f"""
+import hashlib, numpy as np
+from uvms_pin.scenario import load_scenario
+result = load_scenario("paper_square_thrusters", {{"scenario.duration": {_SECONDS}}}).run(progress=False)
+digest = hashlib.sha256()
+for array in (result.t, result.q, result.zeta, result.tau):
+    digest.update(np.ascontiguousarray(array).tobytes())
+print(result.n_rhs, digest.hexdigest())
+"""
+
+
+def _fingerprint(result) -> tuple[int, str]:
+    digest = hashlib.sha256()
+    for array in (result.t, result.q, result.zeta, result.tau):
+        digest.update(np.ascontiguousarray(array).tobytes())
+    return result.n_rhs, digest.hexdigest()
+
+
+def test_same_run_same_bits_in_one_process_and_in_three_others(tmp_path):
+    """5 s of paper_square_thrusters, twice here and once in each of three fresh processes; the first of
+    those compiles every numba kernel anew (an empty NUMBA_CACHE_DIR), the others load them from the
+    cache: kernels compiled and kernels loaded give the same bits."""
+    here = [
+        _fingerprint(load_scenario("paper_square_thrusters", {"scenario.duration": _SECONDS}).run(progress=False))
+        for _ in range(2)
+    ]
+    fresh = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    others = [
+        subprocess.run([sys.executable, "-c", _RUN], capture_output=True, text=True, check=True, env=env).stdout.split()
+        for env in (fresh, None, None)
+    ]
+    assert any((tmp_path / "numba").rglob("*.nbi")), "the first process did not compile its kernels"
+    assert here[0] == here[1]
+    assert all((int(n), digest) == here[0] for n, digest in others), (here, others)

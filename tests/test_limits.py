@@ -1,0 +1,61 @@
+"""Joint limits (uvms_pin.limits) and the conventions' helpers (uvms_pin.conventions).
+
+Bad arguments are refused; valid ones keep their answers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from uvms_pin import conventions, errors, limits
+
+# -- joint limits and the frame conventions (finding B10) ------------------------------------------------
+LIMITS_AND_CONVENTIONS_CASES = {
+    "check_within_a_short_q": (
+        lambda r: limits.check_within(r, np.zeros(3), source="probe", field="q0"),
+        r"probe: q0 = array\(\[0\., 0\., 0\.\]\): has 3 values, expected 9",
+    ),
+    "excursions_of_strings": (lambda r: limits.excursions(r, "t", "q"), r"excursions: t = 't'"),
+    "excursions_of_the_wrong_width": (
+        lambda r: limits.excursions(r, np.zeros(3), np.zeros((3, 4))),
+        r"excursions: q = .*has shape \(3, 4\), expected \(3, 9\)",
+    ),
+    "joint_limits_of_none": (
+        lambda r: limits.joint_limits(None),
+        r"joint_limits: robot = 'NoneType': must be a uvms_pin Robot",
+    ),
+    "rotation_of_two_angles": (
+        lambda r: conventions.rotation_body_to_earth([1, 2]),
+        r"rotation_body_to_earth: euler = \[1, 2\]: has 2 values, expected 3",
+    ),
+    "euler_of_a_string": (lambda r: conventions.euler_from_rotation("R"), r"euler_from_rotation: rotation = 'R'"),
+    "euler_of_a_2x2": (
+        lambda r: conventions.euler_from_rotation(np.eye(2)),
+        r"euler_from_rotation: rotation = .*expected \(3, 3\)",
+    ),
+    "euler_rates_of_a_string": (lambda r: conventions.euler_rate_matrix("x"), r"euler_rate_matrix: euler = 'x'"),
+    "gravity_of_a_string": (
+        lambda r: conventions.gravity_in_earth("g"),
+        r"gravity_in_earth: g = 'g': must be a number",
+    ),
+}
+
+
+@pytest.mark.parametrize("call,field", LIMITS_AND_CONVENTIONS_CASES.values(), ids=LIMITS_AND_CONVENTIONS_CASES.keys())
+def test_bad_limits_or_conventions_argument(odin, call, field):
+    with pytest.raises(errors.StateError, match=field):
+        call(odin)
+
+
+def test_limits_and_conventions_keep_their_answers(odin):
+    q = odin.configuration(np.zeros(6), [0.5, -0.5])
+    report = limits.excursions(odin, np.array([0.0, 1.0]), np.array([q, q]))
+    assert all(entry["first_outside"] is None for entry in report.values())
+    limits.check_within(odin, list(q), source="probe", field="q0")  # a list is a configuration too
+    euler = np.array([0.1, -0.4, 0.3])
+    R = conventions.rotation_body_to_earth(list(euler))
+    np.testing.assert_allclose(conventions.euler_from_rotation(R), euler, atol=1e-14)  # round trip, to round-off
+    np.testing.assert_allclose(
+        conventions.euler_from_rotation(np.eye(3, dtype=int)), np.zeros(3), atol=0
+    )  # integers convert
