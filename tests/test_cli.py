@@ -12,6 +12,7 @@ from conftest import odin_variant
 import uvms_pin
 from uvms_pin import errors
 from uvms_pin.cli import main
+from uvms_pin.simulation import SimulationResult
 
 
 # -- the command line ----------------------------------------------------------------------------
@@ -163,3 +164,27 @@ def test_an_output_folder_that_cannot_be_made_is_refused(tmp_path, capsys):
         pytest.skip("this user (root) can write into a read-only directory: no folder is refused to it")
     assert main(["run", "paper_square", "--duration", "0.1", "--out", str(locked / "x")]) == 2
     assert "cannot be made in" in capsys.readouterr().err
+
+
+# -- end to end --------------------------------------------------------------------------------------
+
+
+def test_cli_runs_a_scenario_end_to_end(tmp_path, capsys):
+    out = tmp_path / "square"
+    assert main(["run", "paper_square", "--out", str(out), "--duration", "20"]) == 0
+    printed = capsys.readouterr().out
+    assert "vehicle:vehicle square" in printed and "entered at" in printed and "V never increases" in printed
+    for name in ("result.npz", "summary.txt", "positions.png", "paths_xz.png", "lyapunov.png"):
+        assert (out / name).stat().st_size > 0, name
+    result = SimulationResult.load(out / "result.npz")
+    assert result.t[-1] == pytest.approx(20.0) and result.q.shape == (result.t.size, 9)
+
+
+def test_cli_reports_errors_without_a_traceback(tmp_path, capsys):
+    assert main(["run", str(tmp_path / "missing.toml")]) == 2
+    assert "ModelFileNotFoundError" in capsys.readouterr().err
+
+
+def test_cli_info(capsys):
+    assert main(["info"]) == 0
+    assert "odin_arm" in capsys.readouterr().out

@@ -7,8 +7,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import odin_text
 
+import uvms_pin
 from uvms_pin import conventions, errors, limits
+from uvms_pin.report import summary
 
 # -- joint limits and the frame conventions (finding B10) ------------------------------------------------
 LIMITS_AND_CONVENTIONS_CASES = {
@@ -59,3 +62,20 @@ def test_limits_and_conventions_keep_their_answers(odin):
     np.testing.assert_allclose(
         conventions.euler_from_rotation(np.eye(3, dtype=int)), np.zeros(3), atol=0
     )  # integers convert
+
+
+def test_a_run_that_leaves_the_joint_limits_is_reported(tmp_path):
+    narrow = odin_text().replace('<limit lower="-3.14159" upper="3.14159"', '<limit lower="-1.7" upper="-1.5"', 1)
+    robot = uvms_pin.load_string(narrow, source="narrow.urdf")
+    q0 = robot.configuration([0.5, 0, 0.5, 0, 0, 0], [-1.6, 1.2])
+    zeta0 = np.r_[np.zeros(6), 1.0, 0.0]  # the first joint turns at 1 rad/s: out of [-1.7, -1.5] within 0.1 s
+    result = uvms_pin.simulate(robot, None, q0, zeta0, 1.0, progress=False)
+    entry = result.metadata["joint_limits"]["arm_joint_1"]
+    joint = result.q[:, 7]
+    first = result.t[np.argmax(joint > -1.5)]
+    assert entry["first_outside"] == pytest.approx(first) and 0 < first < 0.2
+    assert entry["largest_excess"] == pytest.approx(joint.max() + 1.5)
+    assert result.metadata["joint_limits"]["arm_joint_2"]["first_outside"] is None  # its limits are [-pi, pi]
+    assert "arm_joint_1 left [-1.7, -1.5] rad at " in summary(result) and "reported, not enforced" in summary(result)
+    reloaded = uvms_pin.SimulationResult.load(result.save(tmp_path / "limits.npz"))
+    assert reloaded.metadata["joint_limits"] == result.metadata["joint_limits"]

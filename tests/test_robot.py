@@ -163,3 +163,101 @@ def test_integrate_stays_on_the_manifold(odin, rng):
     q_next = odin.integrate(q, zeta, 0.5)
     assert np.linalg.norm(q_next[3:7]) == pytest.approx(1.0, abs=1e-14)
     np.testing.assert_allclose(pin.difference(odin.model, q, q_next), 0.5 * zeta, atol=1e-12)
+
+
+# -- a perturbed plant -------------------------------------------------------------------------------
+
+
+#: Relative tolerance of the scaled matrices against the nominal ones scaled by hand: the
+#: same sums in another order, so only round-off (~1e-16 per operation) separates them.
+SCALED_RTOL = 1e-12
+
+
+# -- model errors -------------------------------------------------------------
+def test_a_scaled_body_multiplies_its_coefficients_exactly(odin):
+    for body in odin.hydrodynamics.bodies:
+        scaled = body.scaled(added_mass=1.3, damping=0.7, volume=1.01)
+        np.testing.assert_array_equal(scaled.added_mass, 1.3 * body.added_mass)
+        np.testing.assert_array_equal(scaled.linear_damping, 0.7 * body.linear_damping)
+        np.testing.assert_array_equal(scaled.quadratic_damping, 0.7 * body.quadratic_damping)
+        assert scaled.volume == 1.01 * body.volume and scaled.link == body.link
+        np.testing.assert_array_equal(scaled.center_of_buoyancy, body.center_of_buoyancy)
+        assert scaled.placement.isApprox(body.placement, 0.0)
+
+
+def test_a_perturbed_robot_scales_added_mass_damping_and_buoyancy(model, rng):
+    """Against Pinocchio's own rigid-body terms: only the fluid's part of each term scales."""
+    plant = model.perturbed(added_mass=1.3, damping=0.7, volume=1.02)
+    data = model.model.createData()
+    for _ in range(3):
+        q, zeta = random_state(model, rng)
+        M_rigid = pin.crba(model.model, data, q)
+        M_rigid = np.triu(M_rigid) + np.triu(M_rigid, 1).T
+        scale = np.abs(model.mass_matrix(q)).max()
+        np.testing.assert_allclose(
+            plant.mass_matrix(q) - M_rigid,
+            1.3 * (model.mass_matrix(q) - M_rigid),
+            rtol=SCALED_RTOL,
+            atol=SCALED_RTOL * scale,
+        )
+        C_rigid = pin.computeCoriolisMatrix(model.model, data, q, zeta)
+        np.testing.assert_allclose(
+            plant.coriolis_matrix(q, zeta) - C_rigid,
+            1.3 * (model.coriolis_matrix(q, zeta) - C_rigid),
+            rtol=SCALED_RTOL,
+            atol=SCALED_RTOL * scale,
+        )
+        D = model.damping_matrix(q, zeta)
+        np.testing.assert_allclose(
+            plant.damping_matrix(q, zeta), 0.7 * D, rtol=SCALED_RTOL, atol=SCALED_RTOL * np.abs(D).max()
+        )
+        g_dry = pin.computeGeneralizedGravity(model.model, data, q)
+        buoyancy = model.restoring_forces(q) - g_dry
+        np.testing.assert_allclose(
+            plant.restoring_forces(q) - g_dry,
+            1.02 * buoyancy,
+            rtol=SCALED_RTOL,
+            atol=SCALED_RTOL * np.abs(buoyancy).max(),
+        )
+        np.testing.assert_array_equal(plant.end_effector(q), model.end_effector(q))  # kinematics untouched
+    assert plant.hydrodynamics.displaced_mass() == pytest.approx(1.02 * model.hydrodynamics.displaced_mass(), rel=1e-15)
+
+
+def test_a_perturbed_robot_is_rebuilt_from_its_description(odin, rng):
+    plant = odin.perturbed(added_mass=1.3, damping=0.7, volume=1.01)
+    assert plant.description["perturbation"] == {"added_mass": 1.3, "damping": 0.7, "volume": 1.01}
+    # the note is the plant's, not the description's (which describes the nominal model it scales)
+    assert plant.description["notes"] == odin.description["notes"] and plant.notes[-1].startswith(
+        "hydrodynamics scaled"
+    )
+    rebuilt = uvms_pin.load_description(plant.description)
+    q, zeta = random_state(odin, rng)
+    for name in ("mass_matrix", "restoring_forces"):
+        np.testing.assert_array_equal(getattr(rebuilt, name)(q), getattr(plant, name)(q))
+    np.testing.assert_array_equal(rebuilt.damping_matrix(q, zeta), plant.damping_matrix(q, zeta))
+    assert rebuilt.notes == plant.notes
+    # scales compound, and the description holds their product
+    twice = plant.perturbed(added_mass=2.0)
+    assert (
+        twice.description["perturbation"]["added_mass"] == 2.6
+        and len([n for n in twice.notes if n.startswith("hydrodynamics")]) == 1
+    )
+    np.testing.assert_allclose(
+        uvms_pin.load_description(twice.description).mass_matrix(q), twice.mass_matrix(q), rtol=SCALED_RTOL
+    )
+
+
+@pytest.mark.parametrize(
+    "name,value", [("added_mass", 0.0), ("damping", -1.0), ("volume", "1.1"), ("volume", float("nan"))]
+)
+def test_perturbation_scales_must_be_positive_numbers(odin, name, value):
+    with pytest.raises(errors.ParameterError, match=rf"Robot.perturbed: {name} = ") as caught:
+        odin.perturbed(**{name: value})
+    assert caught.value.field == name
+
+
+def test_a_description_with_a_malformed_perturbation_is_refused(odin):
+    description = {**odin.description, "perturbation": {"added_mass": 1.1}}
+    with pytest.raises(errors.DescriptionError, match="perturbation") as caught:
+        uvms_pin.load_description(description)
+    assert caught.value.field == "perturbation"

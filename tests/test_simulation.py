@@ -271,3 +271,22 @@ def test_same_run_same_bits_in_one_process_and_in_three_others(tmp_path):
     assert any((tmp_path / "numba").rglob("*.nbi")), "the first process did not compile its kernels"
     assert here[0] == here[1]
     assert all((int(n), digest) == here[0] for n, digest in others), (here, others)
+
+
+def test_a_state_that_stops_being_finite_stops_the_run_with_it(odin):
+    class Runaway:
+        """A controller whose own state's rate is NaN: nothing in the model catches it, the solve loop does."""
+
+        def initial_state(self):
+            return np.zeros(1)
+
+        def state_rate(self, terms, state):
+            return np.array([np.nan])
+
+        def torque(self, terms, state):
+            return terms.g
+
+    with pytest.raises(
+        errors.SimulationError, match=r"simulate: state = .*: (the state is not finite|solve_ivp gave up)"
+    ):
+        uvms_pin.simulate(odin, Runaway(), None, None, 1.0, progress=False)

@@ -11,9 +11,11 @@ import subprocess
 import sys
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import REPO
 
 import uvms_pin
 from uvms_pin import errors
@@ -25,6 +27,7 @@ from uvms_pin.viz.server import PARENT_POLL
 from uvms_pin.viz.shapes import arrow_transform, region_objects
 
 meshcat = pytest.importorskip("meshcat")
+psutil = pytest.importorskip("psutil")
 Image = pytest.importorskip("PIL.Image")
 
 #: ODIN's hull colour in the URDF, rgba (0.95, 0.75, 0.10): pixels near it are the vehicle
@@ -394,4 +397,49 @@ def test_a_mesh_the_view_cannot_read_is_a_typed_error_before_any_server_or_run(t
     assert "DescriptionError" in said.err and "hull.stl" in said.err and not out.exists()  # no run was made
 
 
-psutil = pytest.importorskip("psutil")
+def test_the_viewer_stops_its_server_on_sigterm(tmp_path):
+    pytest.importorskip("meshcat")
+    psutil = pytest.importorskip("psutil")
+    result = load_scenario("paper_circle").run(duration=1.0, progress=False)
+    path = result.save(tmp_path / "result.npz")
+    view = subprocess.Popen(
+        [sys.executable, "-m", "uvms_pin.cli", "view", str(path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=tmp_path,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+    )
+    servers = []
+    try:
+        line = view.stdout.readline()
+        servers = psutil.Process(view.pid).children(recursive=True)
+        assert line.startswith("meshcat viewer: http://127.0.0.1:") and "Ctrl-C (or SIGTERM) stops it" in line, (
+            line + view.stderr.read()
+        )
+        assert servers  # meshcat's server, a process of its own
+    finally:
+        view.send_signal(signal.SIGTERM)
+        view.wait(timeout=60)
+    _, alive = psutil.wait_procs(servers, timeout=10)
+    for server in alive:  # never leave one behind, even when the test fails
+        server.kill()
+    assert view.returncode == 0
+    assert not alive  # the server went with the view: the next view does not need another port
+
+
+def test_the_view_refuses_a_bad_speed_before_starting_a_server():
+    from uvms_pin.viz import view
+
+    pytest.importorskip("meshcat")
+    result = load_scenario("paper_circle").run(duration=0.5, progress=False)
+    with pytest.raises(errors.UsageError, match="view: speed = -1.0: must be > 0"):
+        view(result, speed=-1.0)
+
+
+def test_export_html_checks_its_path_first(tmp_path):
+    from uvms_pin.viz import export_html
+
+    result = load_scenario("paper_circle").run(duration=0.5, progress=False)
+    with pytest.raises(errors.UsageError, match=r"export_html: path = .*: is in .*missing.*, which is not a directory"):
+        export_html(result, Path(tmp_path) / "missing" / "replay.html")

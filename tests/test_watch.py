@@ -1,5 +1,5 @@
-"""What a run does around its integration: progress, a stiff run's hint, Ctrl-C, joint limits,
-a state that stops being finite, the memory a run asks for, and the viewer's server on SIGTERM."""
+"""What a run does around its integration (uvms_pin.simulation.watch): progress, a stiff run's hint, Ctrl-C,
+the memory a run asks for."""
 
 from __future__ import annotations
 
@@ -8,11 +8,10 @@ import signal
 import subprocess
 import sys
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import REPO, odin_text
+from conftest import REPO
 
 import uvms_pin
 from uvms_pin import errors, simulation
@@ -131,42 +130,6 @@ def test_ctrl_c_at_the_command_line_saves_a_partial_result(tmp_path):
     assert result.partial and "PARTIAL" in (out / "summary.txt").read_text()
 
 
-def test_a_run_that_leaves_the_joint_limits_is_reported(tmp_path):
-    narrow = odin_text().replace('<limit lower="-3.14159" upper="3.14159"', '<limit lower="-1.7" upper="-1.5"', 1)
-    robot = uvms_pin.load_string(narrow, source="narrow.urdf")
-    q0 = robot.configuration([0.5, 0, 0.5, 0, 0, 0], [-1.6, 1.2])
-    zeta0 = np.r_[np.zeros(6), 1.0, 0.0]  # the first joint turns at 1 rad/s: out of [-1.7, -1.5] within 0.1 s
-    result = uvms_pin.simulate(robot, None, q0, zeta0, 1.0, progress=False)
-    entry = result.metadata["joint_limits"]["arm_joint_1"]
-    joint = result.q[:, 7]
-    first = result.t[np.argmax(joint > -1.5)]
-    assert entry["first_outside"] == pytest.approx(first) and 0 < first < 0.2
-    assert entry["largest_excess"] == pytest.approx(joint.max() + 1.5)
-    assert result.metadata["joint_limits"]["arm_joint_2"]["first_outside"] is None  # its limits are [-pi, pi]
-    assert "arm_joint_1 left [-1.7, -1.5] rad at " in summary(result) and "reported, not enforced" in summary(result)
-    reloaded = uvms_pin.SimulationResult.load(result.save(tmp_path / "limits.npz"))
-    assert reloaded.metadata["joint_limits"] == result.metadata["joint_limits"]
-
-
-def test_a_state_that_stops_being_finite_stops_the_run_with_it(odin):
-    class Runaway:
-        """A controller whose own state's rate is NaN: nothing in the model catches it, the solve loop does."""
-
-        def initial_state(self):
-            return np.zeros(1)
-
-        def state_rate(self, terms, state):
-            return np.array([np.nan])
-
-        def torque(self, terms, state):
-            return terms.g
-
-    with pytest.raises(
-        errors.SimulationError, match=r"simulate: state = .*: (the state is not finite|solve_ivp gave up)"
-    ):
-        uvms_pin.simulate(odin, Runaway(), None, None, 1.0, progress=False)
-
-
 def test_the_memory_estimate_covers_what_a_result_holds(odin):
     scenario = load_scenario("paper_circle")
     result = scenario.run(duration=20.0, progress=False)
@@ -194,76 +157,3 @@ def test_a_run_too_long_for_memory_is_refused_before_anything_is_allocated(odin)
     ):
         uvms_pin.simulate(odin, Counting(), None, None, 1e12, sample_rate=10.0)
     assert Counting.calls == 0  # a run that started would have asked for a torque at t = 0
-
-
-def test_the_viewer_stops_its_server_on_sigterm(tmp_path):
-    pytest.importorskip("meshcat")
-    psutil = pytest.importorskip("psutil")
-    result = load_scenario("paper_circle").run(duration=1.0, progress=False)
-    path = result.save(tmp_path / "result.npz")
-    view = subprocess.Popen(
-        [sys.executable, "-m", "uvms_pin.cli", "view", str(path)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        cwd=tmp_path,
-        env={**os.environ, "PYTHONPATH": str(REPO)},
-    )
-    servers = []
-    try:
-        line = view.stdout.readline()
-        servers = psutil.Process(view.pid).children(recursive=True)
-        assert line.startswith("meshcat viewer: http://127.0.0.1:") and "Ctrl-C (or SIGTERM) stops it" in line, (
-            line + view.stderr.read()
-        )
-        assert servers  # meshcat's server, a process of its own
-    finally:
-        view.send_signal(signal.SIGTERM)
-        view.wait(timeout=60)
-    _, alive = psutil.wait_procs(servers, timeout=10)
-    for server in alive:  # never leave one behind, even when the test fails
-        server.kill()
-    assert view.returncode == 0
-    assert not alive  # the server went with the view: the next view does not need another port
-
-
-def test_the_view_refuses_a_bad_speed_before_starting_a_server():
-    from uvms_pin.viz import view
-
-    pytest.importorskip("meshcat")
-    result = load_scenario("paper_circle").run(duration=0.5, progress=False)
-    with pytest.raises(errors.UsageError, match="view: speed = -1.0: must be > 0"):
-        view(result, speed=-1.0)
-
-
-def test_export_html_checks_its_path_first(tmp_path):
-    from uvms_pin.viz import export_html
-
-    result = load_scenario("paper_circle").run(duration=0.5, progress=False)
-    with pytest.raises(errors.UsageError, match=r"export_html: path = .*: is in .*missing.*, which is not a directory"):
-        export_html(result, Path(tmp_path) / "missing" / "replay.html")
-
-
-def test_region_verdicts_in_plain_words():
-    from uvms_pin.report import region_verdict
-    from uvms_pin.result import RegionRecord
-
-    def record(*distances):
-        return RegionRecord("vehicle", "square", False, False, (), np.array(distances))
-
-    nan = float("nan")
-    assert region_verdict(record(0.5, 0.0), 3.0, at_rest=True) == "inside at the end"
-    assert region_verdict(record(0.5, 0.0, 0.0308), 3.0, at_rest=True) == "entered, then left: ends 3.08 cm outside"
-    assert (
-        region_verdict(record(0.5, 0.001), nan, at_rest=True)
-        == "not entered: converged to within 0.1 cm of its boundary"
-    )
-    assert region_verdict(record(0.5, 0.2), nan, at_rest=False) == "not entered: ends 0.2 m outside, still moving"
-    # a run stopped by Ctrl-C has converged to nothing: it says where the point was when it stopped
-    assert (
-        region_verdict(record(0.5, 0.2), nan, at_rest=True, stopped=True)
-        == "not entered; 0.2 m outside when the run was stopped"
-    )
-    assert (
-        region_verdict(record(0.5, 0.0), 1.0, at_rest=False, stopped=True) == "entered; inside when the run was stopped"
-    )
