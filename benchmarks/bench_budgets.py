@@ -3,7 +3,7 @@
 * Each notebook runs headless in under a minute (``tests/test_notebooks.py``
   checks that it runs, not how fast).
 * A run too long for memory is refused at once, before its integration
-  (``tests/test_run_control.py`` checks that no right-hand side is evaluated).
+  (``tests/test_watch.py`` checks that no right-hand side is evaluated).
 
 Usage: python benchmarks/bench_budgets.py [--skip-notebooks]
 """

@@ -39,7 +39,7 @@ def test_bad_part(odin, call, error, field):
     assert field in str(caught.value)
 
 
-# -- allocators and thrusters (finding B10, and the minor ones) ------------------------------------------
+# -- allocators and thrusters ------------------------------------------
 @pytest.fixture(scope="module")
 def rov():
     with warnings.catch_warnings():

@@ -301,6 +301,10 @@ def test_bad_part(odin, call, error, field):
 
 
 # -- reproducibility ---------------------------------------------------------------------------------
+# ProxSuite's vectorised builds (AVX2, AVX-512) give answers whose last bits depend on where the
+# solver's workspace lies in memory, so the bounded least-squares allocator was not reproducible;
+# :func:`uvms_pin.actuation.allocation._proxqp` loads the baseline build. The tests below hold the
+# allocator to the same bits (test_simulation.py holds a whole thruster run, in fresh processes).
 
 
 @pytest.fixture(scope="module")

@@ -193,7 +193,7 @@ def test_a_huge_collision_size_is_refused_by_assemble(tmp_path):
             uvms_pin.assemble("odin_arm", arm, mount_link="base_link")
 
 
-# -- assemble: the mount and the prefix (findings A8, D6) -----------------------------------------------
+# -- assemble: the mount and the prefix -----------------------------------------------
 ASSEMBLE_CASES = {
     "mount_scaled": (
         {"mount": pin.SE3(2.0 * np.eye(3), np.zeros(3))},

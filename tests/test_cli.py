@@ -117,7 +117,7 @@ def test_warnings_are_one_line_at_the_terminal(tmp_path, capsys):
     )
 
 
-# -- the command line -----------------------------------------------------------------------------
+# -- what a failing command leaves behind ----------------------------------------------------------
 def test_an_empty_out_is_refused_not_replaced(capsys):
     assert main(["run", "paper_square", "--duration", "0.1", "--out", ""]) == 2
     assert "uvms-pin: UsageError: uvms-pin run: --out = '': must be a directory path" in capsys.readouterr().err

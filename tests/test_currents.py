@@ -560,7 +560,7 @@ def test_a_dave_table_with_only_its_header_says_so(tmp_path):
         Profile.read_dave(path)
 
 
-# -- custom currents that return the wrong thing (findings A2, B10) -------------------------------------
+# -- custom currents that return the wrong thing -------------------------------------
 def _current(uniform: bool, **methods):
     return type(
         "Custom", (Current,), {"uniform": uniform, "velocity": lambda self, t, p: np.array([0.1, 0.0, 0.0]), **methods}

@@ -13,7 +13,7 @@ import uvms_pin
 from uvms_pin import conventions, errors, limits
 from uvms_pin.report import summary
 
-# -- joint limits and the frame conventions (finding B10) ------------------------------------------------
+# -- joint limits and the frame conventions ------------------------------------------------
 LIMITS_AND_CONVENTIONS_CASES = {
     "check_within_a_short_q": (
         lambda r: limits.check_within(r, np.zeros(3), source="probe", field="q0"),

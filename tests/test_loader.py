@@ -1,4 +1,8 @@
-"""Loading a model: the URDF and plugin checks of uvms_pin.loader, what they refuse and what keeps working."""
+"""Loading a model: the URDF and plugin checks of uvms_pin.loader, what they refuse and what keeps working.
+
+Each bad input is one case: it asserts the error's class and that its message names the field at
+fault; none may end in a raw numpy, Pinocchio or XML traceback, or in a silent wrong answer.
+"""
 
 from __future__ import annotations
 
@@ -398,7 +402,7 @@ THRUSTER_AXIS = (
 HULL_MODEL = re.search(r"<hydrodynamic_model>.*?</hydrodynamic_model>", ODIN, flags=re.DOTALL).group(0)
 
 
-# -- URDF numbers: read as urdfdom (Pinocchio's parser) reads them, or refused (finding A1, D5) -----------
+# -- URDF numbers: read as urdfdom (Pinocchio's parser) reads them, or refused -----------
 WRITTEN_CASES = {
     # urdfdom refuses these and silently drops arm_link_2's whole <inertial> (its mass becomes 0)
     "mass_with_spaces_around": (
@@ -489,7 +493,7 @@ def test_the_bundled_models_still_load():
             assert uvms_pin.load(name).nv >= 6
 
 
-# -- values whose products overflow, refused at load (findings B4, D4): ParameterError -------------------
+# -- values whose products overflow, refused at load: ParameterError -------------------
 SIZE_CASES = {
     "mass_1e300": (
         odin_variant(LINK_2_MASS, '<mass value="1e300"/>'),
@@ -524,7 +528,7 @@ SIZE_CASES = {
 }
 
 
-# -- the hydrodynamic block: a tag given twice (finding A7): DescriptionError -----------------------------
+# -- the hydrodynamic block: a tag given twice: DescriptionError -----------------------------
 DUPLICATE_CASES = {
     "second_volume": (
         odin_variant(VOLUME, VOLUME + "<volume>5</volume>"),
@@ -559,7 +563,7 @@ def test_a_bad_description_is_refused_at_load(text, error, field):
         load_variant(text)
 
 
-# -- files: not UTF-8, nested too deeply, no data rows (findings B3, B6, D7) ------------------------------
+# -- files: not UTF-8, nested too deeply, no data rows ------------------------------
 def test_a_urdf_that_is_not_utf8_is_refused(tmp_path):
     path = tmp_path / "latin1.urdf"
     path.write_bytes(ODIN.replace("odin_arm", "odin_\xe9arm", 1).encode("latin-1"))

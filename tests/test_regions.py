@@ -196,7 +196,7 @@ def test_bad_part(odin, call, error, field):
     assert field in str(caught.value)
 
 
-# -- regions, controllers, currents, actuation -----------------------------------------------------
+# -- a box, varied one argument at a time ----------------------------------------------------------
 def _box_of(**changes):
     arguments = {
         "center": [1.0, 2.0],

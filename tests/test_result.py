@@ -215,6 +215,9 @@ def test_a_result_drawn_with_another_arm_of_the_same_nq_is_refused():
 
 
 # -- saving on a full or failing disk ----------------------------------------------------------------
+# A result file is written whole or not at all, and the files beside it belong to it. The full
+# disk is a 1 MB tmpfs (conftest.small_disk): a result of paper_square over 1 s is about 75 kB,
+# its three figures about 175 kB, so a first run fits and a filled disk takes nothing more.
 
 
 RUN = ["run", "paper_square", "--duration", "1"]

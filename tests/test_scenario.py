@@ -95,7 +95,7 @@ def test_a_bundled_scenario_is_found_by_its_file_name():
     assert load_scenario("paper_square.toml", robot_cache=_ROBOTS).name == "paper_square"
 
 
-# -- scenarios -----------------------------------------------------------------------------------
+# -- scenario files --------------------------------------------------------------------------------
 SCENARIO_FILES = {
     "a_region_type_that_is_a_list": ('type = "box"', 'type = ["box"]', "vehicle[0].type = ['box']: must be one of"),
     "a_region_type_that_is_a_table": ('type = "box"', "type = {a = 1}", "vehicle[0].type = {'a': 1}: must be one of"),
@@ -167,9 +167,6 @@ def test_a_valid_scale_and_name_still_load():
 
 
 SQUARE = SQUARE_SCENARIO.read_text()
-
-
-# -- overrides by dotted key, and model errors -------------------------------------------------------
 
 
 # -- overrides ----------------------------------------------------------------

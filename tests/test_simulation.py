@@ -168,9 +168,6 @@ def test_the_right_hand_side_reads_a_strided_state_as_a_contiguous_one(square, r
     assert np.array_equal(loop.rhs(0.0, columns[:, 1]), loop.rhs(0.0, y))
 
 
-# -- bad options -------------------------------------------------------------------------------------
-
-
 # -- the simulation's options --------------------------------------------------------------------
 class _NoTorque:
     def force(self, terms):
@@ -230,6 +227,9 @@ def test_a_relative_tolerance_of_one_or_more_is_refused(odin, rtol):
 
 
 # -- reproducibility ---------------------------------------------------------------------------------
+# The same input gives the same answer, bit for bit, in one process and in fresh ones (whose heaps
+# lie elsewhere: address-space layout is randomised per process). Why the allocator needed
+# ProxSuite's baseline build: test_allocation.py, and docs/thrusters.md.
 
 
 #: A short run of the thruster scenario: long enough that the allocation saturates and the

@@ -622,9 +622,6 @@ def test_a_worker_that_dies_has_its_run_retried(cluster, tmp_path):
     assert pid not in client.run(os.getpid).values()  # a new process took the dead one's place
 
 
-# -- bad specs ---------------------------------------------------------------------------------------
-
-
 # -- studies -----------------------------------------------------------------------------------
 STUDY_CASES = {
     "spec_none": (None, errors.StudyError, "spec"),
@@ -733,6 +730,10 @@ def test_cluster_options_are_checked_first(tmp_path, options, field):
 
 
 # -- the study folder's integrity --------------------------------------------------------------------
+# A study's table is never lost or mixed. Most cases need no cluster: the runs are made here
+# (``run_case``, as a worker makes them) and put in the folder through the store, after which
+# ``sweep`` has nothing left to make. One test makes a run on a local cluster of one worker, to
+# check that a damaged part is remade, to the same numbers.
 
 
 SQUARE = REPO / "scenarios" / "paper_square.toml"

@@ -226,10 +226,7 @@ def test_a_result_draws_its_own_robot_and_regions(tmp_path):
         shown.close()
 
 
-# -- bad input ---------------------------------------------------------------------------------------
-
-
-# -- views of a result (finding B10, and arrows="no") ----------------------------------------------------
+# -- views of a result (and arrows="no") ----------------------------------------------------
 @pytest.fixture(scope="module")
 def result(odin):
     q0 = odin.configuration([0.0, 0.0, 1.0, 0.0, 0.0, 0.0], [0.0, 0.0])
@@ -268,6 +265,8 @@ def test_bad_view_argument(result, tmp_path, call, error, field):
 
 
 # -- the meshcat server's exposure -------------------------------------------------------------------
+# Nothing exposed, nothing left running: the server of a view listens on loopback unless told
+# otherwise, dies with its owner however the owner dies, and is not left behind by a view that fails.
 
 
 #: How long a server may take to notice that its owner is gone: its poll period, plus the
