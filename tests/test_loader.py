@@ -32,17 +32,11 @@ from uvms_pin.loader import ILL_CONDITIONED
 from uvms_pin.scenario import load_scenario
 from uvms_pin.study import read_spec
 
-JOINT_1 = '<joint name="arm_joint_1" type="revolute">'
 #: ODIN's hull inertia, its first arm joint and its first link, as the file writes them.
 HULL_INERTIA = '<inertia ixx="4.805" ixy="0" ixz="0" iyy="4.805" iyz="0" izz="4.805"/>'
-
-
+JOINT_1 = '<joint name="arm_joint_1" type="revolute">'
 LIMIT_1 = '<limit lower="-3.14159" upper="3.14159" effort="20" velocity="2"/>'
-
-
 AXIS = '<axis xyz="0 1 0"/>'
-
-
 LINK_2_MASS = '<mass value="0.45"/>'
 
 

@@ -173,7 +173,6 @@ def test_integrate_stays_on_the_manifold(odin, rng):
 SCALED_RTOL = 1e-12
 
 
-# -- model errors -------------------------------------------------------------
 def test_a_scaled_body_multiplies_its_coefficients_exactly(odin):
     for body in odin.hydrodynamics.bodies:
         scaled = body.scaled(added_mass=1.3, damping=0.7, volume=1.01)
