@@ -56,6 +56,7 @@ def key_numba_cache_on_kernels():
 key_numba_cache_on_kernels()
 
 import uvms_pin  # after the cache is keyed: the kernels bind to it at import
+from uvms_pin.regions import Box
 from uvms_pin.scenario import load_scenario
 
 ODIN_URDF = REPO / "urdf" / "odin_arm" / "odin_arm.urdf"
@@ -315,3 +316,8 @@ def _array_bytes(array) -> bytes:
 
 def _info_of(members) -> dict:
     return json.loads(str(np.load(_npy(members["info.npy"]))))
+
+
+def box_b(gain: float = 1.0) -> Box:
+    """A 0.2 m square box named "b", in the x-z plane around (5.5, 5.3) m: far from ODIN's start."""
+    return Box([5.5, 5.3], [0.1, 0.1], ("x", "z"), gain, "b")

@@ -6,14 +6,14 @@ import itertools
 
 import numpy as np
 import pytest
-from conftest import REPO, random_state
+from conftest import REPO, box_b, random_state
 from scipy.optimize import least_squares
 
 import uvms_pin
 from uvms_pin import errors
 from uvms_pin.controller import RegionController
 from uvms_pin.currents import GaussMarkov, Uniform
-from uvms_pin.regions import Box, CustomRegion, Ellipsoid, RegionSet, RepulsiveSphere, Sphere
+from uvms_pin.regions import Box, Sphere
 from uvms_pin.report import summary
 
 
@@ -362,14 +362,10 @@ def test_bad_part(odin, call, error, field):
 # -- bad regions and controllers ---------------------------------------------------------------------
 
 
-def _box(gain: float = 1.0) -> Box:
-    return Box([5.5, 5.3], [0.1, 0.1], ("x", "z"), gain, "b")
-
-
 def _controller(robot, **options) -> RegionController:
     """A controller on one vehicle box, not checked for reachability (the cases are about its arguments)."""
     return RegionController(
-        robot, vehicle=[_box()], end_effector=[], damping=(1, 1), check_reachability=False, **options
+        robot, vehicle=[box_b()], end_effector=[], damping=(1, 1), check_reachability=False, **options
     )
 
 
@@ -381,118 +377,13 @@ def _terms(robot):
     return robot.evaluate(robot.configuration([0.5, 0, 0.5, 0.1, 0.2, 0.3], [-1.6, 1.2]), np.full(robot.nv, 0.1))
 
 
-def _square(y):
-    return y[0] ** 2 - 1.0
-
-
-def _custom(samples=((0.5,),), function=_square, gradient=lambda y: 2.0 * y):
-    return CustomRegion(function, gradient, ("x",), samples)
-
-
 def _gains(**options):
     return lambda r: RegionController(
         r, vehicle=[], end_effector=[], check_reachability=False, **{"damping": (1, 1), **options}
     )
 
 
-NAN6 = np.full(6, np.nan)
-
-
 REGION_CASES = {
-    # the finite-difference check of a user gradient may not be skipped
-    "custom_samples_none": (
-        lambda r: CustomRegion(_square, lambda y: 30.0 * y, ("x",), None),
-        errors.RegionError,
-        "custom: samples: must be one or more points",
-    ),
-    "custom_samples_nan": (lambda r: _custom([[np.nan]]), errors.RegionError, "custom: samples = [[nan]]"),
-    "custom_samples_inf": (lambda r: _custom([[np.inf]]), errors.RegionError, "custom: samples = [[inf]]"),
-    "custom_samples_empty": (lambda r: _custom(np.zeros((0, 1))), errors.RegionError, "custom: samples = []"),
-    "custom_samples_a_string": (lambda r: _custom("a"), errors.RegionError, "custom: samples = 'a'"),
-    "custom_samples_ragged": (
-        lambda r: CustomRegion(lambda y: y @ y - 1, lambda y: 2 * y, ("x", "z"), [[0.1], [0.1, 0.2]]),
-        errors.RegionError,
-        "custom: samples = ",
-    ),
-    "custom_samples_3d": (lambda r: _custom(np.zeros((1, 1, 1))), errors.RegionError, "custom: samples = "),
-    "custom_gradient_nan": (
-        lambda r: _custom(gradient=lambda y: np.array([np.nan])),
-        errors.RegionError,
-        "custom: gradient = [nan]",
-    ),
-    "custom_gradient_strings": (lambda r: _custom(gradient=lambda y: ["a"]), errors.RegionError, "custom: gradient = "),
-    "custom_function_a_string": (
-        lambda r: _custom(function=lambda y: "a"),
-        errors.RegionError,
-        "custom: function = 'a'",
-    ),
-    "custom_function_nan": (lambda r: _custom(function=lambda y: np.nan), errors.RegionError, "custom: function = nan"),
-    "custom_function_a_vector": (
-        lambda r: _custom(function=lambda y: y - 1.0),
-        errors.RegionError,
-        "custom: function = array([-0.5])",
-    ),
-    # sizes whose squares overflow a float
-    "sphere_radius_1e308": (lambda r: Sphere([0, 0], 1e308, ("x", "z")), errors.RegionError, "sphere: radius = 1e+308"),
-    "repulsive_margin_1e200": (
-        lambda r: RepulsiveSphere([0, 0], 1.0, ("x", "z"), margin=1e200),
-        errors.RegionError,
-        "obstacle: margin = 1e+200",
-    ),
-    "box_half_width_1e200": (
-        lambda r: Box([0, 0], [1.0, 1e200], ("x", "z")),
-        errors.RegionError,
-        "box: half_widths = 1e+200",
-    ),
-    "ellipsoid_semi_axis_1e200": (
-        lambda r: Ellipsoid([0, 0], [1.0, 1e200], ("x", "z")),
-        errors.RegionError,
-        "ellipsoid: semi_axes = 1e+200",
-    ),
-    "ellipsoid_ragged_semi_axes": (
-        lambda r: Ellipsoid([0, 0], [[1.0], [0, 1.0]], ("x", "z")),
-        errors.RegionError,
-        "ellipsoid: semi_axes = [[1.0], [0, 1.0]]",
-    ),
-    # a point that is not 6 finite numbers
-    "region_set_evaluate_nan": (
-        lambda r: RegionSet([_box()], "vehicle").evaluate(NAN6),
-        errors.StateError,
-        "RegionSet(vehicle).evaluate: x = ",
-    ),
-    "region_set_report_short": (
-        lambda r: RegionSet([_box()], "vehicle").report([0, 0]),
-        errors.StateError,
-        "RegionSet(vehicle).report: x = [0, 0]",
-    ),
-    "region_set_report_nan": (
-        lambda r: RegionSet([_box()], "vehicle").report(NAN6),
-        errors.StateError,
-        "RegionSet(vehicle).report: x = ",
-    ),
-    "region_set_contains_nan": (
-        lambda r: RegionSet([_box()], "vehicle").contains(NAN6),
-        errors.StateError,
-        "RegionSet(vehicle).contains: x = ",
-    ),
-    "box_contains_none": (lambda r: _box().contains(None), errors.StateError, "b.values: x: is missing"),
-    "box_contains_a_string": (lambda r: _box().contains("abc"), errors.StateError, "b.values: x = 'abc'"),
-    "box_contains_nan": (lambda r: _box().contains(NAN6), errors.StateError, "b.values: x = "),
-    "box_values_a_matrix": (lambda r: _box().values(np.zeros((2, 2))), errors.StateError, "b.values: x = "),
-    "box_potential_short": (lambda r: _box().potential([1, 2, 3]), errors.StateError, "b.potential: x = [1, 2, 3]"),
-    "box_potential_gradient_nan": (
-        lambda r: _box().potential_gradient(NAN6),
-        errors.StateError,
-        "b.potential_gradient: x = ",
-    ),
-    "box_distance_nan": (lambda r: _box().distance(NAN6), errors.StateError, "b.distance: x = "),
-    "box_distance_rows_nan": (
-        lambda r: _box().distance(np.full((2, 6), np.nan)),
-        errors.StateError,
-        "b.distance: x = ",
-    ),
-    "box_distance_rows_of_five": (lambda r: _box().distance(np.zeros((2, 5))), errors.StateError, "b.distance: x = "),
-    "custom_potential_nan": (lambda r: _custom().potential(NAN6), errors.StateError, "custom.potential: x = "),
     # booleans are not gains
     "damping_booleans": (_gains(damping=(True, True)), errors.GainError, "RegionController: damping = (True, True)"),
     "damping_numpy_booleans": (
@@ -703,7 +594,7 @@ def test_bad_controller_for_simulate(odin, controller, error, field):
 def test_a_gain_whose_potential_overflows_at_the_start_is_named(odin):
     # k max(0, f) df/dx overflows for k = 1e308 with f = 25 m^2 at the start
     controller = RegionController(
-        odin, vehicle=[_box(gain=1e308)], end_effector=[], damping=(35, 0.1), check_reachability=False
+        odin, vehicle=[box_b(gain=1e308)], end_effector=[], damping=(35, 0.1), check_reachability=False
     )
     q0 = odin.configuration([0.5, 0, 0.5, 0, 0, 0], [-1.6, 1.2])
     with pytest.raises(
@@ -734,17 +625,3 @@ def test_a_numpy_boolean_and_a_list_state_still_work(odin):
     assert np.array_equal(controller.torque(terms, state.tolist()), controller.torque(terms, state))
     plain = _controller(odin)  # its own empty initial state is one it takes
     assert np.array_equal(plain.torque(terms, plain.initial_state()), plain.torque(terms))
-
-
-def test_a_custom_region_checks_its_gradient_at_finite_samples_only():
-    # a NaN sample used to skip the check (nan > tol is False); finite ones still catch a wrong gradient
-    with pytest.raises(errors.RegionError, match=r"custom: samples = \[\[0\.5\], \[nan\]\]"):
-        CustomRegion(_square, lambda y: 30.0 * y, ("x",), [[0.5], [np.nan]])
-    with pytest.raises(errors.RegionError, match="custom: gradient = .*disagrees with finite differences"):
-        CustomRegion(_square, lambda y: 30.0 * y, ("x",), [[0.5]])
-    # a 0-d array is a number for f: f = 2^2 - 1 = 3 outside, P = k/2 f^2 = 4.5 with k = 1
-    region = CustomRegion(lambda y: np.array(y[0] ** 2 - 1.0), lambda y: 2.0 * y, ("x",), [[0.5], [2.0]])
-    x = np.zeros(6)
-    x[0] = 2.0
-    assert region.potential(x) == pytest.approx(4.5, rel=1e-12)  # a few float operations: round-off only
-    assert not region.contains(x)

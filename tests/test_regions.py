@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import box_b
 
 from uvms_pin import errors
 from uvms_pin.regions import (
@@ -207,3 +208,136 @@ def _box_of(**changes):
         **changes,
     }
     return Box(**arguments)
+
+
+# -- bad regions: their arguments and the points they are asked about --------------------------------
+
+
+REGION_CASES = {
+    # the finite-difference check of a user gradient may not be skipped
+    "custom_samples_none": (
+        lambda r: CustomRegion(_square, lambda y: 30.0 * y, ("x",), None),
+        errors.RegionError,
+        "custom: samples: must be one or more points",
+    ),
+    "custom_samples_nan": (lambda r: _custom([[np.nan]]), errors.RegionError, "custom: samples = [[nan]]"),
+    "custom_samples_inf": (lambda r: _custom([[np.inf]]), errors.RegionError, "custom: samples = [[inf]]"),
+    "custom_samples_empty": (lambda r: _custom(np.zeros((0, 1))), errors.RegionError, "custom: samples = []"),
+    "custom_samples_a_string": (lambda r: _custom("a"), errors.RegionError, "custom: samples = 'a'"),
+    "custom_samples_ragged": (
+        lambda r: CustomRegion(lambda y: y @ y - 1, lambda y: 2 * y, ("x", "z"), [[0.1], [0.1, 0.2]]),
+        errors.RegionError,
+        "custom: samples = ",
+    ),
+    "custom_samples_3d": (lambda r: _custom(np.zeros((1, 1, 1))), errors.RegionError, "custom: samples = "),
+    "custom_gradient_nan": (
+        lambda r: _custom(gradient=lambda y: np.array([np.nan])),
+        errors.RegionError,
+        "custom: gradient = [nan]",
+    ),
+    "custom_gradient_strings": (lambda r: _custom(gradient=lambda y: ["a"]), errors.RegionError, "custom: gradient = "),
+    "custom_function_a_string": (
+        lambda r: _custom(function=lambda y: "a"),
+        errors.RegionError,
+        "custom: function = 'a'",
+    ),
+    "custom_function_nan": (lambda r: _custom(function=lambda y: np.nan), errors.RegionError, "custom: function = nan"),
+    "custom_function_a_vector": (
+        lambda r: _custom(function=lambda y: y - 1.0),
+        errors.RegionError,
+        "custom: function = array([-0.5])",
+    ),
+    # sizes whose squares overflow a float
+    "sphere_radius_1e308": (lambda r: Sphere([0, 0], 1e308, ("x", "z")), errors.RegionError, "sphere: radius = 1e+308"),
+    "repulsive_margin_1e200": (
+        lambda r: RepulsiveSphere([0, 0], 1.0, ("x", "z"), margin=1e200),
+        errors.RegionError,
+        "obstacle: margin = 1e+200",
+    ),
+    "box_half_width_1e200": (
+        lambda r: Box([0, 0], [1.0, 1e200], ("x", "z")),
+        errors.RegionError,
+        "box: half_widths = 1e+200",
+    ),
+    "ellipsoid_semi_axis_1e200": (
+        lambda r: Ellipsoid([0, 0], [1.0, 1e200], ("x", "z")),
+        errors.RegionError,
+        "ellipsoid: semi_axes = 1e+200",
+    ),
+    "ellipsoid_ragged_semi_axes": (
+        lambda r: Ellipsoid([0, 0], [[1.0], [0, 1.0]], ("x", "z")),
+        errors.RegionError,
+        "ellipsoid: semi_axes = [[1.0], [0, 1.0]]",
+    ),
+    # a point that is not 6 finite numbers
+    "region_set_evaluate_nan": (
+        lambda r: RegionSet([box_b()], "vehicle").evaluate(NAN6),
+        errors.StateError,
+        "RegionSet(vehicle).evaluate: x = ",
+    ),
+    "region_set_report_short": (
+        lambda r: RegionSet([box_b()], "vehicle").report([0, 0]),
+        errors.StateError,
+        "RegionSet(vehicle).report: x = [0, 0]",
+    ),
+    "region_set_report_nan": (
+        lambda r: RegionSet([box_b()], "vehicle").report(NAN6),
+        errors.StateError,
+        "RegionSet(vehicle).report: x = ",
+    ),
+    "region_set_contains_nan": (
+        lambda r: RegionSet([box_b()], "vehicle").contains(NAN6),
+        errors.StateError,
+        "RegionSet(vehicle).contains: x = ",
+    ),
+    "box_contains_none": (lambda r: box_b().contains(None), errors.StateError, "b.values: x: is missing"),
+    "box_contains_a_string": (lambda r: box_b().contains("abc"), errors.StateError, "b.values: x = 'abc'"),
+    "box_contains_nan": (lambda r: box_b().contains(NAN6), errors.StateError, "b.values: x = "),
+    "box_values_a_matrix": (lambda r: box_b().values(np.zeros((2, 2))), errors.StateError, "b.values: x = "),
+    "box_potential_short": (lambda r: box_b().potential([1, 2, 3]), errors.StateError, "b.potential: x = [1, 2, 3]"),
+    "box_potential_gradient_nan": (
+        lambda r: box_b().potential_gradient(NAN6),
+        errors.StateError,
+        "b.potential_gradient: x = ",
+    ),
+    "box_distance_nan": (lambda r: box_b().distance(NAN6), errors.StateError, "b.distance: x = "),
+    "box_distance_rows_nan": (
+        lambda r: box_b().distance(np.full((2, 6), np.nan)),
+        errors.StateError,
+        "b.distance: x = ",
+    ),
+    "box_distance_rows_of_five": (lambda r: box_b().distance(np.zeros((2, 5))), errors.StateError, "b.distance: x = "),
+    "custom_potential_nan": (lambda r: _custom().potential(NAN6), errors.StateError, "custom.potential: x = "),
+}
+
+
+@pytest.mark.parametrize("call,error,field", REGION_CASES.values(), ids=REGION_CASES.keys())
+def test_bad_region_or_controller_argument(odin, call, error, field):
+    with pytest.raises(error) as caught:
+        call(odin)
+    assert field in str(caught.value)
+
+
+def _square(y):
+    return y[0] ** 2 - 1.0
+
+
+def _custom(samples=((0.5,),), function=_square, gradient=lambda y: 2.0 * y):
+    return CustomRegion(function, gradient, ("x",), samples)
+
+
+NAN6 = np.full(6, np.nan)
+
+
+def test_a_custom_region_checks_its_gradient_at_finite_samples_only():
+    # a NaN sample used to skip the check (nan > tol is False); finite ones still catch a wrong gradient
+    with pytest.raises(errors.RegionError, match=r"custom: samples = \[\[0\.5\], \[nan\]\]"):
+        CustomRegion(_square, lambda y: 30.0 * y, ("x",), [[0.5], [np.nan]])
+    with pytest.raises(errors.RegionError, match="custom: gradient = .*disagrees with finite differences"):
+        CustomRegion(_square, lambda y: 30.0 * y, ("x",), [[0.5]])
+    # a 0-d array is a number for f: f = 2^2 - 1 = 3 outside, P = k/2 f^2 = 4.5 with k = 1
+    region = CustomRegion(lambda y: np.array(y[0] ** 2 - 1.0), lambda y: 2.0 * y, ("x",), [[0.5], [2.0]])
+    x = np.zeros(6)
+    x[0] = 2.0
+    assert region.potential(x) == pytest.approx(4.5, rel=1e-12)  # a few float operations: round-off only
+    assert not region.contains(x)
