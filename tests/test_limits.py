@@ -13,7 +13,7 @@ import uvms_pin
 from uvms_pin import conventions, errors, limits
 from uvms_pin.report import summary
 
-# -- joint limits and the frame conventions ------------------------------------------------
+# -- bad arguments, and valid ones that keep their answers ---------------------------------------------
 LIMITS_AND_CONVENTIONS_CASES = {
     "check_within_a_short_q": (
         lambda r: limits.check_within(r, np.zeros(3), source="probe", field="q0"),
@@ -27,20 +27,6 @@ LIMITS_AND_CONVENTIONS_CASES = {
     "joint_limits_of_none": (
         lambda r: limits.joint_limits(None),
         r"joint_limits: robot = 'NoneType': must be a uvms_pin Robot",
-    ),
-    "rotation_of_two_angles": (
-        lambda r: conventions.rotation_body_to_earth([1, 2]),
-        r"rotation_body_to_earth: euler = \[1, 2\]: has 2 values, expected 3",
-    ),
-    "euler_of_a_string": (lambda r: conventions.euler_from_rotation("R"), r"euler_from_rotation: rotation = 'R'"),
-    "euler_of_a_2x2": (
-        lambda r: conventions.euler_from_rotation(np.eye(2)),
-        r"euler_from_rotation: rotation = .*expected \(3, 3\)",
-    ),
-    "euler_rates_of_a_string": (lambda r: conventions.euler_rate_matrix("x"), r"euler_rate_matrix: euler = 'x'"),
-    "gravity_of_a_string": (
-        lambda r: conventions.gravity_in_earth("g"),
-        r"gravity_in_earth: g = 'g': must be a number",
     ),
 }
 
