@@ -246,7 +246,8 @@ class Terms:
         """Generalized buoyancy (nv,), eq. (6)'s sign: Pinocchio's gravity of the displaced fluid, reversed."""
         if self._buoyancy is None:
             robot = self._robot
-            self._buoyancy = _generalized_gravity(robot.hydrodynamics.fluid_model, self._pass().fluid, self._q)
+            data = self._data if self._data.generation == self._stamp else self._pass()  # inline: the hot path
+            self._buoyancy = _generalized_gravity(robot.hydrodynamics.fluid_model, data.fluid, self._q)
         return self._buoyancy
 
     def _flow_arrays(self):
@@ -303,7 +304,8 @@ class Terms:
         tau = plain_vector(tau, robot.nv, field="tau", source=self._source)  # the kernels refuse a NaN
         try:
             if self._M is None:
-                model, rigid, q, zeta = robot.model, self._pass().rigid, self._q, self._zeta
+                data = self._data if self._data.generation == self._stamp else self._pass()  # inline: the hot path
+                model, rigid, q, zeta = robot.model, data.rigid, self._q, self._zeta
                 mass, force = _crba(model, rigid, q), _rnea(model, rigid, q, zeta, robot.zero_v)
                 flow = None if self._current is None else self._flow_arrays()
                 buoyancy = self._buoyancy if self._buoyancy is not None else self._buoyancy_force()

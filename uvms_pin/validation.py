@@ -114,9 +114,12 @@ def number(
         positive: require ``value > 0``.
         finite: refuse NaN and infinities (NaN is always refused).
     """
-    if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
+    if type(value) is float:  # the common case, without the slower ABC check below
+        result = value
+    elif isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
         raise error(f"must be a number, not {type(value).__name__}", source=source, field=field, value=value)
-    result = float(value)
+    else:
+        result = float(value)
     if math.isnan(result) or (finite and math.isinf(result)):
         raise error(
             "must be a finite number" if finite else "must be a number or +-inf, not NaN",
