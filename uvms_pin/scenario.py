@@ -36,6 +36,10 @@ A scenario file reads::
     [[end_effector]]            # the end effector's regions, on p_e
     ...
 
+    [joints]                    # optional: keep the joints inside their URDF limits (a joint-space box)
+    limits = true               # RegionController(joint_limits=True)
+    # margin = 0.1              # rad or m inside each limit; gain = 1000.0; potential = "distance"
+
     [simulation]                # optional: method, rtol, atol, sample_rate, rest_speed, max_speed (SimOptions)
 
     [actuation]                 # optional: the robot's thrusters, allocation and effort limits
@@ -117,6 +121,8 @@ _MODEL_KEYS = {
 _ARM_KEYS = {"mount_link", "mount_xyz", "mount_rpy", "prefix", "arm_hydrodynamics"}
 _INITIAL_KEYS = {"eta", "joints", "zeta"}
 _CONTROLLER_KEYS = {"damping", "gravity_compensation", "check_reachability", "integral_gain", "integral_limit"}
+#: The [joints] keys, and the RegionController arguments they set.
+_JOINT_KEYS = {"limits": "joint_limits", "margin": "joint_margin", "gain": "joint_gain", "potential": "joint_potential"}
 _SIMULATION_KEYS = set(SimOptions.names())
 _ACTUATION_KEYS = {"allocator"}
 #: The plain tables, with their keys, and the arrays of region tables.
@@ -125,6 +131,7 @@ _TABLES = {
     "model": _MODEL_KEYS,
     "initial": _INITIAL_KEYS,
     "controller": _CONTROLLER_KEYS,
+    "joints": set(_JOINT_KEYS),
     "simulation": _SIMULATION_KEYS,
     "actuation": _ACTUATION_KEYS,
     "current": CURRENT_KEYS,
@@ -495,6 +502,8 @@ def _controller(path: Path, document: dict, robot, nominal) -> RegionController:
         _region(path, entry, f"end_effector[{i}]") for i, entry in enumerate(_list(path, document, "end_effector"))
     ]
     compensate = table.boolean("gravity_compensation", True)
+    joints = _reader(path, document.get("joints", {}), "joints", set(_JOINT_KEYS))
+    joint_options = {_JOINT_KEYS[key]: joints.get(key) for key in _JOINT_KEYS if key in joints.table}
     try:
         return RegionController(
             robot,
@@ -505,11 +514,14 @@ def _controller(path: Path, document: dict, robot, nominal) -> RegionController:
             check_reachability=table.boolean("check_reachability", True),
             integral_gain=table.get("integral_gain"),
             integral_limit=table.get("integral_limit"),
+            **joint_options,
         )
     except ScenarioError:
         raise
     except UvmsPinError as exc:
-        raise ScenarioError(exc.reason, source=path, field=f"controller.{exc.field}", value=exc.value) from None
+        table_key = {argument: f"joints.{key}" for key, argument in _JOINT_KEYS.items()}
+        field = table_key.get(exc.field, f"controller.{exc.field}")
+        raise ScenarioError(exc.reason, source=path, field=field, value=exc.value) from None
 
 
 def _actuation(path: Path, document: dict, robot):

@@ -41,6 +41,7 @@ from ..robot import Robot
 from ..terms import Terms
 from ..validation import boolean, integer, plain_vector, vector
 from .base import Controller
+from .joint_box import DEFAULT_GAIN, DEFAULT_MARGIN, JointBox
 
 __all__ = ["RegionController", "RestReport", "is_stall"]
 
@@ -78,6 +79,14 @@ class RegionController(Controller):
             or 12 values (``eta``'s components, then ``p_e``'s); None for none.
         integral_limit: the anti-windup bound ``z_max`` on each component of
             ``z`` (N, or N m on attitude components); required with a gain.
+        joint_limits: True to keep the joints inside their limits (the URDF's
+            ``<limit>``) by a joint-space box region, ``P_J``
+            (:class:`~uvms_pin.controller.joint_box.JointBox`): its gradient
+            acts on the joint rows of ``tau``, and ``V`` gains ``P_J``.
+        joint_margin: how far inside each limit the box lies (rad or m).
+        joint_gain: ``k`` of each of the box's bands.
+        joint_potential: the bands' shape, ``"distance"`` (stiffness ``k`` at
+            the boundary, N m/rad) or ``"paper"``.
 
     Raises:
         GainError: a damping or integral gain that is not positive (booleans are not gains), or of the wrong size.
@@ -95,6 +104,10 @@ class RegionController(Controller):
         check_reachability: bool = True,
         integral_gain=None,
         integral_limit=None,
+        joint_limits: bool = False,
+        joint_margin: float = DEFAULT_MARGIN,
+        joint_gain: float = DEFAULT_GAIN,
+        joint_potential: str = "paper",
     ):
         if not isinstance(robot, Robot):
             raise GainError(
@@ -128,6 +141,12 @@ class RegionController(Controller):
         self._stacks = (self.vehicle_regions.quadratic_stack, self.end_effector_regions.quadratic_stack)
         self._law = None
         self.integral_gain, self.integral_limit = self._integral(integral_gain, integral_limit)
+        #: the joint-space box of the joints' limits (None: joint_limits off)
+        self.joint_box = (
+            JointBox(robot, margin=joint_margin, gain=joint_gain, potential=joint_potential)
+            if boolean(joint_limits, field="joint_limits", source="RegionController", error=GainError)
+            else None
+        )
         if boolean(check_reachability, field="check_reachability", source="RegionController", error=GainError):
             self.check_reachability()
 
@@ -271,7 +290,16 @@ class RegionController(Controller):
             law = self._law = bind(
                 region_control, terms.zeta, J, eta, p_e, self.damping, compensation, vehicle, end_effector, extra
             )
-        return law(terms.zeta, J, eta, p_e, self.damping, compensation, vehicle, end_effector, extra)
+        tau = law(terms.zeta, J, eta, p_e, self.damping, compensation, vehicle, end_effector, extra)
+        if self.joint_box is not None:
+            tau -= self.joint_box.force(terms.q, terms.robot.nv)
+        return tau
+
+    def _joint_potential(self, terms: Terms) -> tuple[float, np.ndarray]:
+        """``P_J`` (J) and its gradient on the joint rows of an (nv,) force; zeros without joint limits."""
+        if self.joint_box is None:
+            return 0.0, self._no_force
+        return self.joint_box.evaluate(terms.q)[0], self.joint_box.force(terms.q, terms.robot.nv)
 
     def _function_gradient(self, eta, p_e) -> np.ndarray:
         """Potential gradient (12,) of the user-function objectives."""
@@ -287,12 +315,16 @@ class RegionController(Controller):
 
     # -- analysis ------------------------------------------------------------
     def potential(self, terms: Terms) -> float:
-        """``P_V + P_M`` (J) at an evaluation."""
+        """``P_V + P_M`` (J) at an evaluation, ``+ P_J`` with joint limits."""
         _evaluation(terms, "RegionController.potential")
-        return self.vehicle_regions.potential(terms.eta) + self.end_effector_regions.potential(terms.p_e)
+        return (
+            self.vehicle_regions.potential(terms.eta)
+            + self.end_effector_regions.potential(terms.p_e)
+            + self._joint_potential(terms)[0]
+        )
 
     def lyapunov(self, terms: Terms) -> float:
-        """``V = 1/2 zeta^T M zeta + P_V + P_M`` (eq. 25), J."""
+        """``V = 1/2 zeta^T M zeta + P_V + P_M`` (eq. 25), ``+ P_J`` with joint limits, J."""
         _evaluation(terms, "RegionController.lyapunov")
         return terms.kinetic_energy + self.potential(terms)
 
@@ -310,9 +342,11 @@ class RegionController(Controller):
           force ``tau`` the plant received, which is eq. (30) in still water
           without integral action and stays exact in a current, under
           saturation or with integral action, where V may rise;
-        * ``|grad P|`` and ``|J^T grad P|`` (erratum 4);
-        * each objective's ``f`` and potential, and with integral action each
-          component ``z:<i>`` of the integral.
+        * ``|grad P|`` and ``|J^T grad P|`` (erratum 4), the joint box's
+          gradient among them (it acts on the joints directly);
+        * each objective's ``f`` and potential, with joint limits
+          ``P:joint limits`` (``P_J``, also in ``V``), and with integral
+          action each component ``z:<i>`` of the integral.
 
         Args:
             terms: the evaluation at the sample.
@@ -330,14 +364,20 @@ class RegionController(Controller):
             if tau is None
             else plain_vector(tau, terms.robot.nv, field="tau", source="RegionController.record")
         )
+        P_J, joint_force = self._joint_potential(terms)
         values = {
-            "V": terms.kinetic_energy + P_V + P_M,
+            "V": terms.kinetic_energy + P_V + P_M + P_J,
             "dV/dt predicted": float(
-                terms.zeta @ (tau - terms.n) + terms.mass_rate_power + gradient @ (terms.J @ terms.zeta)
+                terms.zeta @ (tau - terms.n)
+                + terms.mass_rate_power
+                + gradient @ (terms.J @ terms.zeta)
+                + joint_force @ terms.zeta
             ),
-            "|grad P|": float(np.linalg.norm(gradient)),
-            "|J^T grad P|": float(np.linalg.norm(terms.J.T @ gradient)),
+            "|grad P|": float(np.hypot(np.linalg.norm(gradient), np.linalg.norm(joint_force))),
+            "|J^T grad P|": float(np.linalg.norm(terms.J.T @ gradient + joint_force)),
         }
+        if self.joint_box is not None:
+            values["P:joint limits"] = P_J
         for region_set, f, parts in ((self.vehicle_regions, f_V, parts_V), (self.end_effector_regions, f_M, parts_M)):
             for objective, value, potential in zip(region_set.objectives, f, parts):
                 values[f"f:{objective.name}"] = value
@@ -400,7 +440,9 @@ class RegionController(Controller):
         """
         _evaluation(terms, "RegionController.rest_report")
         gradient = np.r_[self.vehicle_regions.gradient(terms.eta), self.end_effector_regions.gradient(terms.p_e)]
-        norm, residual = float(np.linalg.norm(gradient)), float(np.linalg.norm(terms.J.T @ gradient))
+        joint_force = self._joint_potential(terms)[1]
+        norm = float(np.hypot(np.linalg.norm(gradient), np.linalg.norm(joint_force)))
+        residual = float(np.linalg.norm(terms.J.T @ gradient + joint_force))
         return RestReport(
             vehicle_inside=self.vehicle_regions.contains(terms.eta),
             end_effector_inside=self.end_effector_regions.contains(terms.p_e),
@@ -424,7 +466,7 @@ class RegionController(Controller):
         rng = np.random.default_rng(
             integer(seed, field="seed", source="RegionController.check_reachability", error=GainError, minimum=0)
         )
-        if not (self.vehicle_regions.objectives or self.end_effector_regions.objectives):
+        if not (self.vehicle_regions.objectives or self.end_effector_regions.objectives or self.joint_box):
             return robot.neutral_configuration  # no region: every configuration reaches them all
         eta_centre = self._centre_pose()
         best = None
@@ -466,10 +508,13 @@ class RegionController(Controller):
         return eta
 
     def _violations(self, delta, q0):
-        terms = self.robot.evaluate(pin.integrate(self.robot.model, q0, delta))
-        return np.maximum(
+        """``max(0, f_j)`` of every objective, then (with joint limits) each joint's excess outside its box."""
+        q = pin.integrate(self.robot.model, q0, delta)
+        terms = self.robot.evaluate(q)
+        regions = np.maximum(
             0.0, np.r_[self.vehicle_regions.values(terms.eta), self.end_effector_regions.values(terms.p_e)]
         )
+        return regions if self.joint_box is None else np.r_[regions, self.joint_box.excess(q)]
 
     def _violation_jacobian(self, delta, q0):
         robot = self.robot
@@ -480,7 +525,14 @@ class RegionController(Controller):
         rows = [o.gradient(eta) @ J[:6] for o in self.vehicle_regions.objectives]
         rows += [o.gradient(p_e) @ J[6:] for o in self.end_effector_regions.objectives]
         values = np.r_[self.vehicle_regions.values(eta), self.end_effector_regions.values(p_e)]
-        return np.array(rows).reshape(-1, robot.nv) * (values > 0)[:, None]
+        jacobian = np.array(rows).reshape(-1, robot.nv) * (values > 0)[:, None]
+        if self.joint_box is None:
+            return jacobian
+        # a revolute or prismatic joint's q_i moves one for one with its tangent coordinate
+        box, q = self.joint_box, terms.q
+        joints = np.zeros((len(box), robot.nv))
+        joints[np.arange(len(box)), box.v_index] = np.sign(q[box.q_index] - box.center) * (box.excess(q) > 0)
+        return np.vstack((jacobian, joints))
 
     # -- setpoint control as the limit of small regions ----------------------
     @classmethod
