@@ -208,7 +208,7 @@ def test_scenario_current_table(tmp_path):
     result = scenario.run(duration=5.0, progress=False)
     assert result.metadata["current"] == {"type": "uniform", "velocity": [-0.2, 0.0, 0.0]}
     np.testing.assert_allclose(result.monitors["current:north"], -0.2)
-    assert "current: uniform, -0.2 m/s north" in summary(result)
+    assert "current: uniform, 0.2 m/s south" in summary(result)
     path.write_text(text.replace('type = "uniform"', 'type = "tidal"'))
     with pytest.raises(
         errors.ScenarioError,
@@ -359,7 +359,7 @@ def test_the_cli_runs_a_scenario_with_a_current_and_integral_action(tmp_path, ca
     path.write_text(INTEGRAL_SCENARIO)
     assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
     printed = capsys.readouterr().out
-    assert "current: uniform, -0.2 m/s north" in printed
+    assert "current: uniform, 0.2 m/s south" in printed
     assert "vehicle:vehicle square" in printed and "inside at the end" in printed
     assert (tmp_path / "out" / "paths_xz.png").stat().st_size > 0
 

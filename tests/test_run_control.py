@@ -249,12 +249,15 @@ def test_region_verdicts_in_plain_words():
 
     nan = float("nan")
     assert region_verdict(record(0.5, 0.0), 3.0, at_rest=True) == "inside at the end"
-    assert region_verdict(record(0.5, 0.0, 0.0308), 3.0, at_rest=True) == "entered, then left: ends 3.08 cm outside"
     assert (
-        region_verdict(record(0.5, 0.001), nan, at_rest=True)
-        == "not entered: converged to within 0.1 cm of its boundary"
+        region_verdict(record(0.5, 0.0, 0.0308), 3.0, at_rest=True)
+        == "entered, then left: 3.08 cm outside, moving away at 3.08 cm/s"
     )
-    assert region_verdict(record(0.5, 0.2), nan, at_rest=False) == "not entered: ends 0.2 m outside, still moving"
+    assert (
+        region_verdict(record(0.5, 0.001, 0.001), nan, at_rest=True)
+        == "not entered: converged to 0.1 cm outside of its boundary (at rest, no longer approaching)"
+    )
+    assert region_verdict(record(0.5, 0.2, 0.2), nan, at_rest=False) == "not entered: 0.2 m outside, still moving"
     # a run stopped by Ctrl-C has converged to nothing: it says where the point was when it stopped
     assert (
         region_verdict(record(0.5, 0.2), nan, at_rest=True, stopped=True)

@@ -28,7 +28,7 @@ At the terminal:
   run;
 * Ctrl-C during ``run`` saves what was simulated so far as a partial
   result (and its summary), says where in one line, and exits with 130;
-* ``view`` stops its meshcat server on Ctrl-C and on SIGTERM alike, and the
+* ``view`` stops its meshcat server on Ctrl-C, SIGTERM and SIGHUP alike, and the
   server stops by itself if ``view`` is killed; it listens on 127.0.0.1
   unless ``--host`` says otherwise (docs/architecture.md, "Trust");
 * ``run`` and ``sweep`` refuse a xacro model file unless ``--allow-xacro``
@@ -70,20 +70,23 @@ def _run(args) -> int:
     from .validation import output_directory, output_file
 
     duration = _positive(args.duration, "--duration", "run")
-    html = None if args.html is None else output_file(args.html, field="--html", source="uvms-pin run")
     scenario = load_scenario(args.scenario, allow_xacro=args.allow_xacro)
+    out = output_directory(
+        Path("out") / scenario.name if args.out is None else args.out, field="--out", source="uvms-pin run", make=False
+    )
+    html = None if args.html is None else _page_path(args.html, out)
     if html is not None:
         from .viz.viewer import visual_model
 
         visual_model(scenario.robot)  # the page's meshes, checked before the run
-    out = output_directory(
-        Path("out") / scenario.name if args.out is None else args.out, field="--out", source="uvms-pin run", make=False
-    )
     try:
         result, interrupted = scenario.run(duration=duration), False
     except SimulationInterrupted as stopped:
         result, interrupted = stopped.result, True
     output_directory(out, field="--out", source="uvms-pin run")
+    if html is not None and not interrupted:  # its folder, inside --out, can be made now
+        output_directory(html.parent, field="--html", source="uvms-pin run")
+        html = output_file(html, field="--html", source="uvms-pin run")
     text = summary(result)
     written = _write_run(result, text, out, not (args.no_figures or interrupted), None if interrupted else html)
     if interrupted:
@@ -97,6 +100,19 @@ def _run(args) -> int:
     print(text)
     print("  written: " + ", ".join(str(path) for path in written))
     return 0
+
+
+def _page_path(html, out: Path) -> Path:
+    """``--html``, checked before the run: a file that can be written, or one inside ``--out``
+    (which ``run`` makes after the run) whose folder could be made."""
+    from .validation import output_directory, output_file
+
+    path = Path(html)
+    folder = path.parent.absolute()
+    if not folder.exists() and (folder == out.absolute() or out.absolute() in folder.parents):
+        output_directory(folder, field="--html", source="uvms-pin run", make=False)
+        return path
+    return output_file(html, field="--html", source="uvms-pin run")
 
 
 def _write_run(result, text: str, out: Path, figures: bool, html: Path | None) -> list[Path]:
@@ -171,8 +187,21 @@ def _view(args) -> int:
 def _info(args) -> int:
     from .loader import load
 
-    print(load(args.urdf).summary())
+    print((_scenario_robot(args.urdf) or load(args.urdf)).summary())
     return 0
+
+
+def _scenario_robot(name):
+    """The assembled robot of a scenario (a ``.toml`` file, or a bundled scenario's name), or None for a model."""
+    from .resources import bundled_scenarios
+    from .scenario import scenario_robot
+
+    if name is None:
+        return None
+    path = Path(name)
+    if path.suffix == ".toml" or (not path.exists() and path.parent == Path(".") and name in bundled_scenarios()):
+        return scenario_robot(name, allow_xacro=True)  # info expands a xacro file it is given, as for a model
+    return None
 
 
 def _hydro(args) -> int:
@@ -281,7 +310,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument("--html", help="also write a standalone HTML replay page of the run")
     run.add_argument("--allow-xacro", action="store_true", help=_ALLOW_XACRO)
-    view = command("view", _view, "play a saved result in a live meshcat viewer (Ctrl-C or SIGTERM stops it)")
+    view = command("view", _view, "play a saved result in a live meshcat viewer (Ctrl-C, SIGTERM or SIGHUP stops it)")
     view.add_argument("result", help="a result.npz written by 'uvms-pin run'")
     view.add_argument("--speed", type=float, default=1.0, help="playback speed (> 0; default real time)")
     view.add_argument(
@@ -290,8 +319,13 @@ def _parser() -> argparse.ArgumentParser:
         help="the address the web viewer listens on (default 127.0.0.1: this machine only); 0.0.0.0 lets every "
         "machine that reaches this one watch the run, without a password",
     )
-    info = command("info", _info, "print a model's summary")
-    info.add_argument("urdf", nargs="?", help="a URDF file or a bundled model's name (default: the bundled ODIN)")
+    info = command("info", _info, "print a model's summary (a scenario's assembled one too)")
+    info.add_argument(
+        "urdf",
+        nargs="?",
+        help="a URDF file, a bundled model's name, or a scenario (a .toml file or a bundled name: its assembled "
+        "model); default: the bundled ODIN",
+    )
     hydro = command(
         "hydro", _hydro, "write a copy of a description with hydrodynamics estimated from its collision geometry"
     )

@@ -12,7 +12,15 @@ from .controller import is_stall
 from .errors import ResultError
 from .result import SimulationResult
 
-__all__ = ["describe_actuation", "describe_current", "describe_joint_limits", "region_verdict", "summary"]
+__all__ = [
+    "describe_actuation",
+    "describe_current",
+    "describe_joint_limits",
+    "keep_out_verdict",
+    "region_verdict",
+    "summary",
+    "trend",
+]
 
 
 def _length(value: float, unit: str) -> str:
@@ -21,28 +29,87 @@ def _length(value: float, unit: str) -> str:
     return f"{value:.3g} {unit}"
 
 
-def region_verdict(record, entered: float, at_rest: bool, stopped: bool = False) -> str:
+#: A distance outside a region below this (m, or rad) is round-off, and reads as inside: the
+#: integrator keeps positions of O(10 m) to its rtol of 1e-8 or so (1e-7 m); 1e-6 is ten times that.
+INSIDE_TOLERANCE = 1e-6
+#: The last fraction of a run's samples over which a distance's trend is measured.
+TREND_WINDOW = 0.1
+#: A distance is "no longer falling" when it fell by less than this fraction of itself over the
+#: trend window: at that pace it would take ten more such windows to halve.
+FLAT = 0.01
+
+
+def trend(t, distance) -> float:
+    """How fast ``distance`` (N,) fell over the last :data:`TREND_WINDOW` of the samples at times ``t`` (N,):
+    a rate (units per s), > 0 while approaching, < 0 while moving away, 0 when no longer falling
+    (a fall of less than :data:`FLAT` of the final distance, or :data:`INSIDE_TOLERANCE`)."""
+    n = len(distance)
+    if n < 2:
+        return 0.0
+    k = min(n - 2, int(np.floor((1.0 - TREND_WINDOW) * (n - 1))))
+    fall = float(distance[k] - distance[-1])
+    if abs(fall) <= FLAT * float(distance[-1]) + INSIDE_TOLERANCE:
+        return 0.0
+    span = float(t[-1] - t[k])
+    return fall / span if span > 0 else 0.0
+
+
+def region_verdict(record, entered: float, at_rest: bool, stopped: bool = False, *, t=None, held=None) -> str:
     """A goal region's outcome in plain words (``docs/paper_runs.md`` explains the slow last approach).
+
+    A point "converged" only with the evidence for it: at rest at the end, and its distance no longer
+    falling (:func:`trend`); otherwise it is "still approaching" (with the rate), "moving away" or
+    "still moving". A distance below :data:`INSIDE_TOLERANCE` is inside.
 
     Args:
         record: the region's :class:`~uvms_pin.result.RegionRecord`.
         entered: when it was first entered (s), NaN if never.
         at_rest: whether the run ended at rest.
         stopped: whether the run was stopped before its end (a partial result): nothing converged then.
+        t: the samples' times (N,) (s); one sample per second if None.
+        held: what holds the point off when it rests outside (``"the current"``), or None.
     """
-    final = float(record.distance[-1])
+    distance = np.asarray(record.distance, dtype=float)
+    final = float(distance[-1])
     unit = "rad" if record.uses_attitude else "m"
+    inside = final <= INSIDE_TOLERANCE
     if stopped:
-        state = "inside" if final == 0.0 else f"{_length(final, unit)} outside"
+        state = "inside" if inside else f"{_length(final, unit)} outside"
         return f"{'entered; ' if np.isfinite(entered) else 'not entered; '}{state} when the run was stopped"
-    if final == 0.0:
+    if inside:
         return "inside at the end"
-    where = f"ends {_length(final, unit)} outside"
-    if np.isfinite(entered):
-        return f"entered, then left: {where}"
-    if at_rest:
-        return f"not entered: converged to within {_length(final, unit)} of its boundary"
-    return f"not entered: {where}, still moving"
+    rate = trend(np.arange(len(distance), dtype=float) if t is None else np.asarray(t, dtype=float), distance)
+    head = "entered, then left: " if np.isfinite(entered) else "not entered: "
+    where = f"{_length(final, unit)} outside"
+    if rate > 0:
+        return f"{head}{where}, still approaching at {_length(rate, unit)}/s"
+    if rate < 0:
+        return f"{head}{where}, moving away at {_length(-rate, unit)}/s"
+    if not at_rest:
+        return f"{head}{where}, still moving"
+    if held:
+        return f"{head}held {where} at rest by {held}"
+    return f"{head}converged to {where} of its boundary (at rest, no longer approaching)"
+
+
+def _real_time(simulated: float, wall: float) -> str:
+    """``"12.3x real time"``, or ``"4.5x slower than real time"``."""
+    if wall <= 0:
+        return "faster than the clock measures"
+    factor = simulated / wall
+    return f"{factor:.3g}x real time" if factor >= 1 else f"{1 / factor:.3g}x slower than real time"
+
+
+def _timing(result) -> str:
+    """The run's wall time, whole, with the integration and the recording apart (when the result has them)."""
+    meta, simulated = result.metadata, float(result.t[-1] - result.t[0])
+    run, recording = meta.get("run_time"), meta.get("recording_time")
+    if run is None or recording is None:  # a result saved before these were kept
+        return f"in {result.wall_time:.3g} s of integration ({_real_time(simulated, result.wall_time)})"
+    return (
+        f"in {run:.3g} s of wall time (integration {result.wall_time:.3g} s, recording {recording:.3g} s; "
+        f"{_real_time(simulated, run)})"
+    )
 
 
 def summary(result) -> str:
@@ -63,10 +130,7 @@ def summary(result) -> str:
     title = meta.get("scenario", meta.get("robot", "run"))
     lines = [
         f"{title}: {meta.get('description', '')}".rstrip(": "),
-        (
-            f"  simulated {result.t[-1]:g} s in {result.wall_time:.2f} s ({result.real_time_factor:.0f}x real time), "
-            f"{result.n_rhs} right-hand-side evaluations"
-        ),
+        f"  simulated {result.t[-1]:g} s {_timing(result)}, {result.n_rhs} right-hand-side evaluations",
     ]
     if result.partial:
         lines.append(
@@ -85,6 +149,7 @@ def summary(result) -> str:
     rest_speed = float(meta.get("rest_speed", 1e-3))
     final_speed = float(np.linalg.norm(result.zeta[-1]))
     at_rest = final_speed < rest_speed
+    held = "the current" if meta.get("current") else None
     goals = [r for r in result.regions if not r.repulsive]
     obstacles = [r for r in result.regions if r.repulsive]
     if goals:
@@ -92,16 +157,15 @@ def summary(result) -> str:
     for record in goals:
         entered = result.entry_times.get(record.key, float("nan"))
         lines.append(
-            f"  {record.key:<44}{_time(entered):>12}   {region_verdict(record, entered, at_rest, result.partial)}"
+            f"  {record.key:<44}{_time(entered):>12}   "
+            + region_verdict(record, entered, at_rest, result.partial, t=result.t, held=held)
         )
     if obstacles:
         lines.append(f"  {'keep-out region':<44}{'entered at':>12}")
     for record in obstacles:
-        inside = record.distance > 0
         lines.append(
-            f"  {record.key:<44}{_time(result.entry_times.get(record.key, float('nan'))):>12}   inside for "
-            f"{inside.mean() * duration:.1f} s, "
-            f"deepest {record.distance.max():.4f} m, {'INSIDE' if inside[-1] else 'clear'} at the end"
+            f"  {record.key:<44}{_time(result.entry_times.get(record.key, float('nan'))):>12}   "
+            + keep_out_verdict(record, duration)
         )
     if meta.get("joint_limits"):
         lines.append(f"  joint limits: {describe_joint_limits(meta['joint_limits'])}")
@@ -122,15 +186,33 @@ def summary(result) -> str:
     return "\n".join(lines)
 
 
+def keep_out_verdict(record, duration: float) -> str:
+    """A keep-out region's outcome: never entered, or for how long, how deep, and whether inside at the end."""
+    unit = "rad" if record.uses_attitude else "m"
+    inside = record.distance > INSIDE_TOLERANCE
+    if not inside.any():
+        return "never entered: clear throughout"
+    return (
+        f"inside for {inside.mean() * duration:.3g} s, deepest {_length(float(record.distance.max()), unit)}, "
+        f"{'INSIDE' if inside[-1] else 'clear'} at the end"
+    )
+
+
+#: Each NED axis's names for a positive and a negative component.
+_DIRECTIONS = (("north", "south"), ("east", "west"), ("down", "up"))
+
+
 def describe_current(description: dict, series) -> str:
     """A current in words: its kind, and the velocity (N, 3) the vehicle met (NED, m/s)."""
-    names = ("north", "east", "down")
     kind = description.get("type", "current").replace("_", "-")
     if series is None:
         return kind
     series = series.T
     mean = series.mean(axis=1)
-    words = ", ".join(f"{v:.3g} m/s {n}" for v, n in zip(mean, names) if abs(v) > 1e-12) or "still"
+    words = (
+        ", ".join(f"{abs(v):.3g} m/s {names[v < 0]}" for v, names in zip(mean, _DIRECTIONS) if abs(v) > 1e-12)
+        or "still"
+    )
     if np.ptp(series, axis=1).max() > 1e-9:
         speed = np.linalg.norm(series, axis=0)
         return f"{kind}, mean {words} at the vehicle, speed {speed.min():.3g} to {speed.max():.3g} m/s"
@@ -166,7 +248,7 @@ def describe_joint_limits(report: dict) -> str:
         f"by up to {entry['largest_excess']:.3g} {entry['unit']}"
         for joint, entry in left.items()
     )
-    return f"{words} (reported, not enforced: docs/architecture.md)"
+    return f"{words} (reported, not enforced: joint_limits = True, a scenario's [joints] table, keeps them in)"
 
 
 def _time(value: float) -> str:

@@ -127,6 +127,8 @@ class RunInfo:
         joint_limits: per limited joint, its limits and whether the run left them (:func:`uvms_pin.limits.excursions`).
         stiff: right-hand sides per simulated second when the run was found stiff, else None.
         interrupted_at: the time Ctrl-C stopped the run (s), or None.
+        recording_time: wall time (s) of recording the samples (the integration's is the result's ``wall_time``).
+        run_time: wall time (s) of the whole :func:`~uvms_pin.simulate` call: checks, integration, recording.
     """
 
     robot: str
@@ -137,6 +139,8 @@ class RunInfo:
     joint_limits: dict = field(default_factory=dict)
     stiff: float | None = None
     interrupted_at: float | None = None
+    recording_time: float | None = None
+    run_time: float | None = None
 
     def metadata(self) -> dict:
         """The flat dict a result keeps (and saves) as its metadata."""
@@ -146,6 +150,9 @@ class RunInfo:
             metadata["stiff"] = self.stiff
         if self.interrupted_at is not None:
             metadata.update(partial=True, interrupted_at=self.interrupted_at)
+        for name in ("recording_time", "run_time"):
+            if getattr(self, name) is not None:
+                metadata[name] = getattr(self, name)
         return metadata
 
     @classmethod
@@ -162,6 +169,8 @@ class RunInfo:
             joint_limits=metadata.get("joint_limits") or {},
             stiff=metadata.get("stiff"),
             interrupted_at=metadata.get("interrupted_at"),
+            recording_time=metadata.get("recording_time"),
+            run_time=metadata.get("run_time"),
         )
 
 
@@ -428,6 +437,8 @@ _METADATA = {
     "max_speed": Real,
     "stiff": Real,
     "interrupted_at": Real,
+    "recording_time": Real,
+    "run_time": Real,
     "partial": bool,
     "current": (dict, _NONE),
     "actuation": (dict, _NONE),

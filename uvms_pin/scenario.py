@@ -100,7 +100,15 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["REGION_TYPES", "Scenario", "load_scenario", "model_sources", "override_keys", "scenario_document"]
+__all__ = [
+    "REGION_TYPES",
+    "Scenario",
+    "load_scenario",
+    "model_sources",
+    "override_keys",
+    "scenario_document",
+    "scenario_robot",
+]
 
 _SCENARIO_KEYS = {"name", "description", "duration"}
 #: The [model] keys that scale the plant's hydrodynamics (Robot.perturbed), by its argument.
@@ -250,16 +258,17 @@ def scenario_document(path, overrides=None) -> tuple[Path, dict]:
         raise ScenarioError(
             "must be a scenario file or the name of a bundled one", source="load_scenario", field="path", value=path
         )
-    path = Path(path)
+    given = path = Path(path)
     if not path.is_file() and path.parent == Path(".") and path.suffix in ("", ".toml"):
         path = bundled("scenarios", f"{path.stem}.toml")  # a bundled scenario by name, with or without .toml
     if not path.is_file():
         names = bundled_scenarios()
         raise ModelFileNotFoundError(
-            f"no such scenario file (bundled scenarios: {', '.join(names)}){suggestion(path.stem, names)}",
-            source=path,
+            f"no such scenario file, nor a bundled scenario of that name (bundled scenarios: {', '.join(names)})"
+            f"{suggestion(given.stem, names)}",
+            source="load_scenario",
             field="path",
-            value=str(path),
+            value=str(given),
         )
     document = toml_document(path, ScenarioError)
     if overrides is not None and not isinstance(overrides, Mapping):
@@ -275,6 +284,19 @@ def scenario_document(path, overrides=None) -> tuple[Path, dict]:
         for key, value in overrides.items():
             _override(path, document, keys, key, value)
     return path, document
+
+
+def scenario_robot(path, *, allow_xacro: bool = False):
+    """The robot a scenario's ``[model]`` table describes (assembled, if it mounts an arm), without
+    building its controller: what ``uvms-pin info SCENARIO`` describes.
+
+    Raises:
+        ModelFileNotFoundError: no such scenario, or a model file it names is missing.
+        ScenarioError: a bad ``[model]`` table, or a xacro model without ``allow_xacro``.
+    """
+    path, document = scenario_document(path)
+    table = _reader(path, document.get("model", {}), "model", _MODEL_KEYS)
+    return _cached_model(path, table, None, allow_xacro)
 
 
 def toml_document(path: Path, error=ScenarioError) -> dict:

@@ -94,6 +94,7 @@ def simulate(
             the time and the state), or an integrator that gave up.
         SimulationInterrupted: Ctrl-C; it carries the partial result.
     """
+    called = time.perf_counter()
     settings = {"method": method, "rtol": rtol, "atol": atol, "sample_rate": sample_rate}
     settings.update(rest_speed=rest_speed, max_speed=max_speed)
     # 1. check everything once
@@ -142,6 +143,8 @@ def simulate(
     t, q = np.concatenate(integral.times), np.array(integral.configurations)
     states = np.vstack(integral.states)
     series = Recorder(loop).series(t, q, states)
+    regions = controller.region_records(series["eta"], series["p_e"])
+    recording = time.perf_counter() - began - wall
     # 4. the result and its record
     description = plant.describe()
     info = RunInfo(
@@ -153,6 +156,8 @@ def simulate(
         joint_limits=limits.excursions(robot, t, q),
         stiff=watch.stiff,
         interrupted_at=integral.stopped,
+        recording_time=recording,
+        run_time=time.perf_counter() - called,
     )
     result = SimulationResult(
         t=t,
@@ -163,7 +168,7 @@ def simulate(
         n_rhs=loop.n_rhs,
         wall_time=wall,
         metadata=info.metadata(),
-        regions=controller.region_records(series["eta"], series["p_e"]),
+        regions=regions,
         model=robot.description,
     )
     _check_finite(result)

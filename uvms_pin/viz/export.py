@@ -73,6 +73,12 @@ def scene(result, robot=None, viewer=None, arrows: bool = True, host: str = LOOP
 def export_html(result, path, robot=None, speed: float | None = None, arrows: bool = True) -> Path:
     """Write a standalone HTML page that replays ``result`` (no server, no network).
 
+    The page draws with WebGL. A headless browser takes a screenshot of it only
+    with software rendering: chromium needs
+    :data:`uvms_pin.viz.browser.CHROMIUM_FLAGS` (``--headless --no-sandbox
+    --use-angle=swiftshader --enable-unsafe-swiftshader``, and flags that keep
+    it off the network), which :func:`uvms_pin.viz.browser.screenshot` passes.
+
     Args:
         result: the run (it holds its robot and regions).
         path: the ``.html`` file to write.
@@ -145,8 +151,8 @@ def view(result, robot=None, speed: float = 1.0, block: bool = False, host: str 
     default, this machine only; ``"0.0.0.0"`` lets every machine that can
     reach this one watch the scene, without a password. It is a process of
     its own, and it stops when this process ends, however it ends.
-    With ``block``, wait until stopped, by Ctrl-C (SIGINT) or SIGTERM alike,
-    then stop the server.
+    With ``block``, wait until stopped, by Ctrl-C (SIGINT), SIGTERM or SIGHUP
+    (the terminal closed) alike, then stop the server.
 
     Raises:
         UsageError: a ``speed`` that is not > 0.
@@ -162,7 +168,7 @@ def view(result, robot=None, speed: float = 1.0, block: bool = False, host: str 
         try:
             print(
                 f"meshcat viewer: {shown.meshcat.url()}  (playing at {speed:g}x real time; "
-                "Ctrl-C (or SIGTERM) stops it)",
+                "Ctrl-C (or SIGTERM) stops it; so does SIGHUP)",
                 flush=True,
             )
             while True:
@@ -187,8 +193,8 @@ def _playing(result, robot, speed: float, host: str) -> Viewer:
 
 @contextlib.contextmanager
 def _terminate_as_interrupt():
-    """SIGTERM raises KeyboardInterrupt inside the block (in the main thread), as Ctrl-C does,
-    so that the ``finally`` that stops the server runs."""
+    """SIGTERM and SIGHUP (a closed terminal) raise KeyboardInterrupt inside the block (in the main
+    thread), as Ctrl-C does, so that the ``finally`` that stops the server runs."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -196,8 +202,10 @@ def _terminate_as_interrupt():
     def interrupt(signum, frame):
         raise KeyboardInterrupt
 
-    previous = signal.signal(signal.SIGTERM, interrupt)
+    stops = [signal.SIGTERM] + ([signal.SIGHUP] if hasattr(signal, "SIGHUP") else [])  # no SIGHUP on Windows
+    previous = {number: signal.signal(number, interrupt) for number in stops}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for number, handler in previous.items():
+            signal.signal(number, handler)
