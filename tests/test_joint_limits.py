@@ -61,9 +61,12 @@ def test_joint_box_refuses_a_margin_that_leaves_no_room(repulsive):
 
 def test_joint_limits_off_leaves_the_law_unchanged_and_on_adds_the_joint_force(repulsive):
     robot, c = repulsive.robot, repulsive.controller
-    kwargs = dict(
-        vehicle=c.vehicle_regions, end_effector=c.end_effector_regions, damping=c.damping, check_reachability=False
-    )
+    kwargs = {
+        "vehicle": c.vehicle_regions,
+        "end_effector": c.end_effector_regions,
+        "damping": c.damping,
+        "check_reachability": False,
+    }
     off = RegionController(robot, **kwargs)
     on = RegionController(robot, joint_limits=True, **kwargs)
     zeta = np.linspace(-0.1, 0.1, robot.nv)

@@ -255,7 +255,7 @@ def test_region_verdicts_in_plain_words():
     )
     assert (
         region_verdict(record(0.5, 0.001, 0.001), nan, at_rest=True)
-        == "not entered: converged to 0.1 cm outside of its boundary (at rest, no longer approaching)"
+        == "not entered: converged 0.1 cm outside its boundary (at rest, no longer approaching)"
     )
     assert region_verdict(record(0.5, 0.2, 0.2), nan, at_rest=False) == "not entered: 0.2 m outside, still moving"
     # a run stopped by Ctrl-C has converged to nothing: it says where the point was when it stopped

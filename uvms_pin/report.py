@@ -34,21 +34,19 @@ def _length(value: float, unit: str) -> str:
 INSIDE_TOLERANCE = 1e-6
 #: The last fraction of a run's samples over which a distance's trend is measured.
 TREND_WINDOW = 0.1
-#: A distance is "no longer falling" when it fell by less than this fraction of itself over the
-#: trend window: at that pace it would take ten more such windows to halve.
-FLAT = 0.01
 
 
 def trend(t, distance) -> float:
     """How fast ``distance`` (N,) fell over the last :data:`TREND_WINDOW` of the samples at times ``t`` (N,):
-    a rate (units per s), > 0 while approaching, < 0 while moving away, 0 when no longer falling
-    (a fall of less than :data:`FLAT` of the final distance, or :data:`INSIDE_TOLERANCE`)."""
+    a rate (units per s), > 0 while approaching, < 0 while moving away, 0 when no longer falling: a
+    change of at most :data:`INSIDE_TOLERANCE`, round-off. Any slower fall is still a fall: a region
+    gain of 1e-6 moves a point by micrometres a second, unopposed, and that is no convergence."""
     n = len(distance)
     if n < 2:
         return 0.0
     k = min(n - 2, int(np.floor((1.0 - TREND_WINDOW) * (n - 1))))
     fall = float(distance[k] - distance[-1])
-    if abs(fall) <= FLAT * float(distance[-1]) + INSIDE_TOLERANCE:
+    if abs(fall) <= INSIDE_TOLERANCE:
         return 0.0
     span = float(t[-1] - t[k])
     return fall / span if span > 0 else 0.0
@@ -89,7 +87,7 @@ def region_verdict(record, entered: float, at_rest: bool, stopped: bool = False,
         return f"{head}{where}, still moving"
     if held:
         return f"{head}held {where} at rest by {held}"
-    return f"{head}converged to {where} of its boundary (at rest, no longer approaching)"
+    return f"{head}converged {where} its boundary (at rest, no longer approaching)"
 
 
 def _real_time(simulated: float, wall: float) -> str:
@@ -210,7 +208,7 @@ def describe_current(description: dict, series) -> str:
     series = series.T
     mean = series.mean(axis=1)
     words = (
-        ", ".join(f"{abs(v):.3g} m/s {names[v < 0]}" for v, names in zip(mean, _DIRECTIONS) if abs(v) > 1e-12)
+        ", ".join(f"{abs(v):.3g} m/s {names[int(v < 0)]}" for v, names in zip(mean, _DIRECTIONS) if abs(v) > 1e-12)
         or "still"
     )
     if np.ptp(series, axis=1).max() > 1e-9:

@@ -76,9 +76,7 @@ class JointBox:
         self.limits = joint_limits(robot)
         model = robot.model
         self.q_index = np.array([limit.index for limit in self.limits], dtype=int)
-        self.v_index = np.array(
-            [model.joints[model.getJointId(limit.joint)].idx_v for limit in self.limits], dtype=int
-        )
+        self.v_index = np.array([model.joints[model.getJointId(limit.joint)].idx_v for limit in self.limits], dtype=int)
         lower = np.array([limit.lower for limit in self.limits], dtype=float) + self.margin
         upper = np.array([limit.upper for limit in self.limits], dtype=float) - self.margin
         for limit, low, high in zip(self.limits, lower, upper):
