@@ -1,16 +1,29 @@
 """Figures like the paper's Figs. 5-9 (matplotlib, an optional dependency).
 
-* :func:`plot_positions`: positions against time with the region bounds;
+* :func:`plot_positions`: positions against time, with the bounds of the
+  regions that are bounds on one axis (a box's side, a one-axis band); a
+  sphere or an ellipsoid is no bound on any one axis, and is drawn as what
+  it is, a disc, in the plane of :func:`plot_paths`;
 * :func:`plot_paths`: paths in a vertical or horizontal plane with the
-  regions and obstacles drawn (depth pointing down, as in NED);
-* :func:`plot_lyapunov`: ``V(t)`` and the measured against the predicted
-  ``dV/dt`` (eqs. 25 and 30).
+  regions and obstacles drawn (depth pointing down, as in NED); ``zoom``
+  for the final approach;
+* :func:`plot_distances`: each region's distance against time, on a log
+  scale (inside reads as a gap);
+* :func:`plot_thrusters`: thrust per thruster, its limits and the
+  saturation, against time (a run with thrusters);
+* :func:`plot_lyapunov`: ``V(t)`` and the power it loses, ``-dV/dt``,
+  measured and predicted (eqs. 25 and 30), both on log scales: a rise of V
+  is marked, not folded into a symlog axis whose linear band reads as an
+  event.
 
 Each returns the matplotlib figure and writes it when given a path.
+:func:`save_figures` draws only what the run has: no region figure without
+regions, no Lyapunov figure without ``V``, no thrust figure without thrusters.
 """
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -20,10 +33,30 @@ from .regions import AXES
 from .result import SimulationResult
 from .validation import choice, figure_file, output_directory
 
-__all__ = ["FIGURES", "plot_lyapunov", "plot_paths", "plot_positions", "save_figures"]
+__all__ = [
+    "FIGURES",
+    "plot_distances",
+    "plot_lyapunov",
+    "plot_paths",
+    "plot_positions",
+    "plot_thrusters",
+    "save_figures",
+]
 
-#: The files :func:`save_figures` may write (``paths_xy.png`` only for a run that leaves the x-z plane).
-FIGURES = ("positions.png", "paths_xz.png", "lyapunov.png", "paths_xy.png")
+#: The files :func:`save_figures` may write (``paths_xy.png`` only for a run that leaves the x-z plane;
+#: the others as :func:`save_figures` says). Any of them it does not write is removed, so that every figure
+#: in a folder belongs to the last run drawn there.
+FIGURES = (
+    "positions.png",
+    "paths_xz.png",
+    "lyapunov.png",
+    "paths_xy.png",
+    "distances.png",
+    "approach.png",
+    "thrusters.png",
+)
+#: The final approach (:func:`plot_paths` with ``zoom``): the last fraction of the samples.
+APPROACH = 0.2
 
 _VEHICLE, _END_EFFECTOR, _REGION, _REPULSIVE, _CURRENT = "#1f5fa8", "#c8611a", "#2e9e52", "#d62728", "#17becf"
 
@@ -68,7 +101,9 @@ def _bounds(result, point, index):
         if region.point != point:
             continue
         for drawable in region.drawables:
-            if index not in drawable.indices or drawable.kind not in ("box", "sphere"):
+            # a box's side bounds its axis; a sphere bounds one axis only when it has only that one
+            one_axis = drawable.kind == "box" or (drawable.kind == "sphere" and len(drawable.indices) == 1)
+            if index not in drawable.indices or not one_axis:
                 continue
             k = drawable.indices.index(index)
             half = drawable.size[k] if drawable.kind == "box" else drawable.size[0]
@@ -96,7 +131,8 @@ def plot_positions(result, path=None):
             ax.grid(alpha=0.3)
             ax.legend(loc="lower right", fontsize=8)
             if row == 0:
-                ax.set_title(f"{label} position, region bounds dashed")
+                bounded = any(_bounds(result, point, i) for i in axes_used)
+                ax.set_title(f"{label} position" + (", box bounds dashed" if bounded else ""))
     for ax in grid[-1]:
         ax.set_xlabel("time (s)")
     figure.tight_layout()
@@ -156,11 +192,15 @@ def _draw_current(ax, result, plane):
     ax.annotate(f"current {speed:.3g} m/s", xy=start + scale * arrow, color=_CURRENT, fontsize=8)
 
 
-def plot_paths(result, path=None, plane=("x", "z")):
+def plot_paths(result, path=None, plane=("x", "z"), zoom: bool = False):
     """Paths of the vehicle and the end effector in a plane, with the regions (Figs. 6, 8, 9).
+
+    A region is drawn as its silhouette in the plane: a sphere as a circle of
+    its radius, a box as a rectangle, an ellipsoid as an ellipse.
 
     Args:
         plane: two of ``"x"``, ``"y"``, ``"z"`` (earth frame, NED): the page's horizontal and vertical axes.
+        zoom: show only the final approach: the last :data:`APPROACH` of the samples, and the regions there.
     """
     path = _checked(result, path, "plot_paths")
     if not isinstance(plane, (tuple, list)) or len(plane) != 2 or plane[0] == plane[1]:
@@ -179,66 +219,188 @@ def plot_paths(result, path=None, plane=("x", "z")):
     _draw_current(ax, result, (i, j))
     ax.set_xlabel(f"{plane[0]} (m)")
     ax.set_ylabel(f"{plane[1]} (m)" + (" (down)" if plane[1] == "z" else ""))
-    if plane[1] == "z":
+    if plane[1] == "z" and not zoom:
         ax.invert_yaxis()  # NED: depth grows downwards on the page
-    ax.set_aspect("equal", adjustable="datalim")
+    if zoom:
+        _zoom(ax, result, (i, j))
+    else:
+        ax.set_aspect("equal", adjustable="datalim")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=9)
-    ax.set_title(f"paths in the {plane[0]}-{plane[1]} plane: start o, end *")
+    what = f"final approach (last {APPROACH:.0%} of the run)" if zoom else "paths"
+    ax.set_title(f"{what} in the {plane[0]}-{plane[1]} plane: start o, end *")
     figure.tight_layout()
     return _finish(figure, path)
 
 
+def _zoom(ax, result, plane):
+    """Limits around the last :data:`APPROACH` of both paths, with a margin of a fifth of their extent."""
+    start = min(len(result.t) - 1, int(np.floor((1.0 - APPROACH) * (len(result.t) - 1))))
+    points = np.r_[result.eta[start:, list(plane)], result.p_e[start:, list(plane)]]
+    low, high = points.min(axis=0), points.max(axis=0)
+    pad = np.maximum(0.2 * (high - low), 1e-3)  # 1 mm: a run already at rest still gets a window
+    ax.set_xlim(low[0] - pad[0], high[0] + pad[0])
+    depth = (high[1] + pad[1], low[1] - pad[1]) if AXES[plane[1]] == "z" else (low[1] - pad[1], high[1] + pad[1])
+    ax.set_ylim(*depth)  # NED: depth downwards
+
+
+def _masked_positive(values) -> np.ndarray:
+    """``values`` with the non-positive ones NaN (a gap on a log axis)."""
+    values = np.array(values, dtype=float)
+    values[~(values > 0)] = np.nan
+    return values
+
+
 def plot_lyapunov(result, path=None):
-    """``V(t)`` and the measured ``dV/dt`` against the predicted one: the power balance of
-    :meth:`~uvms_pin.controller.RegionController.record`, ``-zeta^T (K_v + D) zeta`` (eq. 30)
-    in still water with the paper's law."""
+    """``V(t)`` and the power it loses, ``-dV/dt``: measured from ``V(t)`` against the predicted power
+    balance of :meth:`~uvms_pin.controller.RegionController.record`, ``-zeta^T (K_v + D) zeta``
+    (eq. 30) in still water with the paper's law.
+
+    Both on log scales. Where the measured ``V`` rose (``dV/dt > 0``), its rate is marked with a red x at
+    ``|dV/dt|``: a log scale has no linear band around zero to invent a kink.
+
+    Raises:
+        UsageError: a result without ``V`` (a controller that records none).
+    """
     path = _checked(result, path, "plot_lyapunov")
+    if not np.isfinite(result.V).any():
+        raise UsageError(
+            "has no Lyapunov function V (its controller records none)",
+            source="plot_lyapunov",
+            field="result",
+            value="V all NaN",
+        )
     plt = _pyplot()
     figure, (top, bottom) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    top.semilogy(result.t, np.maximum(result.V, 1e-300), color="k", lw=1.4)
+    top.semilogy(result.t, _masked_positive(result.V), color="k", lw=1.4)
     top.set_ylabel("V (J)")
     top.grid(alpha=0.3, which="both")
-    top.set_title("Lyapunov function (eq. 25) and its rate (eq. 30)")
+    top.set_title("Lyapunov function (eq. 25) and the power it loses (eq. 30)")
     measured = (
         np.gradient(result.V, result.t) if result.t.size > 1 else np.full(result.t.size, np.nan)
     )  # one sample: no rate
-    bottom.plot(result.t, measured, color="k", lw=1.2, label="dV/dt from V(t)")
+    bottom.semilogy(result.t, _masked_positive(-measured), color="k", lw=1.2, label="-dV/dt from V(t)")
+    rising = measured > 0
+    if rising.any():
+        bottom.semilogy(
+            result.t[rising], measured[rising], "x", color=_REPULSIVE, ms=4, label="V rose: dV/dt > 0 (|dV/dt|)"
+        )
     if "dV/dt predicted" in result.monitors:
-        bottom.plot(
+        bottom.semilogy(
             result.t,
-            result.monitors["dV/dt predicted"],
+            _masked_positive(-result.monitors["dV/dt predicted"]),
             color=_END_EFFECTOR,
             lw=1.0,
             ls="--",
             label="power balance (eq. 30 in still water)",
         )
-    bottom.set_yscale("symlog", linthresh=1e-4)
     bottom.set_xlabel("time (s)")
-    bottom.set_ylabel("dV/dt (W)")
-    bottom.grid(alpha=0.3)
+    bottom.set_ylabel("-dV/dt (W)")
+    bottom.grid(alpha=0.3, which="both")
     bottom.legend(fontsize=8)
     figure.tight_layout()
     return _finish(figure, path)
 
 
+def plot_distances(result, path=None):
+    """Each region's distance against time on a log scale (m, or rad for attitude bounds): a goal region's
+    distance outside it, a keep-out region's depth inside (dotted). Zero (inside a goal, clear of a
+    keep-out) is a gap; a region's entry time is marked.
+
+    Raises:
+        UsageError: a result without regions.
+    """
+    path = _checked(result, path, "plot_distances")
+    if not result.regions:
+        raise UsageError("has no regions to measure distances to", source="plot_distances", field="result", value=0)
+    plt = _pyplot()
+    figure, ax = plt.subplots(figsize=(8, 4.2))
+    for record in result.regions:
+        unit = "rad" if record.uses_attitude else "m"
+        (line,) = ax.semilogy(
+            result.t,
+            _masked_positive(record.distance),
+            lw=1.3,
+            ls=":" if record.repulsive else "-",
+            label=f"{record.key} ({'depth inside, ' if record.repulsive else ''}{unit})",
+        )
+        entered = result.entry_times.get(record.key, float("nan"))
+        if np.isfinite(entered):
+            ax.axvline(entered, color=line.get_color(), lw=0.8, alpha=0.6)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("distance outside (m, rad)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    ax.set_title("distance to each region (a gap: inside; a vertical line: entered)")
+    figure.tight_layout()
+    return _finish(figure, path)
+
+
+def plot_thrusters(result, path=None):
+    """Each thruster's thrust against time (N), its limits dashed, and the share of the samples at which
+    the allocation saturated.
+
+    Raises:
+        UsageError: a run without thrusters.
+    """
+    path = _checked(result, path, "plot_thrusters")
+    if not result.actuators:
+        raise UsageError("has no thrusters (simulate(..., actuation=...))", source="plot_thrusters", field="result")
+    plt = _pyplot()
+    described = result.metadata.get("actuation") or {}
+    thrusts = result.actuators["thrusts"]
+    names = described.get("thrusters") or [f"thruster {k}" for k in range(thrusts.shape[1])]
+    figure, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6.0), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    for k, name in enumerate(names):
+        top.plot(result.t, thrusts[:, k], lw=1.1, label=name)
+    for low, high in {tuple(limits) for limits in described.get("thrust_range", [])}:
+        for bound in (low, high):
+            top.axhline(bound, color="0.4", ls="--", lw=0.9)
+    top.set_ylabel("thrust (N)")
+    top.grid(alpha=0.3)
+    top.legend(fontsize=7, ncol=4, loc="upper right")
+    top.set_title("thrust per thruster (limits dashed) and saturation")
+    saturated = result.actuators["saturated"]
+    bottom.fill_between(result.t, 0, saturated, step="mid", color=_REPULSIVE, alpha=0.5, label="saturated")
+    bottom.set_ylim(-0.05, 1.05)
+    bottom.set_yticks([0, 1], ["no", "yes"])
+    bottom.set_ylabel("saturated")
+    bottom.set_xlabel("time (s)")
+    bottom.grid(alpha=0.3)
+    figure.tight_layout()
+    return _finish(figure, path)
+
+
 def save_figures(result, directory) -> list[Path]:
-    """Positions, paths (x-z, and x-y when the run leaves the plane) and V(t) as PNG files.
+    """The run's figures as PNG files, only those it has: positions; paths in x-z (and x-y when the run
+    leaves the plane) and their final approach; the distances to its regions (with regions); V(t)
+    (with a Lyapunov function); thrust and saturation (with thrusters). Any other of :data:`FIGURES`
+    in ``directory`` is removed: it belonged to an earlier run.
 
     Raises:
         UsageError: a ``directory`` that is a file, or cannot be made or written.
     """
     plt = _pyplot()
+    _checked(result, None, "save_figures")
     directory = output_directory(directory, field="directory", source="save_figures")
-    written = [directory / name for name in FIGURES[:3]]
-    figures = [
-        plot_positions(result, written[0]),
-        plot_paths(result, written[1], ("x", "z")),
-        plot_lyapunov(result, written[2]),
-    ]
+    drawn = {
+        "positions.png": plot_positions,
+        "paths_xz.png": partial(plot_paths, plane=("x", "z")),
+        "approach.png": partial(plot_paths, plane=("x", "z"), zoom=True),
+    }
     if np.ptp(result.eta[:, 1]) > 1e-6 or np.ptp(result.p_e[:, 1]) > 1e-6:
-        written.append(directory / FIGURES[3])
-        figures.append(plot_paths(result, written[-1], ("x", "y")))
-    for figure in figures:
-        plt.close(figure)
+        drawn["paths_xy.png"] = partial(plot_paths, plane=("x", "y"))
+    if result.regions:
+        drawn["distances.png"] = plot_distances
+    if np.isfinite(result.V).any():
+        drawn["lyapunov.png"] = plot_lyapunov
+    if result.actuators:
+        drawn["thrusters.png"] = plot_thrusters
+    for stale in set(FIGURES) - set(drawn):
+        (directory / stale).unlink(missing_ok=True)
+    written = []
+    for name in FIGURES:
+        if name in drawn:
+            written.append(directory / name)
+            plt.close(drawn[name](result, written[-1]))
     return written
