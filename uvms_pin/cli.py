@@ -6,7 +6,8 @@
     uvms-pin hydro MODEL --out FILE [--replace] [--panels N]
     uvms-pin list
     uvms-pin sweep SPEC.toml [--out DIR] [--workers N | --scheduler ADDRESS] [--allow-xacro]
-    uvms-pin plot-sweep DIR --x KEY [--y KEY] --metric COLUMN [--kind auto|heatmap|scatter] [--output FILE]
+    uvms-pin plot-sweep DIR --x KEY [--y KEY] --metric COLUMN [--kind auto|heatmap|scatter] [--by case|KEY]
+                        [--output FILE]
     uvms-pin --version
 
 A result file describes itself (:mod:`uvms_pin.result`): ``view`` needs no
@@ -267,7 +268,8 @@ def _sweep(args) -> int:
 def _plot_sweep(args) -> int:
     from .study import save_sweep_plot
 
-    print(f"written: {save_sweep_plot(args.directory, args.x, args.metric, args.y, args.kind, args.output)}")
+    written = save_sweep_plot(args.directory, args.x, args.metric, args.y, args.kind, args.output, args.by)
+    print(f"written: {written}")
     return 0
 
 
@@ -355,7 +357,10 @@ def _parser() -> argparse.ArgumentParser:
     plot.add_argument(
         "--kind", default="auto", choices=("auto", "heatmap", "scatter"), help="the kind of figure (default auto)"
     )
-    plot.add_argument("--output", help="the PNG file (default DIR/<metric>_by_<x>[_<y>].png)")
+    plot.add_argument("--output", help="the PNG file (default DIR/<metric>_by_<x>[_<y>][_per_<by>].png)")
+    plot.add_argument(
+        "--by", help="separate the runs: 'case' (the spec's [cases]) or a column; a series or panel per group"
+    )
     return parser
 
 

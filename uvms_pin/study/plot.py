@@ -8,10 +8,16 @@
 A key that holds vectors (``controller.damping``) is read one entry at a
 time: ``controller.damping[0]``. The column ``ok`` is 1 for the runs whose
 ``status`` is ``ok`` and 0 for the others, so that its mean is a success rate.
+
+``by`` separates the runs into groups: by a column's values (``by="controller.damping[0]"``),
+or ``by="case"``, by the spec's ``[cases]`` (the combination of their keys' values, which the
+table's parquet metadata names). A scatter then draws one series per group, with a legend; a
+heatmap draws one panel per group.
 """
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -20,6 +26,7 @@ import numpy as np
 from ..errors import ModelFileNotFoundError, StudyError
 from ..plotting import _finish, _pyplot
 from ..validation import choice, figure_file, suggestion
+from .store import METADATA_KEY
 
 __all__ = ["HEATMAP_LIMIT", "KINDS", "plot_sweep", "read_table", "save_sweep_plot", "sweep_column"]
 
@@ -36,12 +43,15 @@ def read_table(source):
 
     if isinstance(source, pd.DataFrame):
         return source
+    import pyarrow.parquet as pq
+
     path = Path(source)
     path = path / "runs.parquet" if path.is_dir() else path
     if not path.is_file():
         raise ModelFileNotFoundError("no sweep table here (runs.parquet)", source=path, field="path", value=str(path))
     try:
-        return pd.read_parquet(path)
+        table = pd.read_parquet(path)
+        record = (pq.read_schema(path).metadata or {}).get(METADATA_KEY)
     except (OSError, ValueError) as exc:  # pyarrow's ArrowInvalid is a ValueError
         raise StudyError(
             f"is not a sweep table (a parquet file written by uvms-pin sweep): {exc}",
@@ -49,6 +59,39 @@ def read_table(source):
             field="file",
             value=None,
         ) from None
+    if record is not None:  # the spec's [cases] keys, for by="case"
+        table.attrs["cases"] = json.loads(record).get("study", {}).get("keys", {}).get("cases", [])
+    return table
+
+
+def _groups(table, by: str | None) -> list[tuple[str, np.ndarray]]:
+    """``(label, rows)`` of each group of runs (one group of every row without ``by``)."""
+    if by is None:
+        return [("", np.ones(len(table), dtype=bool))]
+    if by == "case":
+        keys = table.attrs.get("cases")
+        if not keys:
+            raise StudyError(
+                "needs a spec with [cases] (and a table read from its runs.parquet, which names them)",
+                source="plot_sweep",
+                field="by",
+                value=by,
+            )
+        missing = [key for key in keys if key not in table]
+        if missing:
+            raise StudyError(f"names case keys the table lacks: {missing}", source="plot_sweep", field="by", value=by)
+        labels = [", ".join(f"{key} = {_value(row[key])}" for key in keys) for _, row in table[keys].iterrows()]
+    else:
+        labels = [f"{by} = {value:g}" for value in sweep_column(table, by, "by")]
+    labels = np.array(labels, dtype=object)
+    return [(label, labels == label) for label in dict.fromkeys(labels.tolist())]
+
+
+def _value(value) -> str:
+    """A case key's value in a label: a number, or a vector's numbers."""
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(f"{float(v):g}" for v in value) + "]"
+    return f"{value:g}" if isinstance(value, (int, float, np.number)) else str(value)
 
 
 def sweep_column(table, name: str, field: str) -> np.ndarray:
@@ -87,7 +130,7 @@ def sweep_column(table, name: str, field: str) -> np.ndarray:
         ) from None
 
 
-def plot_sweep(table, x: str, metric: str, y: str | None = None, kind: str = "auto", path=None):
+def plot_sweep(table, x: str, metric: str, y: str | None = None, kind: str = "auto", path=None, by=None):
     """Draw ``metric`` against the key ``x`` (and ``y``) of a sweep (module docstring).
 
     Args:
@@ -96,6 +139,7 @@ def plot_sweep(table, x: str, metric: str, y: str | None = None, kind: str = "au
         metric: the column to show (``ok`` for success).
         kind: ``"auto"``, ``"heatmap"`` (needs ``y``) or ``"scatter"``.
         path: where to write the figure, if anywhere.
+        by: ``"case"`` or a column: one series (scatter) or panel (heatmap) per group of runs.
 
     Returns:
         The matplotlib figure.
@@ -113,14 +157,31 @@ def plot_sweep(table, x: str, metric: str, y: str | None = None, kind: str = "au
         kind = (
             "heatmap" if ys is not None and max(len(np.unique(xs)), len(np.unique(ys))) <= HEATMAP_LIMIT else "scatter"
         )
+    groups = _groups(table, by)
     plt = _pyplot()
-    figure, ax = plt.subplots(figsize=(7, 5))
-    (_heatmap if kind == "heatmap" else _scatter)(figure, ax, xs, ys, values, metric)
-    ax.set_xlabel(x)
-    ax.set_ylabel(metric if ys is None else y)
-    missing = int(np.isnan(values).sum())
-    ax.set_title(f"{metric}: {len(values)} runs" + (f" ({missing} without a value)" if missing else ""))
+    panels = len(groups) if kind == "heatmap" else 1
+    figure, axes = plt.subplots(1, panels, figsize=(7 * panels, 5), squeeze=False)
+    if kind == "heatmap":
+        for ax, (label, rows) in zip(axes[0], groups):
+            _heatmap(figure, ax, xs[rows], ys[rows], values[rows], metric)
+            _label(ax, x, y, metric, values[rows], label)
+    else:
+        ax = axes[0, 0]
+        for k, (label, rows) in enumerate(groups):
+            _scatter(figure, ax, xs[rows], None if ys is None else ys[rows], values[rows], metric, label, k)
+        if by is not None:
+            ax.legend(loc="best", fontsize=8)
+        _label(ax, x, y, metric, values, "")
+    figure.tight_layout()
     return _finish(figure, path)
+
+
+def _label(ax, x, y, metric, values, group: str):
+    ax.set_xlabel(x)
+    ax.set_ylabel(metric if y is None else y)
+    missing = int(np.isnan(values).sum())
+    title = f"{metric}: {len(values)} runs" + (f" ({missing} without a value)" if missing else "")
+    ax.set_title(f"{group}\n{title}" if group else title, fontsize=9 if group else None)
 
 
 def _heatmap(figure, ax, xs, ys, values, metric):
@@ -157,27 +218,38 @@ def _heatmap(figure, ax, xs, ys, values, metric):
     figure.colorbar(image, ax=ax, label=metric if counts.max() <= 1 else f"{metric} (mean per cell)")
 
 
-def _scatter(figure, ax, xs, ys, values, metric):
-    """``x`` against ``y`` coloured by the value (runs without one hollow), or the value against ``x``."""
+#: The markers of a scatter's groups, in turn.
+_MARKERS = "os^Dvp*hX"
+
+
+def _scatter(figure, ax, xs, ys, values, metric, label: str = "", k: int = 0):
+    """``x`` against ``y`` coloured by the value (runs without one hollow), or the value against ``x``;
+    group ``k`` (named ``label``) takes the k-th marker."""
     known = np.isfinite(values)
+    marker = _MARKERS[k % len(_MARKERS)]
     if ys is None:
-        ax.scatter(xs[known], values[known], s=14)
+        ax.scatter(xs[known], values[known], s=14, marker=marker, label=label or None)
         return
-    points = ax.scatter(xs[known], ys[known], c=values[known], s=18, cmap="viridis")
-    ax.scatter(xs[~known], ys[~known], s=18, facecolors="none", edgecolors="0.5", label="no value")
-    if (~known).any():
+    points = ax.scatter(xs[known], ys[known], c=values[known], s=18, cmap="viridis", marker=marker, label=label or None)
+    ax.scatter(xs[~known], ys[~known], s=18, marker=marker, facecolors="none", edgecolors="0.5", label="no value")
+    if (~known).any() and not label:
         ax.legend(loc="best")
-    figure.colorbar(points, ax=ax, label=metric)
+    if k == 0:
+        figure.colorbar(points, ax=ax, label=metric)
 
 
-def save_sweep_plot(directory, x: str, metric: str, y: str | None = None, kind: str = "auto", output=None) -> Path:
-    """:func:`plot_sweep` of ``DIR/runs.parquet``, written to ``output`` (default ``DIR/<metric>_by_<x>[_<y>].png``)."""
+def save_sweep_plot(
+    directory, x: str, metric: str, y: str | None = None, kind: str = "auto", output=None, by=None
+) -> Path:
+    """:func:`plot_sweep` of ``DIR/runs.parquet``, written to ``output`` (default
+    ``DIR/<metric>_by_<x>[_<y>][_per_<by>].png``)."""
     plt = _pyplot()
     directory = Path(directory)
     if output is None:
         name = "_".join(
-            re.sub(r"[^A-Za-z0-9.\-]+", "_", part).strip("_") for part in (metric, "by", x, *([y] if y else []))
+            re.sub(r"[^A-Za-z0-9.\-]+", "_", part).strip("_")
+            for part in (metric, "by", x, *([y] if y else []), *(["per", by] if by else []))
         )
         output = (directory if directory.is_dir() else directory.parent) / f"{name}.png"
-    plt.close(plot_sweep(directory, x, metric, y, kind, output))
+    plt.close(plot_sweep(directory, x, metric, y, kind, output, by))
     return Path(output)

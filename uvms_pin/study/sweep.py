@@ -18,15 +18,25 @@ taken down ``allowed-failures`` workers: :data:`ALLOWED_FAILURES` for the
 local cluster, the scheduler's own setting (``distributed.scheduler.allowed-failures``,
 3 by default) for an existing one. Dask's per-task ``retries`` are for tasks
 that raise, which a run never does: it records its error instead.
+
+Progress: a bar on a terminal; piped (stderr not a terminal), a line every
+:data:`~uvms_pin.simulation.watch.PROGRESS_INTERVAL` s of wall time, as
+``uvms-pin run`` writes, and one at the end. Ctrl-C cancels the runs in
+flight; a local cluster's workers log only errors (a cancelled run would
+log a ``CancelledError`` warning each), and this process's Dask loggers are
+quieted while the cluster shuts down.
 """
 
 from __future__ import annotations
 
+import logging
 import os
 import sys
+import time
 from contextlib import contextmanager
 
 from ..errors import StudyError
+from ..simulation.watch import PROGRESS_INTERVAL, progress_mode
 from ..validation import integer, string
 from .run import run_case, status_of
 from .spec import SweepSpec, read_spec
@@ -40,6 +50,8 @@ ALLOWED_FAILURES = 3
 MAX_WORKERS_PER_CORE = 4
 #: Where the local cluster's scheduler, workers and dashboard listen: this machine only.
 LOOPBACK = "127.0.0.1"
+#: The loggers that report an interrupted sweep's cancelled futures, one line each.
+_DASK_LOGGERS = ("distributed", "asyncio", "tornado")
 
 
 def require_study():
@@ -75,7 +87,8 @@ def sweep(
         out: the output directory (``runs.parquet``, the parts, the results);
             None to keep the rows in memory only. A rerun into the same
             directory makes only the runs it does not hold yet.
-        progress: show a progress bar; by default only on a terminal.
+        progress: True for a progress bar, False for none; None (the default) for a bar on a
+            terminal and a line on stderr every ``PROGRESS_INTERVAL`` s otherwise.
         allow_xacro: build ``.xacro`` model files (expanding one runs the Python code
             it holds: trust it as a program); refused by default.
 
@@ -99,14 +112,14 @@ def sweep(
     _refuse_xacro(plan, allow_xacro)
     with RunStore(plan, out) as store:
         try:
-            _make(plan, store, workers, scheduler, sys.stderr.isatty() if progress is None else progress, allow_xacro)
+            _make(plan, store, workers, scheduler, progress_mode(progress), allow_xacro)
         finally:
             store.flush(force=True)  # runs.parquet rebuilt from the runs on disk, even when interrupted
         return store.table()
 
 
-def _make(plan: SweepSpec, store: RunStore, workers, scheduler, show: bool, allow_xacro: bool):
-    """Make the runs the store does not hold yet."""
+def _make(plan: SweepSpec, store: RunStore, workers, scheduler, show: str | None, allow_xacro: bool):
+    """Make the runs the store does not hold yet (``show``: a :func:`progress_mode`)."""
     todo = store.missing()
     done = len(plan.runs) - len(todo)
     if not todo:
@@ -120,7 +133,8 @@ def _make(plan: SweepSpec, store: RunStore, workers, scheduler, show: bool, allo
             else _plural(len(todo), "run")
         )
         print(f"uvms-pin sweep: {runs} on {count}; dashboard: {client.dashboard_link}", flush=True)
-        _gather(client, plan, todo, store, show, allow_xacro)
+        with _quiet_when_interrupted():
+            _gather(client, plan, todo, store, show, allow_xacro)
 
 
 def _refuse_xacro(plan: SweepSpec, allow_xacro: bool):
@@ -173,6 +187,40 @@ def _checked_cluster(workers, scheduler) -> int | None:
 
 
 @contextmanager
+def _quiet_when_interrupted():
+    """On Ctrl-C, quiet Dask's loggers (:data:`_DASK_LOGGERS`) until the process ends: the cancelled
+    futures and the cluster's shutdown would log a ``CancelledError`` each, after the sweep has said
+    that it was interrupted and where its rows are."""
+    try:
+        yield
+    except KeyboardInterrupt:
+        for name in _DASK_LOGGERS:
+            logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+        raise
+
+
+class _Lines:
+    """Progress as lines on stderr, one every :data:`PROGRESS_INTERVAL` s and one at the end."""
+
+    def __init__(self, total: int):
+        self.total, self.done, self.failed = total, 0, 0
+        self.began = self.last = time.monotonic()
+
+    def update(self, rows) -> None:
+        self.done += len(rows)
+        self.failed += sum(row.get("status") != "ok" for row in rows)
+        now = time.monotonic()
+        if now - self.last >= PROGRESS_INTERVAL or self.done == self.total:
+            self.last = now
+            failed = f", {self.failed} failed" if self.failed else ""
+            print(
+                f"uvms-pin sweep: {self.done}/{self.total} runs done{failed} ({now - self.began:.0f} s)",
+                file=sys.stderr,
+                flush=True,
+            )
+
+
+@contextmanager
 def _client(workers, scheduler):
     """A ``distributed.Client`` of an existing scheduler, or of a new local cluster (closed at the end)."""
     import dask
@@ -191,13 +239,20 @@ def _client(workers, scheduler):
     n = (os.cpu_count() or 1) if workers is None else workers
     with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
         cluster = LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, host=LOOPBACK, dashboard_address=f"{LOOPBACK}:8787"
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            host=LOOPBACK,
+            dashboard_address=f"{LOOPBACK}:8787",
+            # the workers' own warnings are a cancelled run's CancelledError, one per run in flight on Ctrl-C;
+            # a run's failure is in its row (status), and a worker's errors still show
+            silence_logs=logging.ERROR,
         )
     with cluster, Client(cluster) as client:
         yield client
 
 
-def _gather(client, plan: SweepSpec, todo, store: RunStore, show: bool, allow_xacro: bool):
+def _gather(client, plan: SweepSpec, todo, store: RunStore, show: str | None, allow_xacro: bool):
     """Submit the runs, record each as it finishes; cancel what is left if interrupted."""
     from distributed import as_completed
     from tqdm import tqdm
@@ -206,13 +261,17 @@ def _gather(client, plan: SweepSpec, todo, store: RunStore, show: bool, allow_xa
         client.submit(run_case, str(plan.scenario), run.overrides, plan.save_results, allow_xacro, pure=False): run
         for run in todo
     }
-    bar = tqdm(total=len(todo), unit="run", desc="sweep", disable=not show)
+    bar = tqdm(total=len(todo), unit="run", desc="sweep", disable=show != "bar")
+    lines = _Lines(len(todo)) if show == "lines" else None
     # results come with their futures, in batches: no round trip to a worker per run
     completed = as_completed(list(pending), with_results=True, raise_errors=False)
     try:
         for batch in completed.batches():
-            store.add([(pending.pop(future), *_outcome(value)) for future, value in batch])
+            outcomes = [(pending.pop(future), *_outcome(value)) for future, value in batch]
+            store.add(outcomes)
             bar.update(len(batch))
+            if lines is not None:
+                lines.update([row for _, row, _, _ in outcomes])
     finally:
         bar.close()
         if pending:
