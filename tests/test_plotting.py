@@ -17,6 +17,7 @@ from uvms_pin.cli import main
 from uvms_pin.errors import UsageError
 from uvms_pin.plotting import (
     FIGURES,
+    plot_approach,
     plot_distances,
     plot_lyapunov,
     plot_paths,
@@ -115,13 +116,17 @@ def test_thrust_per_thruster_with_a_legend_and_the_saturation(thrusters):
         plot_thrusters(load_scenario("paper_square").run(duration=0.5, progress=False))
 
 
-def test_final_approach_zoom_frames_the_last_fifth(spatial):
-    full, zoomed = plot_paths(spatial), plot_paths(spatial, zoom=True)
-    (x0, x1), (z0, z1) = zoomed.axes[0].get_xlim(), zoomed.axes[0].get_ylim()
-    end = np.r_[spatial.eta[-1, [0, 2]], spatial.p_e[-1, [0, 2]]].reshape(2, 2)
-    assert np.all((x0 < end[:, 0]) & (end[:, 0] < x1)) and np.all((z1 < end[:, 1]) & (end[:, 1] < z0))  # z down
-    assert x1 - x0 < np.ptp(full.axes[0].get_xlim())
-    assert "final approach" in zoomed.axes[0].get_title()
+def test_final_approach_zooms_on_each_point_with_its_region_in_view(spatial):
+    full, zoomed = plot_paths(spatial), plot_approach(spatial)
+    width = np.ptp(full.axes[0].get_xlim())
+    for ax, series, point in zip(zoomed.axes, (spatial.eta, spatial.p_e), ("vehicle", "end_effector")):
+        (x0, x1), (z0, z1) = ax.get_xlim(), ax.get_ylim()
+        x, z = series[-1, [0, 2]]
+        assert x0 < x < x1 and z1 < z < z0  # z downwards (NED)
+        assert x1 - x0 < width  # a zoom
+        gap = min(r.distance[-1] for r in spatial.regions if r.point == point and not r.repulsive)
+        assert min(x1 - x0, z0 - z1) >= 2 * gap  # the nearest region's boundary within reach of the frame
+    assert "final approach" in zoomed.get_suptitle()
     plt.close(full)
     plt.close(zoomed)
 

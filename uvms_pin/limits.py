@@ -12,12 +12,14 @@ uvms-pin's choice, the same for every run:
   :class:`~uvms_pin.errors.StateError` naming ``q0``, the joint and its
   limits, and a scenario a :class:`~uvms_pin.errors.ScenarioError` naming
   ``initial.joints``;
-* **a run that leaves them is reported, not enforced**: the result's
+* **a run that leaves them is reported**: the result's
   ``metadata["joint_limits"]`` gives, for each joint with limits, its
   bounds, the first time it was outside them (None: never) and the largest
-  excess, and the summary says so in words. Nothing pushes a joint back: a
-  real arm's end stops would add forces the model does not have, and a
-  clipped position would break the equations of motion.
+  excess, and the summary says so in words. The plant has no end stops (a
+  real arm's would add forces the model does not have, and a clipped
+  position would break the equations of motion); a controller keeps the
+  joints in: :class:`~uvms_pin.controller.joint_box.JointBox`, a region on
+  the joint angles, with ``RegionController(..., joint_limits=True)``.
 """
 
 from __future__ import annotations

@@ -5,8 +5,8 @@
   sphere or an ellipsoid is no bound on any one axis, and is drawn as what
   it is, a disc, in the plane of :func:`plot_paths`;
 * :func:`plot_paths`: paths in a vertical or horizontal plane with the
-  regions and obstacles drawn (depth pointing down, as in NED); ``zoom``
-  for the final approach;
+  regions and obstacles drawn (depth pointing down, as in NED);
+* :func:`plot_approach`: the final approach of each point, zoomed;
 * :func:`plot_distances`: each region's distance against time, on a log
   scale (inside reads as a gap);
 * :func:`plot_thrusters`: thrust per thruster, its limits and the
@@ -35,6 +35,7 @@ from .validation import choice, figure_file, output_directory
 
 __all__ = [
     "FIGURES",
+    "plot_approach",
     "plot_distances",
     "plot_lyapunov",
     "plot_paths",
@@ -192,7 +193,33 @@ def _draw_current(ax, result, plane):
     ax.annotate(f"current {speed:.3g} m/s", xy=start + scale * arrow, color=_CURRENT, fontsize=8)
 
 
-def plot_paths(result, path=None, plane=("x", "z"), zoom: bool = False):
+def _plane(plane, source: str) -> tuple[int, int]:
+    """The indices of two different position axes (``("x", "z")``)."""
+    if not isinstance(plane, (tuple, list)) or len(plane) != 2 or plane[0] == plane[1]:
+        raise UsageError("must be two different axes, e.g. ('x', 'z')", source=source, field="plane", value=plane)
+    i, j = (AXES.index(choice(axis, AXES[:3], field="plane", source=source, error=UsageError)) for axis in plane)
+    return i, j
+
+
+def _draw_paths(ax, result, plane, points=(("vehicle", _VEHICLE), ("end effector", _END_EFFECTOR))):
+    """The regions, the paths of ``points`` (start o, end *) and the current, on one axis of the plane."""
+    i, j = plane
+    for region in result.regions:
+        for drawable in region.drawables:
+            _draw_region(ax, drawable, plane)
+    for label, colour in points:
+        series = result.eta if label == "vehicle" else result.p_e
+        ax.plot(series[:, i], series[:, j], color=colour, lw=1.6, label=label)
+        ax.plot(*series[0, [i, j]], "o", color=colour, ms=5)
+        ax.plot(*series[-1, [i, j]], "*", color=colour, ms=10)
+    _draw_current(ax, result, plane)
+    ax.set_xlabel(f"{AXES[i]} (m)")
+    ax.set_ylabel(f"{AXES[j]} (m)" + (" (down)" if AXES[j] == "z" else ""))
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=9)
+
+
+def plot_paths(result, path=None, plane=("x", "z")):
     """Paths of the vehicle and the end effector in a plane, with the regions (Figs. 6, 8, 9).
 
     A region is drawn as its silhouette in the plane: a sphere as a circle of
@@ -200,48 +227,49 @@ def plot_paths(result, path=None, plane=("x", "z"), zoom: bool = False):
 
     Args:
         plane: two of ``"x"``, ``"y"``, ``"z"`` (earth frame, NED): the page's horizontal and vertical axes.
-        zoom: show only the final approach: the last :data:`APPROACH` of the samples, and the regions there.
     """
     path = _checked(result, path, "plot_paths")
-    if not isinstance(plane, (tuple, list)) or len(plane) != 2 or plane[0] == plane[1]:
-        raise UsageError("must be two different axes, e.g. ('x', 'z')", source="plot_paths", field="plane", value=plane)
-    i, j = (AXES.index(choice(axis, AXES[:3], field="plane", source="plot_paths", error=UsageError)) for axis in plane)
+    i, j = _plane(plane, "plot_paths")
     plt = _pyplot()
     figure, ax = plt.subplots(figsize=(6.2, 6.0))
-    for region in result.regions:
-        for drawable in region.drawables:
-            _draw_region(ax, drawable, (i, j))
-    ax.plot(result.eta[:, i], result.eta[:, j], color=_VEHICLE, lw=1.6, label="vehicle")
-    ax.plot(result.p_e[:, i], result.p_e[:, j], color=_END_EFFECTOR, lw=1.6, label="end effector")
-    for series, colour in ((result.eta, _VEHICLE), (result.p_e, _END_EFFECTOR)):
-        ax.plot(*series[0, [i, j]], "o", color=colour, ms=5)
-        ax.plot(*series[-1, [i, j]], "*", color=colour, ms=10)
-    _draw_current(ax, result, (i, j))
-    ax.set_xlabel(f"{plane[0]} (m)")
-    ax.set_ylabel(f"{plane[1]} (m)" + (" (down)" if plane[1] == "z" else ""))
-    if plane[1] == "z" and not zoom:
+    _draw_paths(ax, result, (i, j))
+    if AXES[j] == "z":
         ax.invert_yaxis()  # NED: depth grows downwards on the page
-    if zoom:
-        _zoom(ax, result, (i, j))
-    else:
-        ax.set_aspect("equal", adjustable="datalim")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=9)
-    what = f"final approach (last {APPROACH:.0%} of the run)" if zoom else "paths"
-    ax.set_title(f"{what} in the {plane[0]}-{plane[1]} plane: start o, end *")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(f"paths in the {AXES[i]}-{AXES[j]} plane: start o, end *")
     figure.tight_layout()
     return _finish(figure, path)
 
 
-def _zoom(ax, result, plane):
-    """Limits around the last :data:`APPROACH` of both paths, with a margin of a fifth of their extent."""
+def plot_approach(result, path=None, plane=("x", "z")):
+    """The final approach: the vehicle's and the end effector's paths over the last :data:`APPROACH`
+    of the run, each in a panel of its own, framed on those samples and on how far the point ends from
+    its nearest goal region (so that the region's boundary is in view).
+
+    Args:
+        plane: as for :func:`plot_paths`.
+    """
+    path = _checked(result, path, "plot_approach")
+    i, j = _plane(plane, "plot_approach")
+    plt = _pyplot()
+    figure, axes = plt.subplots(1, 2, figsize=(11, 5.2))
     start = min(len(result.t) - 1, int(np.floor((1.0 - APPROACH) * (len(result.t) - 1))))
-    points = np.r_[result.eta[start:, list(plane)], result.p_e[start:, list(plane)]]
-    low, high = points.min(axis=0), points.max(axis=0)
-    pad = np.maximum(0.2 * (high - low), 1e-3)  # 1 mm: a run already at rest still gets a window
-    ax.set_xlim(low[0] - pad[0], high[0] + pad[0])
-    depth = (high[1] + pad[1], low[1] - pad[1]) if AXES[plane[1]] == "z" else (low[1] - pad[1], high[1] + pad[1])
-    ax.set_ylim(*depth)  # NED: depth downwards
+    for ax, (label, colour) in zip(axes, (("vehicle", _VEHICLE), ("end effector", _END_EFFECTOR))):
+        _draw_paths(ax, result, (i, j), points=((label, colour),))
+        series = (result.eta if label == "vehicle" else result.p_e)[start:, [i, j]]
+        point = "vehicle" if label == "vehicle" else "end_effector"
+        gaps = [float(r.distance[-1]) for r in result.regions if r.point == point and not r.repulsive]
+        low, high = series.min(axis=0), series.max(axis=0)
+        # a fifth of the motion, the distance left to the nearest region, at least 1 mm (a point at rest)
+        pad = np.maximum(np.maximum(0.2 * (high - low), 1.5 * min(gaps, default=0.0)), 1e-3)
+        ax.set_xlim(low[0] - pad[0], high[0] + pad[0])
+        limits = (low[1] - pad[1], high[1] + pad[1])
+        ax.set_ylim(*(limits[::-1] if AXES[j] == "z" else limits))  # NED: depth downwards
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_title(f"{label}: from t = {result.t[start]:.4g} s to the end (*)", fontsize=10)
+    figure.suptitle(f"final approach (last {APPROACH:.0%} of the run) in the {AXES[i]}-{AXES[j]} plane")
+    figure.tight_layout()
+    return _finish(figure, path)
 
 
 def _masked_positive(values) -> np.ndarray:
@@ -386,7 +414,7 @@ def save_figures(result, directory) -> list[Path]:
     drawn = {
         "positions.png": plot_positions,
         "paths_xz.png": partial(plot_paths, plane=("x", "z")),
-        "approach.png": partial(plot_paths, plane=("x", "z"), zoom=True),
+        "approach.png": plot_approach,
     }
     if np.ptp(result.eta[:, 1]) > 1e-6 or np.ptp(result.p_e[:, 1]) > 1e-6:
         drawn["paths_xy.png"] = partial(plot_paths, plane=("x", "y"))
