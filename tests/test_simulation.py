@@ -152,3 +152,43 @@ def test_regions_reached_at_the_start_count_as_entered_at_zero(odin, square):
     q0 = odin.configuration([5.5, 0, 5.3, 0, 0, 0], [-1.6167, 1.1726])
     run = uvms_pin.simulate(odin, square.controller, q0, None, 2.0)
     assert run.entry_times["vehicle:vehicle square"] == 0.0
+
+
+def test_the_right_hand_side_reads_a_strided_state_as_a_contiguous_one(square, rng):
+    # scipy's implicit methods estimate their Jacobian on columns of a matrix: strided views of y
+    loop = uvms_pin.ClosedLoop(uvms_pin.Plant(square.robot), square.controller, square.q0)
+    y = np.r_[0.01 * rng.normal(size=square.robot.nv), 0.1 * rng.normal(size=square.robot.nv)]
+    columns = np.repeat(y[:, None], 3, axis=1)
+    assert not columns[:, 1].flags.c_contiguous
+    assert np.array_equal(loop.rhs(0.0, columns[:, 1]), loop.rhs(0.0, y))
+
+
+def test_a_stiff_run_is_not_reported_as_diverged(monkeypatch):
+    # An arm damping of 3e3 makes the explicit method's trial stages overshoot far past max_speed while
+    # every accepted step stays below 1 m/s: the bound is checked on accepted steps only, so the run ends
+    # with the stiffness hint, not "diverged at t = 0.0001 s" as when trial stages were checked.
+    monkeypatch.setattr(uvms_pin.simulation.watch, "_STIFF_MIN_CALLS", 2000)  # the rate is reached within 0.05 s
+    scenario = load_scenario("paper_square", {"controller.damping": [35.0, 3000.0], "simulation.sample_rate": 100.0})
+    with pytest.warns(UserWarning, match="the run looks stiff"):
+        result = scenario.run(duration=0.05, progress=False)
+    assert np.abs(result.zeta).max() < 1.0 and result.metadata["stiff"] > uvms_pin.simulation.STIFF_RHS_RATE
+
+
+def test_a_start_past_the_speed_bound_has_diverged_at_once(odin):
+    zeta0 = np.r_[2000.0, np.zeros(odin.nv - 1)]
+    with pytest.raises(errors.SimulationError, match=r"diverged at t = 0 s: \|zeta\| > 1000"):
+        uvms_pin.simulate(odin, None, None, zeta0, 1.0, progress=False)
+
+
+def test_a_record_value_that_stops_being_a_number_later_in_a_run_is_named(odin):
+    class Late:
+        def torque(self, terms):
+            return terms.g
+
+        def record(self, terms):
+            return {"late": 1.0 if terms.t < 0.5 else "soon"}
+
+    with pytest.raises(
+        errors.StateError, match=r"simulate: controller.record\(\)\['late'\] = 'soon': must be a number"
+    ):
+        uvms_pin.simulate(odin, Late(), None, None, 1.0, progress=False)

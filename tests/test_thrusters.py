@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import re
 import warnings
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import yaml
 from conftest import flu_description, odin_text
@@ -34,11 +36,16 @@ TAM = (
     / "rexrov"
     / "TAM.yaml"
 )
-HULL = """<link name="base_link"><inertial><mass value="50"/><inertia ixx="2" iyy="3" izz="4" ixy="0" ixz="0" iyz="0"/></inertial></link>
-  <gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so"><fluid_density>1000</fluid_density>
+HULL = """<link name="base_link"><inertial><mass value="50"/>
+  <inertia ixx="2" iyy="3" izz="4" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <gazebo><plugin name="uuv_plugin" filename="libuuv_underwater_object_ros_plugin.so">
+    <fluid_density>1000</fluid_density>
     <link name="base_link"><volume>0.05</volume><hydrodynamic_model><type>sphere</type><radius>0.2</radius>
       <linear_damping>-10 -10 -10 -1 -1 -1</linear_damping></hydrodynamic_model></link></plugin></gazebo>"""
-FIRST_ORDER_BASIC = "<dynamics><type>FirstOrder</type><timeConstant>0.1</timeConstant></dynamics><conversion><type>Basic</type><rotorConstant>0.001</rotorConstant></conversion>"
+FIRST_ORDER_BASIC = (
+    "<dynamics><type>FirstOrder</type><timeConstant>0.1</timeConstant></dynamics>"
+    "<conversion><type>Basic</type><rotorConstant>0.001</rotorConstant></conversion>"
+)
 
 
 def thruster_xml(i, xyz, rpy, extra="", axis="1 0 0", chain=FIRST_ORDER_BASIC):
@@ -121,9 +128,19 @@ def test_every_bundled_model_has_eight_thrusters_of_full_rank(model):
     assert len(model.thrusters) == 8
     B = model.thruster_matrix()
     assert B.shape == (6, 8) and np.linalg.matrix_rank(B) == 6
+    # independently of the thrusters' parsed positions and directions: each thruster link's pose from
+    # Pinocchio's kinematics with the vehicle at the origin (the world is then the body frame, FRD), and
+    # the thrust along the URDF joint's <axis> (UUV Simulator's convention)
+    joints = {joint.get("name"): joint for joint in ET.fromstring(model.description["urdf"]).iter("joint")}
+    data = model.model.createData()
+    pin.framesForwardKinematics(model.model, data, model.configuration(np.zeros(6)))
     for column, thruster in zip(B.T, model.thrusters):
-        assert thruster.direction @ thruster.direction == pytest.approx(1.0, abs=1e-12)
-        np.testing.assert_array_equal(column, thruster.unit_wrench)
+        axis = joints[thruster.joint].find("axis")
+        axis = np.array([float(v) for v in ("1 0 0" if axis is None else axis.get("xyz")).split()])
+        pose = data.oMf[model.model.getFrameId(thruster.link)]
+        d = pose.rotation @ axis / np.linalg.norm(axis)
+        # poses composed from a few rotations of unit entries: round-off ~1e-15 m
+        np.testing.assert_allclose(column, np.r_[d, np.cross(pose.translation, d)], rtol=0, atol=1e-14)
 
 
 def test_odin_as_a_ros_description_has_odins_thrusters(odin):
@@ -248,7 +265,10 @@ BAD_PLUGINS = {
     "unknown_dynamics": (
         GOOD.replace("<type>FirstOrder<", "<type>SecondOrder<"),
         errors.ParameterError,
-        r"thruster plugin 't0_model' <dynamics> <type> = 'SecondOrder': must be one of ZeroOrder, FirstOrder, Yoerger, Bessa",
+        (
+            r"thruster plugin 't0_model' <dynamics> <type> = 'SecondOrder': "
+            r"must be one of ZeroOrder, FirstOrder, Yoerger, Bessa"
+        ),
     ),
     "unknown_conversion": (
         GOOD.replace("<type>Basic<", "<type>Quadratic<"),
@@ -306,7 +326,8 @@ BAD_PLUGINS = {
             "1 0 0",
             "0 0 0",
             chain=FIRST_ORDER_BASIC.split("<conversion>")[0]
-            + "<conversion><type>LinearInterp</type><inputValues>0 2 1</inputValues><outputValues>0 1 2</outputValues></conversion>",
+            + "<conversion><type>LinearInterp</type><inputValues>0 2 1</inputValues>"
+            "<outputValues>0 1 2</outputValues></conversion>",
         ),
         errors.ParameterError,
         r"<conversion> <inputValues> = \[0.0, 2.0, 1.0\]: must be strictly increasing",
@@ -317,7 +338,8 @@ BAD_PLUGINS = {
             "1 0 0",
             "0 0 0",
             chain=FIRST_ORDER_BASIC.split("<conversion>")[0]
-            + "<conversion><type>LinearInterp</type><inputValues>0 1 2</inputValues><outputValues>0 1</outputValues></conversion>",
+            + "<conversion><type>LinearInterp</type><inputValues>0 1 2</inputValues>"
+            "<outputValues>0 1</outputValues></conversion>",
         ),
         errors.ParameterError,
         r"<outputValues> = \[0.0, 1.0\]: has 2 values and <inputValues> 3",
@@ -328,7 +350,8 @@ BAD_PLUGINS = {
             "1 0 0",
             "0 0 0",
             chain=FIRST_ORDER_BASIC.split("<conversion>")[0]
-            + "<conversion><type>LinearInterp</type><inputValues>0 1 2</inputValues><outputValues>0 2 1</outputValues></conversion>",
+            + "<conversion><type>LinearInterp</type><inputValues>0 1 2</inputValues>"
+            "<outputValues>0 2 1</outputValues></conversion>",
         ),
         errors.ParameterError,
         r"<outputValues> = \[0.0, 2.0, 1.0\]: must be monotonic",
@@ -339,7 +362,8 @@ BAD_PLUGINS = {
             "1 0 0",
             "0 0 0",
             chain=FIRST_ORDER_BASIC.split("<conversion>")[0]
-            + "<conversion><type>Bessa</type><rotorConstantL>1</rotorConstantL><rotorConstantR>1</rotorConstantR><deltaL>5</deltaL><deltaR>5</deltaR></conversion>",
+            + "<conversion><type>Bessa</type><rotorConstantL>1</rotorConstantL><rotorConstantR>1</rotorConstantR>"
+            "<deltaL>5</deltaL><deltaR>5</deltaR></conversion>",
         ),
         errors.ParameterError,
         r"<conversion> <deltaL> = 5.0: must be <= 0",
@@ -369,13 +393,15 @@ def test_bad_thruster_plugin(plugins, error, message):
 
 
 def test_a_thruster_on_an_arm_link_is_refused():
-    arm = """<link name="arm"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+    arm = """<link name="arm"><inertial><mass value="1"/>
+      <inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
       <joint name="shoulder" type="revolute"><parent link="base_link"/><child link="arm"/><axis xyz="0 1 0"/>
       <limit lower="-1" upper="1" effort="10" velocity="1"/></joint>"""
     mounted = GOOD.replace('<parent link="base_link"/>', '<parent link="arm"/>')
     with pytest.raises(
         errors.DescriptionError,
-        match=r"thruster plugin 't0_model' <linkName> = 't0': moves with joint 'shoulder': a thruster on an arm link is not supported",
+        match=r"thruster plugin 't0_model' <linkName> = 't0': moves with joint 'shoulder': "
+        r"a thruster on an arm link is not supported",
     ):
         load(vehicle(mounted, arm=arm))
 
@@ -409,8 +435,14 @@ def test_a_thruster_made_by_hand_is_checked():
 
 def test_actuation_of_mixed_chains_matches_each_thruster_on_its_own(rng):
     """Thrusters of three chains (one without a rotor state), computed group by group on arrays."""
-    zero_order = "<dynamics><type>ZeroOrder</type></dynamics><conversion><type>Basic</type><rotorConstant>0.002</rotorConstant></conversion>"
-    yoerger = "<dynamics><type>Yoerger</type><alpha>0.01</alpha><beta>5</beta></dynamics><conversion><type>Basic</type><rotorConstant>0.001</rotorConstant></conversion>"
+    zero_order = (
+        "<dynamics><type>ZeroOrder</type></dynamics>"
+        "<conversion><type>Basic</type><rotorConstant>0.002</rotorConstant></conversion>"
+    )
+    yoerger = (
+        "<dynamics><type>Yoerger</type><alpha>0.01</alpha><beta>5</beta></dynamics>"
+        "<conversion><type>Basic</type><rotorConstant>0.001</rotorConstant></conversion>"
+    )
     chains = (FIRST_ORDER_BASIC, zero_order, FIRST_ORDER_BASIC, yoerger)
     robot = load(vehicle(*(layout.replace(FIRST_ORDER_BASIC, chain) for layout, chain in zip(LAYOUT, chains))))
     actuation = Actuation(robot)

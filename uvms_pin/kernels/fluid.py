@@ -52,9 +52,9 @@ import numpy as np
 from numba import njit
 
 __all__ = [
+    "BODY_PARTS",
     "Flow",
     "FluidModel",
-    "BODY_PARTS",
     "body_damping_matrix",
     "body_wrenches",
     "cross_star",
