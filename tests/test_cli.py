@@ -91,3 +91,35 @@ def test_the_viewer_stops_its_server_on_sighup(tmp_path):
         server.kill()
     assert view.returncode == 0  # stopped as by Ctrl-C, not killed by the signal
     assert not alive
+
+
+def _readme_commands() -> list[list[str]]:
+    """The README's shell lines of ``uvms-pin`` commands, as argument lists."""
+    text = (REPO / "README.md").read_text()
+    return [
+        line.split("#")[0].split()[1:]
+        for block in text.split("```sh")[1:]
+        for line in block.split("```")[0].splitlines()
+        if line.startswith(".venv/bin/uvms-pin ")
+    ]
+
+
+def test_every_readme_command_works_from_a_fresh_folder(tmp_path, monkeypatch, capsys):
+    """Each command of the README's shell block, as a new user types it in a fresh clone (no out/ yet);
+    runs shortened to 1 s, and ``view`` (which blocks) checked by the SIGHUP and SIGTERM tests instead."""
+    pytest.importorskip("meshcat")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr("sys.argv", ["uvms-pin"])
+    commands = _readme_commands()
+    assert {command[0] for command in commands} >= {"list", "run", "view", "info", "--version"}
+    for command in commands:
+        if command[0] == "view":
+            continue
+        arguments = [REPO / a if a.startswith("scenarios/") else a for a in command]
+        arguments = [str(a) for a in arguments] + (["--duration", "1"] if command[0] == "run" else [])
+        try:
+            code = main(arguments)
+        except SystemExit as stop:  # --version exits through argparse
+            code = stop.code
+        assert code == 0, (command, capsys.readouterr().err)
+    assert (tmp_path / "out" / "obstacle" / "result.npz").is_file() and (tmp_path / "out" / "square.html").is_file()

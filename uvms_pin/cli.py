@@ -104,13 +104,14 @@ def _run(args) -> int:
 
 
 def _page_path(html, out: Path) -> Path:
-    """``--html``, checked before the run: a file that can be written, or one inside ``--out``
-    (which ``run`` makes after the run) whose folder could be made."""
+    """``--html``, checked before the run: a file that can be written, or one in a folder that making
+    ``--out`` (after the run) makes or could hold: ``--out`` itself, a folder inside it, or one of its
+    parents (``run paper_square --html out/square.html``, ``--out`` being ``out/paper_square``)."""
     from .validation import output_directory, output_file
 
     path = Path(html)
-    folder = path.parent.absolute()
-    if not folder.exists() and (folder == out.absolute() or out.absolute() in folder.parents):
+    folder, out = path.parent.absolute(), out.absolute()
+    if not folder.exists() and (folder == out or out in folder.parents or folder in out.parents):
         output_directory(folder, field="--html", source="uvms-pin run", make=False)
         return path
     return output_file(html, field="--html", source="uvms-pin run")
