@@ -121,3 +121,14 @@ def test_scenario_joints_table_is_read_and_checked():
         load_scenario("paper_square", {"joints.limits": True, "joints.margin": 4.0})
     with pytest.raises(ScenarioError, match="joints.limits"):
         load_scenario("paper_square", {"joints.limits": "yes"})
+
+
+@pytest.mark.parametrize("name", ["paper_square", "paper_circle"])
+def test_joint_limits_on_keep_v_non_increasing_on_the_paper_runs(name):
+    """The paper's other two runs with the joint box turned on (their files leave it off)."""
+    result = load_scenario(name, {"joints.limits": True}).run(progress=False)
+    assert np.diff(result.V).max() < V_TOLERANCE
+    assert result.V[-1] < 1e-6 * result.V[0]
+    assert all(entry["first_outside"] is None for entry in result.metadata["joint_limits"].values())
+    # the power balance the record keeps (P_J's rate included) is what V did: dV/dt <= 0 at every sample
+    assert result.monitors["dV/dt predicted"].max() <= 0.0
