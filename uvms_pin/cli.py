@@ -25,8 +25,11 @@ At the terminal:
   a rename), so a full disk leaves the old result, its summary and figures
   as they were, and says so in one line; a new result first removes the
   old summary, figures and page, so that those in ``--out`` always belong
-  to the result beside them; ``--html`` checks the page's meshes before the
-  run;
+  to the result beside them (the figures are only those the run has:
+  :func:`uvms_pin.plotting.save_figures`); ``--html`` checks the page's
+  meshes before the run, and may name a file in ``--out`` before it exists;
+* ``run`` reports the wall time of the whole run, the integration's and the
+  recording's apart;
 * Ctrl-C during ``run`` saves what was simulated so far as a partial
   result (and its summary), says where in one line, and exits with 130;
 * ``view`` stops its meshcat server on Ctrl-C, SIGTERM and SIGHUP alike, and the
