@@ -85,8 +85,9 @@ class RegionController(Controller):
             acts on the joint rows of ``tau``, and ``V`` gains ``P_J``.
         joint_margin: how far inside each limit the box lies (rad or m).
         joint_gain: ``k`` of each of the box's bands.
-        joint_potential: the bands' shape, ``"distance"`` (stiffness ``k`` at
-            the boundary, N m/rad) or ``"paper"``.
+        joint_potential: the bands' shape: ``"paper"`` (the default, zero
+            stiffness at the boundary, so no kink for the integrator) or
+            ``"distance"`` (stiffness ``k`` at the boundary, N m/rad).
 
     Raises:
         GainError: a damping or integral gain that is not positive (booleans are not gains), or of the wrong size.
