@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import odin_text
 
+import uvms_pin
 from uvms_pin.controller import RegionController
 from uvms_pin.controller.joint_box import JointBox
 from uvms_pin.errors import GainError, ScenarioError
@@ -132,3 +134,22 @@ def test_joint_limits_on_keep_v_non_increasing_on_the_paper_runs(name):
     assert all(entry["first_outside"] is None for entry in result.metadata["joint_limits"].values())
     # the power balance the record keeps (P_J's rate included) is what V did: dV/dt <= 0 at every sample
     assert result.monitors["dV/dt predicted"].max() <= 0.0
+
+
+def test_a_one_sided_limit_is_a_half_line(tmp_path):
+    """A joint whose file writes only its lower bound: pushed up below it, free above it, at any height."""
+    text = odin_text()
+    bounds = '<limit lower="-3.14159" upper="3.14159" effort="20" velocity="2"/>'
+    assert text.count(bounds) == 2
+    path = tmp_path / "odin_one_sided.urdf"
+    path.write_text(text.replace(bounds, '<limit lower="-1.0" effort="20" velocity="2"/>', 1))
+    robot = uvms_pin.load(path)
+    for shape in ("paper", "distance"):
+        box = JointBox(robot, margin=0.1, gain=2.0, potential=shape)
+        assert box.names == ["arm_joint_1", "arm_joint_2"] and np.isinf(box.half_width[0])
+        q = robot.neutral_configuration.copy()
+        q[box.q_index[0]] = 50.0  # far above the one bound: no potential
+        assert box.evaluate(q)[0] == 0.0
+        q[box.q_index[0]] = -1.3  # 0.4 below the box's lower side (-1.0 + 0.1): k/2 e^2, pushed up
+        P, gradient, _ = box.evaluate(q)
+        assert P == pytest.approx(0.5 * 2.0 * 0.4**2) and gradient[0] == pytest.approx(-2.0 * 0.4)
