@@ -36,6 +36,10 @@ A scenario file reads::
     [[end_effector]]            # the end effector's regions, on p_e
     ...
 
+    [joints]                    # optional: keep the joints inside their URDF limits (a joint-space box)
+    limits = true               # RegionController(joint_limits=True)
+    # margin = 0.1              # rad or m inside each limit; gain = 1000.0; potential = "distance"
+
     [simulation]                # optional: method, rtol, atol, sample_rate, rest_speed, max_speed (SimOptions)
 
     [actuation]                 # optional: the robot's thrusters, allocation and effort limits
@@ -102,7 +106,15 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["REGION_TYPES", "Scenario", "load_scenario", "model_sources", "override_keys", "scenario_document"]
+__all__ = [
+    "REGION_TYPES",
+    "Scenario",
+    "load_scenario",
+    "model_sources",
+    "override_keys",
+    "scenario_document",
+    "scenario_robot",
+]
 
 _SCENARIO_KEYS = {"name", "description", "duration"}
 #: The [model] keys that scale the plant's hydrodynamics (Robot.perturbed), by its argument.
@@ -123,6 +135,8 @@ _MODEL_KEYS = {
 _ARM_KEYS = {"mount_link", "mount_xyz", "mount_rpy", "prefix", "arm_hydrodynamics"}
 _INITIAL_KEYS = {"eta", "joints", "zeta"}
 _CONTROLLER_KEYS = {"damping", "gravity_compensation", "check_reachability", "integral_gain", "integral_limit"}
+#: The [joints] keys, and the RegionController arguments they set.
+_JOINT_KEYS = {"limits": "joint_limits", "margin": "joint_margin", "gain": "joint_gain", "potential": "joint_potential"}
 _SIMULATION_KEYS = set(SimOptions.names())
 _ACTUATION_KEYS = {"allocator"}
 #: The plain tables, with their keys, and the arrays of region tables.
@@ -131,6 +145,7 @@ _TABLES = {
     "model": _MODEL_KEYS,
     "initial": _INITIAL_KEYS,
     "controller": _CONTROLLER_KEYS,
+    "joints": set(_JOINT_KEYS),
     "simulation": _SIMULATION_KEYS,
     "actuation": _ACTUATION_KEYS,
     "current": CURRENT_KEYS,
@@ -250,16 +265,17 @@ def scenario_document(path, overrides=None) -> tuple[Path, dict]:
         raise ScenarioError(
             "must be a scenario file or the name of a bundled one", source="load_scenario", field="path", value=path
         )
-    path = Path(path)
+    given = path = Path(path)
     if not path.is_file() and path.parent == Path(".") and path.suffix in ("", ".toml"):
         path = bundled("scenarios", f"{path.stem}.toml")  # a bundled scenario by name, with or without .toml
     if not path.is_file():
         names = bundled_scenarios()
         raise ModelFileNotFoundError(
-            f"no such scenario file (bundled scenarios: {', '.join(names)}){suggestion(path.stem, names)}",
-            source=path,
+            f"no such scenario file, nor a bundled scenario of that name (bundled scenarios: {', '.join(names)})"
+            f"{suggestion(given.stem, names)}",
+            source="load_scenario",
             field="path",
-            value=str(path),
+            value=str(given),
         )
     document = toml_document(path, ScenarioError)
     if overrides is not None and not isinstance(overrides, Mapping):
@@ -275,6 +291,19 @@ def scenario_document(path, overrides=None) -> tuple[Path, dict]:
         for key, value in overrides.items():
             _override(path, document, keys, key, value)
     return path, document
+
+
+def scenario_robot(path, *, allow_xacro: bool = False):
+    """The robot a scenario's ``[model]`` table describes (assembled, if it mounts an arm), without
+    building its controller: what ``uvms-pin info SCENARIO`` describes.
+
+    Raises:
+        ModelFileNotFoundError: no such scenario, or a model file it names is missing.
+        ScenarioError: a bad ``[model]`` table, or a xacro model without ``allow_xacro``.
+    """
+    path, document = scenario_document(path)
+    table = _reader(path, document.get("model", {}), "model", _MODEL_KEYS)
+    return _cached_model(path, table, None, allow_xacro)
 
 
 def toml_document(path: Path, error=ScenarioError) -> dict:
@@ -502,6 +531,8 @@ def _controller(path: Path, document: dict, robot, nominal) -> RegionController:
         _region(path, entry, f"end_effector[{i}]") for i, entry in enumerate(_list(path, document, "end_effector"))
     ]
     compensate = table.boolean("gravity_compensation", True)
+    joints = _reader(path, document.get("joints", {}), "joints", set(_JOINT_KEYS))
+    joint_options = {_JOINT_KEYS[key]: joints.get(key) for key in _JOINT_KEYS if key in joints.table}
     try:
         return RegionController(
             robot,
@@ -512,11 +543,14 @@ def _controller(path: Path, document: dict, robot, nominal) -> RegionController:
             check_reachability=table.boolean("check_reachability", True),
             integral_gain=table.get("integral_gain"),
             integral_limit=table.get("integral_limit"),
+            **joint_options,
         )
     except ScenarioError:
         raise
     except UvmsPinError as exc:
-        raise ScenarioError(exc.reason, source=path, field=f"controller.{exc.field}", value=exc.value) from None
+        table_key = {argument: f"joints.{key}" for key, argument in _JOINT_KEYS.items()}
+        field = table_key.get(exc.field, f"controller.{exc.field}")
+        raise ScenarioError(exc.reason, source=path, field=field, value=exc.value) from None
 
 
 def _actuation(path: Path, document: dict, robot):
