@@ -300,3 +300,11 @@ def test_files_that_cannot_be_written_after_the_result_are_all_removed(tmp_path,
     assert cli.main([*RUN, "--out", str(out)]) == 0
     assert cli.main([*RUN, "--out", str(out), "--no-figures"]) == 0
     assert sorted(path.name for path in out.iterdir()) == ["result.npz", "summary.txt"]
+
+
+def test_a_result_prints_as_one_short_line(saved):
+    result, _ = saved
+    text = repr(result)
+    # one line, what a reader needs to know which run it is, and none of the URDF it carries
+    assert "\n" not in text and len(text) < 300 and "<robot" not in text
+    assert f"{result.t.size} samples" in text and "complete" in text and result.metadata["scenario"] in text
