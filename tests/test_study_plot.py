@@ -106,7 +106,7 @@ def test_ctrl_c_prints_no_cancelled_error(tmp_path):
     nothing of Dask's cancellations (its workers' warnings once were a CancelledError per run in flight)."""
     path = tmp_path / "study.toml"
     path.write_text(
-        '[sweep]\nscenario = "paper_square"\nduration = 120.0\nsamples = 8\nseed = 5\n\n'
+        '[sweep]\nscenario = "paper_square"\nduration = 120.0\nsamples = 40\nseed = 5\n\n'
         '[random]\n"model.damping_scale" = { uniform = [0.8, 1.2] }\n'
     )
     out = tmp_path / "out"
@@ -117,7 +117,10 @@ def test_ctrl_c_prints_no_cancelled_error(tmp_path):
         text=True,
         env={**os.environ, "PYTHONPATH": str(REPO)},
     )
-    deadline = time.monotonic() + 120  # 120 s runs: about a second of CPU each, the others still in flight
+    # 40 runs of 120 s, about a second of CPU each on 2 workers: when the first part is written some 20 s of
+    # runs are still to go, so the signal finds runs in flight even on a loaded machine (with 8, all of them
+    # once finished in the first batch, and the sweep ended before the signal)
+    deadline = time.monotonic() + 120
     while not ((out / "parts").is_dir() and list((out / "parts").glob("*.parquet"))) and time.monotonic() < deadline:
         time.sleep(0.02)
     process.send_signal(signal.SIGINT)
