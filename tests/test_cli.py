@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import sys
 
@@ -237,36 +236,6 @@ def test_missing_scenario_and_result_files_are_model_file_not_found(tmp_path, ca
     assert main(["view", str(tmp_path / "missing.npz")]) == 2
     err = capsys.readouterr().err
     assert "ModelFileNotFoundError" in err and "no such result file" in err
-
-
-@pytest.mark.skipif(not hasattr(signal, "SIGHUP"), reason="no SIGHUP on this system")
-def test_the_viewer_stops_its_server_on_sighup(tmp_path):
-    """Closing the terminal (SIGHUP) stops view and its meshcat server, as SIGTERM does."""
-    pytest.importorskip("meshcat")
-    psutil = pytest.importorskip("psutil")
-    path = load_scenario("paper_circle").run(duration=1.0, progress=False).save(tmp_path / "result.npz")
-    view = subprocess.Popen(
-        [sys.executable, "-m", "uvms_pin.cli", "view", str(path)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        cwd=tmp_path,
-        env={**os.environ, "PYTHONPATH": str(REPO)},
-    )
-    servers = []
-    try:
-        line = view.stdout.readline()
-        servers = psutil.Process(view.pid).children(recursive=True)
-        assert line.startswith("meshcat viewer: http://127.0.0.1:") and "SIGHUP" in line, line + view.stderr.read()
-        assert servers
-    finally:
-        view.send_signal(signal.SIGHUP)
-        view.wait(timeout=60)
-    _, alive = psutil.wait_procs(servers, timeout=10)
-    for server in alive:  # never leave one behind, even when the test fails
-        server.kill()
-    assert view.returncode == 0  # stopped as by Ctrl-C, not killed by the signal
-    assert not alive
 
 
 def _readme_commands() -> list[list[str]]:

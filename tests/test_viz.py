@@ -396,11 +396,12 @@ def test_a_mesh_the_view_cannot_read_is_a_typed_error_before_any_server_or_run(t
     assert "DescriptionError" in said.err and "hull.stl" in said.err and not out.exists()  # no run was made
 
 
-def test_the_viewer_stops_its_server_on_sigterm(tmp_path):
-    pytest.importorskip("meshcat")
+def _stopped_view(tmp_path, how):
+    """Run ``uvms-pin view`` on a short result, stop it with the signal ``how`` once it has said where it
+    serves; ``(its first line, its exit code, the servers it started, the ones still alive after 10 s)``.
+    Never leaves a server behind, whatever the test then finds."""
     psutil = pytest.importorskip("psutil")
-    result = load_scenario("paper_circle").run(duration=1.0, progress=False)
-    path = result.save(tmp_path / "result.npz")
+    path = load_scenario("paper_circle").run(duration=1.0, progress=False).save(tmp_path / "result.npz")
     view = subprocess.Popen(
         [sys.executable, "-m", "uvms_pin.cli", "view", str(path)],
         stdout=subprocess.PIPE,
@@ -413,18 +414,33 @@ def test_the_viewer_stops_its_server_on_sigterm(tmp_path):
     try:
         line = view.stdout.readline()
         servers = psutil.Process(view.pid).children(recursive=True)
-        assert line.startswith("meshcat viewer: http://127.0.0.1:") and "Ctrl-C (or SIGTERM) stops it" in line, (
-            line + view.stderr.read()
-        )
-        assert servers  # meshcat's server, a process of its own
     finally:
-        view.send_signal(signal.SIGTERM)
-        view.wait(timeout=60)
+        view.send_signal(how)
+        _, errors_written = view.communicate(timeout=60)
     _, alive = psutil.wait_procs(servers, timeout=10)
-    for server in alive:  # never leave one behind, even when the test fails
+    for server in alive:
         server.kill()
-    assert view.returncode == 0
+    return line + errors_written, view.returncode, servers, alive
+
+
+def test_the_viewer_stops_its_server_on_sigterm(tmp_path):
+    pytest.importorskip("meshcat")
+    line, code, servers, alive = _stopped_view(tmp_path, signal.SIGTERM)
+    assert line.startswith("meshcat viewer: http://127.0.0.1:") and "Ctrl-C (or SIGTERM) stops it" in line, line
+    assert servers  # meshcat's server, a process of its own
+    assert code == 0
     assert not alive  # the server went with the view: the next view does not need another port
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGHUP"), reason="no SIGHUP on this system")
+def test_the_viewer_stops_its_server_on_sighup(tmp_path):
+    """Closing the terminal (SIGHUP) stops view and its meshcat server, as SIGTERM does."""
+    pytest.importorskip("meshcat")
+    line, code, servers, alive = _stopped_view(tmp_path, signal.SIGHUP)
+    assert line.startswith("meshcat viewer: http://127.0.0.1:") and "SIGHUP" in line, line
+    assert servers
+    assert code == 0  # stopped as by Ctrl-C, not killed by the signal
+    assert not alive
 
 
 def test_the_view_refuses_a_bad_speed_before_starting_a_server():

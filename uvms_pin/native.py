@@ -24,10 +24,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .currents import Current
+from .currents import checked as checked_current
 from .errors import ParameterError, StateError
 from .kernels import POSITION_LIMIT
-from .robot import QUATERNION_TOLERANCE, _finite
+from .robot import QUATERNION_TOLERANCE, checked_finite
 from .validation import number
 
 try:
@@ -139,7 +139,7 @@ class NativePlant:
                 getattr(self._plant, method)(q, out)
         except TypeError as exc:  # not float64 vectors: the Python path's checks and conversions, then once more
             where = f"NativePlant.{method}"
-            q, first, second = self.robot._state(where, q, zeta, tau)
+            q, first, second = self.robot.checked_state(where, q, zeta, tau)
             if converted:
                 raise StateError(str(exc), source=where) from exc
             zeta, tau = (None if zeta is None else first), (None if tau is None else second)
@@ -156,15 +156,8 @@ class NativePlant:
         reads it (:meth:`Current.flow <uvms_pin.currents.Current.flow>`); any
         other is read at each body's centre, placed by one Python evaluation at ``(q, zeta)``.
         """
-        if type(t) is not float or t - t != 0.0:  # O(1): t - t is NaN for a NaN or infinite t
-            t = number(t, field="t", source="NativePlant")
-        if not isinstance(current, Current):
-            raise StateError(
-                "must be a uvms_pin.currents.Current, or None for still water",
-                source="NativePlant",
-                field="current",
-                value=type(current).__name__,
-            )
+        t = number(t, field="t", source="NativePlant")
+        checked_current(current, "NativePlant")  # called in a current only: None never comes here
         if current.uniform:
             return current._uniform_rows(t, self._bodies)
         return current.flow(self.robot.evaluate(q, zeta, t=t, current=current))[1:]
@@ -178,7 +171,7 @@ class NativePlant:
         is what only the C++ side sees: a singular ``M``, a result that
         overflows, or a current's rows of the wrong size.
         """
-        self.robot._state(where, q, zeta, tau)
+        self.robot.checked_state(where, q, zeta, tau)
         field, _, reason = str(exc).partition(": ")
         if field == "M(q)":
             raise StateError(
@@ -186,7 +179,7 @@ class NativePlant:
             ) from None
         if field == "result":
             inputs = {name: value for name, value in (("q", q), ("zeta", zeta), ("tau", tau)) if value is not None}
-            _finite(np.array([np.nan]), where, what, **{k: np.asarray(v) for k, v in inputs.items()})
+            checked_finite(np.array([np.nan]), where, what, **{k: np.asarray(v) for k, v in inputs.items()})
         if field == "flow":
             raise ParameterError(
                 reason, source=type(current).__name__, field="flow(t, position)", value=current

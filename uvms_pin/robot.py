@@ -55,7 +55,7 @@ from .kernels import (
 from .terms import Terms
 from .validation import boolean, number, plain_vector, vector
 
-__all__ = ["QUATERNION_TOLERANCE", "Robot", "RobotData"]
+__all__ = ["QUATERNION_TOLERANCE", "BoundKernels", "Robot", "RobotData", "checked_finite"]
 
 _joint_jacobians_and_rates = pin.computeJointJacobiansTimeVariation
 _joint_jacobian, _joint_jacobian_rate = pin.getJointJacobian, pin.getJointJacobianTimeVariation
@@ -80,7 +80,7 @@ def _overflow_checked():
     return np.errstate(over="ignore", invalid="ignore")
 
 
-def _finite(result, where: str, what: str, **inputs):
+def checked_finite(result, where: str, what: str, **inputs):
     """``result`` (an array or a number) if every entry is finite; else a StateError naming the
     largest of ``inputs``, the state or force that made it overflow."""
     if math.isfinite(result) if isinstance(result, float) else all_finite(result.reshape(-1)):
@@ -296,7 +296,7 @@ class Robot:
         if given, is only checked. The array is read-only; (6, 0) without thrusters.
         """
         if q is not None:
-            self._state("Robot.thruster_matrix", q)
+            self.checked_state("Robot.thruster_matrix", q)
         return self._thruster_matrix
 
     @property
@@ -305,8 +305,9 @@ class Robot:
         return self._q_neutral.copy()
 
     # -- checked inputs ----------------------------------------------------
-    def _state(self, where: str, q, zeta=None, tau=None, names=("zeta", "tau")):
-        """Copies of ``q`` (nq,) and up to two (nv,) vectors, checked in one compiled pass.
+    def checked_state(self, where: str, q, zeta=None, tau=None, names=("zeta", "tau")):
+        """Copies of ``q`` (nq,) and up to two (nv,) vectors, checked in one compiled pass: the state check
+        of every getter, for the boundaries of other evaluators of this robot (the native plant).
 
         Raises:
             StateError: wrong shape or type, a NaN or infinite entry, a
@@ -448,12 +449,12 @@ class Robot:
 
     def eta(self, q) -> np.ndarray:
         """Vehicle pose ``eta = [x y z phi theta psi]`` (m, rad) of ``q``."""
-        q = self._state("Robot.eta", q)[0]
+        q = self.checked_state("Robot.eta", q)[0]
         return np.r_[q[:3], euler_from_rotation(pin.Quaternion(q[3:7]).toRotationMatrix())]
 
     def joints(self, q) -> np.ndarray:
         """Joint positions (n,) of ``q`` (rad or m)."""
-        return pin.difference(self.model, self._q_neutral, self._state("Robot.joints", q)[0])[6:]
+        return pin.difference(self.model, self._q_neutral, self.checked_state("Robot.joints", q)[0])[6:]
 
     def integrate(self, q, zeta, dt: float) -> np.ndarray:
         """Configuration reached from ``q`` moving at constant ``zeta`` for ``dt`` s.
@@ -462,29 +463,29 @@ class Robot:
         ``pinocchio.integrate``: the quaternion stays unit.
         """
         where = "Robot.integrate"
-        q, zeta, _ = self._state(where, q, zeta)
+        q, zeta, _ = self.checked_state(where, q, zeta)
         return pin.integrate(self.model, q, zeta * number(dt, field="dt", source=where))
 
     # -- getters over the evaluation -------------------------------------------
     def end_effector(self, q) -> np.ndarray:
         """End-effector pose ``p_e = [x_e y_e z_e phi_e theta_e psi_e]`` (m, rad), earth frame."""
         terms = self._evaluate(q, None, 0.0, None, "Robot.end_effector")
-        return _finite(terms.p_e.copy(), "Robot.end_effector", "p_e", q=terms.q)
+        return checked_finite(terms.p_e.copy(), "Robot.end_effector", "p_e", q=terms.q)
 
     def jacobian(self, q) -> np.ndarray:
         """The (12, nv) Jacobian ``J`` of paper eq. (4) (:meth:`~uvms_pin.terms.Terms.task_space`)."""
         terms = self._evaluate(q, None, 0.0, None, "Robot.jacobian")
-        return _finite(terms.J.copy(), "Robot.jacobian", "J", q=terms.q)
+        return checked_finite(terms.J.copy(), "Robot.jacobian", "J", q=terms.q)
 
     def mass_matrix(self, q) -> np.ndarray:
         """Generalized inertia ``M(q)`` (nv, nv) of eq. (6), rigid plus added mass (kg, kg m, kg m^2)."""
         terms = self._evaluate(q, None, 0.0, None, "Robot.mass_matrix")
-        return _finite(terms.M.copy(), "Robot.mass_matrix", "M(q)", q=terms.q)
+        return checked_finite(terms.M.copy(), "Robot.mass_matrix", "M(q)", q=terms.q)
 
     def bias_forces(self, q, zeta, *, current=None, t: float = 0.0) -> np.ndarray:
         """``n(q, zeta) = C zeta + D zeta + g`` (nv,), computed directly (no C matrix)."""
         terms = self._evaluate(q, zeta, t, current, "Robot.bias_forces")
-        return _finite(terms.n.copy(), "Robot.bias_forces", "n(q, zeta)", q=terms.q, zeta=terms.zeta)
+        return checked_finite(terms.n.copy(), "Robot.bias_forces", "n(q, zeta)", q=terms.q, zeta=terms.zeta)
 
     def forward_dynamics(self, q, zeta, tau, *, current=None, t: float = 0.0) -> np.ndarray:
         """Acceleration ``zeta_dot`` (nv,) from eq. (6): a Cholesky solve with the total M.
@@ -501,7 +502,7 @@ class Robot:
         zeta_dot = terms.acceleration(tau)
         if all_finite(zeta_dot):  # the common case without :func:`_finite`'s call (the benchmarked getter)
             return zeta_dot
-        return _finite(zeta_dot, "Robot.forward_dynamics", "zeta_dot", q=terms.q, zeta=terms.zeta, tau=tau)
+        return checked_finite(zeta_dot, "Robot.forward_dynamics", "zeta_dot", q=terms.q, zeta=terms.zeta, tau=tau)
 
     def inverse_dynamics(self, q, zeta, zeta_dot, *, current=None, t: float = 0.0) -> np.ndarray:
         """Generalized force ``tau`` (nv,) that produces ``zeta_dot`` at ``(q, zeta)`` (eq. 6)."""
@@ -510,21 +511,21 @@ class Robot:
         zeta_dot = vector(zeta_dot, self.nv, field="zeta_dot", source=where)
         with _overflow_checked():
             tau = terms.M @ zeta_dot + terms.n
-        return _finite(tau, where, "tau", q=terms.q, zeta=terms.zeta, zeta_dot=zeta_dot)
+        return checked_finite(tau, where, "tau", q=terms.q, zeta=terms.zeta, zeta_dot=zeta_dot)
 
     def coriolis_matrix(self, q, zeta) -> np.ndarray:
         """``C(q, zeta)`` (nv, nv) (:meth:`~uvms_pin.terms.Terms.coriolis_matrix`); ``dM/dt - 2C`` is skew-symmetric."""
         terms = self._evaluate(q, zeta, 0.0, None, "Robot.coriolis_matrix")
         with _overflow_checked():
             C = terms.coriolis_matrix().copy()
-        return _finite(C, "Robot.coriolis_matrix", "C(q, zeta)", q=terms.q, zeta=terms.zeta)
+        return checked_finite(C, "Robot.coriolis_matrix", "C(q, zeta)", q=terms.q, zeta=terms.zeta)
 
     def damping_matrix(self, q, zeta) -> np.ndarray:
         """``D(q, zeta)`` (nv, nv): linear plus quadratic hydrodynamic damping, ``zeta^T D zeta >= 0``."""
         terms = self._evaluate(q, zeta, 0.0, None, "Robot.damping_matrix")
         with _overflow_checked():
             D = terms.damping_matrix().copy()
-        return _finite(D, "Robot.damping_matrix", "D(q, zeta)", q=terms.q, zeta=terms.zeta)
+        return checked_finite(D, "Robot.damping_matrix", "D(q, zeta)", q=terms.q, zeta=terms.zeta)
 
     def restoring_forces(self, q) -> np.ndarray:
         """``g(eta, q)`` (nv,): gravity on the dry mass and buoyancy at each centre of buoyancy.
@@ -534,7 +535,7 @@ class Robot:
         (N, N m).
         """
         terms = self._evaluate(q, None, 0.0, None, "Robot.restoring_forces")
-        return _finite(terms.g.copy(), "Robot.restoring_forces", "g(eta, q)", q=terms.q)
+        return checked_finite(terms.g.copy(), "Robot.restoring_forces", "g(eta, q)", q=terms.q)
 
     # -- energy and momentum -------------------------------------------------
     def kinetic_energy(self, q, zeta) -> float:
@@ -542,17 +543,17 @@ class Robot:
         terms = self._evaluate(q, zeta, 0.0, None, "Robot.kinetic_energy")
         with _overflow_checked():
             energy = terms.kinetic_energy
-        return _finite(energy, "Robot.kinetic_energy", "T", q=terms.q, zeta=terms.zeta)
+        return checked_finite(energy, "Robot.kinetic_energy", "T", q=terms.q, zeta=terms.zeta)
 
     def potential_energy(self, q) -> float:
         """``U(q)`` (J) of gravity on the dry mass and of buoyancy, zero at depth 0."""
-        q = self._state("Robot.potential_energy", q)[0]
+        q = self.checked_state("Robot.potential_energy", q)[0]
         data, fluid = self._scratch, self.hydrodynamics.fluid_model
         data.generation += 1  # the getters' evaluations are done; nothing reads this data's pass again
         energy = pin.computePotentialEnergy(self.model, data.rigid, q) + pin.computePotentialEnergy(
             fluid, data.fluid, q
         )
-        return _finite(energy, "Robot.potential_energy", "U(q)", q=q)
+        return checked_finite(energy, "Robot.potential_energy", "U(q)", q=q)
 
     def momentum_in_earth(self, q, zeta) -> np.ndarray:
         """Total momentum of the bodies and the entrained fluid, in the earth frame.
@@ -567,7 +568,7 @@ class Robot:
         terms = self._evaluate(q, zeta, 0.0, None, "Robot.momentum_in_earth")
         with _overflow_checked():
             body = pin.Force(terms.M[:6] @ terms.zeta)
-        return _finite(
+        return checked_finite(
             pin.XYZQUATToSE3(terms.q[:7]).act(body).vector,
             "Robot.momentum_in_earth",
             "the momentum",
