@@ -13,6 +13,7 @@ import sys
 import warnings
 import xml.etree.ElementTree as ET
 import zipfile
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -172,6 +173,15 @@ def model(request):
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261213)
+
+
+@contextmanager
+def refused(error, field: str):
+    """The block raises ``error`` (a class of uvms_pin.errors) whose message holds ``field``: the field and
+    value a refusal must name."""
+    with pytest.raises(error) as caught:
+        yield
+    assert field in str(caught.value)
 
 
 def random_state(robot, rng, speed=1.0):

@@ -7,7 +7,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import odin_text
+from conftest import odin_text, refused
 
 import uvms_pin
 from uvms_pin import errors
@@ -34,9 +34,8 @@ PART_CASES = {
 
 @pytest.mark.parametrize("call,error,field", PART_CASES.values(), ids=PART_CASES.keys())
 def test_bad_part(odin, call, error, field):
-    with pytest.raises(error) as caught:
+    with refused(error, field):
         call(odin)
-    assert field in str(caught.value)
 
 
 # -- allocators and thrusters ------------------------------------------

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from conftest import refused
 from scipy.optimize import linprog, lsq_linear
 
 import uvms_pin
@@ -295,9 +296,8 @@ PART_CASES = {
 
 @pytest.mark.parametrize("call,error,field", PART_CASES.values(), ids=PART_CASES.keys())
 def test_bad_part(odin, call, error, field):
-    with pytest.raises(error) as caught:
+    with refused(error, field):
         call(odin)
-    assert field in str(caught.value)
 
 
 # -- reproducibility ---------------------------------------------------------------------------------

@@ -6,7 +6,7 @@ import itertools
 
 import numpy as np
 import pytest
-from conftest import REPO, box_b, random_state
+from conftest import REPO, box_b, random_state, refused
 from scipy.optimize import least_squares
 
 import uvms_pin
@@ -370,9 +370,8 @@ PART_CASES = {
 
 @pytest.mark.parametrize("call,error,field", PART_CASES.values(), ids=PART_CASES.keys())
 def test_bad_part(odin, call, error, field):
-    with pytest.raises(error) as caught:
+    with refused(error, field):
         call(odin)
-    assert field in str(caught.value)
 
 
 # -- bad regions and controllers ---------------------------------------------------------------------
@@ -510,9 +509,8 @@ def _state(robot):
 
 @pytest.mark.parametrize("call,error,field", REGION_CASES.values(), ids=REGION_CASES.keys())
 def test_bad_region_or_controller_argument(odin, call, error, field):
-    with pytest.raises(error) as caught:
+    with refused(error, field):
         call(odin)
-    assert field in str(caught.value)
 
 
 # -- simulate and the controller protocol -----------------------------------------------------
@@ -601,9 +599,8 @@ PROTOCOL_CASES = {
 
 @pytest.mark.parametrize("controller,error,field", PROTOCOL_CASES.values(), ids=PROTOCOL_CASES.keys())
 def test_bad_controller_for_simulate(odin, controller, error, field):
-    with pytest.raises(error) as caught:
+    with refused(error, field):
         uvms_pin.simulate(odin, controller, None, None, 0.1, progress=False)
-    assert field in str(caught.value)
 
 
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # the start's record() sees the same overflow

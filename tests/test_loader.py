@@ -19,6 +19,7 @@ from conftest import (
     WORKCLASS_URDF,
     odin_text,
     odin_variant,
+    refused,
     replace_block,
     scenario_variant,
     strip_hydrodynamics,
@@ -321,9 +322,8 @@ LOAD_CASES = {
 def test_bad_load_argument(call, error, field):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
-        with pytest.raises(error) as caught:
+        with refused(error, field):
             call()
-    assert field in str(caught.value)
 
 
 # -- valid edge cases that must keep working ----------------------------------------------------

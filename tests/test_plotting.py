@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import _array_bytes, _npy, _rewritten
+from conftest import _array_bytes, _npy, _rewritten, refused
 
 pytest.importorskip("matplotlib")
 import matplotlib
@@ -83,9 +83,8 @@ def test_bad_figure_argument(saved, tmp_path, call, error, field):
     from uvms_pin import plotting
 
     name, *arguments = call(saved[0], tmp_path)
-    with pytest.raises(error) as caught:
+    with refused(error, field):
         getattr(plotting, f"plot_{name}")(*arguments)
-    assert field in str(caught.value)
 
 
 @pytest.fixture(scope="module")

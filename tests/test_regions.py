@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import box_b
+from conftest import box_b, refused
 
 from uvms_pin import errors
 from uvms_pin.regions import (
@@ -192,9 +192,8 @@ PART_CASES = {
 
 @pytest.mark.parametrize("call,error,field", PART_CASES.values(), ids=PART_CASES.keys())
 def test_bad_part(odin, call, error, field):
-    with pytest.raises(error) as caught:
+    with refused(error, field):
         call(odin)
-    assert field in str(caught.value)
 
 
 # -- a box, varied one argument at a time ----------------------------------------------------------
@@ -313,9 +312,8 @@ REGION_CASES = {
 
 @pytest.mark.parametrize("call,error,field", REGION_CASES.values(), ids=REGION_CASES.keys())
 def test_bad_region_or_controller_argument(odin, call, error, field):
-    with pytest.raises(error) as caught:
+    with refused(error, field):
         call(odin)
-    assert field in str(caught.value)
 
 
 def _square(y):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import refused
 
 from uvms_pin import errors
 from uvms_pin.report import INSIDE_TOLERANCE, describe_current, keep_out_verdict, region_verdict, summary, trend
@@ -17,9 +18,8 @@ PART_CASES = {
 
 @pytest.mark.parametrize("call,error,field", PART_CASES.values(), ids=PART_CASES.keys())
 def test_bad_part(odin, call, error, field):
-    with pytest.raises(error) as caught:
+    with refused(error, field):
         call(odin)
-    assert field in str(caught.value)
 
 
 def test_region_verdicts_in_plain_words():

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yourdfpy
-from conftest import ODIN_URDF, random_state
+from conftest import ODIN_URDF, random_state, refused
 
 import uvms_pin
 from uvms_pin import errors
@@ -58,9 +58,8 @@ API_CASES = {
 @pytest.mark.parametrize("call,error,field", API_CASES.values(), ids=API_CASES.keys())
 def test_bad_model_argument(odin, call, error, field):
     q, zeta = _state(odin)
-    with pytest.raises(error) as caught:
+    with refused(error, field):
         call(odin, q, zeta)
-    assert field in str(caught.value)
 
 
 def test_a_mass_matrix_that_is_not_positive_definite_names_m_and_shows_q(odin):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import SQUARE_SCENARIO, scenario_variant
+from conftest import SQUARE_SCENARIO, refused, scenario_variant
 from conftest import scenario_variant as variant
 
 import uvms_pin
@@ -76,9 +76,8 @@ SCENARIO_CASES = {
 
 @pytest.mark.parametrize("path,overrides,error,field", SCENARIO_CASES.values(), ids=SCENARIO_CASES.keys())
 def test_bad_scenario(path, overrides, error, field):
-    with pytest.raises(error) as caught:
+    with refused(error, field):
         load_scenario(path, overrides, robot_cache=_ROBOTS)
-    assert field in str(caught.value)
 
 
 @pytest.mark.parametrize(
@@ -86,9 +85,8 @@ def test_bad_scenario(path, overrides, error, field):
 )
 def test_a_scenario_run_takes_no_bad_duration(duration, field):
     scenario = load_scenario("paper_circle", robot_cache=_ROBOTS)
-    with pytest.raises(errors.ScenarioError) as caught:
+    with refused(errors.ScenarioError, field):
         scenario.run(duration=duration)
-    assert field in str(caught.value)
 
 
 def test_a_bundled_scenario_is_found_by_its_file_name():

@@ -9,6 +9,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import refused
 
 import uvms_pin
 from uvms_pin import errors
@@ -245,9 +246,8 @@ def test_bad_simulation_option(odin, options, error, field):
     arguments = {"robot": odin, "controller": None, "q0": None, "zeta0": None, "t_final": 1.0, **options}
     if isinstance(arguments["q0"], str):
         arguments["q0"] = odin.configuration(np.zeros(6), [3.5, 0.0])
-    with pytest.raises(error) as caught:
+    with refused(error, field):
         uvms_pin.simulate(**arguments)
-    assert field in str(caught.value)
 
 
 @pytest.mark.parametrize("rtol", [1.0, 2.5, 1e308])

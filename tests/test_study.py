@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import tomllib
-from conftest import fill
+from conftest import fill, refused
 
 from uvms_pin import errors
 from uvms_pin.cli import main
@@ -659,9 +659,8 @@ STUDY_CASES = {
 
 @pytest.mark.parametrize("spec,error,field", STUDY_CASES.values(), ids=STUDY_CASES.keys())
 def test_bad_study_spec(spec, error, field):
-    with pytest.raises(error) as caught:
+    with refused(error, field):
         read_spec(spec)
-    assert field in str(caught.value)
 
 
 # -- sweep specs and the cluster -----------------------------------------------------------------
