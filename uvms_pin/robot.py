@@ -367,9 +367,7 @@ class Robot:
             StateError: a bad state, time, current or data.
         """
         where = "Robot.evaluate"
-        copy = boolean(copy, field="copy", source=where)
-        t = number(t, field="t", source=where)
-        current = checked_current(current, where)
+        keep = _COPY if boolean(copy, field="copy", source=where) else _FREEZE
         if data is None:
             data = self.create_data()
         elif not isinstance(data, RobotData) or data.model is not self.model:
@@ -379,10 +377,7 @@ class Robot:
                 field="data",
                 value=type(data).__name__,
             )
-        keep = _COPY if copy else _FREEZE
-        q = _taken(q, self.nq, "q", where, keep)
-        zeta = self.zero_v if zeta is None else _taken(zeta, self.nv, "zeta", where, keep)
-        return self.evaluation(q, zeta, t, current, data, where, frozen=True)
+        return self._evaluate(q, zeta, t, current, where, keep, data)
 
     def evaluation(self, q, zeta, t: float, current, data: RobotData, where: str, frozen: bool = False) -> Terms:
         """The evaluation step itself, for callers that checked their arguments at their boundary.
@@ -419,13 +414,16 @@ class Robot:
         data.generation += 1
         return Terms(self, data, q, zeta, t, current, where, tuple(jacobians), tuple(rates))
 
-    def _evaluate(self, q, zeta, t, current, where) -> Terms:
-        """A getter's evaluation: the arrays given used as they are, in the getters' own data."""
-        q = _taken(q, self.nq, "q", where, _BORROW)
-        zeta = self.zero_v if zeta is None else _taken(zeta, self.nv, "zeta", where, _BORROW)
+    def _evaluate(self, q, zeta, t, current, where, keep=_BORROW, data=None) -> Terms:
+        """:meth:`evaluate` once its options are checked; ``keep`` says what becomes of the arrays given
+        (copied and frozen, ``_COPY``; frozen, ``_FREEZE``; used as they are, ``_BORROW``, for the getters
+        below, whose evaluations never leave this module and use their own data, ``data=None``)."""
+        q = _taken(q, self.nq, "q", where, keep)
+        zeta = self.zero_v if zeta is None else _taken(zeta, self.nv, "zeta", where, keep)
         t = number(t, field="t", source=where)
         current = checked_current(current, where)
-        return self.evaluation(q, zeta, t, current, self._scratch, where)
+        data = self._scratch if data is None else data
+        return self.evaluation(q, zeta, t, current, data, where, frozen=keep != _BORROW)
 
     # -- configuration -------------------------------------------------------
     def configuration(self, eta, joints=None) -> np.ndarray:

@@ -139,8 +139,7 @@ class ClosedLoop:
             return np.full(y.size, np.nan)
         try:
             if self.actuation is None:
-                state = y[self.control] if self.stateful else self._empty
-                zeta_dot, rotor_rate = terms.acceleration(controller.torque(terms, state)), None
+                zeta_dot, rotor_rate = terms.acceleration(controller.torque(terms, self.state(y))), None
             else:
                 actuated = self.actuate(terms, y)
                 zeta_dot, rotor_rate = terms.acceleration(actuated.applied), actuated.rotor_rate

@@ -190,8 +190,8 @@ def _options(options, t_final, settings: dict) -> tuple[float, SimOptions]:
     given = (options or SimOptions()).as_dict()
     given.update({name: value for name, value in settings.items() if value is not _UNSET})
     duration = number(t_final, field="t_final", source=where, positive=True)
-    rate = number(given["sample_rate"], field="sample_rate", source=where, positive=True)
-    if duration * rate < 1:
+    checked = SimOptions.read(given, source=where)
+    if duration * checked.sample_rate < 1:
         raise StateError(
             f"gives no sample after t = 0 in t_final = {duration:g} s: it must be at least 1 / t_final = "
             f"{1 / duration:g} Hz",
@@ -199,7 +199,7 @@ def _options(options, t_final, settings: dict) -> tuple[float, SimOptions]:
             field="sample_rate",
             value=given["sample_rate"],
         )
-    return duration, SimOptions.read(given, source=where)
+    return duration, checked
 
 
 def _start(plant: Plant, q0, zeta0):
