@@ -75,14 +75,20 @@ def random_flow(robot, q, rng):
     )
 
 
+def fluid_states(robot, rng, current: bool):
+    """``N_STATES`` seeded ``(q, zeta, zeta_dot, jacobians, rates, data, flow)`` for the fluid kernels
+    (``flow`` None in still water, a :func:`random_flow` in a current)."""
+    for _ in range(N_STATES):
+        q, zeta = random_state(robot, rng)
+        zeta_dot = rng.normal(size=robot.nv)
+        jacobians, rates, data = joint_blocks(robot, q, zeta)
+        yield q, zeta, zeta_dot, jacobians, rates, data, random_flow(robot, q, rng) if current else None
+
+
 @pytest.mark.parametrize("current", [False, True], ids=["still water", "current"])
 def test_fluid_terms_match_the_reference(model, rng, current):
     fluid = model.hydrodynamics.kernel
-    for _ in range(N_STATES):
-        q, zeta = random_state(model, rng)
-        zeta_dot = rng.normal(size=model.nv)
-        jacobians, rates, data = joint_blocks(model, q, zeta)
-        flow = random_flow(model, q, rng) if current else None
+    for q, zeta, zeta_dot, jacobians, rates, data, flow in fluid_states(model, rng, current):
         mass, force = pin.crba(model.model, data, q), rng.normal(size=model.nv)
         expected_mass, expected_force = mass.copy(), force.copy()
         fluid_terms(jacobians, rates, zeta, zeta_dot, fluid, flow, mass, force)
@@ -94,11 +100,7 @@ def test_fluid_terms_match_the_reference(model, rng, current):
 @pytest.mark.parametrize("current", [False, True], ids=["still water", "current"])
 def test_body_wrenches_match_the_reference(model, rng, current):
     fluid = model.hydrodynamics.kernel
-    for _ in range(N_STATES):
-        q, zeta = random_state(model, rng)
-        zeta_dot = rng.normal(size=model.nv)
-        jacobians, rates, _ = joint_blocks(model, q, zeta)
-        flow = random_flow(model, q, rng) if current else None
+    for _, zeta, zeta_dot, jacobians, rates, _, flow in fluid_states(model, rng, current):
         parts = np.full((len(BODY_PARTS), len(model.hydrodynamics.bodies), 6), np.nan)  # every entry must be written
         body_wrenches(jacobians, rates, zeta, zeta_dot, fluid, flow, parts)
         expected = body_wrenches_reference(jacobians, rates, zeta, zeta_dot, fluid, flow)
