@@ -12,6 +12,8 @@
 namespace nb = nanobind;
 using namespace uvms_native;
 
+void bind_loop(nb::module_ &m);  // cpp/bind_loop.cpp
+
 namespace {
 
 template <int... Shape>
@@ -147,4 +149,5 @@ NB_MODULE(_native, m) {
            nb::arg("out"))
       .def("gravity", [](Plant &plant, const In &q, Out out) { write(plant.gravity(q), out); }, nb::arg("q"),
            nb::arg("out"));
+  bind_loop(m);
 }

@@ -63,6 +63,7 @@ Plant::Plant(const std::string &model_bytes, const std::string &fluid_model_byte
   factor_.resize(nv, nv);
   solution_.resize(nv);
   force_.resize(nv);
+  residual_.resize(nv);
   zero_ = VectorX::Zero(nv);
 }
 
@@ -126,8 +127,17 @@ void Plant::all_terms(const In &q, const In &zeta, const FlowView *flow) {
 const VectorX &Plant::forward_dynamics(const In &q, const In &zeta, const In &tau, const FlowView *flow) {
   check_state(q, &zeta, &tau);
   all_terms(q, zeta, flow);
-  force_ = tau - force_;
-  if (!cholesky_solve(mass_, factor_, force_, solution_)) throw InputError("M(q)", "is not positive definite");
+  return accelerate(tau);
+}
+
+void Plant::prepare(const In &q, const In &zeta, const FlowView *flow) {
+  check_state(q, &zeta, nullptr);
+  all_terms(q, zeta, flow);
+}
+
+const VectorX &Plant::accelerate(const In &tau) {
+  residual_ = tau - force_;
+  if (!cholesky_solve(mass_, factor_, residual_, solution_)) throw InputError("M(q)", "is not positive definite");
   if (!solution_.allFinite()) throw InputError("result", "would not be finite");
   return solution_;
 }

@@ -102,6 +102,16 @@ class Plant {
   // g(q) (nv,): gravity on the dry mass and buoyancy.
   VectorX gravity(const In &q);
 
+  // The closed loop's two halves of forward_dynamics (cpp/loop.cpp): `prepare` checks (q, zeta) and computes
+  // M and n, leaving the placements and WORLD Jacobians of CRBA in data(); `accelerate` solves with them.
+  void prepare(const In &q, const In &zeta, const FlowView *flow);
+  const VectorX &accelerate(const In &tau);
+  const pinocchio::Model &model() const { return model_; }
+  const pinocchio::Model &fluid_model() const { return fluid_model_; }
+  pinocchio::Data &data() { return data_; }  // the frames' placements are updated in it
+  const RowMatrixX &mass() const { return mass_; }  // M of the last prepare
+  const VectorX &bias() const { return force_; }    // n of the last prepare (before accelerate)
+
   // Refuse a state the Python path refuses: sizes, NaN or infinite entries, positions beyond the limit,
   // a quaternion that is not of unit norm (uvms_pin/kernels/checks.py).
   void check_state(const In &q, const In *zeta, const In *tau) const;
@@ -121,7 +131,7 @@ class Plant {
   double quaternion_tolerance_, position_limit_;
   Blocks blocks_;
   RowMatrixX mass_, factor_;
-  VectorX force_, zero_;
+  VectorX force_, zero_, residual_;
   VectorX solution_;
 };
 

@@ -58,7 +58,8 @@ double distance(const QuadraticStack &stack, std::size_t j, const Vector6 &s, Ve
 
 }  // namespace
 
-double quadratic_potentials(const Vector6 &x, const QuadraticStack &stack, Vector6 &gradient) {
+double quadratic_potentials(const Vector6 &x, const QuadraticStack &stack, Vector6 &gradient, double *values,
+                            double *potentials) {
   double total = 0.0;
   Vector6 s, direction;
   for (std::size_t j = 0; j < stack.d.size(); ++j) {
@@ -71,10 +72,13 @@ double quadratic_potentials(const Vector6 &x, const QuadraticStack &stack, Vecto
       for (int l = 0; l < 6; ++l) As += A(i, l) * s[l];
       f += s[i] * As + stack.b[j][i] * s[i];
     }
+    if (values != nullptr) values[j] = f;
+    if (potentials != nullptr) potentials[j] = 0.0;
     if (!(f > 0.0)) continue;
     const double k = stack.gain[j];
     if (stack.shape[j] == PAPER) {  // P_j = k/2 max(0, f)^2
       total += 0.5 * k * f * f;
+      if (potentials != nullptr) potentials[j] = 0.5 * k * f * f;
       for (int i = 0; i < 6; ++i) {
         double g = stack.b[j][i];
         for (int l = 0; l < 6; ++l) g += 2.0 * A(i, l) * s[l];
@@ -84,11 +88,33 @@ double quadratic_potentials(const Vector6 &x, const QuadraticStack &stack, Vecto
       const double e = distance(stack, j, s, direction);
       if (e > 0.0) {
         total += 0.5 * k * e * e;
+        if (potentials != nullptr) potentials[j] = 0.5 * k * e * e;
         for (int i = 0; i < 6; ++i) gradient[i] += k * e * direction[i];
       }
     }
   }
   return total;
+}
+
+Eigen::Matrix<double, 12, 1> region_gradient(const Vector6 &eta, const Vector6 &p_e, const QuadraticStack &vehicle,
+                                             const QuadraticStack &end_effector) {
+  Eigen::Matrix<double, 12, 1> gradient;
+  Vector6 part = Vector6::Zero();
+  quadratic_potentials(eta, vehicle, part);
+  gradient.head<6>() = part;
+  part.setZero();
+  quadratic_potentials(p_e, end_effector, part);
+  gradient.tail<6>() = part;
+  return gradient;
+}
+
+void region_law(const In &zeta, const Eigen::Ref<const RowMatrixX> &J, const Eigen::Matrix<double, 12, 1> &pull,
+                const In &damping, const In &compensation, Eigen::Ref<VectorX> tau) {
+  for (Eigen::Index col = 0; col < zeta.size(); ++col) {
+    double s = compensation[col] - damping[col] * zeta[col];
+    for (int row = 0; row < 12; ++row) s -= J(row, col) * pull[row];
+    tau[col] = s;
+  }
 }
 
 void region_control(const In &zeta, const Eigen::Ref<const RowMatrixX> &J, const Vector6 &eta, const Vector6 &p_e,
@@ -98,18 +124,7 @@ void region_control(const In &zeta, const Eigen::Ref<const RowMatrixX> &J, const
   const Eigen::Index nv = zeta.size();
   if (J.rows() != 12 || J.cols() != nv || damping.size() != nv || compensation.size() != nv || tau.size() != nv)
     throw InputError("region_control", "needs J (12, nv) and damping, compensation and tau of nv entries");
-  Eigen::Matrix<double, 12, 1> gradient = extra_gradient;
-  Vector6 part = Vector6::Zero();
-  quadratic_potentials(eta, vehicle, part);
-  gradient.head<6>() += part;
-  part.setZero();
-  quadratic_potentials(p_e, end_effector, part);
-  gradient.tail<6>() += part;
-  for (Eigen::Index col = 0; col < nv; ++col) {
-    double s = compensation[col] - damping[col] * zeta[col];
-    for (int row = 0; row < 12; ++row) s -= J(row, col) * gradient[row];
-    tau[col] = s;
-  }
+  region_law(zeta, J, extra_gradient + region_gradient(eta, p_e, vehicle, end_effector), damping, compensation, tau);
 }
 
 }  // namespace uvms_native

@@ -1,0 +1,96 @@
+// One concern: the Python classes of the native closed loop (cpp/loop.hpp), added to uvms_pin._native by
+// bind_loop. Their Python boundary is uvms_pin/simulation/native_loop.py.
+#include <nanobind/eigen/dense.h>
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/vector.h>
+
+#include "loop.hpp"
+
+namespace nb = nanobind;
+using namespace uvms_native;
+
+namespace {
+
+using Out = nb::DRef<Eigen::VectorXd>;
+using Int64s = nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+
+std::vector<double> values(const In &array) { return std::vector<double>(array.data(), array.data() + array.size()); }
+
+std::vector<Eigen::Index> indices(const Int64s &array) {
+  return std::vector<Eigen::Index>(array.data(), array.data() + array.shape(0));
+}
+
+RegionLaw region_law(const QuadraticStack &vehicle, const QuadraticStack &end_effector, const In &damping,
+                     bool compensate, bool attitude, const In &integral_gain, double integral_limit, Int64s box_q,
+                     Int64s box_v, const In &center, const In &half_width, const In &lower, const In &upper,
+                     double box_gain, std::int64_t box_shape) {
+  RegionLaw law;
+  law.vehicle = vehicle;
+  law.end_effector = end_effector;
+  law.damping = damping;
+  law.compensate = compensate;
+  law.attitude = attitude;
+  if (integral_gain.size() != 0 && integral_gain.size() != 12)
+    throw InputError("integral_gain", "must have 12 entries, or none without integral action");
+  law.integral = integral_gain.size() == 12;
+  if (law.integral) law.integral_gain = integral_gain;
+  law.integral_limit = integral_limit;
+  law.box.q_index = indices(box_q);
+  law.box.v_index = indices(box_v);
+  law.box.center = values(center);
+  law.box.half_width = values(half_width);
+  law.box.lower = values(lower);
+  law.box.upper = values(upper);
+  for (std::size_t i = 0; i < law.box.center.size(); ++i)
+    law.box.two_sided.push_back(std::isfinite(law.box.lower[i]) && std::isfinite(law.box.upper[i]));
+  law.box.gain = box_gain;
+  law.box.shape = box_shape;
+  law.joint_box = !law.box.q_index.empty();
+  return law;
+}
+
+void check_size(const In &value, Eigen::Index size, const char *field) {
+  if (value.size() != size) throw InputError(field, "has the wrong number of entries");
+}
+
+}  // namespace
+
+void bind_loop(nb::module_ &m) {
+  nb::class_<RegionLaw>(m, "RegionLaw", "The fixed parameters of a RegionController (cpp/loop.hpp).")
+      .def("__init__",
+           [](RegionLaw *self, const QuadraticStack &vehicle, const QuadraticStack &end_effector, const In &damping,
+              bool compensate, bool attitude, const In &integral_gain, double integral_limit, Int64s box_q,
+              Int64s box_v, const In &center, const In &half_width, const In &lower, const In &upper,
+              double box_gain, std::int64_t box_shape) {
+             new (self) RegionLaw(region_law(vehicle, end_effector, damping, compensate, attitude, integral_gain,
+                                             integral_limit, box_q, box_v, center, half_width, lower, upper,
+                                             box_gain, box_shape));
+           },
+           nb::arg("vehicle"), nb::arg("end_effector"), nb::arg("damping"), nb::arg("compensate"),
+           nb::arg("attitude"), nb::arg("integral_gain"), nb::arg("integral_limit"), nb::arg("box_q"),
+           nb::arg("box_v"), nb::arg("box_center"), nb::arg("box_half_width"), nb::arg("box_lower"),
+           nb::arg("box_upper"), nb::arg("box_gain"), nb::arg("box_shape"));
+
+  nb::class_<ClosedLoop>(m, "ClosedLoop", "The closed loop under the region controller (cpp/loop.hpp).")
+      .def(nb::init<Plant &, RegionLaw, int, const In &>(), nb::arg("plant"), nb::arg("law"),
+           nb::arg("end_effector_frame"), nb::arg("q_ref"), nb::keep_alive<1, 2>())
+      .def_prop_ro("size", &ClosedLoop::size)
+      .def_rw("n_rhs", &ClosedLoop::n_rhs)
+      .def_prop_ro("q_ref", [](const ClosedLoop &loop) { return VectorX(loop.q_ref()); })
+      .def("rhs",
+           [](ClosedLoop &loop, double t, const In &y, Out out) {
+             check_size(y, loop.size(), "y");
+             check_size(out, loop.size(), "out");
+             loop.rhs(t, y.data(), out.data());
+           },
+           nb::arg("t"), nb::arg("y"), nb::arg("out"), "dy/dt at (t, y) into `out`.")
+      .def("configuration",
+           [](const ClosedLoop &loop, const In &y) {
+             check_size(y, loop.size(), "y");
+             VectorX q(loop.nq());
+             loop.configuration(y.data(), q);
+             return q;
+           },
+           nb::arg("y"), "The configuration (nq,) of the state y.");
+}

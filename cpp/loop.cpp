@@ -1,0 +1,177 @@
+// One concern: the closed loop's right-hand side (loop.hpp; uvms_pin/simulation/loop.py, whose sequence of
+// operations it follows: configuration, evaluation, task space, the law, the acceleration, the manifold).
+#include "loop.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include "pinocchio/algorithm/frames.hpp"
+#include "pinocchio/algorithm/joint-configuration.hpp"
+#include "pinocchio/algorithm/kinematics.hpp"
+#include "pinocchio/algorithm/rnea.hpp"
+#include "pinocchio/math.hpp"
+
+namespace uvms_native {
+
+namespace {
+
+constexpr std::int64_t PAPER = 0;
+
+double sign(double value) { return static_cast<double>((value > 0.0) - (value < 0.0)); }
+
+// The vehicle's rotation, body to earth, from the quaternion q[3:7] (x y z w), as pinocchio.XYZQUATToSE3.
+Matrix3 vehicle_rotation(const In &q) { return Eigen::Quaterniond(q[6], q[3], q[4], q[5]).toRotationMatrix(); }
+
+}  // namespace
+
+ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, const In &q_ref)
+    : plant_(plant),
+      law_(std::move(law)),
+      nv_(plant.nv()),
+      own_(plant.model()),
+      own_fluid_(plant.fluid_model()) {
+  const pinocchio::Model &model = plant_.model();
+  if (end_effector_frame < 0 || end_effector_frame >= static_cast<int>(model.nframes))
+    throw InputError("end_effector_frame", "is not a frame of the model");
+  frame_ = static_cast<pinocchio::FrameIndex>(end_effector_frame);
+  if (q_ref.size() != model.nq) throw InputError("q_ref", "does not have nq entries");
+  if (law_.damping.size() != nv_) throw InputError("damping", "does not have nv entries");
+  const JointBand &box = law_.box;
+  const std::size_t bands = box.q_index.size();
+  for (const auto *size : {&box.center, &box.half_width, &box.lower, &box.upper})
+    if (size->size() != bands) throw InputError("joint_box", "needs one entry of each array per band");
+  if (box.v_index.size() != bands || box.two_sided.size() != bands)
+    throw InputError("joint_box", "needs one entry of each array per band");
+  for (std::size_t i = 0; i < bands; ++i)
+    if (box.q_index[i] < 7 || box.q_index[i] >= model.nq || box.v_index[i] < 6 || box.v_index[i] >= nv_)
+      throw InputError("joint_box", "has a joint index outside the arm's");
+  q_ref_ = q_ref;
+  q_.resize(model.nq);
+  zeta_.resize(nv_);
+  tau_.resize(nv_);
+  compensation_ = VectorX::Zero(nv_);
+  box_force_ = VectorX::Zero(nv_);
+  d_difference_ = Eigen::MatrixXd::Zero(nv_, nv_);  // dDifference writes the joints' diagonal blocks only
+  task_.J = RowMatrixX::Zero(12, nv_);
+}
+
+void ClosedLoop::configuration(const double *delta, VectorX &q) const {
+  pinocchio::integrate(plant_.model(), q_ref_, Eigen::Map<const VectorX>(delta, nv_), q);
+}
+
+void ClosedLoop::rebase(double *y) {
+  configuration(y, q_);
+  q_ref_ = q_;
+  std::fill(y, y + nv_, 0.0);
+}
+
+void ClosedLoop::task_space(const In &q, pinocchio::Data &data, bool attitude, TaskSpace &out) const {
+  const pinocchio::Model &model = plant_.model();
+  // Terms.positions_and_jacobian: J's position blocks R and J_e,lin, eta[:3] = q[:3], p_e[:3]; with the
+  // attitude, the Euler angles (Pinocchio's rpy) and their rows T(Theta) and T(Theta_e) R_e^T J_e,ang
+  const pinocchio::SE3 &placement = pinocchio::updateFramePlacement(model, data, frame_);
+  Matrix6x frame_jacobian = Matrix6x::Zero(6, nv_);
+  pinocchio::getFrameJacobian(model, data, frame_, pinocchio::LOCAL_WORLD_ALIGNED, frame_jacobian);
+  const Matrix3 rotation = vehicle_rotation(q);
+  out.J.setZero(12, nv_);
+  out.J.topLeftCorner<3, 3>() = rotation;
+  out.J.middleRows<3>(6) = frame_jacobian.topRows<3>();
+  out.eta.head<3>() = q.head<3>();
+  out.p_e.head<3>() = placement.translation();
+  out.eta.tail<3>().setZero();
+  out.p_e.tail<3>().setZero();
+  if (!attitude) return;
+  out.eta.tail<3>() = pinocchio::rpy::matrixToRpy(rotation);
+  out.p_e.tail<3>() = pinocchio::rpy::matrixToRpy(placement.rotation());
+  out.J.block<3, 3>(3, 3) = pinocchio::rpy::computeRpyJacobianInverse(Vector3(out.eta.tail<3>()), pinocchio::LOCAL);
+  const Matrix3 rates = pinocchio::rpy::computeRpyJacobianInverse(Vector3(out.p_e.tail<3>()), pinocchio::LOCAL) *
+                        placement.rotation().transpose();
+  out.J.bottomRows<3>().noalias() = rates * frame_jacobian.bottomRows<3>();
+}
+
+void ClosedLoop::poses(const In &q, Vector6 &eta, Vector6 &p_e) {
+  const pinocchio::Model &model = plant_.model();
+  pinocchio::forwardKinematics(model, own_, q);
+  const pinocchio::SE3 &placement = pinocchio::updateFramePlacement(model, own_, frame_);
+  const Matrix3 rotation = vehicle_rotation(q);
+  eta << q.head<3>(), pinocchio::rpy::matrixToRpy(rotation);
+  p_e << placement.translation(), pinocchio::rpy::matrixToRpy(placement.rotation());
+}
+
+const VectorX &ClosedLoop::gravity(const In &q) {
+  // Terms.g: Pinocchio's generalized gravity of the dry model plus that of the displaced fluid (the buoyancy)
+  compensation_ = pinocchio::computeGeneralizedGravity(plant_.model(), own_, q);
+  compensation_ += pinocchio::computeGeneralizedGravity(plant_.fluid_model(), own_fluid_, q);
+  return compensation_;
+}
+
+double ClosedLoop::joint_potential(const In &q, VectorX &force, std::vector<double> *parts) const {
+  // JointBox.evaluate: P_i = k/2 max(0, s^2 - h^2)^2 (paper shape, two-sided) or k/2 e^2 (otherwise)
+  const JointBand &box = law_.box;
+  double total = 0.0;
+  for (std::size_t i = 0; i < box.q_index.size(); ++i) {
+    const double position = q[box.q_index[i]], s = position - box.center[i];
+    const double e = std::max(0.0, std::max(box.lower[i] - position, position - box.upper[i]));
+    double part, gradient;
+    if (box.shape == PAPER && box.two_sided[i]) {
+      const double f = std::max(0.0, s * s - box.half_width[i] * box.half_width[i]);
+      part = 0.5 * box.gain * f * f;
+      gradient = 2.0 * box.gain * f * s;
+    } else {
+      part = 0.5 * box.gain * e * e;
+      gradient = box.gain * e * sign(s);
+    }
+    total += part;
+    force[box.v_index[i]] += gradient;
+    if (parts != nullptr) parts->push_back(part);
+  }
+  return total;
+}
+
+void ClosedLoop::torque(const In &q, const In &zeta, const double *z, const TaskSpace &task, VectorX &tau,
+                        Vector12 &gradient) {
+  // RegionController.torque: tau = g_c - J^T (grad P + clip(z)) - K_v zeta, less the joint box's dP_J/dq
+  gradient = region_gradient(task.eta, task.p_e, law_.vehicle, law_.end_effector);
+  Vector12 pull = gradient;
+  if (z != nullptr)
+    for (int i = 0; i < 12; ++i) pull[i] += std::clamp(z[i], -law_.integral_limit, law_.integral_limit);
+  if (law_.compensate)
+    gravity(q);
+  else
+    compensation_.setZero();
+  region_law(zeta, task.J, pull, law_.damping, compensation_, tau);
+  if (law_.joint_box) {
+    box_force_.setZero();
+    joint_potential(q, box_force_, nullptr);
+    tau -= box_force_;
+  }
+}
+
+void ClosedLoop::rhs(double, const double *y, double *dy) {
+  ++n_rhs;
+  const Eigen::Index n = size();
+  configuration(y, q_);
+  zeta_ = Eigen::Map<const VectorX>(y + nv_, nv_);
+  try {
+    plant_.prepare(q_, zeta_, nullptr);
+  } catch (const InputError &) {  // a trial stage's state that is no state: the step is rejected
+    std::fill(dy, dy + n, std::numeric_limits<double>::quiet_NaN());
+    return;
+  }
+  const double *z = law_.integral ? y + 2 * nv_ : nullptr;
+  task_space(q_, plant_.data(), law_.attitude, task_);
+  torque(q_, zeta_, z, task_, tau_, gradient_);
+  Eigen::Map<VectorX>(dy + nv_, nv_) = plant_.accelerate(tau_);
+  pinocchio::dDifference(plant_.model(), q_ref_, q_, d_difference_, pinocchio::ARG1);
+  Eigen::Map<VectorX>(dy, nv_).noalias() = d_difference_ * zeta_;
+  if (z == nullptr) return;
+  // RegionController.state_rate: z_dot = Gamma grad P, zero where |z_i| is at its bound and would grow
+  for (int i = 0; i < 12; ++i) {
+    const double rate = law_.integral_gain[i] * gradient_[i];
+    dy[2 * nv_ + i] = (std::abs(z[i]) >= law_.integral_limit && rate * z[i] > 0.0) ? 0.0 : rate;
+  }
+}
+
+}  // namespace uvms_native

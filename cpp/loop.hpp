@@ -1,0 +1,95 @@
+// The closed loop of uvms_pin/simulation/loop.py under the paper's region controller
+// (uvms_pin/controller/region.py), without actuation, in still water: its right-hand side in one call.
+//
+// The state is y = [delta (nv), zeta (nv), z (12, with integral action)], integrated on the configuration
+// manifold as loop.py does: q = integrate(q_ref, delta), delta_dot = dDifference(q_ref, q, ARG1) zeta.
+// The law is eq. (23) with the regions' potentials (cpp/regions.cpp), the joint box of the joints' limits
+// (uvms_pin/controller/joint_box.py) and the region integral z_dot = Gamma grad P, projected at |z_i| = z_max.
+#pragma once
+
+#include <vector>
+
+#include "plant.hpp"
+#include "regions.hpp"
+
+namespace uvms_native {
+
+using Vector12 = Eigen::Matrix<double, 12, 1>;
+
+// The joint box's bands (uvms_pin.controller.joint_box.JointBox): joint i of q index q_index[i], velocity
+// index v_index[i], s_i = q_i - center_i; two-sided: f_i = s_i^2 - h_i^2; one-sided: e_i outside its bound.
+struct JointBand {
+  std::vector<Eigen::Index> q_index, v_index;
+  std::vector<double> center, half_width, lower, upper;
+  std::vector<char> two_sided;
+  double gain = 0.0;
+  std::int64_t shape = 0;  // PAPER (0) or DISTANCE (1)
+};
+
+// The fixed parameters of a RegionController.
+struct RegionLaw {
+  QuadraticStack vehicle, end_effector;
+  VectorX damping;             // K_v (nv,)
+  bool compensate = true;      // g_c = g(eta, q) (true) or 0
+  bool attitude = false;       // some region reads an Euler angle: eta[3:], p_e[3:] and their rows computed
+  bool integral = false;       // integral action: z (12,) in y
+  Vector12 integral_gain = Vector12::Zero();
+  double integral_limit = 0.0;
+  bool joint_box = false;
+  JointBand box;
+};
+
+// The task space of eq. (4) at one configuration: eta, p_e (m, rad) and J (12, nv) (uvms_pin.terms.Terms).
+struct TaskSpace {
+  Vector6 eta, p_e;
+  RowMatrixX J;
+};
+
+class ClosedLoop {
+ public:
+  ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, const In &q_ref);
+
+  Eigen::Index size() const { return 2 * nv_ + (law_.integral ? 12 : 0); }
+  Eigen::Index nv() const { return nv_; }
+  const RegionLaw &law() const { return law_; }
+  Plant &plant() { return plant_; }
+  Eigen::Index nq() const { return q_.size(); }
+
+  // dy/dt at (t, y) (loop.py's ClosedLoop.rhs). A y whose configuration is no state (not finite, too far, a
+  // quaternion off unit norm) gets a NaN rate, so that the integrator rejects the step; a singular M or a
+  // rate that is not finite raises InputError.
+  void rhs(double t, const double *y, double *dy);
+  long n_rhs = 0;
+
+  // q = integrate(q_ref, delta) (nq,).
+  void configuration(const double *delta, VectorX &q) const;
+  // Move q_ref to the configuration of y, and delta in y to zero (loop.py's ClosedLoop.rebase).
+  void rebase(double *y);
+  const VectorX &q_ref() const { return q_ref_; }
+
+  // The task space at q from the placements and WORLD Jacobians in `data` (a CRBA or computeJointJacobians
+  // pass at q); `attitude` as RegionLaw::attitude (false: the Euler angles and their rows are zero).
+  void task_space(const In &q, pinocchio::Data &data, bool attitude, TaskSpace &out) const;
+  // eta and p_e at q with all their angles, from a kinematic pass of its own (no Jacobian).
+  void poses(const In &q, Vector6 &eta, Vector6 &p_e);
+  // tau of eq. (23) with the joint box, and the potentials' gradient [dP_V/d eta; dP_M/d p_e] (12,), at an
+  // evaluation of the plant (prepare) whose task space is `task`; z the integral (null without).
+  void torque(const In &q, const In &zeta, const double *z, const TaskSpace &task, VectorX &tau, Vector12 &gradient);
+  // The joint box's P_J (J), and dP_J/dq_i added to `force` (nv,) on the joint rows; per band, P_i in `parts`.
+  double joint_potential(const In &q, VectorX &force, std::vector<double> *parts) const;
+  // g(eta, q) (nv,): gravity and buoyancy, from the loop's own working memory.
+  const VectorX &gravity(const In &q);
+
+ private:
+  Plant &plant_;
+  RegionLaw law_;
+  pinocchio::FrameIndex frame_;
+  Eigen::Index nv_;
+  VectorX q_ref_, q_, zeta_, tau_, compensation_, box_force_;
+  Vector12 gradient_;
+  Eigen::MatrixXd d_difference_;
+  TaskSpace task_;
+  pinocchio::Data own_, own_fluid_;  // gravity and the poses, apart from the plant's working memory
+};
+
+}  // namespace uvms_native

@@ -1,0 +1,151 @@
+"""The native closed loop (uvms_pin.simulation.native_loop, cpp/loop.*) held to the Python one.
+
+Tolerance of the right-hand side: the same 1e-12 relative as the native
+plant's (tests/test_native.py derives it). The loop adds to the plant the
+task space (a frame Jacobian and the Euler rates: a few products per entry),
+the region law (a 12-term sum per entry of tau) and dDifference, each a few
+ulps of its largest term. What does grow is the plant's own difference: the
+law's compensation g_c cancels the plant's g, leaving a net force far below
+either, while the two paths' rounding of g (~1e-16 of the weight, 2.5e4 N on
+the work-class ROV) stays, and the Bravo's light wrist (cond(M) ~ 6e6) turns
+it into acceleration. Measured over 250 seeded states: at most 5e-15 of the
+largest rate on ODIN, 4.3e-13 on workclass_bravo; 1e-12 holds both.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from uvms_pin import RegionController
+from uvms_pin.regions import Box, Ellipsoid, HalfSpace, Intersection, RepulsiveSphere, Sphere
+from uvms_pin.resources import bundled, bundled_scenarios
+from uvms_pin.scenario import load_scenario
+from uvms_pin.simulation import ClosedLoop, Plant
+from uvms_pin.simulation.native_loop import NativeLoop, unsupported
+
+RELATIVE = 1e-12
+STATES = 6
+_SCENARIOS: dict = {}
+
+
+def native_scenarios() -> list[str]:
+    """The bundled scenarios the native loop covers: no thrusters, no current."""
+    names = []
+    for name in bundled_scenarios():
+        options = _scenario(name).options
+        if options.get("actuation") is None and options.get("current") is None:
+            names.append(name)
+    return names
+
+
+def _scenario(name: str):
+    if name not in _SCENARIOS:
+        _SCENARIOS[name] = load_scenario(bundled("scenarios", name + ".toml"))
+    return _SCENARIOS[name]
+
+
+def relative_error(native: np.ndarray, python: np.ndarray) -> float:
+    """The largest difference, relative to the largest entry of the Python rate."""
+    return float(np.max(np.abs(native - python)) / np.max(np.abs(python)))
+
+
+def random_y(rng, loop: ClosedLoop, speed: float = 0.5) -> np.ndarray:
+    """A state near q_ref (delta of up to ~1 rad, as between two re-basings) with a random velocity and z."""
+    nv = loop.robot.nv
+    extra = rng.normal(0.0, 5.0, loop.controller.state_size)
+    return np.r_[rng.uniform(-0.6, 0.6, nv), speed * rng.normal(size=nv), extra]
+
+
+def pair(robot, controller, q0):
+    plant = Plant(robot)
+    assert unsupported(plant, controller) is None
+    return ClosedLoop(plant, controller, q0), NativeLoop(plant, controller, q0)
+
+
+def check_rates(rng, python: ClosedLoop, native: NativeLoop):
+    for _ in range(STATES):
+        y, t = random_y(rng, python), float(rng.uniform(0.0, 10.0))
+        expected = python.rhs(t, y)
+        assert np.isfinite(expected).all()
+        assert relative_error(native.rhs(t, y), expected) < RELATIVE
+        assert np.allclose(native.configuration(y), python.configuration(y), rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("name", native_scenarios())
+def test_rhs_is_the_python_loop_on_each_scenario(name, rng):
+    scenario = _scenario(name)
+    check_rates(rng, *pair(scenario.robot, scenario.controller, scenario.q0))
+
+
+def test_the_covered_scenarios_include_the_joint_box_and_attitude():
+    """The scenario test above covers the joint box (paper_repulsive, workclass_bravo) and attitude bounds."""
+    controllers = [_scenario(name).controller for name in native_scenarios()]
+    assert any(c.joint_box is not None for c in controllers)
+    assert any(c._attitude for c in controllers)
+
+
+def test_rhs_with_every_region_type_both_shapes_and_integral_action(rng):
+    """Every built-in region on both points, both potential shapes, attitude, a one-sided and a two-sided
+    joint band (the distance shape), integral action with some z at their bound."""
+    scenario = _scenario("odin_3d")
+    robot = scenario.robot
+    vehicle = [
+        Sphere([3.0, 2.0, 4.0], 1.0, ("x", "y", "z"), 0.5, "sphere", potential="distance"),
+        Box([0.0, 0.0], [0.2, 0.2], ("phi", "theta"), 50.0, "level"),
+        Ellipsoid([1.0, 0.5], [0.5, 2.0], ("x", "psi"), 2.0, "ellipsoid", potential="distance"),
+        RepulsiveSphere([2.0, 1.0], 0.8, ("x", "z"), 30.0, "obstacle", potential="distance"),
+        RepulsiveSphere([0.5, 1.5], 0.5, ("y", "z"), 30.0, "paper obstacle"),
+    ]
+    end_effector = [
+        HalfSpace([0.0, 0.0, 1.0], [0.0, 0.0, 6.0], ("x", "y", "z"), 5.0, "floor", potential="distance"),
+        Intersection(
+            Box([3.4, 2.3], [0.3, 0.4], ("x", "y"), 20.0, "corridor"),
+            HalfSpace([1.0, 1.0], [3.0, 2.0], ("x", "psi"), 8.0, "side"),
+            name="both",
+        ),
+        Ellipsoid([3.4, 2.3, 4.5], [0.2, 0.3, 0.4], ("x", "y", "z"), 40.0, "target"),
+    ]
+    for potential in ("paper", "distance"):
+        controller = RegionController(
+            robot,
+            vehicle=vehicle,
+            end_effector=end_effector,
+            damping=[60.0, 0.5],
+            check_reachability=False,
+            integral_gain=np.linspace(0.5, 2.0, 12),
+            integral_limit=4.0,
+            joint_limits=True,
+            joint_margin=0.3,
+            joint_potential=potential,
+        )
+        python, native = pair(robot, controller, scenario.q0)
+        check_rates(rng, python, native)
+
+
+def test_rhs_without_gravity_compensation(rng):
+    scenario = _scenario("paper_square")
+    robot = scenario.robot
+    controller = RegionController(
+        robot,
+        vehicle=scenario.controller.vehicle_regions,
+        end_effector=scenario.controller.end_effector_regions,
+        damping=[35.0, 0.1],
+        gravity_compensation=False,
+        check_reachability=False,
+    )
+    check_rates(rng, *pair(robot, controller, scenario.q0))
+
+
+def test_a_state_that_is_no_state_gets_a_nan_rate(rng):
+    scenario = _scenario("paper_square")
+    python, native = pair(scenario.robot, scenario.controller, scenario.q0)
+    y = random_y(rng, python)
+    y[0] = np.nan  # a configuration that is not finite
+    assert np.isnan(python.rhs(0.0, y)).all() and np.isnan(native.rhs(0.0, y)).all()
+
+
+def test_unsupported_says_why():
+    scenario = _scenario("paper_square_thrusters")
+    plant = Plant.checked(scenario.robot, None, scenario.options["actuation"])
+    assert "actuation" in unsupported(plant, scenario.controller)

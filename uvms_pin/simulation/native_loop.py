@@ -1,0 +1,111 @@
+"""The native engine's closed loop: :class:`NativeLoop`, :class:`~uvms_pin.simulation.ClosedLoop`'s right-hand
+side in one C++ call (``cpp/loop.hpp``).
+
+It covers the paper's :class:`~uvms_pin.controller.RegionController` with
+every built-in region type (the quadratic objectives of
+:class:`~uvms_pin.kernels.potentials.QuadraticStack`, both potential
+shapes), its joint box, gravity compensation (exact or none) and region
+integral action, without actuation, in still water. :func:`unsupported`
+says why a loop is not one of those; the Python path then runs it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import _native
+from ..controller import RegionController
+from ..errors import SimulationError
+from ..native import NativePlant, quadratic_stack
+from ..regions.objective import SHAPES
+
+__all__ = ["NativeLoop", "unsupported"]
+
+
+def unsupported(plant, controller) -> str | None:
+    """Why the native engine cannot run ``controller`` on ``plant`` (a :class:`~uvms_pin.simulation.Plant`);
+    None when it can."""
+    if plant.current is not None:
+        return "a current: the native loop runs in still water only"
+    if plant.actuation is not None:
+        return "an actuation: the native loop applies the controller's force directly"
+    if type(controller) is not RegionController:  # a subclass may change the law
+        return f"the controller is a {type(controller).__name__}, not a RegionController"
+    if any(region_set.function_objectives for region_set in controller.region_sets):
+        return "a region with a user function (CustomRegion)"
+    if not isinstance(controller.gravity_compensation, bool):
+        return "gravity compensation by another robot's model"
+    return None
+
+
+def _law(controller: RegionController) -> _native.RegionLaw:
+    """The C++ copy of a controller's parameters (its stacks, gains, joint box and integral)."""
+    vehicle, end_effector = (quadratic_stack(region_set.quadratic_stack) for region_set in controller.region_sets)
+    box = controller.joint_box
+    integral = np.zeros(0) if controller.integral_gain is None else controller.integral_gain
+    if box is None:
+        bands, indices, shape, gain = [np.zeros(0)] * 4, [np.zeros(0, np.int64)] * 2, 0, 0.0
+    else:
+        bands = [box.center, box.half_width, box.lower, box.upper]
+        indices, shape, gain = [box.q_index, box.v_index], SHAPES[box.shape], box.gain
+    return _native.RegionLaw(
+        vehicle,
+        end_effector,
+        np.ascontiguousarray(controller.damping, dtype=float),
+        controller.gravity_compensation is True,
+        controller._attitude,
+        np.ascontiguousarray(integral, dtype=float),
+        float(controller.integral_limit or 0.0),
+        *(np.ascontiguousarray(index, dtype=np.int64) for index in indices),
+        *(np.ascontiguousarray(band, dtype=float) for band in bands),
+        float(gain),
+        int(shape),
+    )
+
+
+class NativeLoop:
+    """A :class:`~uvms_pin.simulation.Plant` under a :class:`RegionController`, from ``q_ref``, in C++.
+
+    The state ``y = [delta, zeta, z]`` is :class:`~uvms_pin.simulation.ClosedLoop`'s
+    (``z`` with integral action only). Check :func:`unsupported` first.
+
+    Args:
+        plant: the :class:`~uvms_pin.simulation.Plant` (still water, no actuation).
+        controller: the :class:`RegionController`.
+        q_ref: the configuration (nq,) the tangent coordinates start from.
+    """
+
+    def __init__(self, plant, controller: RegionController, q_ref: np.ndarray):
+        robot = plant.robot
+        self.robot, self.controller = robot, controller
+        self.native_plant = NativePlant(robot)
+        self._loop = _native.ClosedLoop(
+            self.native_plant._plant, _law(controller), robot.end_effector_frame, np.ascontiguousarray(q_ref, float)
+        )
+        self.size = self._loop.size
+
+    @property
+    def n_rhs(self) -> int:
+        """The right-hand sides evaluated so far."""
+        return self._loop.n_rhs
+
+    @property
+    def q_ref(self) -> np.ndarray:
+        """The configuration (nq,) the tangent coordinates start from."""
+        return self._loop.q_ref
+
+    def configuration(self, y) -> np.ndarray:
+        """The configuration (nq,) of the state ``y``."""
+        return self._loop.configuration(np.ascontiguousarray(y, dtype=float))
+
+    def rhs(self, t, y) -> np.ndarray:
+        """``dy/dt`` at ``(t, y)``, as :meth:`ClosedLoop.rhs <uvms_pin.simulation.ClosedLoop.rhs>` (a state
+        that is no state gets a NaN rate; a singular ``M`` or a rate that is not finite ends the run)."""
+        out = np.empty(self.size)
+        try:
+            self._loop.rhs(float(t), np.ascontiguousarray(y, dtype=float), out)
+        except _native.InputError as exc:
+            raise SimulationError(
+                f"failed at t = {t:.6g} s: {exc}", source="simulate", field="state", value=y
+            ) from None
+        return out
