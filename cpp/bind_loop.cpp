@@ -5,6 +5,7 @@
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/vector.h>
 
+#include "dop853.hpp"
 #include "loop.hpp"
 
 namespace nb = nanobind;
@@ -50,6 +51,12 @@ RegionLaw region_law(const QuadraticStack &vehicle, const QuadraticStack &end_ef
   return law;
 }
 
+using Matrix = nb::DRef<const RowMatrixX>;
+
+Tableau tableau(Matrix A, const In &B, const In &C, Matrix D, const In &E3, const In &E5) {
+  return Tableau{RowMatrixX(A), RowMatrixX(D), B, C, E3, E5};
+}
+
 void check_size(const In &value, Eigen::Index size, const char *field) {
   if (value.size() != size) throw InputError(field, "has the wrong number of entries");
 }
@@ -93,4 +100,30 @@ void bind_loop(nb::module_ &m) {
              return q;
            },
            nb::arg("y"), "The configuration (nq,) of the state y.");
+
+  nb::class_<Tableau>(m, "Tableau", "Hairer's DOP853 coefficients (cpp/dop853.hpp).")
+      .def("__init__",
+           [](Tableau *self, Matrix A, const In &B, const In &C, Matrix D, const In &E3, const In &E5) {
+             new (self) Tableau(tableau(A, B, C, D, E3, E5));
+           },
+           nb::arg("A"), nb::arg("B"), nb::arg("C"), nb::arg("D"), nb::arg("E3"), nb::arg("E5"));
+
+  nb::class_<Dop853>(m, "Dop853", "The DOP853 integrator over a native closed loop, step by step (cpp/dop853.hpp).")
+      .def(nb::init<ClosedLoop &, Tableau, double, double>(), nb::arg("loop"), nb::arg("tableau"), nb::arg("rtol"),
+           nb::arg("atol"), nb::keep_alive<1, 2>())
+      .def("start", &Dop853::start, nb::arg("t0"), nb::arg("y0"), nb::arg("t_bound"))
+      .def("step", [](Dop853 &solver) { return static_cast<int>(solver.step()); },
+           "One accepted step: 0 stepped, 1 reached t_bound, 2 the step became too small.")
+      .def_ro("t", &Dop853::t)
+      .def_ro("t_old", &Dop853::t_old)
+      .def_prop_ro("h_abs", &Dop853::h_abs)
+      .def_prop_ro("f", [](const Dop853 &solver) { return VectorX(solver.f); })
+      .def_prop_ro("y", [](const Dop853 &solver) { return VectorX(solver.y); })
+      .def("dense",
+           [](Dop853 &solver, double t) {
+             VectorX out(solver.y.size());
+             solver.dense(t, out.data());
+             return out;
+           },
+           nb::arg("t"), "y at t_old <= t <= t, from the last step's interpolant.");
 }

@@ -9,6 +9,7 @@
 
 #include <vector>
 
+#include "dop853.hpp"
 #include "plant.hpp"
 #include "regions.hpp"
 
@@ -45,11 +46,11 @@ struct TaskSpace {
   RowMatrixX J;
 };
 
-class ClosedLoop {
+class ClosedLoop : public System {
  public:
   ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, const In &q_ref);
 
-  Eigen::Index size() const { return 2 * nv_ + (law_.integral ? 12 : 0); }
+  Eigen::Index size() const override { return 2 * nv_ + (law_.integral ? 12 : 0); }
   Eigen::Index nv() const { return nv_; }
   const RegionLaw &law() const { return law_; }
   Plant &plant() { return plant_; }
@@ -58,7 +59,7 @@ class ClosedLoop {
   // dy/dt at (t, y) (loop.py's ClosedLoop.rhs). A y whose configuration is no state (not finite, too far, a
   // quaternion off unit norm) gets a NaN rate, so that the integrator rejects the step; a singular M or a
   // rate that is not finite raises InputError.
-  void rhs(double t, const double *y, double *dy);
+  void rhs(double t, const double *y, double *dy) override;
   long n_rhs = 0;
 
   // q = integrate(q_ref, delta) (nq,).
