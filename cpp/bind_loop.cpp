@@ -3,10 +3,12 @@
 #include <nanobind/eigen/dense.h>
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/function.h>
 #include <nanobind/stl/vector.h>
 
 #include "dop853.hpp"
 #include "loop.hpp"
+#include "run.hpp"
 
 namespace nb = nanobind;
 using namespace uvms_native;
@@ -57,6 +59,30 @@ Tableau tableau(Matrix A, const In &B, const In &C, Matrix D, const In &E3, cons
   return Tableau{RowMatrixX(A), RowMatrixX(D), B, C, E3, E5};
 }
 
+// The rows of a run's series as a (rows, columns) array.
+RowMatrixX table(const std::vector<double> &values, Eigen::Index rows) {
+  const Eigen::Index columns = rows == 0 ? 0 : static_cast<Eigen::Index>(values.size()) / rows;
+  return Eigen::Map<const RowMatrixX>(values.data(), rows, columns);
+}
+
+nb::dict run_result(RunResult &&result) {
+  const auto n = static_cast<Eigen::Index>(result.t.size());
+  nb::dict out;
+  out["status"] = static_cast<int>(result.status);
+  out["t_end"] = result.t_end;
+  out["y_end"] = result.y_end;
+  out["rest_time"] = result.rest_time;
+  out["entry"] = result.entry;
+  out["n_rhs"] = result.n_rhs;
+  out["t"] = VectorX(Eigen::Map<const VectorX>(result.t.data(), n));
+  out["V"] = VectorX(Eigen::Map<const VectorX>(result.V.data(), n));
+  for (const auto &[name, values] : {std::pair{"q", &result.q}, std::pair{"states", &result.states},
+                                     std::pair{"eta", &result.eta}, std::pair{"p_e", &result.p_e},
+                                     std::pair{"tau", &result.tau}, std::pair{"monitors", &result.monitors}})
+    out[name] = table(*values, n);
+  return out;
+}
+
 void check_size(const In &value, Eigen::Index size, const char *field) {
   if (value.size() != size) throw InputError(field, "has the wrong number of entries");
 }
@@ -84,7 +110,12 @@ void bind_loop(nb::module_ &m) {
            nb::arg("end_effector_frame"), nb::arg("q_ref"), nb::keep_alive<1, 2>())
       .def_prop_ro("size", &ClosedLoop::size)
       .def_rw("n_rhs", &ClosedLoop::n_rhs)
-      .def_prop_ro("q_ref", [](const ClosedLoop &loop) { return VectorX(loop.q_ref()); })
+      .def_prop_rw(
+          "q_ref", [](const ClosedLoop &loop) { return VectorX(loop.q_ref()); },
+          [](ClosedLoop &loop, const In &q_ref) {
+            check_size(q_ref, loop.nq(), "q_ref");
+            loop.set_q_ref(q_ref);
+          })
       .def("rhs",
            [](ClosedLoop &loop, double t, const In &y, Out out) {
              check_size(y, loop.size(), "y");
@@ -126,4 +157,36 @@ void bind_loop(nb::module_ &m) {
              return out;
            },
            nb::arg("t"), "y at t_old <= t <= t, from the last step's interpolant.");
+
+  m.def(
+      "run",
+      [](ClosedLoop &loop, const Tableau &tableau, double t_final, double rtol, double atol, double rest_speed,
+         double max_speed, double rebase_angle, double entry_margin, std::vector<double> samples,
+         std::vector<int> points, std::vector<double> signs, std::vector<std::vector<Eigen::Index>> objectives,
+         std::vector<double> entry, long check_every, const In &y0, nb::callable check) {
+        if (points.size() != signs.size() || points.size() != objectives.size())
+          throw InputError("regions", "needs a point, a sign and objectives per region");
+        RunSpec spec{t_final, rtol, atol, rest_speed, max_speed, rebase_angle, entry_margin,
+                     std::move(samples), {}, std::move(entry), check_every};
+        for (std::size_t i = 0; i < points.size(); ++i) spec.regions.push_back({points[i], signs[i], objectives[i]});
+        // the run lets other Python threads go (a sweep's workers), and takes the GIL back to call check(),
+        // after Python's signal handlers (Ctrl-C) have run
+        const VectorX start = y0;
+        const auto checked = [&check](double t) {
+          nb::gil_scoped_acquire gil;
+          if (PyErr_CheckSignals() != 0) throw nb::python_error();
+          return nb::cast<bool>(check(t));
+        };
+        RunResult result;
+        {
+          nb::gil_scoped_release released;
+          result = run(loop, tableau, std::move(spec), start, checked);
+        }
+        return run_result(std::move(result));
+      },
+      nb::arg("loop"), nb::arg("tableau"), nb::arg("t_final"), nb::arg("rtol"), nb::arg("atol"),
+      nb::arg("rest_speed"), nb::arg("max_speed"), nb::arg("rebase_angle"), nb::arg("entry_margin"),
+      nb::arg("samples"), nb::arg("points"), nb::arg("signs"), nb::arg("objectives"), nb::arg("entry"),
+      nb::arg("check_every"), nb::arg("y0"), nb::arg("check"),
+      "A whole run of the native loop (cpp/run.hpp): a dict of its samples' series, events and end.");
 }

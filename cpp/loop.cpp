@@ -55,6 +55,7 @@ ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, cons
   box_force_ = VectorX::Zero(nv_);
   d_difference_ = Eigen::MatrixXd::Zero(nv_, nv_);  // dDifference writes the joints' diagonal blocks only
   task_.J = RowMatrixX::Zero(12, nv_);
+  full_task_.J = RowMatrixX::Zero(12, nv_);
 }
 
 void ClosedLoop::configuration(const double *delta, VectorX &q) const {
@@ -102,8 +103,8 @@ void ClosedLoop::poses(const In &q, Vector6 &eta, Vector6 &p_e) {
 
 const VectorX &ClosedLoop::gravity(const In &q) {
   // Terms.g: Pinocchio's generalized gravity of the dry model plus that of the displaced fluid (the buoyancy)
-  compensation_ = pinocchio::computeGeneralizedGravity(plant_.model(), own_, q);
-  compensation_ += pinocchio::computeGeneralizedGravity(plant_.fluid_model(), own_fluid_, q);
+  dry_gravity_ = pinocchio::computeGeneralizedGravity(plant_.model(), own_, q);
+  compensation_ = dry_gravity_ + pinocchio::computeGeneralizedGravity(plant_.fluid_model(), own_fluid_, q);
   return compensation_;
 }
 

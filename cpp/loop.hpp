@@ -67,6 +67,7 @@ class ClosedLoop : public System {
   // Move q_ref to the configuration of y, and delta in y to zero (loop.py's ClosedLoop.rebase).
   void rebase(double *y);
   const VectorX &q_ref() const { return q_ref_; }
+  void set_q_ref(const In &q_ref) { q_ref_ = q_ref; }  // the Python loop's, when scipy integrates (native_loop.py)
 
   // The task space at q from the placements and WORLD Jacobians in `data` (a CRBA or computeJointJacobians
   // pass at q); `attitude` as RegionLaw::attitude (false: the Euler angles and their rows are zero).
@@ -78,18 +79,26 @@ class ClosedLoop : public System {
   void torque(const In &q, const In &zeta, const double *z, const TaskSpace &task, VectorX &tau, Vector12 &gradient);
   // The joint box's P_J (J), and dP_J/dq_i added to `force` (nv,) on the joint rows; per band, P_i in `parts`.
   double joint_potential(const In &q, VectorX &force, std::vector<double> *parts) const;
-  // g(eta, q) (nv,): gravity and buoyancy, from the loop's own working memory.
+  // g(eta, q) (nv,): gravity and buoyancy, from the loop's own working memory (the dry share kept apart).
   const VectorX &gravity(const In &q);
+
+  // What a run keeps at one sample (cpp/record.cpp; uvms_pin/simulation/record.py with
+  // RegionController.record): eta, p_e (6,), tau (nv,), V, and the monitors in monitor_count() entries:
+  // dV/dt predicted, |grad P|, |J^T grad P|, P:joint limits (with the box), each objective's f and P (the
+  // vehicle's, then the end effector's), z (12, with integral action).
+  void record(const In &q, const In &zeta, const double *z, double *eta, double *p_e, double *tau, double &V,
+              double *monitors);
+  Eigen::Index monitor_count() const;
 
  private:
   Plant &plant_;
   RegionLaw law_;
   pinocchio::FrameIndex frame_;
   Eigen::Index nv_;
-  VectorX q_ref_, q_, zeta_, tau_, compensation_, box_force_;
+  VectorX q_ref_, q_, zeta_, tau_, compensation_, dry_gravity_, box_force_;
   Vector12 gradient_;
   Eigen::MatrixXd d_difference_;
-  TaskSpace task_;
+  TaskSpace task_, full_task_;
   pinocchio::Data own_, own_fluid_;  // gravity and the poses, apart from the plant's working memory
 };
 

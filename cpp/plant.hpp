@@ -111,6 +111,8 @@ class Plant {
   pinocchio::Data &data() { return data_; }  // the frames' placements are updated in it
   const RowMatrixX &mass() const { return mass_; }  // M of the last prepare
   const VectorX &bias() const { return force_; }    // n of the last prepare (before accelerate)
+  const Blocks &blocks() const { return blocks_; }  // each joint block's Jacobian, twist and rate of the last prepare
+  const FluidModel &fluid() const { return fluid_; }
 
   // Refuse a state the Python path refuses: sizes, NaN or infinite entries, positions beyond the limit,
   // a quaternion that is not of unit norm (uvms_pin/kernels/checks.py).

@@ -49,6 +49,7 @@ import warnings
 from pathlib import Path
 
 from .errors import UsageError, UvmsPinError
+from .options import ENGINES
 
 __all__ = ["main"]
 
@@ -84,7 +85,7 @@ def _run(args) -> int:
 
         visual_model(scenario.robot)  # the page's meshes, checked before the run
     try:
-        result, interrupted = scenario.run(duration=duration), False
+        result, interrupted = scenario.run(duration=duration, engine=args.engine), False
     except SimulationInterrupted as stopped:
         result, interrupted = stopped.result, True
     output_directory(out, field="--out", source="uvms-pin run")
@@ -255,7 +256,14 @@ def _sweep(args) -> int:
         make=False,
     )
     try:
-        table = sweep(args.spec, workers=args.workers, scheduler=args.scheduler, out=out, allow_xacro=args.allow_xacro)
+        table = sweep(
+            args.spec,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            out=out,
+            allow_xacro=args.allow_xacro,
+            engine=args.engine,
+        )
     except KeyboardInterrupt:
         print(
             f"uvms-pin: interrupted; the finished runs are in {out}, and the same command makes the others",
@@ -291,6 +299,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 _ALLOW_XACRO = "build .xacro model files: expanding one runs the Python code it holds (trust it as a program)"
+_ENGINE = "native (the default: the C++ loop where it covers the run) or python (the reference)"
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -316,6 +325,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument("--html", help="also write a standalone HTML replay page of the run")
     run.add_argument("--allow-xacro", action="store_true", help=_ALLOW_XACRO)
+    run.add_argument("--engine", choices=ENGINES, default="native", help=_ENGINE)
     view = command("view", _view, "play a saved result in a live meshcat viewer (Ctrl-C, SIGTERM or SIGHUP stops it)")
     view.add_argument("result", help="a result.npz written by 'uvms-pin run'")
     view.add_argument("--speed", type=float, default=1.0, help="playback speed (> 0; default real time)")
@@ -349,6 +359,7 @@ def _parser() -> argparse.ArgumentParser:
     where.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
     where.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://host:8786")
     study.add_argument("--allow-xacro", action="store_true", help=_ALLOW_XACRO)
+    study.add_argument("--engine", choices=ENGINES, default="native", help=_ENGINE)
     plot = command(
         "plot-sweep", _plot_sweep, "draw a column of a sweep's table against its keys (a heatmap or a scatter)"
     )

@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, fields
 from .errors import StateError
 from .validation import choice, number
 
-__all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "IMPLICIT_METHODS", "METHODS", "SimOptions"]
+__all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "ENGINES", "IMPLICIT_METHODS", "METHODS", "SimOptions"]
 
 #: Default relative and absolute tolerances of ``solve_ivp``: they keep the
 #: positions of the paper's runs within about 1e-6 m of a reference computed
@@ -22,6 +22,9 @@ DEFAULT_ATOL = 1e-9
 #: The ``solve_ivp`` methods, and those of them for stiff problems.
 METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 IMPLICIT_METHODS = ("Radau", "BDF", "LSODA")
+#: The engines that run a loop (:func:`uvms_pin.simulate`'s ``engine``, not an option of the run's physics):
+#: ``"native"``, the C++ loop (docs/architecture.md, "The native core"), and ``"python"``, the reference.
+ENGINES = ("native", "python")
 
 
 @dataclass(frozen=True)

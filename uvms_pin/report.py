@@ -128,8 +128,13 @@ def summary(result) -> str:
     title = meta.get("scenario", meta.get("robot", "run"))
     lines = [
         f"{title}: {meta.get('description', '')}".rstrip(": "),
-        f"  simulated {result.t[-1]:g} s {_timing(result)}, {result.n_rhs} right-hand-side evaluations",
+        (
+            f"  simulated {result.t[-1]:g} s {_timing(result)}, {result.n_rhs} right-hand-side evaluations, "
+            f"{meta.get('engine', 'python')} engine"
+        ),
     ]
+    if meta.get("engine_fallback"):
+        lines.append(f"  the Python path ran: {meta['engine_fallback']}")
     if result.partial:
         lines.append(
             f"  PARTIAL: interrupted (Ctrl-C) at t = {meta.get('interrupted_at', result.t[-1]):.6g} s of "

@@ -126,6 +126,8 @@ class RunInfo:
         current, actuation: their descriptions (:meth:`Plant.describe <uvms_pin.simulation.Plant.describe>`), or None.
         joint_limits: per limited joint, its limits and whether the run left them (:func:`uvms_pin.limits.excursions`).
         stiff: right-hand sides per simulated second when the run was found stiff, else None.
+        engine: the engine that ran (``"native"`` or ``"python"``; :func:`~uvms_pin.simulate`).
+        engine_fallback: why the Python path ran where the native engine was asked for, else None.
         interrupted_at: the time Ctrl-C stopped the run (s), or None.
         recording_time: wall time (s) of recording the samples (the integration's is the result's ``wall_time``).
         run_time: wall time (s) of the whole :func:`~uvms_pin.simulate` call: checks, integration, recording.
@@ -138,6 +140,8 @@ class RunInfo:
     actuation: dict | None = None
     joint_limits: dict = field(default_factory=dict)
     stiff: float | None = None
+    engine: str = "python"
+    engine_fallback: str | None = None
     interrupted_at: float | None = None
     recording_time: float | None = None
     run_time: float | None = None
@@ -146,6 +150,9 @@ class RunInfo:
         """The flat dict a result keeps (and saves) as its metadata."""
         metadata = {"robot": self.robot, "t_final": self.t_final, **self.options.as_dict()}
         metadata.update(current=self.current, actuation=self.actuation, joint_limits=self.joint_limits)
+        metadata["engine"] = self.engine
+        if self.engine_fallback is not None:
+            metadata["engine_fallback"] = self.engine_fallback
         if self.stiff is not None:
             metadata["stiff"] = self.stiff
         if self.interrupted_at is not None:
@@ -168,6 +175,8 @@ class RunInfo:
             actuation=metadata.get("actuation"),
             joint_limits=metadata.get("joint_limits") or {},
             stiff=metadata.get("stiff"),
+            engine=metadata.get("engine", "python"),
+            engine_fallback=metadata.get("engine_fallback"),
             interrupted_at=metadata.get("interrupted_at"),
             recording_time=metadata.get("recording_time"),
             run_time=metadata.get("run_time"),
@@ -325,7 +334,8 @@ class SimulationResult:
         status = "partial" if self.partial else "complete"
         name = self.metadata.get("scenario", self.metadata.get("robot", "?"))
         span = f"{self.t[-1] - self.t[0]:g} s" if self.t.size else "0 s"
-        return f"SimulationResult({self.t.size} samples, {span}, {name!r}, {status})"
+        engine = self.metadata.get("engine", "python")
+        return f"SimulationResult({self.t.size} samples, {span}, {name!r}, {status}, {engine} engine)"
 
     @property
     def info(self) -> RunInfo:
@@ -436,6 +446,8 @@ _METADATA = {
     "rest_speed": Real,
     "max_speed": Real,
     "stiff": Real,
+    "engine": str,
+    "engine_fallback": str,
     "interrupted_at": Real,
     "recording_time": Real,
     "run_time": Real,

@@ -190,8 +190,11 @@ class Scenario:
     duration: float
     options: dict = field(default_factory=dict)
 
-    def run(self, duration: float | None = None, progress: bool | None = None) -> SimulationResult:
-        """Simulate the scenario, for its own duration unless one (s, > 0) is given.
+    def run(
+        self, duration: float | None = None, progress: bool | None = None, engine: str = "native"
+    ) -> SimulationResult:
+        """Simulate the scenario, for its own duration unless one (s, > 0) is given, on ``engine``
+        (:func:`uvms_pin.simulate`'s).
 
         Raises:
             ScenarioError: a ``duration`` that is not a number > 0.
@@ -207,6 +210,7 @@ class Scenario:
                 self.zeta0,
                 self.duration if duration is None else duration,
                 progress=progress,
+                engine=engine,
                 **self.options,
             )
         except SimulationInterrupted as stopped:

@@ -1,9 +1,19 @@
-"""The native engine: a whole run of a :class:`~uvms_pin.simulation.native_loop.NativeLoop` integrated in C++.
+"""The native engine: a whole run of a :class:`~uvms_pin.simulation.native_loop.NativeLoop` in one C++ call.
 
-The integrator is DOP853 (``cpp/dop853.hpp``): Dormand and Prince's 8(5,3)
-pair with scipy's step-size control, so that it takes the steps
-``solve_ivp(method="DOP853")`` takes. Its tableau is Hairer's published
-coefficients, read here from scipy (:func:`tableau`).
+:func:`run` integrates, locates the events, re-bases, samples and records
+in C++ (``cpp/run.hpp``), as :func:`~uvms_pin.simulation.integrate.integrate`
+and :class:`~uvms_pin.simulation.record.Recorder` do over scipy, and gives
+back what they give: an :class:`~uvms_pin.simulation.integrate.Integral`
+and the series, under the same names. The integrator is DOP853
+(``cpp/dop853.hpp``): Dormand and Prince's 8(5,3) pair with scipy's
+step-size control, so that it takes the steps ``solve_ivp(method="DOP853")``
+takes; its tableau is Hairer's published coefficients, read from scipy
+(:func:`tableau`). Other methods run on scipy over the native right-hand
+side (:class:`~uvms_pin.simulation.native_loop.ScipyLoop`).
+
+Every :data:`CHECK_EVERY` accepted steps the C++ loop calls back, with the
+GIL, to run Python's signal handlers (Ctrl-C stops the run at the end of
+that step, as on the Python path) and to show progress.
 """
 
 from __future__ import annotations
@@ -13,8 +23,16 @@ from functools import cache
 import numpy as np
 
 from .. import _native
+from ..errors import SimulationError
+from .integrate import ENTRY_MARGIN, REBASE_ANGLE, Integral
 
-__all__ = ["tableau"]
+__all__ = ["CHECK_EVERY", "NATIVE_METHODS", "run", "tableau"]
+
+#: Accepted steps between two checks for Ctrl-C (a step of the paper's runs takes about 30 us natively).
+CHECK_EVERY = 200
+#: The methods the native integrator implements.
+NATIVE_METHODS = ("DOP853",)
+_FINISHED, _INTERRUPTED, _DIVERGED, _GAVE_UP, _NOT_FINITE = range(5)
 
 
 @cache
@@ -25,3 +43,101 @@ def tableau() -> _native.Tableau:
 
     arrays = (hairer.A, hairer.B, hairer.C, hairer.D, hairer.E3, hairer.E5)
     return _native.Tableau(*(np.ascontiguousarray(array, dtype=float) for array in arrays))
+
+
+def _regions(controller, names) -> tuple[list, list, list]:
+    """Each entry condition's point (0 vehicle, 1 end effector), sign and objectives (indices into its
+    point's stack), in the order of ``names`` (``"<point>:<region>"``, the controller's entry conditions)."""
+    found = {}
+    for point, region_set in enumerate(controller.region_sets):
+        offset = 0
+        for region in region_set.regions:
+            indices = list(range(offset, offset + len(region.objectives)))
+            found[f"{region_set.point}:{region.name}"] = (point, -1.0 if region.repulsive else 1.0, indices)
+            offset += len(region.objectives)
+    points, signs, objectives = zip(*(found[name] for name in names)) if names else ((), (), ())
+    return list(points), list(signs), list(objectives)
+
+
+def run(loop, start, state0, samples, duration: float, options, entry: dict, check) -> tuple[Integral, dict]:
+    """Integrate and record ``loop`` (a :class:`~uvms_pin.simulation.native_loop.NativeLoop`) from ``start``
+    (the evaluation at ``t = 0``) and the controller's ``state0`` to ``duration``.
+
+    Args:
+        samples: the sample times (s).
+        options: the run's :class:`~uvms_pin.options.SimOptions`.
+        entry: ``"<point>:<region>"`` -> entry time known at the start (0, or NaN); completed here.
+        check: ``check(t, n_rhs) -> bool``, called every :data:`CHECK_EVERY` steps: True stops the run (Ctrl-C).
+
+    Returns:
+        The :class:`Integral` and the series of :meth:`Recorder.series <uvms_pin.simulation.record.Recorder.series>`.
+
+    Raises:
+        SimulationError: divergence, a non-finite state, or an integrator that gave up (with the time and the state).
+    """
+    controller, robot = loop.controller, loop.robot
+    nv = robot.nv
+    names = list(entry)
+    y0 = np.r_[np.zeros(nv), start.zeta, state0]
+    out = _native.run(
+        loop._loop,
+        tableau(),
+        duration,
+        options.rtol,
+        options.atol,
+        options.rest_speed,
+        options.max_speed,
+        REBASE_ANGLE,
+        ENTRY_MARGIN,
+        list(map(float, samples)),
+        *_regions(controller, names),
+        [float(entry[name]) for name in names],
+        CHECK_EVERY,
+        y0,
+        lambda t: bool(check(t, loop.n_rhs)),
+    )
+    _raise_failure(out, options, nv)
+    entry.update(zip(names, out["entry"]))
+    stopped = out["t_end"] if out["status"] == _INTERRUPTED else None
+    integral = Integral([out["t"]], list(out["q"]), [out["states"]], entry, out["rest_time"], stopped)
+    record_names = [name for name in controller.record(start, state0, robot.zero_v) if name != "V"]
+    monitors = out["monitors"]
+    if monitors.shape[1] != len(record_names):  # the C++ record and RegionController.record out of step
+        raise SimulationError(
+            f"recorded {monitors.shape[1]} monitors, the controller names {len(record_names)}",
+            source="simulate",
+            field="engine",
+            value="native",
+        )
+    series = {
+        "eta": out["eta"],
+        "p_e": out["p_e"],
+        "zeta": out["states"][:, :nv],
+        "tau": out["tau"],
+        "V": out["V"],
+        "monitors": dict(zip(record_names, monitors.T.copy())),
+        "actuators": {},
+    }
+    return integral, series
+
+
+def _raise_failure(out: dict, options, nv: int) -> None:
+    """The Python path's errors for a native run that diverged, left the finite states or gave up."""
+    status, t, y = out["status"], out["t_end"], out["y_end"]
+    if status == _DIVERGED:
+        raise SimulationError(
+            f"diverged at t = {t:.6g} s: |zeta| > {options.max_speed:g}",
+            source="simulate",
+            field="zeta",
+            value=y[nv : 2 * nv],
+        )
+    if status == _NOT_FINITE:
+        raise SimulationError(f"the state is not finite at t = {t:.6g} s", source="simulate", field="state", value=y)
+    if status == _GAVE_UP:
+        raise SimulationError(
+            f"the integrator gave up at t = {t:.6g} s (its step fell below 10 ulps of t); a state that grows "
+            "without bound, or a stiff run (try method='Radau')",
+            source="simulate",
+            field="state",
+            value=y,
+        )

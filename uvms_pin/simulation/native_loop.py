@@ -18,8 +18,9 @@ from ..controller import RegionController
 from ..errors import SimulationError
 from ..native import NativePlant, quadratic_stack
 from ..regions.objective import SHAPES
+from .loop import ClosedLoop
 
-__all__ = ["NativeLoop", "unsupported"]
+__all__ = ["NativeLoop", "ScipyLoop", "unsupported"]
 
 
 def unsupported(plant, controller) -> str | None:
@@ -109,3 +110,24 @@ class NativeLoop:
                 f"failed at t = {t:.6g} s: {exc}", source="simulate", field="state", value=y
             ) from None
         return out
+
+
+class ScipyLoop(ClosedLoop):
+    """A :class:`~uvms_pin.simulation.ClosedLoop` whose right-hand side is the native one: for the methods
+    the native integrator does not implement (the implicit ones, their finite-difference Jacobians
+    included), scipy integrates it; the events and the recording stay the Python loop's."""
+
+    def __init__(self, plant, controller: RegionController, q_ref: np.ndarray):
+        super().__init__(plant, controller, q_ref)
+        self.native = NativeLoop(plant, controller, q_ref)
+
+    def rhs(self, t, y) -> np.ndarray:
+        self.n_rhs += 1
+        if self.on_rhs is not None:
+            self.on_rhs(t)
+        return self.native.rhs(t, y)
+
+    def rebase(self, y) -> np.ndarray:
+        y = super().rebase(y)
+        self.native._loop.q_ref = self.q_ref
+        return y

@@ -25,11 +25,14 @@ import numpy as np
 from .. import limits
 from ..controller import Controller, as_controller, initial_state
 from ..errors import SimulationError, StateError
-from ..options import SimOptions
+from ..options import ENGINES, SimOptions
 from ..result import RunInfo, SimulationResult
-from ..validation import number
+from ..validation import choice, number
+from . import native_engine
 from .integrate import ENTRY_MARGIN, Events, integrate
 from .loop import ClosedLoop
+from .native_engine import NATIVE_METHODS
+from .native_loop import NativeLoop, ScipyLoop, unsupported
 from .plant import Plant
 from .record import Recorder, checked_record
 from .watch import Interrupt, Progress, SimulationInterrupted, check_memory, progress_mode
@@ -56,6 +59,7 @@ def simulate(
     progress: bool | None = None,
     current=None,
     actuation=None,
+    engine: str = "native",
 ) -> SimulationResult:
     """Integrate the robot under a controller (or free) from ``(q0, zeta0)``.
 
@@ -80,6 +84,11 @@ def simulate(
             the rotors' dynamics (their states join the integrated state,
             starting at rest) and the thrust, and the arm's torques are
             clipped to their effort limits; None to apply the force as it is.
+        engine: ``"native"`` (the default) to run the loop in C++ wherever it
+            can (:func:`~uvms_pin.simulation.native_loop.unsupported` says where
+            not: the Python path then runs, and the result's
+            ``info.engine_fallback`` says why), ``"python"`` for the Python path,
+            the reference (:data:`~uvms_pin.options.ENGINES`; ``docs/architecture.md``, "The native core").
 
     Returns:
         A :class:`SimulationResult`; ``metadata["joint_limits"]`` says
@@ -116,35 +125,25 @@ def simulate(
     conditions = _entry_conditions(controller)
     controller.check_start(start, state0)
     _check_memory(loop, start, state0, duration, run_options)
-    # 2. integrate
+    engine, fallback = _engine(engine, plant, controller)
+    # 2. integrate and 3. record, natively or on the Python path
     samples = np.linspace(0.0, duration, round(duration * run_options.sample_rate) + 1)
     # a region already reached at the start counts as entered at t = 0
     entry = {
         name: 0.0 if condition(start) + ENTRY_MARGIN <= 0 else float("nan") for name, condition in conditions.items()
     }
     watch = Progress(duration, progress_mode(progress), run_options.method)
-    loop.on_rhs = watch.update
-    loop.rhs(0.0, y0)  # compiles the kernels on a first use, outside the timed integration
-    loop.n_rhs = 0
-    watch.restart()
+    if engine == "native" and run_options.method in NATIVE_METHODS:
+        run = _native_run(plant, controller, start, state0, samples, duration, run_options, entry, watch)
+    else:
+        if engine == "native":  # scipy's other methods over the native right-hand side
+            loop = ScipyLoop(plant, controller, start.q)
+        run = _python_run(loop, y0, samples, duration, run_options, entry, watch, conditions)
+    integral, series, n_rhs, wall, recording = run
     began = time.perf_counter()
-    try:
-        with Interrupt() as interrupt:
-            events = Events(loop, run_options, conditions, interrupt.event())
-            integral = integrate(loop, y0, samples, duration, events, run_options, entry)
-    except SystemError as exc:  # a second Ctrl-C inside a compiled kernel, as numba reports it
-        if isinstance(exc.__cause__, KeyboardInterrupt):
-            raise KeyboardInterrupt from None
-        raise
-    finally:
-        watch.close()
-    wall = time.perf_counter() - began
-    # 3. record
     t, q = np.concatenate(integral.times), np.array(integral.configurations)
-    states = np.vstack(integral.states)
-    series = Recorder(loop).series(t, q, states)
     regions = controller.region_records(series["eta"], series["p_e"])
-    recording = time.perf_counter() - began - wall
+    recording += time.perf_counter() - began
     # 4. the result and its record
     description = plant.describe()
     info = RunInfo(
@@ -155,6 +154,8 @@ def simulate(
         actuation=description["actuation"],
         joint_limits=limits.excursions(robot, t, q),
         stiff=watch.stiff,
+        engine=engine,
+        engine_fallback=fallback,
         interrupted_at=integral.stopped,
         recording_time=recording,
         run_time=time.perf_counter() - called,
@@ -165,7 +166,7 @@ def simulate(
         **series,
         entry_times=entry,
         rest_time=integral.rest_time,
-        n_rhs=loop.n_rhs,
+        n_rhs=n_rhs,
         wall_time=wall,
         metadata=info.metadata(),
         regions=regions,
@@ -175,6 +176,58 @@ def simulate(
     if integral.stopped is not None:
         raise SimulationInterrupted(result)
     return result
+
+
+def _engine(engine, plant: Plant, controller: Controller) -> tuple[str, str | None]:
+    """The engine that runs, and why the native one does not if it was asked for (None if it runs)."""
+    engine = choice(engine, ENGINES, field="engine", source="simulate")
+    if engine == "python":
+        return engine, None
+    reason = unsupported(plant, controller)
+    return ("python", reason) if reason is not None else ("native", None)
+
+
+def _python_run(loop, y0, samples, duration, options, entry, watch, conditions):
+    """Integrate ``loop`` over scipy (:func:`integrate`) and record its samples (:class:`Recorder`): the
+    integral, the series, the right-hand sides, and the wall times (s) of the integration and the recording."""
+    loop.on_rhs = watch.update
+    loop.rhs(0.0, y0)  # compiles the kernels on a first use, outside the timed integration
+    loop.n_rhs = 0
+    watch.restart()
+    began = time.perf_counter()
+    try:
+        with Interrupt() as interrupt:
+            events = Events(loop, options, conditions, interrupt.event())
+            integral = integrate(loop, y0, samples, duration, events, options, entry)
+    except SystemError as exc:  # a second Ctrl-C inside a compiled kernel, as numba reports it
+        if isinstance(exc.__cause__, KeyboardInterrupt):
+            raise KeyboardInterrupt from None
+        raise
+    finally:
+        watch.close()
+    wall = time.perf_counter() - began
+    t, q = np.concatenate(integral.times), np.array(integral.configurations)
+    series = Recorder(loop).series(t, q, np.vstack(integral.states))
+    return integral, series, loop.n_rhs, wall, time.perf_counter() - began - wall
+
+
+def _native_run(plant, controller, start, state0, samples, duration, options, entry, watch):
+    """The same in one native call (:func:`native_engine.run <uvms_pin.simulation.native_engine.run>`), whose
+    recording is part of the integration's wall time."""
+    loop = NativeLoop(plant, controller, start.q)
+    watch.restart()
+    began = time.perf_counter()
+    try:
+        with Interrupt() as interrupt:
+
+            def check(t, calls):
+                watch.reached(t, calls)
+                return interrupt.requested
+
+            integral, series = native_engine.run(loop, start, state0, samples, duration, options, entry, check)
+    finally:
+        watch.close()
+    return integral, series, loop.n_rhs, time.perf_counter() - began, 0.0
 
 
 def _options(options, t_final, settings: dict) -> tuple[float, SimOptions]:

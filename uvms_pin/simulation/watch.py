@@ -95,6 +95,11 @@ class Progress:
             self.next_check += _CHECK_EVERY
             self._check(float(t))
 
+    def reached(self, t: float, calls: int):
+        """The run is at ``t`` after ``calls`` right-hand sides (the native engine says so now and then)."""
+        self.calls = calls
+        self._check(float(t))
+
     def _check(self, t):
         now = time.monotonic()
         if (

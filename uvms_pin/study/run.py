@@ -29,7 +29,9 @@ _caches: dict[int, dict] = {}  # thread id -> that thread's robots (uvms_pin.sce
 _runs = [0]
 
 
-def run_case(scenario: str, overrides: dict, keep_result: bool = False, allow_xacro: bool = False):
+def run_case(
+    scenario: str, overrides: dict, keep_result: bool = False, allow_xacro: bool = False, engine: str = "native"
+):
     """Make one run and reduce it to a row.
 
     Args:
@@ -37,6 +39,7 @@ def run_case(scenario: str, overrides: dict, keep_result: bool = False, allow_xa
         overrides: its overrides (:func:`uvms_pin.scenario.load_scenario`).
         keep_result: also return the :class:`~uvms_pin.result.SimulationResult`.
         allow_xacro: build a ``.xacro`` model file (:func:`uvms_pin.scenario.load_scenario`).
+        engine: the run's engine (:func:`uvms_pin.simulate`'s ``engine``).
 
     Returns:
         ``(row, result or None)``: ``row`` holds ``status`` (``"ok"`` or the
@@ -48,7 +51,8 @@ def run_case(scenario: str, overrides: dict, keep_result: bool = False, allow_xa
         _runs[0] += 1
         cache = _caches.setdefault(threading.get_ident(), {})
     try:
-        result = load_scenario(scenario, overrides, robot_cache=cache, allow_xacro=allow_xacro).run(progress=False)
+        scenario_run = load_scenario(scenario, overrides, robot_cache=cache, allow_xacro=allow_xacro)
+        result = scenario_run.run(progress=False, engine=engine)
     except Exception as exc:  # noqa: BLE001 - a run that raises is recorded, and the sweep goes on
         return {"status": status_of(exc), "wall_time": time.perf_counter() - start}, None
     row = {"status": "ok", **result_row(result), "wall_time": time.perf_counter() - start}

@@ -36,8 +36,9 @@ import time
 from contextlib import contextmanager
 
 from ..errors import StudyError
+from ..options import ENGINES
 from ..simulation.watch import PROGRESS_INTERVAL, progress_mode
-from ..validation import integer, string
+from ..validation import choice, integer, string
 from .run import run_case, status_of
 from .spec import SweepSpec, read_spec
 from .store import RunStore
@@ -75,6 +76,7 @@ def sweep(
     out=None,
     progress: bool | None = None,
     allow_xacro: bool = False,
+    engine: str = "native",
 ):
     """Make every run of a sweep spec on a Dask cluster and return one row per run.
 
@@ -91,6 +93,7 @@ def sweep(
             terminal and a line on stderr every ``PROGRESS_INTERVAL`` s otherwise.
         allow_xacro: build ``.xacro`` model files (expanding one runs the Python code
             it holds: trust it as a program); refused by default.
+        engine: each run's engine (:func:`uvms_pin.simulate`'s ``engine``).
 
     Returns:
         A ``pandas.DataFrame``, one row per run in the spec's order: ``run``,
@@ -110,15 +113,16 @@ def sweep(
     workers = _checked_cluster(workers, scheduler)
     plan = spec if isinstance(spec, SweepSpec) else read_spec(spec)
     _refuse_xacro(plan, allow_xacro)
+    engine = choice(engine, ENGINES, field="engine", source="sweep", error=StudyError)
     with RunStore(plan, out) as store:
         try:
-            _make(plan, store, workers, scheduler, progress_mode(progress), allow_xacro)
+            _make(plan, store, workers, scheduler, progress_mode(progress), allow_xacro, engine)
         finally:
             store.flush(force=True)  # runs.parquet rebuilt from the runs on disk, even when interrupted
         return store.table()
 
 
-def _make(plan: SweepSpec, store: RunStore, workers, scheduler, show: str | None, allow_xacro: bool):
+def _make(plan: SweepSpec, store: RunStore, workers, scheduler, show: str | None, allow_xacro: bool, engine: str):
     """Make the runs the store does not hold yet (``show``: a :func:`progress_mode`)."""
     todo = store.missing()
     done = len(plan.runs) - len(todo)
@@ -134,7 +138,7 @@ def _make(plan: SweepSpec, store: RunStore, workers, scheduler, show: str | None
         )
         print(f"uvms-pin sweep: {runs} on {count}; dashboard: {client.dashboard_link}", flush=True)
         with _quiet_when_interrupted():
-            _gather(client, plan, todo, store, show, allow_xacro)
+            _gather(client, plan, todo, store, show, allow_xacro, engine)
 
 
 def _refuse_xacro(plan: SweepSpec, allow_xacro: bool):
@@ -252,13 +256,15 @@ def _client(workers, scheduler):
         yield client
 
 
-def _gather(client, plan: SweepSpec, todo, store: RunStore, show: str | None, allow_xacro: bool):
+def _gather(client, plan: SweepSpec, todo, store: RunStore, show: str | None, allow_xacro: bool, engine: str):
     """Submit the runs, record each as it finishes; cancel what is left if interrupted."""
     from distributed import as_completed
     from tqdm import tqdm
 
     pending = {
-        client.submit(run_case, str(plan.scenario), run.overrides, plan.save_results, allow_xacro, pure=False): run
+        client.submit(
+            run_case, str(plan.scenario), run.overrides, plan.save_results, allow_xacro, engine, pure=False
+        ): run
         for run in todo
     }
     bar = tqdm(total=len(todo), unit="run", desc="sweep", disable=show != "bar")

@@ -1,0 +1,60 @@
+// One concern: what a run keeps at each sample (loop.hpp's ClosedLoop::record), as
+// uvms_pin/simulation/record.py's Recorder and RegionController.record compute it.
+#include <cmath>
+
+#include "loop.hpp"
+
+namespace uvms_native {
+
+Eigen::Index ClosedLoop::monitor_count() const {
+  const auto objectives = static_cast<Eigen::Index>(law_.vehicle.d.size() + law_.end_effector.d.size());
+  return 3 + (law_.joint_box ? 1 : 0) + 2 * objectives + (law_.integral ? 12 : 0);
+}
+
+void ClosedLoop::record(const In &q, const In &zeta, const double *z, double *eta, double *p_e, double *tau,
+                        double &V, double *monitors) {
+  plant_.prepare(q, zeta, nullptr);
+  pinocchio::Data &data = plant_.data();
+  // the force the plant received: the law's, from its own task space (attitude only if a region reads it)
+  task_space(q, data, law_.attitude, task_);
+  torque(q, zeta, z, task_, tau_, gradient_);
+  Eigen::Map<VectorX>(tau, nv_) = tau_;
+  // the record's task space has every angle (Terms.eta, Terms.J)
+  task_space(q, data, true, full_task_);
+  Eigen::Map<Vector6>{eta} = full_task_.eta;
+  Eigen::Map<Vector6>{p_e} = full_task_.p_e;
+  const QuadraticStack &vehicle = law_.vehicle, &end_effector = law_.end_effector;
+  const std::size_t m_V = vehicle.d.size(), m_M = end_effector.d.size();
+  std::vector<double> f(m_V + m_M), P(m_V + m_M);
+  Vector6 gradient_V = Vector6::Zero(), gradient_M = Vector6::Zero();
+  const double P_V = quadratic_potentials(full_task_.eta, vehicle, gradient_V, f.data(), P.data());
+  const double P_M = quadratic_potentials(full_task_.p_e, end_effector, gradient_M, f.data() + m_V, P.data() + m_V);
+  Vector12 gradient;
+  gradient << gradient_V, gradient_M;
+  box_force_.setZero();
+  const double P_J = law_.joint_box ? joint_potential(q, box_force_, nullptr) : 0.0;
+  // Terms.kinetic_energy and Terms.mass_rate_power: zeta . C_RB zeta (RNEA at zero acceleration, in data.tau,
+  // less the dry gravity) plus sum_k V_k^T M_A,k Jdot_k zeta
+  const RowMatrixX &M = plant_.mass();
+  const double kinetic = 0.5 * zeta.dot(M * zeta);
+  gravity(q);
+  double mass_rate = zeta.dot(data.tau - dry_gravity_);
+  const Blocks &blocks = plant_.blocks();
+  for (std::size_t k = 0; k < blocks.twists.size(); ++k)
+    mass_rate += blocks.twists[k].dot(plant_.fluid().block_added_mass[k] * blocks.biases[k]);
+  V = kinetic + P_V + P_M + P_J;
+  const VectorX pull = full_task_.J.transpose() * gradient + box_force_;
+  Eigen::Index i = 0;
+  monitors[i++] = zeta.dot(tau_ - plant_.bias()) + mass_rate + gradient.dot(full_task_.J * zeta) + box_force_.dot(zeta);
+  monitors[i++] = std::hypot(gradient.norm(), box_force_.norm());
+  monitors[i++] = pull.norm();
+  if (law_.joint_box) monitors[i++] = P_J;
+  for (std::size_t j = 0; j < f.size(); ++j) {
+    monitors[i++] = f[j];
+    monitors[i++] = P[j];
+  }
+  if (z != nullptr)
+    for (int k = 0; k < 12; ++k) monitors[i++] = z[k];
+}
+
+}  // namespace uvms_native

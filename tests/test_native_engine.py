@@ -1,0 +1,114 @@
+"""The native engine (uvms_pin.simulation.native_engine, cpp/run.*): whole runs held to the Python path.
+
+Tolerances (issue 17's): entry times within 0.01 s, final positions within
+1e-4 m. Both paths integrate the same equations at the same tolerances
+(rtol 1e-8, atol 1e-9), whose global error on these runs is ~1e-6 m
+(options.DEFAULT_RTOL); the native steps are scipy's up to the rounding
+of the error estimate (tests/test_dop853.py), so the two runs differ by
+about that global error, two orders below the bounds. An entry time is a
+root of a smooth condition on that solution: it moves by the position
+error over the approach speed, far below 0.01 s.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_native_loop import native_scenarios
+
+from uvms_pin.resources import bundled
+from uvms_pin.scenario import load_scenario
+
+ENTRY_TIME = 0.01
+POSITION = 1e-4
+_RUNS: dict = {}
+
+
+def runs(name: str):
+    """The scenario and its native and Python results (each made once)."""
+    if name not in _RUNS:
+        scenario = load_scenario(bundled("scenarios", name + ".toml"))
+        _RUNS[name] = scenario, scenario.run(progress=False), scenario.run(progress=False, engine="python")
+    return _RUNS[name]
+
+
+@pytest.mark.parametrize("name", native_scenarios())
+def test_a_native_run_is_the_python_run(name):
+    scenario, native, python = runs(name)
+    assert native.info.engine == "native" and native.info.engine_fallback is None
+    assert python.info.engine == "python"
+    assert set(native.entry_times) == set(python.entry_times)
+    for region, time in python.entry_times.items():
+        assert np.isnan(time) == np.isnan(native.entry_times[region])
+        assert np.isnan(time) or abs(native.entry_times[region] - time) < ENTRY_TIME
+    assert np.isnan(python.rest_time) == np.isnan(native.rest_time)
+    assert np.max(np.abs(native.eta[-1, :3] - python.eta[-1, :3])) < POSITION
+    assert np.max(np.abs(native.p_e[-1, :3] - python.p_e[-1, :3])) < POSITION
+    # the same series, sample for sample
+    assert np.array_equal(native.t, python.t)
+    assert list(native.monitors) == list(python.monitors)
+    for series in ("q", "eta", "p_e", "zeta", "tau", "V"):
+        assert getattr(native, series).shape == getattr(python, series).shape
+
+
+def test_the_records_are_the_python_records_of_the_same_samples():
+    """The C++ recording against the Python Recorder on the native run's own samples: the same numbers to the
+    rhs test's 1e-12 relative (tests/test_native_loop.py), every series and monitor."""
+    from uvms_pin.simulation import ClosedLoop, Plant
+    from uvms_pin.simulation.record import Recorder
+
+    scenario = load_scenario(bundled("scenarios", "paper_repulsive.toml"))  # the joint box, repulsive regions
+    native = scenario.run(duration=30.0, progress=False)
+    loop = ClosedLoop(Plant(scenario.robot), scenario.controller, native.q[0])
+    states = np.c_[native.zeta, np.zeros((native.t.size, 0))]
+    python = Recorder(loop).series(native.t, native.q, states)
+    for name in ("eta", "p_e", "tau", "V"):
+        scale = np.max(np.abs(python[name]))
+        assert np.max(np.abs(getattr(native, name) - python[name])) <= 1e-12 * scale, name
+    assert list(native.monitors) == list(python["monitors"])
+    for name, values in python["monitors"].items():
+        scale = max(np.max(np.abs(values)), 1e-300)
+        assert np.max(np.abs(native.monitors[name] - values)) <= 1e-12 * scale, name
+
+
+def test_two_native_runs_are_bit_for_bit_the_same():
+    scenario = load_scenario(bundled("scenarios", "odin_3d.toml"))
+    first, second = (scenario.run(duration=20.0, progress=False) for _ in range(2))
+    for name in ("t", "q", "eta", "p_e", "zeta", "tau", "V"):
+        assert np.array_equal(getattr(first, name), getattr(second, name))
+    assert all(np.array_equal(first.monitors[k], second.monitors[k]) for k in first.monitors)
+    assert first.entry_times == second.entry_times and first.n_rhs == second.n_rhs
+
+
+def test_a_run_the_native_loop_does_not_cover_falls_back_and_says_why():
+    scenario = load_scenario(bundled("scenarios", "paper_square_thrusters.toml"))
+    result = scenario.run(duration=0.5, progress=False)
+    assert result.info.engine == "python" and "actuation" in result.info.engine_fallback
+    assert "python engine" in repr(result)
+    from uvms_pin.report import summary
+
+    assert "the Python path ran: an actuation" in summary(result)
+
+
+def test_the_python_engine_when_asked():
+    scenario = load_scenario(bundled("scenarios", "paper_square.toml"))
+    result = scenario.run(duration=0.5, progress=False, engine="python")
+    assert result.info.engine == "python" and result.info.engine_fallback is None
+
+
+def test_an_unknown_engine_is_refused():
+    from uvms_pin.errors import StateError
+
+    scenario = load_scenario(bundled("scenarios", "paper_square.toml"))
+    with pytest.raises(StateError, match="engine"):
+        scenario.run(duration=0.5, progress=False, engine="fortran")
+
+
+def test_an_implicit_method_runs_scipy_over_the_native_rhs():
+    scenario = load_scenario(bundled("scenarios", "paper_square.toml"), {"simulation.method": "Radau"})
+    native = scenario.run(duration=20.0, progress=False)
+    python = scenario.run(duration=20.0, progress=False, engine="python")
+    assert native.info.engine == "native"
+    # the same scipy steps over rates equal to 1e-12: the runs agree far inside the integration tolerance
+    assert np.max(np.abs(native.q - python.q)) < 1e-6
+    assert list(native.monitors) == list(python.monitors)
