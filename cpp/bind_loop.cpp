@@ -106,8 +106,9 @@ void bind_loop(nb::module_ &m) {
            nb::arg("box_upper"), nb::arg("box_gain"), nb::arg("box_shape"));
 
   nb::class_<ClosedLoop>(m, "ClosedLoop", "The closed loop under the region controller (cpp/loop.hpp).")
-      .def(nb::init<Plant &, RegionLaw, int, const In &>(), nb::arg("plant"), nb::arg("law"),
-           nb::arg("end_effector_frame"), nb::arg("q_ref"), nb::keep_alive<1, 2>())
+      .def(nb::init<Plant &, RegionLaw, int, const In &, Plant *>(), nb::arg("plant"), nb::arg("law"),
+           nb::arg("end_effector_frame"), nb::arg("q_ref"), nb::arg("compensator").none() = nullptr,
+           nb::keep_alive<1, 2>(), nb::keep_alive<1, 6>())
       .def_prop_ro("size", &ClosedLoop::size)
       .def_rw("n_rhs", &ClosedLoop::n_rhs)
       .def_prop_rw(

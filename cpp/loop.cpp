@@ -26,8 +26,9 @@ Matrix3 vehicle_rotation(const In &q) { return Eigen::Quaterniond(q[6], q[3], q[
 
 }  // namespace
 
-ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, const In &q_ref)
+ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, const In &q_ref, Plant *compensator)
     : plant_(plant),
+      compensator_(compensator),
       law_(std::move(law)),
       nv_(plant.nv()),
       own_(plant.model()),
@@ -38,6 +39,8 @@ ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, cons
   frame_ = static_cast<pinocchio::FrameIndex>(end_effector_frame);
   if (q_ref.size() != model.nq) throw InputError("q_ref", "does not have nq entries");
   if (law_.damping.size() != nv_) throw InputError("damping", "does not have nv entries");
+  if (compensator_ != nullptr && (compensator_->nq() != model.nq || compensator_->nv() != nv_))
+    throw InputError("compensator", "does not have the plant's configuration and velocity sizes");
   const JointBand &box = law_.box;
   const std::size_t bands = box.q_index.size();
   for (const auto *size : {&box.center, &box.half_width, &box.lower, &box.upper})
@@ -104,8 +107,8 @@ void ClosedLoop::poses(const In &q, Vector6 &eta, Vector6 &p_e) {
 const VectorX &ClosedLoop::gravity(const In &q) {
   // Terms.g: Pinocchio's generalized gravity of the dry model plus that of the displaced fluid (the buoyancy)
   dry_gravity_ = pinocchio::computeGeneralizedGravity(plant_.model(), own_, q);
-  compensation_ = dry_gravity_ + pinocchio::computeGeneralizedGravity(plant_.fluid_model(), own_fluid_, q);
-  return compensation_;
+  gravity_ = dry_gravity_ + pinocchio::computeGeneralizedGravity(plant_.fluid_model(), own_fluid_, q);
+  return gravity_;
 }
 
 double ClosedLoop::joint_potential(const In &q, VectorX &force, std::vector<double> *parts) const {
@@ -138,10 +141,12 @@ void ClosedLoop::torque(const In &q, const In &zeta, const double *z, const Task
   Vector12 pull = gradient;
   if (z != nullptr)
     for (int i = 0; i < 12; ++i) pull[i] += std::clamp(z[i], -law_.integral_limit, law_.integral_limit);
-  if (law_.compensate)
-    gravity(q);
-  else
+  if (!law_.compensate)
     compensation_.setZero();
+  else if (compensator_ != nullptr)
+    compensation_ = compensator_->gravity(q);
+  else
+    compensation_ = gravity(q);
   region_law(zeta, task.J, pull, law_.damping, compensation_, tau);
   if (law_.joint_box) {
     box_force_.setZero();

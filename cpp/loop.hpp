@@ -48,7 +48,9 @@ struct TaskSpace {
 
 class ClosedLoop : public System {
  public:
-  ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, const In &q_ref);
+  // `compensator`: the plant whose g(eta, q) the law compensates, if not this one (a robustness study's
+  // nominal model; RegionController's gravity_compensation=<Robot>); null for this plant's.
+  ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, const In &q_ref, Plant *compensator = nullptr);
 
   Eigen::Index size() const override { return 2 * nv_ + (law_.integral ? 12 : 0); }
   Eigen::Index nv() const { return nv_; }
@@ -92,10 +94,11 @@ class ClosedLoop : public System {
 
  private:
   Plant &plant_;
+  Plant *compensator_;
   RegionLaw law_;
   pinocchio::FrameIndex frame_;
   Eigen::Index nv_;
-  VectorX q_ref_, q_, zeta_, tau_, compensation_, dry_gravity_, box_force_;
+  VectorX q_ref_, q_, zeta_, tau_, gravity_, compensation_, dry_gravity_, box_force_;
   Vector12 gradient_;
   Eigen::MatrixXd d_difference_;
   TaskSpace task_, full_task_;

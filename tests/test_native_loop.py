@@ -137,6 +137,24 @@ def test_rhs_without_gravity_compensation(rng):
     check_rates(rng, *pair(robot, controller, scenario.q0))
 
 
+def test_rhs_compensating_another_models_gravity(rng):
+    """A robustness study's plant: the law compensates the nominal model's g, the plant is perturbed."""
+    scenario = _scenario("paper_circle")
+    nominal = scenario.robot
+    plant = nominal.perturbed(added_mass=1.3, damping=0.7, volume=1.05)
+    controller = RegionController(
+        plant,
+        vehicle=scenario.controller.vehicle_regions,
+        end_effector=scenario.controller.end_effector_regions,
+        damping=[45.0, 0.1],
+        gravity_compensation=nominal,
+        check_reachability=False,
+    )
+    python, native = pair(plant, controller, scenario.q0)
+    assert native.compensator is not None
+    check_rates(rng, python, native)
+
+
 def test_a_state_that_is_no_state_gets_a_nan_rate(rng):
     scenario = _scenario("paper_square")
     python, native = pair(scenario.robot, scenario.controller, scenario.q0)

@@ -334,8 +334,9 @@ def cluster():
 
 
 def serial_row(run) -> dict:
-    """The columns of one run made here, one by one, read off its result directly."""
-    result = load_scenario("paper_square", run.overrides).run(progress=False)
+    """The columns of one run made here, one by one, on the native engine, read off its result directly."""
+    result = load_scenario("paper_square", run.overrides).run(progress=False, engine="native")
+    assert result.info.engine == "native"
     row = {f"entry_time:{key}": value for key, value in result.entry_times.items()}
     row.update({f"final_distance:{record.key}": record.distance[-1] for record in result.regions})
     row.update(
@@ -371,9 +372,10 @@ def _same(a, b) -> bool:
 
 
 def test_a_sweep_on_two_workers_equals_the_runs_made_one_by_one(cluster, tmp_path, capsys):
+    """On the native engine, bit for bit (issue 17)."""
     local, client = cluster
     plan = read_spec(six_runs())
-    table = sweep(plan, scheduler=local.scheduler_address, out=tmp_path)
+    table = sweep(plan, scheduler=local.scheduler_address, out=tmp_path, engine="native")
     assert "6 runs on 2 workers; dashboard: http" in capsys.readouterr().out
     assert list(table["run"]) == list(range(6)) and list(table["run_id"]) == [run.run_id for run in plan.runs]
     for run, (_, row) in zip(plan.runs, table.iterrows()):

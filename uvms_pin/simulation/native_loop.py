@@ -4,8 +4,9 @@ side in one C++ call (``cpp/loop.hpp``).
 It covers the paper's :class:`~uvms_pin.controller.RegionController` with
 every built-in region type (the quadratic objectives of
 :class:`~uvms_pin.kernels.potentials.QuadraticStack`, both potential
-shapes), its joint box, gravity compensation (exact or none) and region
-integral action, without actuation, in still water. :func:`unsupported`
+shapes), its joint box, gravity compensation (exact, by another robot's
+model, or none) and region integral action, without actuation, in still
+water. :func:`unsupported`
 says why a loop is not one of those; the Python path then runs it.
 """
 
@@ -34,8 +35,6 @@ def unsupported(plant, controller) -> str | None:
         return f"the controller is a {type(controller).__name__}, not a RegionController"
     if any(region_set.function_objectives for region_set in controller.region_sets):
         return "a region with a user function (CustomRegion)"
-    if not isinstance(controller.gravity_compensation, bool):
-        return "gravity compensation by another robot's model"
     return None
 
 
@@ -53,7 +52,7 @@ def _law(controller: RegionController) -> _native.RegionLaw:
         vehicle,
         end_effector,
         np.ascontiguousarray(controller.damping, dtype=float),
-        controller.gravity_compensation is True,
+        controller.gravity_compensation is not False,
         controller._attitude,
         np.ascontiguousarray(integral, dtype=float),
         float(controller.integral_limit or 0.0),
@@ -80,8 +79,15 @@ class NativeLoop:
         robot = plant.robot
         self.robot, self.controller = robot, controller
         self.native_plant = NativePlant(robot)
+        other = controller.gravity_compensation
+        #: the plant of the model whose g the law compensates, if not the robot's own (a perturbed twin's nominal)
+        self.compensator = None if isinstance(other, bool) else NativePlant(other)
         self._loop = _native.ClosedLoop(
-            self.native_plant._plant, _law(controller), robot.end_effector_frame, np.ascontiguousarray(q_ref, float)
+            self.native_plant._plant,
+            _law(controller),
+            robot.end_effector_frame,
+            np.ascontiguousarray(q_ref, float),
+            None if self.compensator is None else self.compensator._plant,
         )
         self.size = self._loop.size
 

@@ -1,0 +1,77 @@
+"""The paper's square run on the native engine, as ratios to Pinocchio's own ``aba`` and to real time.
+
+Each repeat times, back to back on the same shared machine:
+
+* a batch of ``pinocchio.aba`` calls on the rigid model from Python (the baseline, as in
+  ``bench_native.py``);
+* one whole :func:`uvms_pin.simulate` call of ``paper_square`` (600 s simulated) on the native engine:
+  checks, integration, events, sampling and recording, as a user calls it.
+
+The run's cost per right-hand side (its wall time over its right-hand-side count, the integrator and the
+recording included) is given as a multiple of that repeat's ``aba``, and the run as a multiple of real
+time; medians over the repeats, with their ranges. One Python-engine run gives the speed-up.
+
+Usage: python benchmarks/bench_native_loop.py [--repeats N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import timeit
+
+import numpy as np
+import pinocchio as pin
+
+from uvms_pin.scenario import load_scenario
+
+#: Targets of the compiled-loop issue (17).
+TARGET_REAL_TIME_FACTOR = 5000.0
+TARGET_RHS_RATIO = 3.0
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=9, help="runs, each with its aba batch (default 9)")
+    args = parser.parse_args(argv)
+
+    scenario = load_scenario("paper_square")
+    robot = scenario.robot
+    data = robot.model.createData()
+    q, zeta, tau = scenario.q0, 0.1 * np.ones(robot.nv), np.ones(robot.nv)
+    scenario.run(duration=1.0, progress=False)  # load and warm up
+    aba, walls, per_rhs = [], [], []
+    for _ in range(args.repeats):
+        aba.append(timeit.timeit(lambda: pin.aba(robot.model, data, q, zeta, tau), number=20000) / 20000 * 1e6)
+        began = time.perf_counter()
+        run = scenario.run(progress=False)
+        walls.append(time.perf_counter() - began)
+        per_rhs.append(walls[-1] / run.n_rhs * 1e6 / aba[-1])
+    began = time.perf_counter()
+    python = scenario.run(progress=False, engine="python")
+    python_wall = time.perf_counter() - began
+
+    aba, walls, per_rhs = np.array(aba), np.array(walls), np.array(per_rhs)
+    factors = scenario.duration / walls
+    factor, ratio = float(np.median(factors)), float(np.median(per_rhs))
+    print(f"paper_square, {scenario.duration:g} s simulated, {run.info.engine} engine, {run.n_rhs} right-hand sides")
+    print(f"  pinocchio.aba: {np.median(aba):.2f} us (range {aba.min():.2f}-{aba.max():.2f})")
+    print(
+        f"  whole simulate call: {np.median(walls) * 1e3:.1f} ms (range {walls.min() * 1e3:.1f}-"
+        f"{walls.max() * 1e3:.1f}) = {factor:.0f}x real time (range {factors.min():.0f}-{factors.max():.0f}; "
+        f"target >= {TARGET_REAL_TIME_FACTOR:g}x: {'met' if factor >= TARGET_REAL_TIME_FACTOR else 'NOT met'})"
+    )
+    print(
+        f"  per right-hand side, integrator and recording included: {ratio:.2f}x pinocchio.aba (range "
+        f"{per_rhs.min():.2f}-{per_rhs.max():.2f}; target <= {TARGET_RHS_RATIO:g}x: "
+        f"{'met' if ratio <= TARGET_RHS_RATIO else 'NOT met'})"
+    )
+    print(
+        f"  the Python engine, once: {python_wall:.2f} s = {scenario.duration / python_wall:.0f}x real time "
+        f"({python.info.engine}); native speed-up {python_wall / np.median(walls):.1f}x"
+    )
+    return {"real_time_factor": factor, "rhs_ratio": ratio, "speedup": python_wall / float(np.median(walls))}
+
+
+if __name__ == "__main__":
+    main()
