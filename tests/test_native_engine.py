@@ -25,16 +25,16 @@ _RUNS: dict = {}
 
 
 def runs(name: str):
-    """The scenario and its native and Python results (each made once)."""
+    """The scenario's native and Python results (each made once)."""
     if name not in _RUNS:
         scenario = load_scenario(bundled("scenarios", name + ".toml"))
-        _RUNS[name] = scenario, scenario.run(progress=False), scenario.run(progress=False, engine="python")
+        _RUNS[name] = scenario.run(progress=False), scenario.run(progress=False, engine="python")
     return _RUNS[name]
 
 
 @pytest.mark.parametrize("name", native_scenarios())
 def test_a_native_run_is_the_python_run(name):
-    scenario, native, python = runs(name)
+    native, python = runs(name)
     assert native.info.engine == "native" and native.info.engine_fallback is None
     assert python.info.engine == "python"
     assert set(native.entry_times) == set(python.entry_times)
