@@ -59,6 +59,7 @@ ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, cons
   d_difference_ = Eigen::MatrixXd::Zero(nv_, nv_);  // dDifference writes the joints' diagonal blocks only
   task_.J = RowMatrixX::Zero(12, nv_);
   full_task_.J = RowMatrixX::Zero(12, nv_);
+  frame_jacobian_ = Matrix6x::Zero(6, nv_);
 }
 
 void ClosedLoop::configuration(const double *delta, VectorX &q) const {
@@ -76,10 +77,11 @@ void ClosedLoop::task_space(const In &q, pinocchio::Data &data, bool attitude, T
   // Terms.positions_and_jacobian: J's position blocks R and J_e,lin, eta[:3] = q[:3], p_e[:3]; with the
   // attitude, the Euler angles (Pinocchio's rpy) and their rows T(Theta) and T(Theta_e) R_e^T J_e,ang
   const pinocchio::SE3 &placement = pinocchio::updateFramePlacement(model, data, frame_);
-  Matrix6x frame_jacobian = Matrix6x::Zero(6, nv_);
+  Matrix6x &frame_jacobian = frame_jacobian_;
+  frame_jacobian.setZero();
   pinocchio::getFrameJacobian(model, data, frame_, pinocchio::LOCAL_WORLD_ALIGNED, frame_jacobian);
   const Matrix3 rotation = vehicle_rotation(q);
-  out.J.setZero(12, nv_);
+  out.J.setZero();
   out.J.topLeftCorner<3, 3>() = rotation;
   out.J.middleRows<3>(6) = frame_jacobian.topRows<3>();
   out.eta.head<3>() = q.head<3>();

@@ -102,6 +102,7 @@ class ClosedLoop : public System {
   Vector12 gradient_;
   Eigen::MatrixXd d_difference_;
   TaskSpace task_, full_task_;
+  mutable Matrix6x frame_jacobian_;  // task_space's working memory
   pinocchio::Data own_, own_fluid_;  // gravity and the poses, apart from the plant's working memory
 };
 

@@ -112,3 +112,17 @@ def test_an_implicit_method_runs_scipy_over_the_native_rhs():
     # the same scipy steps over rates equal to 1e-12: the runs agree far inside the integration tolerance
     assert np.max(np.abs(native.q - python.q)) < 1e-6
     assert list(native.monitors) == list(python.monitors)
+
+
+def test_a_diverging_native_run_ends_as_the_python_run_does():
+    """The speed bound, on accepted steps: the same error, at nearly the same time."""
+    from uvms_pin.errors import SimulationError
+
+    scenario = load_scenario(bundled("scenarios", "paper_square.toml"), {"simulation.max_speed": 0.05})
+    times = {}
+    for engine in ("native", "python"):
+        with pytest.raises(SimulationError, match=r"diverged at t = .* \|zeta\| > 0\.05") as caught:
+            scenario.run(duration=20.0, progress=False, engine=engine)
+        assert caught.value.field == "zeta"
+        times[engine] = float(str(caught.value).split("t = ")[1].split(" s")[0])
+    assert abs(times["native"] - times["python"]) < ENTRY_TIME

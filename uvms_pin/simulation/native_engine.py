@@ -78,24 +78,10 @@ def run(loop, start, state0, samples, duration: float, options, entry: dict, che
     controller, robot = loop.controller, loop.robot
     nv = robot.nv
     names = list(entry)
-    y0 = np.r_[np.zeros(nv), start.zeta, state0]
-    out = _native.run(
-        loop._loop,
-        tableau(),
-        duration,
-        options.rtol,
-        options.atol,
-        options.rest_speed,
-        options.max_speed,
-        REBASE_ANGLE,
-        ENTRY_MARGIN,
-        list(map(float, samples)),
-        *_regions(controller, names),
-        [float(entry[name]) for name in names],
-        CHECK_EVERY,
-        y0,
-        lambda t: bool(check(t, loop.n_rhs)),
-    )
+    try:
+        out = _call(loop, start, state0, samples, duration, options, names, entry, check)
+    except _native.InputError as exc:  # a singular M, or a rate or a sample's state that is not finite
+        raise SimulationError(f"failed: {exc}", source="simulate", field="state", value=None) from None
     _raise_failure(out, options, nv)
     entry.update(zip(names, out["entry"]))
     stopped = out["t_end"] if out["status"] == _INTERRUPTED else None
@@ -119,6 +105,27 @@ def run(loop, start, state0, samples, duration: float, options, entry: dict, che
         "actuators": {},
     }
     return integral, series
+
+
+def _call(loop, start, state0, samples, duration: float, options, names: list, entry: dict, check) -> dict:
+    """``_native.run`` of :func:`run`'s arguments (``names``: the entry conditions', in order)."""
+    return _native.run(
+        loop._loop,
+        tableau(),
+        duration,
+        options.rtol,
+        options.atol,
+        options.rest_speed,
+        options.max_speed,
+        REBASE_ANGLE,
+        ENTRY_MARGIN,
+        list(map(float, samples)),
+        *_regions(loop.controller, names),
+        [float(entry[name]) for name in names],
+        CHECK_EVERY,
+        np.r_[np.zeros(loop.robot.nv), start.zeta, state0],
+        lambda t: bool(check(t, loop.n_rhs)),
+    )
 
 
 def _raise_failure(out: dict, options, nv: int) -> None:
