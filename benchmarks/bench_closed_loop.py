@@ -133,7 +133,8 @@ def main(argv=None) -> dict:
     saturated_wall = median_wall(lambda: saturated_runs.append(saturated.run(progress=False)), args.repeats)
 
     print(
-        f"paper_square, {scenario.duration:g} s simulated, rtol {run.metadata['rtol']:g}, atol {run.metadata['atol']:g}"
+        f"paper_square, {scenario.duration:g} s simulated, rtol {run.metadata['rtol']:g}, "
+        f"atol {run.metadata['atol']:g}, {run.info.engine} engine (the right-hand sides below are the Python loop's)"
     )
     print(
         f"  wall time (median of {args.repeats}), integration plus recording the samples: {wall:.2f} s = "

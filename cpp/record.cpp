@@ -15,12 +15,19 @@ void ClosedLoop::record(const In &q, const In &zeta, const double *z, double *et
                         double &V, double *monitors) {
   plant_.prepare(q, zeta, nullptr);
   pinocchio::Data &data = plant_.data();
-  // the force the plant received: the law's, from its own task space (attitude only if a region reads it)
-  task_space(q, data, law_.attitude, task_);
+  // the record's task space has every angle (Terms.eta, Terms.J); the law's, only if a region reads one
+  // (task_space without the attitude is this one with the angles and their rows zero)
+  task_space(q, data, true, full_task_);
+  task_ = full_task_;
+  if (!law_.attitude) {
+    task_.eta.tail<3>().setZero();
+    task_.p_e.tail<3>().setZero();
+    task_.J.middleRows<3>(3).setZero();
+    task_.J.bottomRows<3>().setZero();
+  }
+  // the force the plant received
   torque(q, zeta, z, task_, tau_, gradient_);
   Eigen::Map<VectorX>(tau, nv_) = tau_;
-  // the record's task space has every angle (Terms.eta, Terms.J)
-  task_space(q, data, true, full_task_);
   Eigen::Map<Vector6>{eta} = full_task_.eta;
   Eigen::Map<Vector6>{p_e} = full_task_.p_e;
   const QuadraticStack &vehicle = law_.vehicle, &end_effector = law_.end_effector;
@@ -37,7 +44,7 @@ void ClosedLoop::record(const In &q, const In &zeta, const double *z, double *et
   // less the dry gravity) plus sum_k V_k^T M_A,k Jdot_k zeta
   const RowMatrixX &M = plant_.mass();
   const double kinetic = 0.5 * zeta.dot(M * zeta);
-  gravity(q);
+  if (!law_.compensate || compensator_ != nullptr) gravity(q);  // else torque's compensation computed it
   double mass_rate = zeta.dot(data.tau - dry_gravity_);
   const Blocks &blocks = plant_.blocks();
   for (std::size_t k = 0; k < blocks.twists.size(); ++k)

@@ -51,24 +51,33 @@ def test_a_native_run_is_the_python_run(name):
         assert getattr(native, series).shape == getattr(python, series).shape
 
 
-def test_the_records_are_the_python_records_of_the_same_samples():
+@pytest.mark.parametrize(
+    ("name", "overrides"),
+    [
+        ("paper_repulsive", {}),  # the joint box, repulsive regions
+        ("odin_3d", {"controller.integral_gain": 0.5, "controller.integral_limit": 20.0}),  # attitude, integral
+    ],
+)
+def test_the_records_are_the_python_records_of_the_same_samples(name, overrides):
     """The C++ recording against the Python Recorder on the native run's own samples: the same numbers to the
     rhs test's 1e-12 relative (tests/test_native_loop.py), every series and monitor."""
     from uvms_pin.simulation import ClosedLoop, Plant
     from uvms_pin.simulation.record import Recorder
 
-    scenario = load_scenario(bundled("scenarios", "paper_repulsive.toml"))  # the joint box, repulsive regions
+    scenario = load_scenario(bundled("scenarios", name + ".toml"), overrides)
     native = scenario.run(duration=30.0, progress=False)
+    assert native.info.engine == "native"
     loop = ClosedLoop(Plant(scenario.robot), scenario.controller, native.q[0])
-    states = np.c_[native.zeta, np.zeros((native.t.size, 0))]
+    integral = [native.monitors[f"z:{i}"] for i in range(scenario.controller.state_size)]
+    states = np.c_[native.zeta, np.array(integral).T.reshape(native.t.size, -1)]
     python = Recorder(loop).series(native.t, native.q, states)
-    for name in ("eta", "p_e", "tau", "V"):
-        scale = np.max(np.abs(python[name]))
-        assert np.max(np.abs(getattr(native, name) - python[name])) <= 1e-12 * scale, name
+    for series in ("eta", "p_e", "tau", "V"):
+        scale = np.max(np.abs(python[series]))
+        assert np.max(np.abs(getattr(native, series) - python[series])) <= 1e-12 * scale, series
     assert list(native.monitors) == list(python["monitors"])
-    for name, values in python["monitors"].items():
+    for monitor, values in python["monitors"].items():
         scale = max(np.max(np.abs(values)), 1e-300)
-        assert np.max(np.abs(native.monitors[name] - values)) <= 1e-12 * scale, name
+        assert np.max(np.abs(native.monitors[monitor] - values)) <= 1e-12 * scale, monitor
 
 
 def test_two_native_runs_are_bit_for_bit_the_same():
