@@ -182,6 +182,16 @@ def test_cli_runs_a_scenario_end_to_end(tmp_path, capsys):
     assert result.t[-1] == pytest.approx(20.0) and result.q.shape == (result.t.size, 9)
 
 
+def test_cli_runs_on_the_engine_asked_for(tmp_path, capsys):
+    for engine in ("python", "native"):
+        out = tmp_path / engine
+        assert (
+            main(["run", "paper_square", "--out", str(out), "--duration", "2", "--no-figures", "--engine", engine]) == 0
+        )
+        assert f"{engine} engine" in capsys.readouterr().out
+        assert SimulationResult.load(out / "result.npz").info.engine == engine
+
+
 def test_cli_reports_errors_without_a_traceback(tmp_path, capsys):
     assert main(["run", str(tmp_path / "missing.toml")]) == 2
     assert "ModelFileNotFoundError" in capsys.readouterr().err

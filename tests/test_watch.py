@@ -79,6 +79,7 @@ def test_ctrl_c_stops_a_run_and_keeps_what_it_simulated(tmp_path):
         with pytest.raises(SimulationInterrupted) as caught:
             scenario.run(duration=600.0, progress=False)
     result = caught.value.result
+    assert result.info.engine == "native"  # the native run's check of Python's signal handlers
     assert isinstance(caught.value, KeyboardInterrupt)  # a script stops as it always did
     stopped = result.metadata["interrupted_at"]
     assert result.partial and 0 < stopped < 600.0 and result.t[-1] == stopped
