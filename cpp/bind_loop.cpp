@@ -164,11 +164,13 @@ void bind_loop(nb::module_ &m) {
       [](ClosedLoop &loop, const Tableau &tableau, double t_final, double rtol, double atol, double rest_speed,
          double max_speed, double rebase_angle, double entry_margin, std::vector<double> samples,
          std::vector<int> points, std::vector<double> signs, std::vector<std::vector<Eigen::Index>> objectives,
+         const QuadraticStack &vehicle_boundary, const QuadraticStack &end_effector_boundary,
          std::vector<double> entry, long check_every, const In &y0, nb::callable check) {
         if (points.size() != signs.size() || points.size() != objectives.size())
           throw InputError("regions", "needs a point, a sign and objectives per region");
         RunSpec spec{t_final, rtol, atol, rest_speed, max_speed, rebase_angle, entry_margin,
-                     std::move(samples), {}, std::move(entry), check_every};
+                     std::move(samples), {}, {vehicle_boundary, end_effector_boundary}, std::move(entry),
+                     check_every};
         for (std::size_t i = 0; i < points.size(); ++i) spec.regions.push_back({points[i], signs[i], objectives[i]});
         // the run lets other Python threads go (a sweep's workers), and takes the GIL back to call check(),
         // after Python's signal handlers (Ctrl-C) have run
@@ -187,7 +189,8 @@ void bind_loop(nb::module_ &m) {
       },
       nb::arg("loop"), nb::arg("tableau"), nb::arg("t_final"), nb::arg("rtol"), nb::arg("atol"),
       nb::arg("rest_speed"), nb::arg("max_speed"), nb::arg("rebase_angle"), nb::arg("entry_margin"),
-      nb::arg("samples"), nb::arg("points"), nb::arg("signs"), nb::arg("objectives"), nb::arg("entry"),
+      nb::arg("samples"), nb::arg("points"), nb::arg("signs"), nb::arg("objectives"), nb::arg("vehicle_boundary"),
+      nb::arg("end_effector_boundary"), nb::arg("entry"),
       nb::arg("check_every"), nb::arg("y0"), nb::arg("check"),
       "A whole run of the native loop (cpp/run.hpp): a dict of its samples' series, events and end.");
 }

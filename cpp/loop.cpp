@@ -143,7 +143,7 @@ void ClosedLoop::torque(const In &q, const In &zeta, const double *z, const Task
   Vector12 pull = gradient;
   if (z != nullptr)
     for (int i = 0; i < 12; ++i) pull[i] += std::clamp(z[i], -law_.integral_limit, law_.integral_limit);
-  if (!law_.compensate)
+  if (!law_.compensate || cancels())
     compensation_.setZero();
   else if (compensator_ != nullptr)
     compensation_ = compensator_->gravity(q);
@@ -163,7 +163,7 @@ void ClosedLoop::rhs(double, const double *y, double *dy) {
   configuration(y, q_);
   zeta_ = Eigen::Map<const VectorX>(y + nv_, nv_);
   try {
-    plant_.prepare(q_, zeta_, nullptr);
+    plant_.prepare(q_, zeta_, nullptr, cancels());
   } catch (const InputError &) {  // a trial stage's state that is no state: the step is rejected
     std::fill(dy, dy + n, std::numeric_limits<double>::quiet_NaN());
     return;

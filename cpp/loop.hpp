@@ -77,8 +77,12 @@ class ClosedLoop : public System {
   // eta and p_e at q with all their angles, from a kinematic pass of its own (no Jacobian).
   void poses(const In &q, Vector6 &eta, Vector6 &p_e);
   // tau of eq. (23) with the joint box, and the potentials' gradient [dP_V/d eta; dP_M/d p_e] (12,), at an
-  // evaluation of the plant (prepare) whose task space is `task`; z the integral (null without).
+  // evaluation of the plant (prepare) whose task space is `task`; z the integral (null without). With the
+  // plant's own exact compensation (cancels()), tau leaves g_c = g out, as the plant's n then does.
   void torque(const In &q, const In &zeta, const double *z, const TaskSpace &task, VectorX &tau, Vector12 &gradient);
+  // The law compensates the plant's own g exactly: the loop then leaves g out of both tau and n, so that it
+  // cancels exactly, as it does on the Python path (whose g and n share Pinocchio's gravity passes).
+  bool cancels() const { return law_.compensate && compensator_ == nullptr; }
   // The joint box's P_J (J), and dP_J/dq_i added to `force` (nv,) on the joint rows; per band, P_i in `parts`.
   double joint_potential(const In &q, VectorX &force, std::vector<double> *parts) const;
   // g(eta, q) (nv,): gravity and buoyancy, from the loop's own working memory (the dry share kept apart).

@@ -130,9 +130,17 @@ const VectorX &Plant::forward_dynamics(const In &q, const In &zeta, const In &ta
   return accelerate(tau);
 }
 
-void Plant::prepare(const In &q, const In &zeta, const FlowView *flow) {
+void Plant::prepare(const In &q, const In &zeta, const FlowView *flow, bool weightless) {
   check_state(q, &zeta, nullptr);
-  all_terms(q, zeta, flow);
+  if (!weightless) {
+    all_terms(q, zeta, flow);
+    return;
+  }
+  const pinocchio::Motion gravity = model_.gravity;
+  model_.gravity.setZero();
+  rigid_terms(q, zeta);
+  model_.gravity = gravity;
+  add_fluid_terms(fluid_, blocks_, Vector3::Zero(), flow, mass_, force_);
 }
 
 const VectorX &Plant::accelerate(const In &tau) {

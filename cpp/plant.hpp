@@ -104,7 +104,8 @@ class Plant {
 
   // The closed loop's two halves of forward_dynamics (cpp/loop.cpp): `prepare` checks (q, zeta) and computes
   // M and n, leaving the placements and WORLD Jacobians of CRBA in data(); `accelerate` solves with them.
-  void prepare(const In &q, const In &zeta, const FlowView *flow);
+  // `weightless`: n without g (no gravity, no buoyancy), for a force that leaves g out too.
+  void prepare(const In &q, const In &zeta, const FlowView *flow, bool weightless = false);
   const VectorX &accelerate(const In &tau);
   const pinocchio::Model &model() const { return model_; }
   const pinocchio::Model &fluid_model() const { return fluid_model_; }

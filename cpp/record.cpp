@@ -13,7 +13,7 @@ Eigen::Index ClosedLoop::monitor_count() const {
 
 void ClosedLoop::record(const In &q, const In &zeta, const double *z, double *eta, double *p_e, double *tau,
                         double &V, double *monitors) {
-  plant_.prepare(q, zeta, nullptr);
+  plant_.prepare(q, zeta, nullptr, cancels());
   pinocchio::Data &data = plant_.data();
   // the record's task space has every angle (Terms.eta, Terms.J); the law's, only if a region reads one
   // (task_space without the attitude is this one with the angles and their rows zero)
@@ -27,7 +27,8 @@ void ClosedLoop::record(const In &q, const In &zeta, const double *z, double *et
   }
   // the force the plant received
   torque(q, zeta, z, task_, tau_, gradient_);
-  Eigen::Map<VectorX>(tau, nv_) = tau_;
+  gravity(q);  // g, and its dry share for the mass-rate power
+  Eigen::Map<VectorX>(tau, nv_) = cancels() ? VectorX(tau_ + gravity_) : tau_;
   Eigen::Map<Vector6>{eta} = full_task_.eta;
   Eigen::Map<Vector6>{p_e} = full_task_.p_e;
   const QuadraticStack &vehicle = law_.vehicle, &end_effector = law_.end_effector;
@@ -44,8 +45,8 @@ void ClosedLoop::record(const In &q, const In &zeta, const double *z, double *et
   // less the dry gravity) plus sum_k V_k^T M_A,k Jdot_k zeta
   const RowMatrixX &M = plant_.mass();
   const double kinetic = 0.5 * zeta.dot(M * zeta);
-  if (!law_.compensate || compensator_ != nullptr) gravity(q);  // else torque's compensation computed it
-  double mass_rate = zeta.dot(data.tau - dry_gravity_);
+  // (tau - n: both without g when the loop cancels it; data.tau is RNEA's, with gravity unless it does)
+  double mass_rate = cancels() ? zeta.dot(data.tau) : zeta.dot(data.tau - dry_gravity_);
   const Blocks &blocks = plant_.blocks();
   for (std::size_t k = 0; k < blocks.twists.size(); ++k)
     mass_rate += blocks.twists[k].dot(plant_.fluid().block_added_mass[k] * blocks.biases[k]);

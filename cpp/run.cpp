@@ -21,8 +21,7 @@ class Events {
  public:
   Events(ClosedLoop &loop, const RunSpec &spec, const std::vector<double> &entry)
       : loop_(loop), spec_(spec), entry_(entry), q_(loop.nq()) {
-    for (const QuadraticStack *stack : {&loop.law().vehicle, &loop.law().end_effector})
-      values_.emplace_back(stack->d.size());
+    for (const QuadraticStack &stack : spec.boundary) values_.emplace_back(stack.d.size());
   }
 
   std::size_t size() const { return ENTRIES + spec_.regions.size(); }
@@ -46,8 +45,8 @@ class Events {
         loop_.configuration(y, q_);
         loop_.poses(q_, eta_, p_e_);
         Vector6 unused = Vector6::Zero();
-        quadratic_potentials(eta_, loop_.law().vehicle, unused, values_[0].data());
-        quadratic_potentials(p_e_, loop_.law().end_effector, unused, values_[1].data());
+        quadratic_potentials(eta_, spec_.boundary[0], unused, values_[0].data());
+        quadratic_potentials(p_e_, spec_.boundary[1], unused, values_[1].data());
         posed = true;
       }
       const EntryRegion &region = spec_.regions[i];
@@ -140,6 +139,11 @@ RunResult run(ClosedLoop &loop, const Tableau &tableau, RunSpec spec, const Vect
               const std::function<bool(double)> &check) {
   if (y0.size() != loop.size()) throw InputError("y0", "does not have the loop's state size");
   if (spec.entry.size() != spec.regions.size()) throw InputError("entry", "needs one entry time per region");
+  for (const EntryRegion &region : spec.regions)
+    for (Eigen::Index j : region.objectives)
+      if (region.point < 0 || region.point > 1 || j < 0 ||
+          j >= static_cast<Eigen::Index>(spec.boundary[region.point].d.size()))
+        throw InputError("regions", "names an objective outside its point's boundary stack");
   RunResult out;
   out.entry = spec.entry;
   Events events(loop, spec, out.entry);

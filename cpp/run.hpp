@@ -12,8 +12,9 @@
 
 namespace uvms_native {
 
-// A region's entry condition (RegionController.entry_conditions): sign * max_j f_j over its objectives, the
-// indices j into its point's stack; entered once below -margin.
+// A region's entry condition (RegionController.entry_conditions): sign * max_j f_j over the objectives of its
+// boundary (without the potential's margin), the indices j into its point's boundary stack (RunSpec);
+// entered once below -entry_margin.
 struct EntryRegion {
   int point = 0;      // 0: the vehicle (eta), 1: the end effector (p_e)
   double sign = 1.0;  // -1 for a repulsive region
@@ -25,6 +26,7 @@ struct RunSpec {
   double rebase_angle = 1.0, entry_margin = 0.0;
   std::vector<double> samples;   // the sample times (s), increasing
   std::vector<EntryRegion> regions;
+  QuadraticStack boundary[2];    // the regions' boundary objectives, the vehicle's and the end effector's
   std::vector<double> entry;     // per region: 0 if entered at the start, NaN otherwise; completed by the run
   long check_every = 200;        // accepted steps between two calls of `check`
 };

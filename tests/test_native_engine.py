@@ -135,3 +135,49 @@ def test_a_diverging_native_run_ends_as_the_python_run_does():
         assert caught.value.field == "zeta"
         times[engine] = float(str(caught.value).split("t = ")[1].split(" s")[0])
     assert abs(times["native"] - times["python"]) < ENTRY_TIME
+
+
+def test_a_run_that_turns_past_the_rebase_angle_is_the_python_run():
+    """The vehicle yaws by 2.5 rad: the tangent coordinates re-base on the way (at 1 rad), in C++ and in
+    Python, and the runs still agree."""
+    from uvms_pin import RegionController, simulate
+    from uvms_pin.regions import Box, Sphere
+
+    scenario = load_scenario(bundled("scenarios", "odin_3d.toml"))
+    robot = scenario.robot
+    controller = RegionController(
+        robot,
+        vehicle=[Box([2.5], [0.05], ("psi",), 200.0, "heading"), Sphere([0.0, 0.0, 0.5], 0.3, gain=5.0)],
+        end_effector=[Sphere([0.0, 0.0, 0.5], 3.0, gain=1.0, name="near")],
+        damping=[60.0, 0.5],
+    )
+    native, python = (
+        simulate(robot, controller, scenario.q0, None, 60.0, progress=False, engine=engine)
+        for engine in ("native", "python")
+    )
+    assert native.info.engine == "native"
+    assert abs(native.eta[-1, 5] - 2.5) < 0.06  # turned into the heading band
+    assert abs(native.entry_times["vehicle:heading"] - python.entry_times["vehicle:heading"]) < ENTRY_TIME
+    assert np.max(np.abs(native.eta[-1] - python.eta[-1])) < POSITION
+
+
+def test_an_entry_is_into_the_region_itself_not_its_margin():
+    """With a margin the potential starts inside the region, but entry is crossing the region's own boundary
+    (Region.boundary), on both engines."""
+    from uvms_pin import RegionController, simulate
+    from uvms_pin.regions import Box
+
+    scenario = load_scenario(bundled("scenarios", "paper_square.toml"))
+    c = scenario.controller
+    regions = [
+        [Box(r.center, r.half_widths, ("x", "z"), r.objectives[0].gain, r.name, margin=0.03) for r in s.regions]
+        for s in c.region_sets
+    ]
+    controller = RegionController(scenario.robot, vehicle=regions[0], end_effector=regions[1], damping=c.damping)
+    native, python = (
+        simulate(scenario.robot, controller, scenario.q0, None, 600.0, progress=False, engine=engine)
+        for engine in ("native", "python")
+    )
+    assert native.info.engine == "native"
+    for region, time in python.entry_times.items():
+        assert np.isfinite(time) and abs(native.entry_times[region] - time) < ENTRY_TIME

@@ -4,12 +4,14 @@ Tolerance of the right-hand side: the same 1e-12 relative as the native
 plant's (tests/test_native.py derives it). The loop adds to the plant the
 task space (a frame Jacobian and the Euler rates: a few products per entry),
 the region law (a 12-term sum per entry of tau) and dDifference, each a few
-ulps of its largest term. What does grow is the plant's own difference: the
-law's compensation g_c cancels the plant's g, leaving a net force far below
-either, while the two paths' rounding of g (~1e-16 of the weight, 2.5e4 N on
-the work-class ROV) stays, and the Bravo's light wrist (cond(M) ~ 6e6) turns
-it into acceleration. Measured over 250 seeded states: at most 5e-15 of the
-largest rate on ODIN, 4.3e-13 on workclass_bravo; 1e-12 holds both.
+ulps of its largest term. What does grow is the rounding of g: the law's
+compensation g_c cancels the plant's g, leaving a net force far below
+either. The native loop leaves g out of both (exactly cancelled); the
+Python path computes g - n in floating point, whose rounding (~1e-16 of the
+weight, 2.5e4 N on the work-class ROV) stays, and the Bravo's light wrist
+(cond(M) ~ 6e6) turns it into acceleration. Measured over 250 seeded
+states: at most 8e-15 of the largest rate on ODIN, 4.3e-13 on
+workclass_bravo; 1e-12 holds both.
 """
 
 from __future__ import annotations

@@ -4,6 +4,8 @@
 * :mod:`.loop`: :class:`ClosedLoop`, whose ``rhs`` is the one per-step path;
 * :mod:`.integrate`: the integration on the manifold and its events;
 * :mod:`.record`: the samples' series;
+* :mod:`.native_loop` and :mod:`.native_engine`: the native engine, the
+  loop's right-hand side and a whole run in C++ (``cpp/``);
 * :mod:`.watch`: progress and stiffness, Ctrl-C, the memory budget;
 * :mod:`.simulate`: :func:`simulate`, the four steps.
 """

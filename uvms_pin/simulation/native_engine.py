@@ -24,6 +24,9 @@ import numpy as np
 
 from .. import _native
 from ..errors import SimulationError
+from ..kernels.potentials import QuadraticStack
+from ..native import quadratic_stack
+from ..regions.objective import SHAPES
 from .integrate import ENTRY_MARGIN, REBASE_ANGLE, Integral
 
 __all__ = ["CHECK_EVERY", "NATIVE_METHODS", "run", "tableau"]
@@ -45,18 +48,35 @@ def tableau() -> _native.Tableau:
     return _native.Tableau(*(np.ascontiguousarray(array, dtype=float) for array in arrays))
 
 
-def _regions(controller, names) -> tuple[list, list, list]:
-    """Each entry condition's point (0 vehicle, 1 end effector), sign and objectives (indices into its
-    point's stack), in the order of ``names`` (``"<point>:<region>"``, the controller's entry conditions)."""
-    found = {}
+def _regions(controller, names) -> tuple:
+    """Each entry condition's point (0 vehicle, 1 end effector), sign and objectives, in the order of
+    ``names`` (``"<point>:<region>"``, the controller's entry conditions), and the two boundary stacks they
+    index: the regions' own objectives, without the potential's margin (``Region.boundary``)."""
+    found, stacks = {}, []
     for point, region_set in enumerate(controller.region_sets):
+        boundary = [objective for region in region_set.regions for objective in region.boundary]
         offset = 0
         for region in region_set.regions:
-            indices = list(range(offset, offset + len(region.objectives)))
+            indices = list(range(offset, offset + len(region.boundary)))
             found[f"{region_set.point}:{region.name}"] = (point, -1.0 if region.repulsive else 1.0, indices)
-            offset += len(region.objectives)
+            offset += len(region.boundary)
+        stacks.append(_stack(boundary))
     points, signs, objectives = zip(*(found[name] for name in names)) if names else ((), (), ())
-    return list(points), list(signs), list(objectives)
+    return list(points), list(signs), list(objectives), *stacks
+
+
+def _stack(objectives) -> _native.QuadraticStack:
+    """The C++ stack of quadratic objectives (their values f_j are what the entry conditions read)."""
+    return quadratic_stack(
+        QuadraticStack(
+            A=np.array([o.A for o in objectives]).reshape(-1, 6, 6),
+            b=np.array([o.b for o in objectives]).reshape(-1, 6),
+            c=np.array([o.c for o in objectives]).reshape(-1, 6),
+            d=np.array([o.d for o in objectives], dtype=float),
+            gain=np.array([o.gain for o in objectives], dtype=float),
+            shape=np.array([SHAPES[o.shape] for o in objectives], dtype=np.int64),
+        )
+    )
 
 
 def run(loop, start, state0, samples, duration: float, options, entry: dict, check) -> tuple[Integral, dict]:
