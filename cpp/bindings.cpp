@@ -12,6 +12,10 @@
 namespace nb = nanobind;
 using namespace uvms_native;
 
+namespace uvms_native {
+void bind_plant(nb::module_ &m, nb::class_<Plant> &plant);  // bind_plant.cpp: currents, calls in them, J
+}
+
 namespace {
 
 template <int... Shape>
@@ -104,8 +108,9 @@ NB_MODULE(_native, m) {
         nb::arg("extra_gradient"), nb::arg("tau"),
         "tau of eq. (23) into `tau`, as uvms_pin.kernels.potentials.region_control computes it (cpp/regions.cpp).");
 
-  nb::class_<Plant>(m, "Plant", "The plant of eq. (6): M, n, g and the forward dynamics (cpp/plant.hpp).")
-      .def("__init__",
+  nb::class_<Plant> plant(m, "Plant", "The plant of eq. (6): M, n, g and the forward dynamics (cpp/plant.hpp).");
+  bind_plant(m, plant);
+  plant.def("__init__",
            [](Plant *self, nb::bytes model, nb::bytes fluid_model, std::vector<int> joints, const FluidModel &fluid,
               double quaternion_tolerance, double position_limit) {
              new (self) Plant(std::string(model.c_str(), model.size()),

@@ -5,6 +5,7 @@
 
 #include "pinocchio/algorithm/crba.hpp"
 #include "pinocchio/algorithm/rnea.hpp"
+#include "currents.hpp"
 #include "plant.hpp"
 
 namespace uvms_native {
@@ -64,6 +65,16 @@ Plant::Plant(const std::string &model_bytes, const std::string &fluid_model_byte
   solution_.resize(nv);
   force_.resize(nv);
   zero_ = VectorX::Zero(nv);
+  // X_b = [E, -E [p]x; 0, E] is the motion transform of joint frame -> h, with E = R^T, R and p h's rotation
+  // and origin in the joint frame (Featherstone's form, pinocchio::SE3::toActionMatrix of h's placement
+  // inverted): so [p]x = -E^T (X_b's top-right block)
+  for (const Matrix6 &X : fluid_.body_transform) {
+    const Matrix3 skew = -X.topLeftCorner<3, 3>().transpose() * X.topRightCorner<3, 3>();
+    body_origin_.emplace_back(skew(2, 1), skew(0, 2), skew(1, 0));
+  }
+  centres_.resize(bodies);
+  frame_jacobian_.setZero(6, nv);
+  task_jacobian_.setZero(12, nv);
 }
 
 void Plant::check_state(const In &q, const In *zeta, const In *tau) const {
@@ -116,6 +127,22 @@ void Plant::rigid_terms(const In &q, const In &zeta) {
   }
 }
 
+void Plant::place_bodies() {
+  for (std::size_t b = 0; b < centres_.size(); ++b) {
+    const auto joint = static_cast<std::size_t>(joints_[static_cast<std::size_t>(fluid_.body_block[b])]);
+    centres_[b] = data_.oMi[joint].act(body_origin_[b]);
+  }
+}
+
+void Plant::all_terms(const In &q, const In &zeta, const Current &current, double t) {
+  if (!std::isfinite(t)) throw InputError("t", "is not a finite time");
+  rigid_terms(q, zeta);
+  place_bodies();
+  current.rows(t, centres_, rows_);
+  const FlowView flow = rows_.view();
+  add_fluid_terms(fluid_, blocks_, fluid_model_.gravity.linear(), &flow, mass_, force_);
+}
+
 void Plant::all_terms(const In &q, const In &zeta, const FlowView *flow) {
   rigid_terms(q, zeta);
   // the buoyancy is the fluid model's gravity (uvms_pin/hydrodynamics/model.py), applied body by body with
@@ -126,6 +153,17 @@ void Plant::all_terms(const In &q, const In &zeta, const FlowView *flow) {
 const VectorX &Plant::forward_dynamics(const In &q, const In &zeta, const In &tau, const FlowView *flow) {
   check_state(q, &zeta, &tau);
   all_terms(q, zeta, flow);
+  return solve(tau);
+}
+
+const VectorX &Plant::forward_dynamics(const In &q, const In &zeta, const In &tau, const Current &current,
+                                       double t) {
+  check_state(q, &zeta, &tau);
+  all_terms(q, zeta, current, t);
+  return solve(tau);
+}
+
+const VectorX &Plant::solve(const In &tau) {
   force_ = tau - force_;
   if (!cholesky_solve(mass_, factor_, force_, solution_)) throw InputError("M(q)", "is not positive definite");
   if (!solution_.allFinite()) throw InputError("result", "would not be finite");
@@ -144,6 +182,20 @@ const VectorX &Plant::bias_forces(const In &q, const In &zeta, const FlowView *f
   all_terms(q, zeta, flow);
   if (!force_.allFinite()) throw InputError("result", "would not be finite");
   return force_;
+}
+
+const VectorX &Plant::bias_forces(const In &q, const In &zeta, const Current &current, double t) {
+  check_state(q, &zeta, nullptr);
+  all_terms(q, zeta, current, t);
+  if (!force_.allFinite()) throw InputError("result", "would not be finite");
+  return force_;
+}
+
+const std::vector<Vector3> &Plant::body_centres(const In &q) {
+  check_state(q, nullptr, nullptr);
+  rigid_terms(q, In(zero_));
+  place_bodies();
+  return centres_;
 }
 
 VectorX Plant::gravity(const In &q) {

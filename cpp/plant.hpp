@@ -59,6 +59,19 @@ struct FlowView {
   const double *gradient;   // G[i, j] = d v_c,i / d x_j (1/s)
 };
 
+// Rows a FlowView reads, owned: what a native current (currents.hpp) writes, (m, 3), (m, 3) and (m, 9).
+struct FlowRows {
+  RowMatrixX velocity, time_rate, gradient;
+  void resize(Eigen::Index m) {  // m rows of zeros
+    velocity.setZero(m, 3);
+    time_rate.setZero(m, 3);
+    gradient.setZero(m, 9);
+  }
+  FlowView view() const { return FlowView{velocity.data(), time_rate.data(), gradient.data()}; }
+};
+
+class Current;  // a native current (currents.hpp)
+
 // pinocchio::Model from the bytes of pinocchio.Model.saveToBinary (model_io.cpp).
 pinocchio::Model model_from_binary(const std::string &bytes);
 
@@ -102,6 +115,14 @@ class Plant {
   // g(q) (nv,): gravity on the dry mass and buoyancy.
   VectorX gravity(const In &q);
 
+  // The same two in a native current at time t (s): its rows at the body centres of q (no Python).
+  const VectorX &forward_dynamics(const In &q, const In &zeta, const In &tau, const Current &current, double t);
+  const VectorX &bias_forces(const In &q, const In &zeta, const Current &current, double t);
+  // (m, 3) each hydrodynamic body's centre, the origin of its frame h, in the earth frame (m, NED).
+  const std::vector<Vector3> &body_centres(const In &q);
+  // The (12, nv) Jacobian J of eq. (4) with `frame` the end effector's (task_space.cpp; Terms.task_space).
+  const RowMatrixX &task_jacobian(const In &q, int frame);
+
   // Refuse a state the Python path refuses: sizes, NaN or infinite entries, positions beyond the limit,
   // a quaternion that is not of unit norm (uvms_pin/kernels/checks.py).
   void check_state(const In &q, const In *zeta, const In *tau) const;
@@ -113,6 +134,10 @@ class Plant {
   void rigid_terms(const In &q, const In &zeta);
   // M and n with the fluid and the buoyancy, as forward_dynamics solves with.
   void all_terms(const In &q, const In &zeta, const FlowView *flow);
+  // all_terms in a native current: its rows at the centres placed by rigid_terms' kinematics.
+  void all_terms(const In &q, const In &zeta, const Current &current, double t);
+  void place_bodies();  // centres_ from the placements of the last rigid_terms
+  const VectorX &solve(const In &tau);  // M^-1 (tau - n) of the last all_terms
 
   pinocchio::Model model_, fluid_model_;
   pinocchio::Data data_, fluid_data_;
@@ -123,6 +148,10 @@ class Plant {
   RowMatrixX mass_, factor_;
   VectorX force_, zero_;
   VectorX solution_;
+  std::vector<Vector3> body_origin_, centres_;  // each body's h origin in its joint frame; and in the earth's
+  FlowRows rows_;
+  Matrix6x frame_jacobian_;
+  RowMatrixX task_jacobian_;
 };
 
 }  // namespace uvms_native

@@ -25,13 +25,14 @@ from conftest import ECA_A9_XACRO, MODELS, load_fetched, load_model, random_stat
 
 import uvms_pin
 from uvms_pin import _native
-from uvms_pin.currents import Current, Profile, Uniform
+from uvms_pin.currents import Current, GaussMarkov, Process, Profile, Uniform
 from uvms_pin.errors import StateError
 from uvms_pin.kernels.potentials import QuadraticStack
 from uvms_pin.kernels.potentials import region_control as compiled_region_control
-from uvms_pin.native import NativePlant, quadratic_stack, region_control
+from uvms_pin.native import NativePlant, native_current, quadratic_stack, region_control
 from uvms_pin.resources import bundled, bundled_scenarios
 from uvms_pin.scenario import load_scenario
+from uvms_pin.waves import AiryWave
 
 RELATIVE = 1e-12
 STATES = 8
@@ -80,28 +81,140 @@ class Linear(Current):
         return self.A
 
 
+def gauss_markov() -> GaussMarkov:
+    """UUV Simulator's current with noisy, relaxing processes drawn every 0.5 s for 3 s (then held)."""
+    return GaussMarkov(
+        Process(0.5, 0.0, 1.0, mu=0.1, noise=0.6),
+        Process(0.3, -np.pi, np.pi, mu=0.2, noise=1.0),
+        Process(0.0, -0.4, 0.4, mu=0.1, noise=0.4),
+        seed=7,
+        step=0.5,
+        duration=3.0,
+    )
+
+
 def currents(rng):
-    """Steady, tabulated in time, stratified in depth, and a general linear field."""
-    return {
+    """Steady, tabulated in time, stratified in depth, Gauss-Markov, their sum, and a general linear field."""
+    flows = {
         "still": None,
         "uniform": Uniform([0.4, -0.3, 0.2]),
         "tabulated": Uniform([[0.0, 0.1, 0.0], [0.5, -0.2, 0.1], [0.2, 0.3, -0.1]], times=[0.0, 1.0, 2.0]),
         "profile": Profile([-5.0, 0.0, 5.0], [[0.3, 0.0, 0.0], [0.1, 0.2, 0.0], [-0.1, 0.1, 0.05]]),
+        "gauss_markov": gauss_markov(),
         "linear": Linear(rng),
     }
+    flows["sum"] = flows["uniform"] + flows["profile"] + flows["gauss_markov"]
+    return flows
 
 
-@pytest.mark.parametrize("flow", ["still", "uniform", "tabulated", "profile", "linear"])
+FLOWS = ["still", "uniform", "tabulated", "profile", "gauss_markov", "sum", "linear"]
+
+
+def python_terms(robot, q, zeta, current, t):
+    """The reference: the Python evaluation (Terms, numba kernels), which the getters no longer call."""
+    return robot.evaluate(q, zeta, t=t, current=current)
+
+
+@pytest.mark.parametrize("flow", FLOWS)
 def test_forward_dynamics_is_the_python_path(pair, rng, flow):
+    """Times from before the tables to past them: held ends, segments, and (Gauss-Markov) the drawn span."""
     robot, plant = pair
     current = currents(rng)[flow]
     for _ in range(STATES):
         q, zeta = random_state(robot, rng)
-        tau, t = 50.0 * rng.normal(size=robot.nv), float(rng.uniform(0.0, 2.0))
-        python = robot.forward_dynamics(q, zeta, tau, current=current, t=t)
-        assert relative_error(plant.forward_dynamics(q, zeta, tau, current=current, t=t), python) < RELATIVE
-        python = robot.bias_forces(q, zeta, current=current, t=t)
-        assert relative_error(plant.bias_forces(q, zeta, current=current, t=t), python) < RELATIVE
+        tau, t = 50.0 * rng.normal(size=robot.nv), float(rng.uniform(-0.5, 3.5))
+        python = python_terms(robot, q, zeta, current, t)
+        native = plant.forward_dynamics(q, zeta, tau, current=current, t=t)
+        assert relative_error(native, python.acceleration(tau)) < RELATIVE
+        assert relative_error(plant.bias_forces(q, zeta, current=current, t=t), python.n) < RELATIVE
+
+
+# -- the native currents --------------------------------------------------------------------------------
+
+
+def python_rows(current, t, centres):
+    """What the Python current gives at time t at each centre: its public protocol, point by point."""
+    return tuple(
+        np.array([getattr(current, method)(t, p) for p in centres]) for method in ("velocity", "time_rate", "gradient")
+    )
+
+
+def native_rows(current, t, centres):
+    rows = np.empty((len(centres), 3)), np.empty((len(centres), 3)), np.empty((len(centres), 3, 3))
+    native_current(current).rows(t, np.ascontiguousarray(centres, dtype=float), *rows)
+    return rows
+
+
+@pytest.mark.parametrize("flow", ["uniform", "tabulated", "profile", "gauss_markov", "sum"])
+def test_a_native_current_gives_the_python_rows(rng, flow):
+    """Same operations in the same order (numpy.interp's steps, scipy's PPoly evaluation of the Python side's
+    own cubics, the sum's parts in order): measured, the rows agree to the last bit; RELATIVE bounds them.
+    The times and depths include the tables' breakpoints and both held ends."""
+    current = currents(rng)[flow]
+    breakpoints = [-5.0, 0.0, 0.5, 1.0, 2.0, 3.0, 5.0]
+    for t in [*rng.uniform(-1.0, 4.0, STATES), *breakpoints]:
+        centres = np.c_[rng.normal(0.0, 3.0, (len(breakpoints), 2)), rng.permutation(breakpoints)]
+        centres[0, 2] = rng.uniform(-8.0, 8.0)
+        for native, python in zip(native_rows(current, t, centres), python_rows(current, t, centres)):
+            np.testing.assert_allclose(native, python, rtol=0, atol=RELATIVE * max(np.max(np.abs(python)), 1.0))
+    assert native_current(current).uniform == current.uniform
+
+
+def test_the_gauss_markov_current_moves_as_drawn(rng):
+    """Not a constant in disguise: within the drawn span the velocity changes, its time rate is its
+    derivative (central difference with h = 1e-6 s: truncation h^2 |v^(3)| / 6 < 1e-11 and rounding
+    1e-16 / h = 1e-10, so 1e-7 m/s^2 is loose), and past the span it holds the last draw at zero rate."""
+    current = gauss_markov()
+    h, centre = 1e-6, np.zeros((1, 3))
+    for t in rng.uniform(0.1, 2.9, STATES):
+        rate = native_rows(current, t, centre)[1]
+        ahead, behind = native_rows(current, t + h, centre)[0], native_rows(current, t - h, centre)[0]
+        np.testing.assert_allclose(rate, (ahead - behind) / (2 * h), rtol=0, atol=1e-7)
+        assert np.linalg.norm(rate) > 1e-3
+    held = native_rows(current, 10.0, centre)
+    np.testing.assert_array_equal(held[0], native_rows(current, 3.0, centre)[0])
+    np.testing.assert_array_equal(held[1], 0.0)
+
+
+def test_the_plant_reads_the_current_at_the_python_body_centres(pair, rng):
+    """The centres from X_b's blocks (cpp/plant.cpp) against Terms.body_positions (Pinocchio's frames): one
+    rotation and a sum per centre on the same placements, so rounding at the scale of the largest coordinate."""
+    robot, plant = pair
+    for _ in range(STATES):
+        q, _ = random_state(robot, rng)
+        expected = robot.evaluate(q).body_positions
+        np.testing.assert_allclose(plant.body_centres(q), expected, rtol=0, atol=RELATIVE * np.max(np.abs(expected)))
+
+
+class Steady(Uniform):
+    """A subclass of a built-in current: it may override anything, so it keeps the Python path."""
+
+
+def test_only_the_built_in_currents_have_a_native_twin(rng):
+    wave = AiryWave(height=0.5, period=6.0)
+    assert native_current(Uniform([0.1, 0.0, 0.0])) is not None
+    for current in (Linear(rng), Steady([0.1, 0.0, 0.0]), wave, Uniform([0.1, 0.0, 0.0]) + wave, [0.1, 0.0, 0.0]):
+        assert native_current(current) is None
+
+
+def test_a_native_current_is_made_once_per_current():
+    current = Profile([0.0, 5.0], [[0.1, 0.0, 0.0], [0.0, 0.2, 0.0]])
+    assert native_current(current) is native_current(current)
+
+
+@pytest.mark.parametrize(
+    ("build", "field"),
+    [
+        (lambda: _native.UniformCurrent(np.array([0.0, 0.0]), np.zeros((2, 3))), "times"),
+        (lambda: _native.UniformCurrent(np.zeros(0), np.zeros((2, 3))), "velocity"),
+        (lambda: _native.ProfileCurrent(np.array([0.0, 1.0]), np.zeros((3, 3))), "depths"),
+        (lambda: _native.GaussMarkovCurrent(np.array([0.0, 1.0]), np.zeros((2, 4, 3)), np.zeros(3)), "cubics"),
+        (lambda: _native.SumCurrent([]), "parts"),
+    ],
+)
+def test_a_native_current_refuses_a_table_it_cannot_read(build, field):
+    with pytest.raises(_native.InputError, match=field):
+        build()
 
 
 def test_terms_are_the_python_path(pair, rng):

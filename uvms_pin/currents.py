@@ -353,6 +353,12 @@ class GaussMarkov(Current):
         self._states = PchipInterpolator(self.times, self.states, axis=0, extrapolate=False)
         self._last = (None, None)  # (t, _at(t)): velocity and time_rate ask for the same t in turn
 
+    @property
+    def interpolant(self) -> PchipInterpolator:
+        """scipy's monotone cubic through :attr:`states` at :attr:`times` (a ``PPoly``; the native current,
+        :func:`uvms_pin.native.native_current`, evaluates its pieces)."""
+        return self._states
+
     def _at(self, t):
         """The speed and angles (3,) and their rates, held at the ends of the drawn span."""
         last_t, last = self._last

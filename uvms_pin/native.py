@@ -21,9 +21,12 @@ running the Python path's own checks.
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 import pinocchio as pin
 
+from .currents import GaussMarkov, Profile, Sum, Uniform
 from .currents import checked as checked_current
 from .errors import ParameterError, StateError
 from .kernels import POSITION_LIMIT
@@ -37,10 +40,18 @@ except ImportError as exc:  # a source checkout on the path that was never built
         "uvms_pin._native is not built: install uvms-pin with pip (`make install`), which compiles cpp/"
     ) from exc
 
-__all__ = ["NativePlant", "quadratic_stack", "region_control"]
+__all__ = ["NativePlant", "native_current", "quadratic_stack", "region_control"]
 
 #: What each native call computes, named as the robot's getters name it in their errors.
-_RESULTS = {"forward_dynamics": "zeta_dot", "mass_matrix": "M(q)", "bias_forces": "n(q, zeta)", "gravity": "g(eta, q)"}
+_RESULTS = {
+    "forward_dynamics": "zeta_dot",
+    "mass_matrix": "M(q)",
+    "bias_forces": "n(q, zeta)",
+    "gravity": "g(eta, q)",
+    "task_jacobian": "J",
+}
+#: The native twin of each Python current already converted (None: it has none), kept while the current lives.
+_NATIVE_CURRENTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _binary(model: pin.Model) -> bytes:
@@ -77,13 +88,61 @@ def region_control(zeta, J, eta, p_e, damping, compensation, vehicle, end_effect
     return tau
 
 
+def _points(rows) -> np.ndarray:
+    return np.ascontiguousarray(rows, dtype=float).reshape(-1, 3)
+
+
+def _converted(current):
+    """The native twin of a built-in current (exact types only: a subclass may override any method), or None."""
+    kind = type(current)
+    if kind is Uniform:
+        times = np.zeros(0) if current.times is None else current.times
+        return _native.UniformCurrent(np.ascontiguousarray(times, dtype=float), _points(current.velocities))
+    if kind is Profile:
+        return _native.ProfileCurrent(np.ascontiguousarray(current.depths, dtype=float), _points(current.velocities))
+    if kind is GaussMarkov:
+        # the draws are the Python side's (numpy's seeded generator), taken as scipy's interpolant holds them
+        spline = current.interpolant
+        cubics = np.ascontiguousarray(np.moveaxis(spline.c, 0, 1), dtype=float)  # (n - 1, 4, 3)
+        return _native.GaussMarkovCurrent(np.ascontiguousarray(spline.x, dtype=float), cubics, current.states[-1])
+    if kind is Sum:
+        parts = [native_current(part) for part in current.parts]
+        return None if any(part is None for part in parts) else _native.SumCurrent(parts)
+    return None
+
+
+def native_current(current):
+    """The ``uvms_pin._native.Current`` that computes what ``current`` computes, or None when it has none.
+
+    The built-in currents have one (:class:`~uvms_pin.currents.Uniform`,
+    :class:`~uvms_pin.currents.Profile`, :class:`~uvms_pin.currents.GaussMarkov`,
+    and a :class:`~uvms_pin.currents.Sum` of them); a user's
+    :class:`~uvms_pin.currents.Current` subclass, a wave, or a subclass of a
+    built-in has none, and keeps the Python path. Made once per current and
+    kept while it lives (a current's parameters are fixed once it is made).
+    """
+    try:
+        return _NATIVE_CURRENTS[current]
+    except KeyError:
+        pass
+    except TypeError:  # not weakly referenceable: not a current of uvms_pin's
+        return None
+    native = _NATIVE_CURRENTS[current] = _converted(current)
+    return native
+
+
 class NativePlant:
     """The compiled plant of one :class:`~uvms_pin.robot.Robot`.
 
     Built once from the robot (it copies the models and the fluid arrays: a
     robot changed afterwards, or a :meth:`~uvms_pin.robot.Robot.perturbed`
-    twin, needs its own plant). Not thread-safe, like the robot: it keeps one
-    working memory.
+    twin, needs its own plant; :meth:`describes` tells). Not thread-safe, like
+    the robot: it keeps one working memory. In a built-in current
+    (:func:`native_current`) a call runs no Python beyond its boundary; in any
+    other, the current's rows come from one Python evaluation at ``(q, zeta)``.
+
+    Each call takes ``source``, the name its errors give (the robot's getters,
+    which call this plant, pass theirs).
 
     Args:
         robot: the robot whose equation of motion to compile.
@@ -94,6 +153,7 @@ class NativePlant:
         self.robot = robot
         self.nq, self.nv = robot.nq, robot.nv
         self._bodies = len(hydrodynamics.bodies)
+        self._described = (robot.model, hydrodynamics, hydrodynamics.kernel)
         self._plant = _native.Plant(
             _binary(robot.model),
             _binary(hydrodynamics.fluid_model),
@@ -103,67 +163,91 @@ class NativePlant:
             POSITION_LIMIT,
         )
 
+    def describes(self, robot) -> bool:
+        """True while ``robot`` has the very model and hydrodynamics this plant was built from."""
+        model, hydrodynamics, kernel = self._described
+        return robot.model is model and robot.hydrodynamics is hydrodynamics and hydrodynamics.kernel is kernel
+
     # -- the calls ---------------------------------------------------------------
-    def forward_dynamics(self, q, zeta, tau, *, current=None, t: float = 0.0) -> np.ndarray:
+    def forward_dynamics(
+        self, q, zeta, tau, *, current=None, t: float = 0.0, source: str = "NativePlant.forward_dynamics"
+    ) -> np.ndarray:
         """Acceleration ``zeta_dot`` (nv,) of eq. (6), as :meth:`Robot.forward_dynamics
         <uvms_pin.robot.Robot.forward_dynamics>` (same arguments, units and errors)."""
-        return self._call("forward_dynamics", (self.nv,), q, zeta, tau, current, t)
+        if current is None:  # the hot path: float64 vectors, in still water
+            out = np.empty(self.nv)
+            try:
+                self._plant.forward_dynamics(q, zeta, tau, out)
+                return out
+            except (TypeError, ValueError):
+                pass  # the full call below converts, or raises the Python path's error
+        return self._call("forward_dynamics", (self.nv,), source, (q, zeta, tau), current, t)
 
-    def mass_matrix(self, q) -> np.ndarray:
+    def mass_matrix(self, q, *, source: str = "NativePlant.mass_matrix") -> np.ndarray:
         """``M(q)`` (nv, nv): rigid plus added mass (kg, kg m, kg m^2), as :meth:`Robot.mass_matrix
         <uvms_pin.robot.Robot.mass_matrix>`."""
-        return self._call("mass_matrix", (self.nv, self.nv), q)
+        return self._call("mass_matrix", (self.nv, self.nv), source, (q,))
 
-    def bias_forces(self, q, zeta, *, current=None, t: float = 0.0) -> np.ndarray:
+    def bias_forces(
+        self, q, zeta, *, current=None, t: float = 0.0, source: str = "NativePlant.bias_forces"
+    ) -> np.ndarray:
         """``n(q, zeta) = C zeta + D zeta + g`` (nv,), as :meth:`Robot.bias_forces
         <uvms_pin.robot.Robot.bias_forces>` (in a current, the fluid acts on the relative velocity)."""
-        return self._call("bias_forces", (self.nv,), q, zeta, None, current, t)
+        return self._call("bias_forces", (self.nv,), source, (q, zeta), current, t)
 
-    def restoring_forces(self, q) -> np.ndarray:
+    def restoring_forces(self, q, *, source: str = "NativePlant.restoring_forces") -> np.ndarray:
         """``g(eta, q)`` (nv,): gravity on the dry mass and buoyancy, in eq. (6)'s sign, as
         :meth:`Robot.restoring_forces <uvms_pin.robot.Robot.restoring_forces>`."""
-        return self._call("gravity", (self.nv,), q)
+        return self._call("gravity", (self.nv,), source, (q,))
 
-    def _call(self, method: str, shape, q, zeta=None, tau=None, current=None, t=0.0, converted=False) -> np.ndarray:
-        """One native call into a new array of ``shape``; the arguments as the robot's getters take them."""
+    def jacobian(self, q, *, source: str = "NativePlant.jacobian") -> np.ndarray:
+        """The (12, nv) Jacobian ``J`` of eq. (4) at the robot's end effector, as :meth:`Robot.jacobian
+        <uvms_pin.robot.Robot.jacobian>` (:meth:`Terms.task_space <uvms_pin.terms.Terms.task_space>`)."""
+        return self._call("task_jacobian", (12, self.nv), source, (q,), frame=self.robot.end_effector_frame)
+
+    def body_centres(self, q, *, source: str = "NativePlant.body_centres") -> np.ndarray:
+        """(m, 3) each hydrodynamic body's centre (the origin of its frame ``h``), earth frame (m, NED): where
+        the plant reads a current, as :attr:`Terms.body_positions <uvms_pin.terms.Terms.body_positions>`."""
+        return self._call("body_centres", (self._bodies, 3), source, (q,))
+
+    def _call(self, method, shape, where, states, current=None, t=0.0, frame=None, converted=False) -> np.ndarray:
+        """One native call into a new array of ``shape``, on ``states`` (``(q,)``, ``(q, zeta)`` or
+        ``(q, zeta, tau)``, as the robot's getters take them) in ``current`` at ``t``, or at ``frame``."""
         out = np.empty(shape)
         try:
             if current is not None:
-                states = (q, zeta) if tau is None else (q, zeta, tau)  # a call in a current always has zeta
-                getattr(self._plant, method + "_in_flow")(*states, *self._flow(current, t, q, zeta), out)
-            elif tau is not None:
-                getattr(self._plant, method)(q, zeta, tau, out)
-            elif zeta is not None:
-                getattr(self._plant, method)(q, zeta, out)
+                call, extra = self._in_current(method, where, current, t, states)
             else:
-                getattr(self._plant, method)(q, out)
+                call, extra = method, (() if frame is None else (frame,))
+            getattr(self._plant, call)(*states, *extra, out)
         except TypeError as exc:  # not float64 vectors: the Python path's checks and conversions, then once more
-            where = f"NativePlant.{method}"
-            q, first, second = self.robot.checked_state(where, q, zeta, tau)
+            checked = self.robot.checked_state(where, *states)
             if converted:
                 raise StateError(str(exc), source=where) from exc
-            zeta, tau = (None if zeta is None else first), (None if tau is None else second)
-            return self._call(method, shape, q, zeta, tau, current, t, converted=True)
+            return self._call(method, shape, where, checked[: len(states)], current, t, frame, converted=True)
         except ValueError as exc:
-            self._refuse(exc, f"NativePlant.{method}", _RESULTS[method], q, zeta, tau, current)
+            self._refuse(exc, where, _RESULTS.get(method, method), states, current)
         return out
 
     # -- the current -------------------------------------------------------------
-    def _flow(self, current, t, q, zeta):
-        """``(velocity, time_rate, gradient)``, one row per body, of ``current`` at time ``t``.
+    def _in_current(self, method, where, current, t, states):
+        """The native call in ``current`` at time ``t``, and its arguments after the state.
 
-        A uniform current is read once for all bodies, as the Python path
-        reads it (:meth:`Current.flow <uvms_pin.currents.Current.flow>`); any
-        other is read at each body's centre, placed by one Python evaluation at ``(q, zeta)``.
+        A built-in current has a native twin (:func:`native_current`), which
+        the C++ side reads at each body's centre; any other is read in Python
+        (:meth:`Current.flow <uvms_pin.currents.Current.flow>`), at each body's
+        centre placed by one Python evaluation at ``(q, zeta)``.
         """
-        t = number(t, field="t", source="NativePlant")
-        checked_current(current, "NativePlant")  # called in a current only: None never comes here
-        if current.uniform:
-            return current._uniform_rows(t, self._bodies)
-        return current.flow(self.robot.evaluate(q, zeta, t=t, current=current))[1:]
+        t = number(t, field="t", source=where)
+        checked_current(current, where)  # called in a current only: None never comes here
+        native = native_current(current)
+        if native is not None:
+            return method + "_in_current", (native, t)
+        q, zeta = states[:2]
+        return method + "_in_flow", current.flow(self.robot.evaluate(q, zeta, t=t, current=current))[1:]
 
     # -- refusals ----------------------------------------------------------------
-    def _refuse(self, exc, where, what, q, zeta, tau, current):
+    def _refuse(self, exc, where, what, states, current):
         """Raise the uvms_pin error for the input the C++ side refused (``exc``, an ``InputError``).
 
         The Python path's own checks run first, so that a bad state gets the
@@ -171,15 +255,17 @@ class NativePlant:
         is what only the C++ side sees: a singular ``M``, a result that
         overflows, or a current's rows of the wrong size.
         """
-        self.robot.checked_state(where, q, zeta, tau)
+        self.robot.checked_state(where, *states)
         field, _, reason = str(exc).partition(": ")
         if field == "M(q)":
             raise StateError(
-                f"is not positive definite at q = {np.round(np.asarray(q), 6).tolist()}", source=where, field=field
+                f"is not positive definite at q = {np.round(np.asarray(states[0]), 6).tolist()}",
+                source=where,
+                field=field,
             ) from None
         if field == "result":
-            inputs = {name: value for name, value in (("q", q), ("zeta", zeta), ("tau", tau)) if value is not None}
-            checked_finite(np.array([np.nan]), where, what, **{k: np.asarray(v) for k, v in inputs.items()})
+            inputs = {name: np.asarray(value) for name, value in zip(("q", "zeta", "tau"), states)}
+            checked_finite(np.array([np.nan]), where, what, **inputs)
         if field == "flow":
             raise ParameterError(
                 reason, source=type(current).__name__, field="flow(t, position)", value=current
