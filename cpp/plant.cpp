@@ -97,7 +97,19 @@ void Plant::check_flow_rows(long velocity, long time_rate, long gradient) const 
     throw InputError("flow", "needs one row per hydrodynamic body in velocity, time_rate and gradient");
 }
 
-void Plant::rigid_terms(const In &q, const In &zeta) {
+// The dynamics do not depend on where the vehicle is (velocities in the body frame, uniform gravity), but
+// Pinocchio's earth-frame algebra loses |p| eps of their precision at a distance |p| (uvms_pin/kernels/
+// checks.py). So the passes run with the vehicle moved to the earth origin; only the body centres, where a
+// current is read, are moved back (place_bodies).
+const In Plant::at_origin(const In &q) {
+  origin_q_ = q;
+  origin_q_.head<3>().setZero();
+  position_ = q.head<3>();
+  return In(origin_q_);
+}
+
+void Plant::rigid_terms(const In &given_q, const In &zeta) {
+  const In q = at_origin(given_q);
   // CRBA in the WORLD convention also leaves the placements and the WORLD Jacobians, and RNEA each joint's
   // acceleration with gravity (a_gf): two passes for M, n, the Jacobians and their rates
   pinocchio::crba(model_, data_, q, pinocchio::Convention::WORLD);
@@ -130,7 +142,7 @@ void Plant::rigid_terms(const In &q, const In &zeta) {
 void Plant::place_bodies() {
   for (std::size_t b = 0; b < centres_.size(); ++b) {
     const auto joint = static_cast<std::size_t>(joints_[static_cast<std::size_t>(fluid_.body_block[b])]);
-    centres_[b] = data_.oMi[joint].act(body_origin_[b]);
+    centres_[b] = data_.oMi[joint].act(body_origin_[b]) + position_;
   }
 }
 
@@ -200,8 +212,9 @@ const std::vector<Vector3> &Plant::body_centres(const In &q) {
 
 VectorX Plant::gravity(const In &q) {
   check_state(q, nullptr, nullptr);
-  VectorX g = pinocchio::computeGeneralizedGravity(model_, data_, q);
-  return g + pinocchio::computeGeneralizedGravity(fluid_model_, fluid_data_, q);
+  const In q0 = at_origin(q);
+  VectorX g = pinocchio::computeGeneralizedGravity(model_, data_, q0);
+  return g + pinocchio::computeGeneralizedGravity(fluid_model_, fluid_data_, q0);
 }
 
 }  // namespace uvms_native

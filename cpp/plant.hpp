@@ -137,6 +137,7 @@ class Plant {
   // all_terms in a native current: its rows at the centres placed by rigid_terms' kinematics.
   void all_terms(const In &q, const In &zeta, const Current &current, double t);
   void place_bodies();  // centres_ from the placements of the last rigid_terms
+  const In at_origin(const In &q);  // q with the vehicle at the earth origin (position_ keeps where it was)
   const VectorX &solve(const In &tau);  // M^-1 (tau - n) of the last all_terms
 
   pinocchio::Model model_, fluid_model_;
@@ -150,6 +151,8 @@ class Plant {
   VectorX solution_;
   std::vector<Vector3> body_origin_, centres_;  // each body's h origin in its joint frame; and in the earth's
   FlowRows rows_;
+  VectorX origin_q_;
+  Vector3 position_ = Vector3::Zero();
   Matrix6x frame_jacobian_;
   RowMatrixX task_jacobian_;
 };

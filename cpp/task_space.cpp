@@ -15,7 +15,8 @@ const RowMatrixX &Plant::task_jacobian(const In &q, int frame) {
   check_state(q, nullptr, nullptr);
   if (frame < 0 || frame >= static_cast<int>(model_.nframes)) throw InputError("frame", "names no frame");
   const auto id = static_cast<pinocchio::FrameIndex>(frame);
-  pinocchio::computeJointJacobians(model_, data_, q);
+  // J does not depend on where the vehicle is: computed at the earth origin, for precision (plant.cpp, at_origin)
+  pinocchio::computeJointJacobians(model_, data_, at_origin(q));
   const pinocchio::SE3 &end_effector = pinocchio::updateFramePlacement(model_, data_, id);
   frame_jacobian_.setZero();
   pinocchio::getFrameJacobian(model_, data_, id, pinocchio::LOCAL_WORLD_ALIGNED, frame_jacobian_);

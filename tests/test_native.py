@@ -31,6 +31,7 @@ from uvms_pin.kernels.potentials import QuadraticStack
 from uvms_pin.kernels.potentials import region_control as compiled_region_control
 from uvms_pin.native import NativePlant, native_current, quadratic_stack, region_control
 from uvms_pin.resources import bundled, bundled_scenarios
+from uvms_pin.robot import checked_finite
 from uvms_pin.scenario import load_scenario
 from uvms_pin.waves import AiryWave
 
@@ -299,11 +300,12 @@ def test_bad_input_gets_the_python_paths_error(odin_pair, rng, case):
     robot, plant = odin_pair
     q, zeta, tau = _bad_inputs(robot, rng)[case]
     with pytest.raises(StateError) as python:
-        robot.forward_dynamics(q, zeta, tau)
-    with pytest.raises(StateError) as native:
-        plant.forward_dynamics(q, zeta, tau)
-    assert native.value.field == python.value.field
-    assert native.value.reason == python.value.reason
+        python_forward_dynamics(robot, q, zeta, tau)
+    for native_call in (plant.forward_dynamics, robot.forward_dynamics):  # the getter is the native plant's call
+        with pytest.raises(StateError) as native:
+            native_call(q, zeta, tau)
+        assert native.value.field == python.value.field
+        assert native.value.reason == python.value.reason
 
 
 def test_a_bad_time_or_current_is_refused(odin_pair, rng):
@@ -337,6 +339,86 @@ def test_a_plant_is_built_from_a_perturbed_robot_as_it_is(odin_pair, rng):
     assert relative_error(twin_plant.forward_dynamics(q, zeta, tau), twin.forward_dynamics(q, zeta, tau)) < RELATIVE
     assert relative_error(plant.forward_dynamics(q, zeta, tau), robot.forward_dynamics(q, zeta, tau)) < RELATIVE
     assert relative_error(twin_plant.forward_dynamics(q, zeta, tau), plant.forward_dynamics(q, zeta, tau)) > 1e-3
+
+
+# -- the getters ------------------------------------------------------------------------------------------
+
+
+def python_forward_dynamics(robot, q, zeta, tau):
+    """What Robot.forward_dynamics computed before it was native: the evaluation, its result checked."""
+    terms = robot.evaluate(q, zeta)
+    return checked_finite(terms.acceleration(tau), "Robot.forward_dynamics", "zeta_dot", q=q, zeta=zeta, tau=tau)
+
+
+@pytest.mark.parametrize("flow", FLOWS)
+def test_the_getters_are_the_python_evaluation(pair, rng, flow):
+    """Each getter is one native call (or, in a current without a native twin, the evaluation itself)."""
+    robot = pair[0]
+    current = currents(rng)[flow]
+    for _ in range(STATES):
+        q, zeta = random_state(robot, rng)
+        tau, t = 50.0 * rng.normal(size=robot.nv), float(rng.uniform(-0.5, 3.5))
+        python = python_terms(robot, q, zeta, current, t)
+        getter = robot.forward_dynamics(q, zeta, tau, current=current, t=t)
+        assert relative_error(getter, python.acceleration(tau)) < RELATIVE
+        assert relative_error(robot.bias_forces(q, zeta, current=current, t=t), python.n) < RELATIVE
+    if flow == "linear":  # no native twin: the very evaluation, to the last bit
+        np.testing.assert_array_equal(getter, python.acceleration(tau))
+
+
+def test_the_state_getters_are_the_python_evaluation(pair, rng):
+    """M, g and the task Jacobian J of eq. (4) (|theta| < 1 in random_state: T(Theta) is well away from its
+    singularity, so J's entries are of order one and rounding is all that separates the two)."""
+    robot = pair[0]
+    for _ in range(STATES):
+        q, _ = random_state(robot, rng)
+        python = robot.evaluate(q)
+        assert relative_error(robot.mass_matrix(q), python.M) < RELATIVE
+        assert relative_error(robot.restoring_forces(q), python.g) < RELATIVE
+        assert relative_error(robot.jacobian(q), python.J) < RELATIVE
+
+
+def test_the_jacobian_is_the_derivative_of_the_task_positions(rng):
+    """Independent of both paths' formulas: J zeta is d/dt [eta; p_e] along q(t) = integrate(q, zeta t), by a
+    central difference (h = 1e-6 s: truncation h^2 |x^(3)| / 6 ~ 1e-12, rounding 1e-16 / h = 1e-10; 1e-7)."""
+    robot, h = uvms_pin.load(), 1e-6
+
+    def pose(q):
+        return np.r_[robot.eta(q), robot.end_effector(q)]
+
+    for _ in range(STATES):
+        q, zeta = random_state(robot, rng)
+        step = pose(robot.integrate(q, zeta, h)) - pose(robot.integrate(q, zeta, -h))
+        step[[3, 4, 5, 9, 10, 11]] = (step[[3, 4, 5, 9, 10, 11]] + np.pi) % (2 * np.pi) - np.pi  # across +-pi
+        np.testing.assert_allclose(robot.jacobian(q) @ zeta, step / (2 * h), rtol=0, atol=1e-7)
+
+
+def test_the_getters_describe_the_robot_they_are_called_on(rng):
+    """A perturbed twin, a copy, and a robot whose hydrodynamics are replaced each get a plant of their own."""
+    robot = uvms_pin.load()
+    q, zeta = random_state(robot, rng)
+    tau = rng.normal(size=robot.nv)
+    before = robot.forward_dynamics(q, zeta, tau)
+    twin = robot.perturbed(added_mass=1.3, damping=0.7, volume=1.05)
+    assert twin.native_plant is not robot.native_plant and robot.copy().native_plant is not robot.native_plant
+    assert relative_error(twin.forward_dynamics(q, zeta, tau), python_forward_dynamics(twin, q, zeta, tau)) < RELATIVE
+    robot.hydrodynamics = twin.hydrodynamics
+    changed = robot.forward_dynamics(q, zeta, tau)
+    assert relative_error(changed, python_forward_dynamics(robot, q, zeta, tau)) < RELATIVE
+    assert relative_error(changed, before) > 1e-3
+
+
+@pytest.mark.parametrize(
+    ("getter", "field"),
+    [("mass_matrix", "q"), ("restoring_forces", "q"), ("jacobian", "q"), ("bias_forces", "zeta")],
+)
+def test_a_getter_names_itself_in_its_errors(odin_pair, rng, getter, field):
+    robot = odin_pair[0]
+    q, zeta = random_state(robot, rng)
+    bad_q, bad_zeta = (q[:-1], zeta) if field == "q" else (q, np.r_[zeta, 0.0])
+    with pytest.raises(StateError) as caught:
+        getattr(robot, getter)(*((bad_q, bad_zeta) if getter == "bias_forces" else (bad_q,)))
+    assert caught.value.field == field and f"Robot.{getter}" in str(caught.value)
 
 
 # -- the region control law ---------------------------------------------------------------------------------

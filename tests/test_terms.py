@@ -41,7 +41,7 @@ def test_copy_false_keeps_the_arrays_given_and_freezes_them(odin, rng):
     q, zeta = random_state(odin, rng)
     terms = odin.evaluate(q, zeta, copy=False)
     assert terms.q is q and not q.flags.writeable
-    np.testing.assert_array_equal(terms.M, odin.mass_matrix(q))
+    np.testing.assert_array_equal(terms.M, odin.evaluate(q.copy(), zeta).M)  # the same Python evaluation, copied
 
 
 def test_the_getters_and_the_evaluation_against_independent_references(model, rng):

@@ -26,8 +26,12 @@ whose added mass exceeds their dry mass stay stable.
 
 The fixed model (``Robot``) is kept apart from the per-call working memory
 (:class:`RobotData`), as in Pinocchio. Evaluation is one public step,
-:meth:`Robot.evaluate`, which returns a :class:`~uvms_pin.terms.Terms`; the
-getters below (``mass_matrix``, ``forward_dynamics``...) are thin calls over it.
+:meth:`Robot.evaluate`, which returns a :class:`~uvms_pin.terms.Terms`: the
+Python reference. The getters of eq. (4) and (6) (``forward_dynamics``,
+``mass_matrix``, ``bias_forces``, ``restoring_forces``, ``jacobian``) are one
+call each into the robot's compiled plant (:attr:`Robot.native_plant`,
+:mod:`uvms_pin.native`), held to that evaluation in ``tests/test_native.py``;
+the others are thin calls over the evaluation.
 """
 
 from __future__ import annotations
@@ -78,6 +82,15 @@ def _taken(value, length: int, field: str, where: str, keep) -> np.ndarray:
 def _overflow_checked():
     """numpy quiet about overflow and NaN in the block: :func:`_finite` then names the input at fault."""
     return np.errstate(over="ignore", invalid="ignore")
+
+
+def _native_current(current):
+    """:func:`uvms_pin.native.native_current` (imported on first use: the native layer is built on this module)."""
+    global _native_current
+    from .native import native_current
+
+    _native_current = native_current
+    return native_current(current)
 
 
 def checked_finite(result, where: str, what: str, **inputs):
@@ -209,6 +222,7 @@ class Robot:
         self.zero_v = np.zeros(model.nv)
         self.zero_v.setflags(write=False)
         self._scratch = self.create_data()  # the getters' working memory: their evaluations never leave this module
+        self._native = None  # the native plant (native_plant), made on first use
         self._q_neutral = pin.neutral(model)
 
     def create_data(self) -> RobotData:
@@ -471,22 +485,31 @@ class Robot:
         return checked_finite(terms.p_e.copy(), "Robot.end_effector", "p_e", q=terms.q)
 
     def jacobian(self, q) -> np.ndarray:
-        """The (12, nv) Jacobian ``J`` of paper eq. (4) (:meth:`~uvms_pin.terms.Terms.task_space`)."""
-        terms = self._evaluate(q, None, 0.0, None, "Robot.jacobian")
-        return checked_finite(terms.J.copy(), "Robot.jacobian", "J", q=terms.q)
+        """The (12, nv) Jacobian ``J`` of paper eq. (4) (:meth:`~uvms_pin.terms.Terms.task_space`); one native call."""
+        return self.native_plant.jacobian(q, source="Robot.jacobian")
 
     def mass_matrix(self, q) -> np.ndarray:
-        """Generalized inertia ``M(q)`` (nv, nv) of eq. (6), rigid plus added mass (kg, kg m, kg m^2)."""
-        terms = self._evaluate(q, None, 0.0, None, "Robot.mass_matrix")
-        return checked_finite(terms.M.copy(), "Robot.mass_matrix", "M(q)", q=terms.q)
+        """Generalized inertia ``M(q)`` (nv, nv) of eq. (6), rigid plus added mass (kg, kg m, kg m^2); one native
+        call."""
+        return self.native_plant.mass_matrix(q, source="Robot.mass_matrix")
 
     def bias_forces(self, q, zeta, *, current=None, t: float = 0.0) -> np.ndarray:
-        """``n(q, zeta) = C zeta + D zeta + g`` (nv,), computed directly (no C matrix)."""
-        terms = self._evaluate(q, zeta, t, current, "Robot.bias_forces")
-        return checked_finite(terms.n.copy(), "Robot.bias_forces", "n(q, zeta)", q=terms.q, zeta=terms.zeta)
+        """``n(q, zeta) = C zeta + D zeta + g`` (nv,), computed directly (no C matrix); one native call, but in
+        a current without a native twin (:func:`~uvms_pin.native.native_current`), the Python evaluation's."""
+        where = "Robot.bias_forces"
+        if current is None or _native_current(current) is not None:
+            return self.native_plant.bias_forces(q, zeta, current=current, t=t, source=where)
+        terms = self._evaluate(q, zeta, t, current, where)
+        return checked_finite(terms.n.copy(), where, "n(q, zeta)", q=terms.q, zeta=terms.zeta)
 
     def forward_dynamics(self, q, zeta, tau, *, current=None, t: float = 0.0) -> np.ndarray:
         """Acceleration ``zeta_dot`` (nv,) from eq. (6): a Cholesky solve with the total M.
+
+        One native call (:class:`~uvms_pin.native.NativePlant`) in still water
+        or a built-in current; in a current without a native twin
+        (:func:`~uvms_pin.native.native_current`), the Python evaluation's
+        :meth:`~uvms_pin.terms.Terms.acceleration`, which stays the reference
+        the native plant is tested against.
 
         Args:
             q: configuration (nq,).
@@ -496,11 +519,12 @@ class Robot:
             current: an ocean current, or None for still water.
             t: time (s), for a time-varying current.
         """
-        terms = self._evaluate(q, zeta, t, current, "Robot.forward_dynamics")
+        where = "Robot.forward_dynamics"
+        if current is None or _native_current(current) is not None:
+            return self.native_plant.forward_dynamics(q, zeta, tau, current=current, t=t, source=where)
+        terms = self._evaluate(q, zeta, t, current, where)
         zeta_dot = terms.acceleration(tau)
-        if all_finite(zeta_dot):  # the common case without :func:`_finite`'s call (the benchmarked getter)
-            return zeta_dot
-        return checked_finite(zeta_dot, "Robot.forward_dynamics", "zeta_dot", q=terms.q, zeta=terms.zeta, tau=tau)
+        return checked_finite(zeta_dot, where, "zeta_dot", q=terms.q, zeta=terms.zeta, tau=tau)
 
     def inverse_dynamics(self, q, zeta, zeta_dot, *, current=None, t: float = 0.0) -> np.ndarray:
         """Generalized force ``tau`` (nv,) that produces ``zeta_dot`` at ``(q, zeta)`` (eq. 6)."""
@@ -526,14 +550,24 @@ class Robot:
         return checked_finite(D, "Robot.damping_matrix", "D(q, zeta)", q=terms.q, zeta=terms.zeta)
 
     def restoring_forces(self, q) -> np.ndarray:
-        """``g(eta, q)`` (nv,): gravity on the dry mass and buoyancy at each centre of buoyancy.
+        """``g(eta, q)`` (nv,): gravity on the dry mass and buoyancy at each centre of buoyancy; one native call.
 
         In the sign of eq. (6), where it is *subtracted* from tau: minus the
         gravity and buoyancy forces mapped through each body's Jacobian
         (N, N m).
         """
-        terms = self._evaluate(q, None, 0.0, None, "Robot.restoring_forces")
-        return checked_finite(terms.g.copy(), "Robot.restoring_forces", "g(eta, q)", q=terms.q)
+        return self.native_plant.restoring_forces(q, source="Robot.restoring_forces")
+
+    @property
+    def native_plant(self):
+        """This robot's :class:`~uvms_pin.native.NativePlant`, which the getters call: made on first use, and
+        made again once the robot's model or hydrodynamics are replaced (so that it describes this robot)."""
+        plant = self._native
+        if plant is None or not plant.describes(self):
+            from .native import NativePlant  # the native layer is built on this module
+
+            plant = self._native = NativePlant(self)
+        return plant
 
     # -- energy and momentum -------------------------------------------------
     def kinetic_energy(self, q, zeta) -> float:
