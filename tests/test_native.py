@@ -31,8 +31,8 @@ from uvms_pin.kernels.potentials import QuadraticStack
 from uvms_pin.kernels.potentials import region_control as compiled_region_control
 from uvms_pin.native import NativePlant, native_current, quadratic_stack, region_control
 from uvms_pin.resources import bundled, bundled_scenarios
-from uvms_pin.robot import checked_finite
 from uvms_pin.scenario import load_scenario
+from uvms_pin.validation import checked_finite
 from uvms_pin.waves import AiryWave
 
 RELATIVE = 1e-12

@@ -29,9 +29,8 @@ import pinocchio as pin
 from .currents import GaussMarkov, Profile, Sum, Uniform
 from .currents import checked as checked_current
 from .errors import ParameterError, StateError
-from .kernels import POSITION_LIMIT
-from .robot import QUATERNION_TOLERANCE, checked_finite
-from .validation import number
+from .kernels import POSITION_LIMIT, QUATERNION_TOLERANCE
+from .validation import checked_finite, number
 
 try:
     from . import _native

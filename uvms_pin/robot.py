@@ -36,8 +36,6 @@ the others are thin calls over the evaluation.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 
@@ -47,17 +45,18 @@ from .errors import ParameterError, StateError
 from .hydrodynamics.model import HydrodynamicModel
 from .kernels import (
     POSITION_LIMIT,
+    QUATERNION_TOLERANCE,
     STATE_FAR,
     STATE_FIRST,
     STATE_OK,
     STATE_Q_NOT_FINITE,
     STATE_QUATERNION,
-    all_finite,
     bind,
     state_status,
 )
+from .native import NativePlant, native_current
 from .terms import Terms
-from .validation import boolean, number, plain_vector, vector
+from .validation import boolean, checked_finite, number, plain_vector, vector
 
 __all__ = ["QUATERNION_TOLERANCE", "BoundKernels", "Robot", "RobotData", "checked_finite"]
 
@@ -65,8 +64,6 @@ _joint_jacobians_and_rates = pin.computeJointJacobiansTimeVariation
 _joint_jacobian, _joint_jacobian_rate = pin.getJointJacobian, pin.getJointJacobianTimeVariation
 _LOCAL = pin.LOCAL
 
-#: Quaternions within this of unit norm are accepted (|q|^2 - 1 within 2e-6).
-QUATERNION_TOLERANCE = 2e-6
 #: How the note of a perturbed robot (Robot.perturbed) begins.
 _PERTURBED = "hydrodynamics scaled from the description:"
 #: What an evaluation does with the arrays it is given (see Robot._evaluate).
@@ -82,29 +79,6 @@ def _taken(value, length: int, field: str, where: str, keep) -> np.ndarray:
 def _overflow_checked():
     """numpy quiet about overflow and NaN in the block: :func:`_finite` then names the input at fault."""
     return np.errstate(over="ignore", invalid="ignore")
-
-
-def _native_current(current):
-    """:func:`uvms_pin.native.native_current` (imported on first use: the native layer is built on this module)."""
-    global _native_current
-    from .native import native_current
-
-    _native_current = native_current
-    return native_current(current)
-
-
-def checked_finite(result, where: str, what: str, **inputs):
-    """``result`` (an array or a number) if every entry is finite; else a StateError naming the
-    largest of ``inputs``, the state or force that made it overflow."""
-    if math.isfinite(result) if isinstance(result, float) else all_finite(result.reshape(-1)):
-        return result
-    name, value = max(inputs.items(), key=lambda item: float(np.max(np.abs(item[1]))))
-    raise StateError(
-        f"is too large: {what} would not be finite (double precision ends near 1.8e308)",
-        source=where,
-        field=name,
-        value=value,
-    )
 
 
 class RobotData:
@@ -497,7 +471,7 @@ class Robot:
         """``n(q, zeta) = C zeta + D zeta + g`` (nv,), computed directly (no C matrix); one native call, but in
         a current without a native twin (:func:`~uvms_pin.native.native_current`), the Python evaluation's."""
         where = "Robot.bias_forces"
-        if current is None or _native_current(current) is not None:
+        if current is None or native_current(current) is not None:
             return self.native_plant.bias_forces(q, zeta, current=current, t=t, source=where)
         terms = self._evaluate(q, zeta, t, current, where)
         return checked_finite(terms.n.copy(), where, "n(q, zeta)", q=terms.q, zeta=terms.zeta)
@@ -520,7 +494,7 @@ class Robot:
             t: time (s), for a time-varying current.
         """
         where = "Robot.forward_dynamics"
-        if current is None or _native_current(current) is not None:
+        if current is None or native_current(current) is not None:
             return self.native_plant.forward_dynamics(q, zeta, tau, current=current, t=t, source=where)
         terms = self._evaluate(q, zeta, t, current, where)
         zeta_dot = terms.acceleration(tau)
@@ -564,8 +538,6 @@ class Robot:
         made again once the robot's model or hydrodynamics are replaced (so that it describes this robot)."""
         plant = self._native
         if plant is None or not plant.describes(self):
-            from .native import NativePlant  # the native layer is built on this module
-
             plant = self._native = NativePlant(self)
         return plant
 

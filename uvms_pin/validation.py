@@ -26,6 +26,7 @@ from .errors import StateError, UsageError
 __all__ = [
     "TableReader",
     "boolean",
+    "checked_finite",
     "choice",
     "figure_file",
     "integer",
@@ -417,3 +418,17 @@ def keywords(options, allowed, *, source: str, error=StateError) -> dict:
                 value=value,
             )
     return options
+
+
+def checked_finite(result, where: str, what: str, **inputs):
+    """``result`` (an array or a number) if every entry is finite; else a StateError naming the
+    largest of ``inputs``, the state or force that made it overflow."""
+    if math.isfinite(result) if isinstance(result, float) else np.isfinite(result).all():
+        return result
+    name, value = max(inputs.items(), key=lambda item: float(np.max(np.abs(item[1]))))
+    raise StateError(
+        f"is too large: {what} would not be finite (double precision ends near 1.8e308)",
+        source=where,
+        field=name,
+        value=value,
+    )

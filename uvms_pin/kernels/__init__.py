@@ -40,6 +40,7 @@ from numba import typeof
 
 from .checks import (
     POSITION_LIMIT,
+    QUATERNION_TOLERANCE,
     STATE_FAR,
     STATE_FIRST,
     STATE_OK,
@@ -56,6 +57,7 @@ from .potentials import QuadraticStack, quadratic_potentials, region_control
 
 __all__ = [
     "POSITION_LIMIT",
+    "QUATERNION_TOLERANCE",
     "STATE_FAR",
     "STATE_FIRST",
     "STATE_OK",

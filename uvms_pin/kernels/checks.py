@@ -24,6 +24,7 @@ from numba import njit
 
 __all__ = [
     "POSITION_LIMIT",
+    "QUATERNION_TOLERANCE",
     "STATE_FAR",
     "STATE_FIRST",
     "STATE_OK",
@@ -38,6 +39,8 @@ __all__ = [
 STATE_OK, STATE_Q_NOT_FINITE, STATE_QUATERNION, STATE_FIRST, STATE_SECOND, STATE_FAR = range(6)
 #: The largest |x|, |y| or |z| (m) of a configuration (module docstring: a limit of precision).
 POSITION_LIMIT = 1e9
+#: Quaternions within this of unit norm are accepted (|q|^2 - 1 within 2e-6).
+QUATERNION_TOLERANCE = 2e-6
 
 
 @njit(cache=True)
