@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 INSTALLED := $(VENV)/.installed
 BENCH_INSTALLED := $(VENV)/.installed-bench
 
-.PHONY: install native test demo bench notebooks docs clean
+.PHONY: install native test demo bench readme-bench notebooks docs clean
 
 # the native core (cpp/) is compiled by the install: a change to it re-installs, which recompiles what changed
 $(INSTALLED): pyproject.toml CMakeLists.txt $(wildcard cpp/*.cpp cpp/*.hpp)
@@ -41,12 +41,17 @@ test: $(INSTALLED)
 demo: $(INSTALLED)
 	$(BIN)/uvms-pin run scenarios/paper_square.toml --out out/paper_square
 
+# bench_figures.py saves issue 17's figures for readme-bench, which writes them into README.md's performance table
 bench: $(BENCH_INSTALLED)
+	$(BIN)/python benchmarks/bench_figures.py --json out/bench/figures.json
 	$(BIN)/python benchmarks/bench_dynamics.py
 	$(BIN)/python benchmarks/bench_native.py
 	$(BIN)/python benchmarks/bench_closed_loop.py
 	$(BIN)/python benchmarks/bench_sweep.py
 	$(BIN)/python benchmarks/bench_budgets.py
+
+readme-bench: | $(INSTALLED)
+	$(BIN)/python benchmarks/readme_table.py out/bench/figures.json
 
 notebooks: $(INSTALLED)
 	$(BIN)/jupyter lab notebooks/

@@ -10,7 +10,9 @@ made there, from the bundled work-class ROV.
 
 from __future__ import annotations
 
+import importlib.util
 import re
+import sys
 
 import pytest
 from conftest import REPO, WORKCLASS_URDF
@@ -52,3 +54,32 @@ def test_every_python_block_of_the_readme_runs_in_order(reader_home):
             exec(compile(block, f"README.md python block {number}", "exec"), namespace)  # noqa: S102 - as a reader would
         except Exception as exc:
             raise AssertionError(f"README.md python block {number} fails:\n{block}") from exc
+
+
+def _benchmark(name: str):
+    """A script of benchmarks/ as a module (they are scripts, not a package)."""
+    spec = importlib.util.spec_from_file_location(name, REPO / "benchmarks" / f"{name}.py")
+    module = sys.modules[name] = importlib.util.module_from_spec(spec)  # a dataclass looks its module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_performance_table_is_the_one_the_script_writes():
+    """Its form, not its timings: the block reads back into a record that renders to the same text, with one
+    row per figure of bench_figures.py, in its order."""
+    table, figures = _benchmark("readme_table"), _benchmark("bench_figures")
+    written = table.block((REPO / "README.md").read_text())
+    record = table.parse(written)
+    assert table.render(record) == written
+    assert tuple(f["name"] for f in record["figures"]) == figures.NAMES
+
+
+def test_a_table_edited_by_hand_out_of_form_is_refused():
+    table = _benchmark("readme_table")
+    record = {"date": "2026-12-18", "source": "a test", "figures": []}
+    row = {"name": "f", "engine": "native", "median": 2.0, "ratio": 1.5, "low": 1.4, "high": 1.6, "note": ""}
+    written = table.render({**record, "figures": [row]})
+    assert table.parse(written)["figures"] == [row]
+    for edited in (written.replace("1.50 |", "1.5 |"), written.replace("native", "fast"), written[:-5]):
+        with pytest.raises(ValueError):
+            table.parse(edited)

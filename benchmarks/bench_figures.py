@@ -1,0 +1,186 @@
+"""The figures of the compiled-loop issue (17) that exist today, each a ratio to ``pinocchio.aba`` in this run.
+
+Every figure is timed around the whole public call (a run's recording
+included) and divided by the median time of Pinocchio's own ``aba`` on the
+same rigid model (ODIN, nv = 8), called from Python and measured in the same
+run, in batches interleaved with the figure's own, so that the shared
+machine's noise falls on both alike. For each figure:
+
+* ``median``: the figure's median time per call (us), or per right-hand side
+  for a whole run (its wall time over its right-hand-side count);
+* ``x aba``: median over median, and the range of the per-batch (per-run)
+  ratios, each batch against the ``aba`` batch next to it;
+* ``engine``: what computed it (``native``: one call into ``uvms_pin._native``;
+  ``python``: the Python evaluation and numba kernels; a run's is the one its
+  result records, ``python`` for a result that records none).
+
+The figures are printed as a table and, with ``--json``, saved for
+``benchmarks/readme_table.py``, which writes the README's performance table
+(``make bench`` then ``make readme-bench``).
+
+Usage: python benchmarks/bench_figures.py [--repeats N] [--number N] [--runs N] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+import timeit
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+import uvms_pin
+from uvms_pin.scenario import load_scenario
+from uvms_pin.simulation import ClosedLoop, Plant
+
+#: The scenarios run whole, and the figures in the order they are printed (``benchmarks/readme_table.py``'s rows).
+RUNS = ("paper_square", "paper_square_thrusters")
+NAMES = (
+    "forward_dynamics getter",
+    "NativePlant.forward_dynamics",
+    "Python evaluation, acceleration",
+    "mass_matrix getter",
+    "jacobian getter",
+    "one closed-loop right-hand side",
+    *(f"{run}, whole run" for run in RUNS),
+)
+#: Targets of issue 17, as ratios to ``aba`` (per call, or per right-hand side of a whole run).
+TARGETS = {"forward_dynamics getter": 3.0, "paper_square, whole run": 3.0}
+
+
+@dataclass(frozen=True)
+class Figure:
+    """One figure: ``median`` (us per call or per right-hand side) and its ratio to ``aba``."""
+
+    name: str
+    engine: str
+    median: float
+    ratio: float
+    low: float
+    high: float
+    note: str = ""
+
+
+def _figure(name, engine, times, baseline, note="") -> Figure:
+    """The figure of per-batch ``times`` against the ``baseline`` batches (us, one each)."""
+    times, baseline = np.asarray(times), np.asarray(baseline)
+    per_batch = times / baseline
+    ratio = float(np.median(times) / np.median(baseline))
+    target = TARGETS.get(name)
+    if target is not None:
+        note = f"{note}; " * bool(note) + f"target <= {target:g}: {'met' if ratio <= target else 'NOT met'}"
+    return Figure(name, engine, float(np.median(times)), ratio, float(per_batch.min()), float(per_batch.max()), note)
+
+
+def _batches(calls: dict, repeats: int, number: int) -> dict[str, list[float]]:
+    """Time per call (us) of each callable in each batch, the batches interleaved across callables."""
+    times = {name: [] for name in calls}
+    for _ in range(repeats):
+        for name, call in calls.items():
+            times[name].append(timeit.timeit(call, number=number) / number * 1e6)
+    return times
+
+
+def call_figures(repeats: int, number: int) -> list[Figure]:
+    """The getter, the native plant, the Python evaluation and one closed-loop right-hand side, per call."""
+    scenario = load_scenario("paper_square")
+    robot = scenario.robot
+    rng = np.random.default_rng(0)
+    q = robot.configuration(np.r_[rng.normal(size=3), rng.uniform(-0.5, 0.5, 3)], rng.uniform(-1, 1, robot.n_joints))
+    zeta, tau = rng.normal(size=(2, robot.nv))
+    plant, data, working = robot.native_plant, robot.model.createData(), robot.create_data()
+    loop = ClosedLoop(Plant(robot), scenario.controller, scenario.q0)
+    state = np.r_[np.zeros(robot.nv), 0.1 * np.ones(robot.nv)]
+    calls = {
+        "aba": lambda: pin.aba(robot.model, data, q, zeta, tau),
+        "forward_dynamics getter": lambda: robot.forward_dynamics(q, zeta, tau),
+        "NativePlant.forward_dynamics": lambda: plant.forward_dynamics(q, zeta, tau),
+        "Python evaluation, acceleration": lambda: robot.evaluate(q, zeta, data=working).acceleration(tau),
+        "mass_matrix getter": lambda: robot.mass_matrix(q),
+        "jacobian getter": lambda: robot.jacobian(q),
+        "one closed-loop right-hand side": lambda: loop.rhs(0.0, state),
+    }
+    engines = dict.fromkeys(calls, "native")
+    engines["Python evaluation, acceleration"] = engines["one closed-loop right-hand side"] = "python"
+    for call in calls.values():  # compile and warm up
+        call()
+    times = _batches(calls, repeats, number)
+    baseline = times.pop("aba")
+    return [_figure(name, engines[name], values, baseline) for name, values in times.items()]
+
+
+def _engine(result) -> str:
+    """The engine a run's result records (``python`` for a result that records none: today's only one)."""
+    return str(getattr(result.info, "engine", None) or "python")
+
+
+def run_figures(runs: int, repeats: int, number: int) -> list[Figure]:
+    """Whole ``simulate`` calls of the two square runs: per right-hand side against ``aba``, and real time."""
+    robot = uvms_pin.load()
+    rng = np.random.default_rng(1)
+    q, zeta, tau = robot.neutral_configuration, rng.normal(size=robot.nv), rng.normal(size=robot.nv)
+    data = robot.model.createData()
+
+    def aba_batch() -> float:
+        return float(
+            np.median(
+                [
+                    timeit.timeit(lambda: pin.aba(robot.model, data, q, zeta, tau), number=number) / number * 1e6
+                    for _ in range(repeats)
+                ]
+            )
+        )
+
+    figures = []
+    for name in RUNS:
+        scenario = load_scenario(name)
+        scenario.run(duration=1.0, progress=False)  # compile and warm up
+        per_rhs, baseline, walls = [], [], []
+        for _ in range(runs):
+            baseline.append(aba_batch())
+            start = time.perf_counter()
+            result = scenario.run(progress=False)
+            walls.append(time.perf_counter() - start)
+            per_rhs.append(walls[-1] / result.n_rhs * 1e6)
+        wall = float(np.median(walls))
+        note = f"{scenario.duration:g} s in {wall:.2f} s: {scenario.duration / wall:.0f}x real time, {result.n_rhs} rhs"
+        figures.append(_figure(f"{name}, whole run", _engine(result), per_rhs, baseline, note))
+    return figures
+
+
+def table(figures: list[Figure]) -> str:
+    """The figures as printed."""
+    lines = [f"{'figure':<34}{'engine':>8}{'median (us)':>13}{'x aba':>9}{'range':>16}  note"]
+    for f in figures:
+        spread = f"{f.low:.2f}-{f.high:.2f}"
+        lines.append(f"{f.name:<34}{f.engine:>8}{f.median:>13.2f}{f.ratio:>9.2f}{spread:>16}  {f.note}")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> list[Figure]:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=31, help="batches per call (default 31)")
+    parser.add_argument("--number", type=int, default=1000, help="calls per batch (default 1000)")
+    parser.add_argument("--runs", type=int, default=3, help="whole runs per scenario (default 3)")
+    parser.add_argument("--json", type=Path, help="also save the figures here, for benchmarks/readme_table.py")
+    args = parser.parse_args(argv)
+    figures = call_figures(args.repeats, args.number) + run_figures(args.runs, args.repeats, args.number)
+    assert tuple(f.name for f in figures) == NAMES, "NAMES lists the figures in their order"
+    aba = "ratios to pinocchio.aba on ODIN's rigid model (nv = 8), from Python, measured in this run"
+    print(f"Issue 17's figures: {aba}")
+    print(table(figures))
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        source = f"bench_figures.py: {args.repeats} batches of {args.number} calls, {args.runs} runs of each scenario"
+        record = {"date": time.strftime("%Y-%m-%d"), "source": source, "figures": [asdict(f) for f in figures]}
+        args.json.write_text(json.dumps(record, indent=1) + "\n")
+        print(f"saved to {args.json}")
+    return figures
+
+
+if __name__ == "__main__":
+    main()
