@@ -6,8 +6,10 @@ so that the shared machine's noise falls on all of them alike:
 * ``pinocchio.aba`` on the rigid model, from Python: the baseline;
 * :meth:`NativePlant.forward_dynamics <uvms_pin.native.NativePlant.forward_dynamics>`
   in still water and in a uniform current;
-* :meth:`Robot.forward_dynamics <uvms_pin.robot.Robot.forward_dynamics>`, today's
-  Python path, in still water.
+* the Python evaluation's forward dynamics, ``robot.evaluate(q, zeta,
+  data=...).acceleration(tau)`` (the reference the native plant is held to;
+  :meth:`Robot.forward_dynamics <uvms_pin.robot.Robot.forward_dynamics>` is
+  the native plant's call), in still water.
 
 Each ratio compares two medians of the same run; the range is that of the
 per-batch ratios (batch ``i`` of a call against batch ``i`` of ``aba``).
@@ -53,12 +55,12 @@ def main(argv=None) -> dict[str, float]:
     q = robot.configuration(np.r_[rng.normal(size=3), rng.uniform(-0.5, 0.5, 3)], rng.uniform(-1, 1, robot.n_joints))
     zeta, tau = rng.normal(size=(2, robot.nv))
     current = Uniform([0.3, -0.2, 0.1])
-    rigid_data = robot.model.createData()
+    rigid_data, working = robot.model.createData(), robot.create_data()
     calls = {
         BASELINE: lambda: pin.aba(robot.model, rigid_data, q, zeta, tau),
         "native forward_dynamics": lambda: plant.forward_dynamics(q, zeta, tau),
         "native, uniform current": lambda: plant.forward_dynamics(q, zeta, tau, current=current),
-        "Robot.forward_dynamics": lambda: robot.forward_dynamics(q, zeta, tau),
+        "Python evaluation": lambda: robot.evaluate(q, zeta, data=working).acceleration(tau),
     }
     for call in calls.values():  # compile and warm up
         call()
@@ -75,8 +77,8 @@ def main(argv=None) -> dict[str, float]:
     ratio = ratios["native forward_dynamics"]
     verdict = "met" if ratio <= TARGET_FORWARD_DYNAMICS else "NOT met"
     print(f"native forward_dynamics / aba = {ratio:.2f} (target <= {TARGET_FORWARD_DYNAMICS:g}: {verdict})")
-    speedup = ratios["Robot.forward_dynamics"] / ratio
-    print(f"native forward_dynamics is {speedup:.1f}x faster than Robot.forward_dynamics")
+    speedup = ratios["Python evaluation"] / ratio
+    print(f"native forward_dynamics is {speedup:.1f}x faster than the Python evaluation")
     return ratios
 
 
