@@ -7,8 +7,10 @@ here from the integrals, independently of uvms_pin.hydrodynamics.shapes.
 
 from __future__ import annotations
 
+import re
 import sys
 import time
+import xml.etree.ElementTree as ET
 
 import numpy as np
 import pinocchio as pin
@@ -68,8 +70,10 @@ def test_sphere_and_prolate_spheroids_within_one_percent(aspect_ratio):
     if aspect_ratio > 1.0:
         np.testing.assert_allclose(diagonal[4:], expected[4:], rtol=0.01)
     # about its own axis a body of revolution moves no fluid: the roll term is noise, below 1 %
-    # of the transverse one (or, for the sphere, of rho V times its squared radius)
-    assert abs(diagonal[3]) <= 0.01 * max(expected[4], RHO * volume * b**2)
+    # of the transverse one (or, for the sphere, of rho V times its squared radius); a sphere
+    # moves none about any axis
+    turning = [3] if aspect_ratio > 1.0 else [3, 4, 5]
+    assert np.all(np.abs(diagonal[turning]) <= 0.01 * max(expected[4], RHO * volume * b**2))
     assert result.panels == bem.DEFAULT_PANELS and np.allclose(result.matrix, result.matrix.T)
 
 
@@ -129,6 +133,12 @@ def test_hydro_command_writes_a_description_that_loads_with_the_power_balance(tm
     text = out.read_text()
     for words in ("<!-- added_mass: hull.stl: capytaine", "panels extrapolated", "estimated error", "DNV-RP-H103"):
         assert words in text
+    for entry in written_entries(out):
+        numbers = [(index, e) for index, e in enumerate(entry.iter()) if isinstance(e.tag, str) and numeric(e.text)]
+        assert len(numbers) == 6, entry.get("name")  # volume, centre, neutrally_buoyant, the three matrices
+        for index, element in numbers:
+            before = list(entry.iter())[index - 1]
+            assert before.tag is ET.Comment and before.text.strip().startswith(f"{element.tag}:"), element.tag
     robot = uvms_pin.load(out)
     found = estimate(path, progress=False)
     for body in robot.hydrodynamics.bodies:
@@ -150,6 +160,19 @@ def test_hydro_command_writes_a_description_that_loads_with_the_power_balance(tm
         rate = (energy(q_plus, zeta + h * zeta_dot) - energy(q_minus, zeta - h * zeta_dot)) / (2 * h)
         power = zeta @ tau - zeta @ robot.damping_matrix(q, zeta) @ zeta
         assert rate == pytest.approx(power, rel=1e-6, abs=max(1e-6, 100 * 1e-16 * abs(energy(q, zeta)) / h))
+
+
+def written_entries(path):
+    """The ``<link>`` entries of the UUV block of a written file, with their comments."""
+    root = ET.parse(path, ET.XMLParser(target=ET.TreeBuilder(insert_comments=True))).getroot()
+    return [entry for plugin in root.iter("plugin") for entry in plugin.findall("link")]
+
+
+def numeric(text) -> bool:
+    try:
+        return text is not None and len([float(v) for v in text.split()]) > 0
+    except ValueError:
+        return False
 
 
 def test_a_second_estimate_comes_from_the_cache(tmp_path):
@@ -174,9 +197,12 @@ def test_an_existing_block_is_kept_unless_replaced(tmp_path):
   </plugin></gazebo>"""
     path = description(tmp_path, block=block)
     _, kept = write_description(path, tmp_path / "kept.urdf", progress=False)
-    _, replaced = write_description(path, tmp_path / "replaced.urdf", replace=True, progress=False)
-    assert list(kept) == ["arm_link"] and sorted(replaced) == ["arm_link", "base_link"]
+    assert list(kept) == ["arm_link"]
     assert uvms_pin.load(tmp_path / "kept.urdf").hydrodynamics.bodies[0].volume == 0.2
+    assert cli.main(["hydro", str(path), "--out", str(tmp_path / "replaced.urdf"), "--replace"]) == 0
+    replaced = {entry.get("name"): entry for entry in written_entries(tmp_path / "replaced.urdf")}
+    assert sorted(replaced) == ["arm_link", "base_link"]
+    assert replaced["base_link"].find("hydrodynamic_model/type").text == "fossen"
 
 
 def test_a_box_primitive_off_the_link_origin_is_transported_exactly(tmp_path):
@@ -186,7 +212,6 @@ def test_a_box_primitive_off_the_link_origin_is_transported_exactly(tmp_path):
     the same panels moved; they differ in the last digits of their coordinates, which the
     solver's quadrature turns into 1.2e-5 of the largest entry (measured): 1e-4 is allowed.
     """
-    import xml.etree.ElementTree as ET
 
     def link(xyz):
         return ET.fromstring(
@@ -225,6 +250,8 @@ def test_assemble_with_bem_gives_every_bravo_link_an_estimate(rng):
     arm = [b for b in robot.hydrodynamics.bodies if b.link.startswith("bravo_")]
     assert len(arm) == 9 and all(b.volume > 0 and b.added_mass[0, 0] > 0 for b in arm)
     assert sum("capytaine" in note for note in robot.notes) == 9
+    solved = [re.search(r"(\d+) and (\d+) panels", note) for note in robot.notes if "capytaine" in note]
+    assert all(int(found[1]) <= bem.DEFAULT_PANELS and int(found[2]) < int(found[1]) for found in solved)
     q, _ = random_state(robot, rng)
     assert np.linalg.eigvalsh(robot.mass_matrix(q)).min() > 0
 
@@ -248,10 +275,146 @@ def test_a_mesh_with_a_hole_is_hulled_with_a_warning(tmp_path):
     assert found["arm_link"].body.volume == pytest.approx(0.3 * 0.08 * 0.06, rel=1e-6)
 
 
-def test_without_the_extra_the_error_says_what_to_install(monkeypatch):
+@pytest.mark.parametrize("missing", ["capytaine", "trimesh"])
+def test_without_the_extra_the_error_says_what_to_install(tmp_path, monkeypatch, capsys, missing):
+    path, box = description(tmp_path), trimesh.creation.box()
+    monkeypatch.setitem(sys.modules, missing, None)  # import fails as if not installed
+    install = r"pip install 'uvms-pin\[bem\]'"
+    with pytest.raises(ImportError, match=install):
+        bem.added_mass(box, RHO)
+    with pytest.raises(ImportError, match=install):
+        estimate(path, progress=False)
+    # the command prints it on one line and fails
+    assert cli.main(["hydro", str(path), "--out", str(tmp_path / "out.urdf")]) != 0
+    assert re.search(f"ImportError: .*{install}", capsys.readouterr().err)
+
+
+def test_assemble_with_bem_without_the_extra_says_what_to_install(monkeypatch):
+    pytest.importorskip("example_robot_data")
     monkeypatch.setitem(sys.modules, "capytaine", None)
     with pytest.raises(ImportError, match=r"pip install 'uvms-pin\[bem\]'"):
-        bem.added_mass(trimesh.creation.box(), RHO)
+        uvms_pin.assemble(
+            bundled_model("workclass_rov"), "bravo7_no_ee", end_effector="contact_point", hydrodynamics="bem"
+        )
+
+
+def box_link(geometry_text: str, xyz="0 0 0", rpy="0 0 0"):
+    return ET.fromstring(
+        f'<link name="l"><collision><origin xyz="{xyz}" rpy="{rpy}"/><geometry>{geometry_text}</geometry>'
+        "</collision></link>"
+    )
+
+
+def blocks(rotation: np.ndarray) -> np.ndarray:
+    return np.kron(np.eye(2), rotation)
+
+
+@pytest.mark.parametrize("suffix", ["stl", "obj", "dae"])
+def test_a_mesh_file_with_scale_and_origin_is_the_scaled_box_rotated_and_moved(tmp_path, suffix):
+    """A 0.15 x 0.1 x 0.08 box mesh, scaled by (2, 1, 0.5) and placed by a turned origin, against the
+    0.3 x 0.1 x 0.04 box primitive centred at the link origin, rotated (R M R^T per block) and transported.
+
+    At 192 panels both are the 12 triangles split twice, so they differ only in the last digits of
+    their coordinates (single precision in an STL: 6e-8): 1e-4 of the largest entry, as for the box above.
+    """
+    if suffix == "dae":
+        pytest.importorskip("collada")
+    trimesh.creation.box(extents=[0.15, 0.1, 0.08]).export(tmp_path / f"part.{suffix}")
+    xyz, rpy = np.array([0.1, 0.2, -0.3]), np.array([0.3, -0.2, 0.5])
+    placed = geometry.estimate_link(
+        box_link(f'<mesh filename="part.{suffix}" scale="2 1 0.5"/>', " ".join(map(str, xyz)), " ".join(map(str, rpy))),
+        RHO,
+        "test",
+        package_dirs=[str(tmp_path)],
+        panels=192,
+    ).body
+    centred = geometry.estimate_link(box_link('<box size="0.3 0.1 0.04"/>'), RHO, "test", panels=192).body
+    rotation = pin.rpy.rpyToMatrix(*rpy)
+    expected = geometry.transported(blocks(rotation) @ centred.added_mass @ blocks(rotation).T, xyz)
+    np.testing.assert_allclose(placed.added_mass, expected, rtol=0, atol=1e-4 * np.abs(expected).max())
+    assert placed.volume == pytest.approx(0.3 * 0.1 * 0.04, rel=1e-6)
+    np.testing.assert_allclose(placed.center_of_buoyancy, xyz, atol=1e-7)
+
+
+def test_a_sphere_primitive_takes_the_closed_form_moved_to_the_link_origin():
+    """1/2 rho V on the translations about its centre, moved by the exact transport: the coupling
+    ``m [c]x`` and ``-m [c]x^2`` of a point added mass m at c (Featherstone 2008, sec. 2.16)."""
+    radius, centre = 0.1, np.array([0.2, 0.0, -0.1])
+    body = geometry.estimate_link(
+        box_link(f'<sphere radius="{radius}"/>', " ".join(map(str, centre))), RHO, "test", panels=192
+    ).body
+    volume = 4.0 / 3.0 * np.pi * radius**3
+    m = 0.5 * RHO * volume
+    skew = pin.skew(centre)
+    expected = np.block([[m * np.eye(3), -m * skew], [m * skew, -m * skew @ skew]])
+    np.testing.assert_allclose(body.added_mass, expected, rtol=1e-12, atol=1e-15)
+    assert body.volume == pytest.approx(volume, rel=1e-12)
+    np.testing.assert_allclose(body.center_of_buoyancy, centre, atol=1e-12)
+
+
+def test_a_cylinder_primitive_keeps_its_axis_through_a_turned_origin():
+    """A cylinder along z turned onto x by its origin: the two transverse terms agree (to the BEM's
+    noise on the 64-sided section, 1 %), the axial one is smaller, and the volume is the polygon's."""
+    radius, length = 0.05, 0.4
+    body = geometry.estimate_link(
+        box_link(f'<cylinder radius="{radius}" length="{length}"/>', rpy=f"0 {np.pi / 2} 0"), RHO, "test"
+    ).body
+    axial, sway, heave = np.diag(body.added_mass)[:3]
+    assert sway == pytest.approx(heave, rel=0.01) and axial < 0.5 * sway
+    sections = geometry.CYLINDER_SECTIONS
+    polygon = 0.5 * sections * np.sin(2 * np.pi / sections) * radius**2 * length
+    assert body.volume == pytest.approx(polygon, rel=1e-9)
+
+
+def test_an_inside_out_mesh_is_turned_outward(tmp_path):
+    inverted = trimesh.creation.box(extents=[0.3, 0.08, 0.06])
+    inverted.invert()
+    assert inverted.volume < 0
+    inverted.export(tmp_path / "inverted.stl")
+    path = description(tmp_path, arm_geometry='<mesh filename="inverted.stl"/>')
+    found = estimate(path, links="arm_link", panels=192, progress=False)["arm_link"].body
+    assert found.volume == pytest.approx(0.3 * 0.08 * 0.06, rel=1e-6)
+    assert np.linalg.eigvalsh(found.added_mass).min() > 0
+
+
+def hull(rng):
+    """The convex hull of seeded points: a closed surface of large flat facets, as CAD hulls are."""
+    return trimesh.convex.convex_hull(rng.normal(size=(300, 3)) * [0.1, 0.05, 0.04])
+
+
+def test_a_coarse_mesh_is_refined_on_its_own_surface(rng):
+    """Refinement only splits triangles: the volume and area stay the original's (to round-off),
+    the surface stays closed, and the count comes within a few panels of the one asked for."""
+    mesh = hull(rng)
+    assert len(mesh.faces) < 300
+    panelled = bem.panel_mesh(mesh, bem.DEFAULT_PANELS)
+    assert 0.95 * bem.DEFAULT_PANELS <= len(panelled.faces) <= bem.DEFAULT_PANELS
+    assert panelled.is_watertight
+    assert panelled.volume == pytest.approx(mesh.volume, rel=1e-12)
+    assert panelled.area == pytest.approx(mesh.area, rel=1e-12)
+
+
+def test_a_fine_mesh_is_decimated_without_folding(rng):
+    """A decimation that folds a hull's flat facets is not taken: the coarse mesh stays closed and
+    within FAITHFUL_VOLUME_CHANGE of the volume, with at most twice the panels asked for."""
+    mesh = hull(rng)
+    coarse = bem.panel_mesh(mesh, 40)
+    assert coarse.is_watertight and len(coarse.faces) <= len(mesh.faces)
+    assert abs(coarse.volume / mesh.volume - 1.0) <= bem.FAITHFUL_VOLUME_CHANGE
+
+
+def test_the_licence_stated_is_the_one_capytaine_ships():
+    """docs/hydrodynamics.md and bem.py say Apache-2.0: the installed wheel's classifiers and LICENSE must agree."""
+    from importlib import metadata
+    from pathlib import Path
+
+    classifiers = metadata.metadata("capytaine").get_all("Classifier") or []
+    assert "License :: OSI Approved :: Apache Software License" in classifiers
+    licence = [f for f in metadata.files("capytaine") if f.name.upper().startswith("LICENSE")]
+    assert licence and licence[0].read_text().lstrip().startswith("Apache License")
+    docs = (Path(__file__).resolve().parents[1] / "docs" / "hydrodynamics.md").read_text()
+    assert "capytaine's licence: the 3.0.0 wheel's metadata, its LICENSE file" in docs
+    assert "Apache-2.0" in bem.__doc__ and "Apache-2.0" in docs
 
 
 def test_bad_settings_are_refused():

@@ -47,7 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError
-from ..validation import integer
+from ..validation import integer, warn
 
 __all__ = ["BEM_EXTRA", "DEFAULT_PANELS", "AddedMass", "added_mass", "cache_directory", "panel_mesh"]
 
@@ -62,7 +62,7 @@ FEWEST_PANELS = 40
 #: The environment variable that moves the cache.
 CACHE_VARIABLE = "UVMS_PIN_CACHE"
 #: Bumped whenever what a cached file holds, or how it is computed, changes.
-_CACHE_FORMAT = 1
+_CACHE_FORMAT = 2
 _DOFS = ("Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw")
 
 
@@ -116,25 +116,76 @@ def cache_directory() -> Path:
     return Path(base).expanduser() / "uvms-pin" / "bem"
 
 
-def panel_mesh(mesh, panels: int):
-    """``mesh`` (a closed ``trimesh.Trimesh``) with about ``panels`` triangles.
+#: The largest volume change a decimation may make and still stand for the body: a sphere or
+#: spheroid decimated to 150 triangles is 3-4 % short of its volume (the sag of flat panels, a
+#: discretisation error the extrapolation removes); a decimation that folds the flat facets of a
+#: CAD convex hull loses 20-45 % (measured on the Bravo 7's hulls).
+FAITHFUL_VOLUME_CHANGE = 0.1
+#: Panel counts tried, as multiples of the one asked, before a decimation is given up.
+_DECIMATION_STEPS = (1.0, 1.5, 2.0)
 
-    A coarser mesh is first split uniformly (each triangle into four at its
-    edges' midpoints, which keeps the shape exactly) until it has at least
-    ``panels``; a finer one is then decimated by quadric error to ``panels``,
-    which keeps flat faces flat and a curved surface to the decimation's
-    tolerance.
+
+def panel_mesh(mesh, panels: int):
+    """``mesh`` (a closed ``trimesh.Trimesh``) as about ``panels`` triangles for the BEM.
+
+    A mesh with fewer triangles is refined by bisecting its longest edges
+    (trimesh's ``subdivide_to_size``, with a shared midpoint per edge: the
+    surface and its closure are kept exactly) to as many triangles as fit in
+    ``panels``. A finer one is decimated by quadric error (fast-simplification),
+    at unit size so the result does not depend on units or position; a
+    decimation that is not closed or changes the volume by more than
+    :data:`FAITHFUL_VOLUME_CHANGE` has folded, and more triangles are kept
+    (up to twice ``panels``), else the mesh itself if it has no more than
+    four times ``panels``, else the least wrong decimation, with a warning.
     """
+    if len(mesh.faces) <= panels:
+        return _refined(mesh, panels)
+    counts = [int(step * panels) for step in _DECIMATION_STEPS if step * panels < len(mesh.faces)]
+    tried = [_decimated(mesh, count) for count in counts]
+    faithful = [d for d in tried if d.is_watertight and _volume_change(d, mesh) <= FAITHFUL_VOLUME_CHANGE]
+    if faithful:
+        return faithful[0]
+    if len(mesh.faces) <= 4 * panels:
+        return mesh
+    best = min(tried, key=lambda d: _volume_change(d, mesh))  # len(mesh.faces) > 4 panels: all three tried
+    warn(
+        f"a {len(mesh.faces)}-triangle mesh decimated to {len(best.faces)} panels changes its volume by "
+        f"{_volume_change(best, mesh):.1%}: its added mass is that much less certain"
+    )
+    return best
+
+
+def _volume_change(panelled, mesh) -> float:
+    return abs(float(panelled.volume) / float(mesh.volume) - 1.0)
+
+
+def _refined(mesh, panels: int):
+    """``mesh`` split to the most triangles not above ``panels``: uniformly (each triangle into four at
+    its edges' midpoints) while four times as many fit, then by bisecting its longest edges."""
     _, trimesh = _libraries()
     vertices, faces = np.asarray(mesh.vertices, float), np.asarray(mesh.faces)
-    while len(faces) < panels:
+    while 4 * len(faces) <= panels:
         vertices, faces = trimesh.remesh.subdivide(vertices, faces)
-    if len(faces) <= panels:
-        return trimesh.Trimesh(vertices, faces, process=True)
-    # decimated at unit size about its centre: the decimation's tolerances are absolute,
-    # and a body's panels should not depend on its units or where it sits
+    best = trimesh.Trimesh(vertices, faces, process=True)
+    # edges below sqrt(A / N) leave triangles below sqrt(3)/4 A / N: more than N of them
+    low, high = np.sqrt(best.area / panels), float(best.edges_unique_length.max())
+    # the edge bound is bisected in log: 12 halvings pin it to a factor 1.001 of the count's step
+    for _ in range(12 if len(faces) < panels else 0):
+        bound = np.sqrt(low * high)
+        split_vertices, split_faces = trimesh.remesh.subdivide_to_size(vertices, faces, max_edge=bound, max_iter=64)
+        if len(split_faces) <= panels:
+            high, best = bound, trimesh.Trimesh(split_vertices, split_faces, process=True)
+        else:
+            low = bound
+    return best
+
+
+def _decimated(mesh, panels: int):
+    """``mesh`` decimated by quadric error to ``panels`` triangles, at unit size about its centre."""
+    _, trimesh = _libraries()
+    vertices = np.asarray(mesh.vertices, float)
     offset, size = vertices.mean(axis=0), np.ptp(vertices, axis=0).max()
-    unit = trimesh.Trimesh((vertices - offset) / size, faces, process=True)
+    unit = trimesh.Trimesh((vertices - offset) / size, np.asarray(mesh.faces), process=True)
     try:
         decimated = unit.simplify_quadric_decimation(face_count=panels)
     except ImportError as exc:
@@ -143,7 +194,13 @@ def panel_mesh(mesh, panels: int):
 
 
 def _solve(mesh, centre: np.ndarray) -> np.ndarray:
-    """The (6, 6) added mass per unit fluid density (m^3, m^4, m^5) of ``mesh`` about ``centre``."""
+    """The (6, 6) added mass per unit fluid density (m^3, m^4, m^5) of ``mesh`` about ``centre``.
+
+    The six problems share one matrix, built and LU-factored once (capytaine's
+    engine keeps the last one); they are solved one by one rather than through
+    ``solve_all``, whose memory monitor joins a thread polling every 0.2 s
+    (1.9 s of the Bravo 7's 18 solves).
+    """
     cpt, _ = _libraries()
     body = cpt.FloatingBody(
         mesh=cpt.Mesh(vertices=np.asarray(mesh.vertices), faces=np.asarray(mesh.faces)),
@@ -153,13 +210,15 @@ def _solve(mesh, centre: np.ndarray) -> np.ndarray:
         engine=cpt.DefaultMatrixEngine(green_function=cpt.Delhommeau(tabulation_nr=0, tabulation_nz=0)),
         method="direct",
     )
-    problems = [
-        cpt.RadiationProblem(
-            body=body, radiating_dof=dof, free_surface=np.inf, water_depth=np.inf, rho=1.0, omega=np.inf
+    results = [
+        solver.solve(
+            cpt.RadiationProblem(
+                body=body, radiating_dof=dof, free_surface=np.inf, water_depth=np.inf, rho=1.0, omega=np.inf
+            ),
+            keep_details=False,
         )
         for dof in _DOFS
     ]
-    results = solver.solve_all(problems, progress_bar=False)
     # row = the force's dof, column = the radiating (moving) dof
     matrix = np.array([[result.added_mass[force] for result in results] for force in _DOFS], dtype=float)
     return 0.5 * (matrix + matrix.T)
