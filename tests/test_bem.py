@@ -275,7 +275,7 @@ def test_a_mesh_with_a_hole_is_hulled_with_a_warning(tmp_path):
     assert found["arm_link"].body.volume == pytest.approx(0.3 * 0.08 * 0.06, rel=1e-6)
 
 
-@pytest.mark.parametrize("missing", ["capytaine", "trimesh"])
+@pytest.mark.parametrize("missing", ["capytaine", "threadpoolctl", "trimesh"])
 def test_without_the_extra_the_error_says_what_to_install(tmp_path, monkeypatch, capsys, missing):
     path, box = description(tmp_path), trimesh.creation.box()
     monkeypatch.setitem(sys.modules, missing, None)  # import fails as if not installed

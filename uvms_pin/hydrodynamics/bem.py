@@ -70,9 +70,10 @@ def _libraries():
     """capytaine and trimesh, imported on first use."""
     try:
         import capytaine
+        import threadpoolctl  # noqa: F401  (capytaine's n_threads needs it)
         import trimesh
     except ImportError as exc:
-        raise ImportError(f"added mass from a mesh needs capytaine and trimesh: {BEM_EXTRA}") from exc
+        raise ImportError(f"added mass from a mesh needs capytaine, threadpoolctl and trimesh: {BEM_EXTRA}") from exc
     return capytaine, trimesh
 
 
@@ -197,9 +198,12 @@ def _solve(mesh, centre: np.ndarray) -> np.ndarray:
     """The (6, 6) added mass per unit fluid density (m^3, m^4, m^5) of ``mesh`` about ``centre``.
 
     The six problems share one matrix, built and LU-factored once (capytaine's
-    engine keeps the last one); they are solved one by one rather than through
+    engine keeps the last one). They are solved one by one rather than through
     ``solve_all``, whose memory monitor joins a thread polling every 0.2 s
-    (1.9 s of the Bravo 7's 18 solves).
+    (1.9 s of the Bravo 7's 18 solves), and on one BLAS thread
+    (threadpoolctl, through capytaine's ``n_threads``): a 600-panel LU takes
+    13 ms on one thread and 190-210 ms on OpenBLAS's default threads on a
+    loaded machine; on an idle one, more threads save a few ms.
     """
     cpt, _ = _libraries()
     body = cpt.FloatingBody(
@@ -216,6 +220,7 @@ def _solve(mesh, centre: np.ndarray) -> np.ndarray:
                 body=body, radiating_dof=dof, free_surface=np.inf, water_depth=np.inf, rho=1.0, omega=np.inf
             ),
             keep_details=False,
+            n_threads=1,
         )
         for dof in _DOFS
     ]
