@@ -46,6 +46,7 @@ bench: $(BENCH_INSTALLED)
 	$(BIN)/python benchmarks/bench_native.py
 	$(BIN)/python benchmarks/bench_closed_loop.py
 	$(BIN)/python benchmarks/bench_sweep.py
+	$(BIN)/python benchmarks/bench_bem.py
 	$(BIN)/python benchmarks/bench_budgets.py
 
 notebooks: $(INSTALLED)
