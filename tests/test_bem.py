@@ -175,14 +175,16 @@ def numeric(text) -> bool:
         return False
 
 
-def test_a_second_estimate_comes_from_the_cache(tmp_path):
+def test_a_second_estimate_comes_from_the_cache(tmp_path, capsys):
     path = description(tmp_path)
     start = time.perf_counter()
     cold = estimate(path, progress=False)
     cold_seconds = time.perf_counter() - start
+    assert capsys.readouterr().err == ""
     start = time.perf_counter()
-    warm = estimate(path, progress=False)
+    warm = estimate(path)
     assert time.perf_counter() - start < 0.5 * cold_seconds
+    assert "hydrodynamics from geometry: 100%" in capsys.readouterr().err  # the progress bar over the links
     assert all(w.seconds == 0.0 and "(cached)" in w.sources["added_mass"] for w in warm.values())
     for name in cold:
         np.testing.assert_array_equal(warm[name].body.added_mass, cold[name].body.added_mass)
@@ -350,6 +352,23 @@ def test_a_sphere_primitive_takes_the_closed_form_moved_to_the_link_origin():
     np.testing.assert_allclose(body.added_mass, expected, rtol=1e-12, atol=1e-15)
     assert body.volume == pytest.approx(volume, rel=1e-12)
     np.testing.assert_allclose(body.center_of_buoyancy, centre, atol=1e-12)
+
+
+def test_a_sphere_off_the_link_origin_has_the_drag_of_its_sweep():
+    """Turning about an axis through the link origin, a sphere at distance c is swept at w c: the moment
+    of its drag is 1/2 rho C_D pi r^2 c^3. Its speed varies by r / c = 10 % across it, which moves the
+    moment at second order, about 1 %: 2 % is allowed. About its own centre it meets no pressure drag."""
+    radius, lever = 0.05, 0.5
+    turned = geometry.estimate_link(box_link(f'<sphere radius="{radius}"/>', f"{lever} 0 0"), RHO, "test").body
+    centred = geometry.estimate_link(box_link(f'<sphere radius="{radius}"/>'), RHO, "test").body
+    sweep = 0.5 * RHO * geometry.DRAG_COEFFICIENTS["sphere"] * np.pi * radius**2 * lever**3
+    np.testing.assert_allclose(turned.quadratic_damping[4:], sweep, rtol=0.02)
+    # about x the sphere turns about its own centre; what remains is its facets' tilt, below 1e-4 of the sweep
+    assert (
+        np.all(np.abs(centred.quadratic_damping[3:]) < 1e-4 * sweep) and abs(turned.quadratic_damping[3]) < 1e-4 * sweep
+    )
+    # translation: 1/2 rho C_D pi r^2 on every axis, the closed form's
+    np.testing.assert_allclose(turned.quadratic_damping[:3], 0.5 * RHO * 0.5 * np.pi * radius**2, rtol=1e-12)
 
 
 def test_a_cylinder_primitive_keeps_its_axis_through_a_turned_origin():

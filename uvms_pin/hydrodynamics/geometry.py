@@ -314,7 +314,9 @@ def _surface_parameters(surface: Surface, density: float, panels: int, cache: bo
         exact = shapes.sphere(surface.radius, density)
         centre = mesh.center_mass
         text = f"{surface.name}: closed form 1/2 rho V (Newman 1977, sec. 4.13), exact"
-        drag = np.r_[exact.quadratic_damping[:3], np.zeros(3)]  # a turning sphere meets no pressure drag
+        # turning about its own centre a sphere meets no pressure drag, but off the link origin it is
+        # swept through the water: the strip integral gives both (the first to its facets' tilt)
+        drag = np.r_[exact.quadratic_damping[:3], drag[3:]]
         return transported(exact.added_mass, centre), drag, exact.volume, centre, text, 0.0
     result = bem.added_mass(mesh, density, panels=panels, cache=cache)
     errors = ", ".join(f"{e:.1%}" for e in result.relative_error())
