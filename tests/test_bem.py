@@ -422,6 +422,21 @@ def test_a_fine_mesh_is_decimated_without_folding(rng):
     assert abs(coarse.volume / mesh.volume - 1.0) <= bem.FAITHFUL_VOLUME_CHANGE
 
 
+def test_a_fine_flat_mesh_that_every_decimation_folds_is_taken_with_a_warning(rng):
+    """A hull split uniformly three times in memory (3200 triangles, most of their vertices exactly in
+    the plane of a facet): quadric decimation to 40-80 panels folds it (measured: 60-77 % of the volume
+    kept; a single-precision STL of it decimates well). The least wrong one is taken, with a warning
+    that names the mesh and the volume's change."""
+    mesh = hull(rng)
+    vertices, faces = mesh.vertices, mesh.faces
+    for _ in range(3):
+        vertices, faces = trimesh.remesh.subdivide(vertices, faces)
+    flat = trimesh.Trimesh(vertices, faces)
+    with pytest.warns(UserWarning, match=r"flat part: no decimation of its 3200 triangles to 40-80 panels .* by"):
+        taken = bem.panel_mesh(flat, 40, name="flat part")
+    assert len(taken.faces) <= 80
+
+
 def test_the_licence_stated_is_the_one_capytaine_ships():
     """docs/hydrodynamics.md and bem.py say Apache-2.0: the installed wheel's classifiers and LICENSE must agree."""
     from importlib import metadata

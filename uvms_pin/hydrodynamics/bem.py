@@ -126,18 +126,20 @@ FAITHFUL_VOLUME_CHANGE = 0.1
 _DECIMATION_STEPS = (1.0, 1.5, 2.0)
 
 
-def panel_mesh(mesh, panels: int):
+def panel_mesh(mesh, panels: int, name: str = "mesh"):
     """``mesh`` (a closed ``trimesh.Trimesh``) as about ``panels`` triangles for the BEM.
 
-    A mesh with fewer triangles is refined by bisecting its longest edges
-    (trimesh's ``subdivide_to_size``, with a shared midpoint per edge: the
-    surface and its closure are kept exactly) to as many triangles as fit in
-    ``panels``. A finer one is decimated by quadric error (fast-simplification),
-    at unit size so the result does not depend on units or position; a
-    decimation that is not closed or changes the volume by more than
+    A mesh with fewer triangles is refined on its own surface: split
+    uniformly, then by bisecting its longest edges (trimesh's
+    ``subdivide_to_size``, a shared midpoint per edge, so the surface and its
+    closure are kept exactly), to as many triangles as fit in ``panels``. A
+    finer one is decimated by quadric error (fast-simplification), at unit
+    size so the result does not depend on units or position; a decimation
+    that is not closed or changes the volume by more than
     :data:`FAITHFUL_VOLUME_CHANGE` has folded, and more triangles are kept
     (up to twice ``panels``), else the mesh itself if it has no more than
-    four times ``panels``, else the least wrong decimation, with a warning.
+    four times ``panels``, else the least wrong decimation, with a warning
+    that names the mesh (``name``).
     """
     if len(mesh.faces) <= panels:
         return _refined(mesh, panels)
@@ -150,8 +152,10 @@ def panel_mesh(mesh, panels: int):
         return mesh
     best = min(tried, key=lambda d: _volume_change(d, mesh))  # len(mesh.faces) > 4 panels: all three tried
     warn(
-        f"a {len(mesh.faces)}-triangle mesh decimated to {len(best.faces)} panels changes its volume by "
-        f"{_volume_change(best, mesh):.1%}: its added mass is that much less certain"
+        f"{name}: no decimation of its {len(mesh.faces)} triangles to {len(tried[0].faces)}-"
+        f"{len(tried[-1].faces)} panels is closed with its volume kept within {FAITHFUL_VOLUME_CHANGE:.0%}; "
+        f"the one taken ({len(best.faces)} panels{'' if best.is_watertight else ', not closed'}) changes "
+        f"its volume by {_volume_change(best, mesh):.1%}: a larger panels= decimates less"
     )
     return best
 
@@ -254,7 +258,9 @@ def _write_cache(path: Path, fine, coarse, panels: int, coarse_panels: int):
     partial.replace(path)  # atomic: a reader sees the whole file or none
 
 
-def added_mass(mesh, density: float, centre=None, panels: int = DEFAULT_PANELS, cache: bool = True) -> AddedMass:
+def added_mass(
+    mesh, density: float, centre=None, panels: int = DEFAULT_PANELS, cache: bool = True, name: str = "mesh"
+) -> AddedMass:
     """The added mass of a fully submerged rigid body in unbounded fluid.
 
     Args:
@@ -265,6 +271,7 @@ def added_mass(mesh, density: float, centre=None, panels: int = DEFAULT_PANELS, 
             (m); the mesh's centroid (its centre of buoyancy) by default.
         panels: triangles of the finer of the two meshes solved (>= 40).
         cache: read and write :func:`cache_directory`.
+        name: what to call the mesh in a warning.
 
     Returns:
         The :class:`AddedMass`: the matrix extrapolated to zero panel size
@@ -296,7 +303,8 @@ def added_mass(mesh, density: float, centre=None, panels: int = DEFAULT_PANELS, 
     found = _read_cache(path) if cache else None
     cached, start = found is not None, time.perf_counter()
     if found is None:
-        coarse_mesh, fine_mesh = panel_mesh(mesh, max(panels // 4, FEWEST_PANELS // 4)), panel_mesh(mesh, panels)
+        coarse_mesh = panel_mesh(mesh, max(panels // 4, FEWEST_PANELS // 4), name)
+        fine_mesh = panel_mesh(mesh, panels, name)
         fine, coarse = _solve(fine_mesh, centre), _solve(coarse_mesh, centre)
         found = fine, coarse, len(fine_mesh.faces), len(coarse_mesh.faces)
         if cache:

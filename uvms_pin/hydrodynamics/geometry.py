@@ -305,8 +305,9 @@ def rotational_drag(mesh, density: float, drag_coefficient: float) -> np.ndarray
     return drag
 
 
-def _surface_parameters(surface: Surface, density: float, panels: int, cache: bool):
-    """Added mass about the link origin, drag, volume, centroid, and the added mass's provenance."""
+def _surface_parameters(surface: Surface, density: float, panels: int, cache: bool, where: str):
+    """Added mass about the link origin, drag, volume, centroid, and the added mass's provenance
+    (``where``: the description and link, for a warning)."""
     mesh = surface.mesh
     coefficient = DRAG_COEFFICIENTS[surface.kind]
     drag = np.r_[0.5 * density * coefficient * projected_areas(mesh), rotational_drag(mesh, density, coefficient)]
@@ -318,7 +319,7 @@ def _surface_parameters(surface: Surface, density: float, panels: int, cache: bo
         # swept through the water: the strip integral gives both (the first to its facets' tilt)
         drag = np.r_[exact.quadratic_damping[:3], drag[3:]]
         return transported(exact.added_mass, centre), drag, exact.volume, centre, text, 0.0
-    result = bem.added_mass(mesh, density, panels=panels, cache=cache)
+    result = bem.added_mass(mesh, density, panels=panels, cache=cache, name=f"{where} {surface.name}")
     errors = ", ".join(f"{e:.1%}" for e in result.relative_error())
     text = (
         f"{surface.name}: capytaine {_capytaine_version()} BEM (direct, unbounded fluid), "
@@ -360,12 +361,12 @@ def estimate_link(
     surfaces = collision_surfaces(link, source, package_dirs)
     if not surfaces:
         return None
-    parts = [_surface_parameters(s, density, panels, cache) for s in surfaces]
+    name = link.get("name")
+    parts = [_surface_parameters(s, density, panels, cache, f"{source}: link '{name}'") for s in surfaces]
     added_mass = sum(p[0] for p in parts)
     drag = sum(p[1] for p in parts)
     volume = sum(p[2] for p in parts)
     centre = sum(p[2] * p[3] for p in parts) / volume
-    name = link.get("name")
     _check_definite(added_mass, surfaces, source, name)
     body = HydrodynamicBody(
         link=name,
