@@ -19,8 +19,12 @@ find_package(nanobind CONFIG REQUIRED)
 # one translation unit per concern; Pinocchio's algorithms come compiled from libpinocchio_default
 # NOMINSIZE: nanobind optimises for size (-Os) by default, which costs the dynamics a factor of two
 nanobind_add_module(_native NB_STATIC NOMINSIZE cpp/bindings.cpp cpp/plant.cpp cpp/fluid.cpp cpp/cholesky.cpp cpp/regions.cpp
-                    cpp/model_io.cpp cpp/currents.cpp cpp/task_space.cpp cpp/bind_plant.cpp)
+                    cpp/model_io.cpp cpp/currents.cpp cpp/task_space.cpp cpp/bind_plant.cpp
+                    cpp/thrusters.cpp cpp/allocation.cpp cpp/actuation.cpp cpp/bind_actuation.cpp)
 target_link_libraries(_native PRIVATE pinocchio::pinocchio_default)
+# ProxQP's dense solver is header-only (the proxsuite wheel's headers, in the same cmeel prefix); its CMake
+# target would pull cereal and OpenMP in for serialization and the Python batch API, which are not used here
+target_include_directories(_native PRIVATE "${CMEEL_PREFIX}/include")
 # find libpinocchio in the installed pin wheel, beside uvms_pin in site-packages
 set_target_properties(_native PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
 install(TARGETS _native LIBRARY DESTINATION uvms_pin)

@@ -14,6 +14,7 @@ using namespace uvms_native;
 
 namespace uvms_native {
 void bind_plant(nb::module_ &m, nb::class_<Plant> &plant);  // bind_plant.cpp: currents, calls in them, J
+void bind_actuation(nb::module_ &m);                         // bind_actuation.cpp: thrusters, allocators
 }
 
 namespace {
@@ -110,6 +111,7 @@ NB_MODULE(_native, m) {
 
   nb::class_<Plant> plant(m, "Plant", "The plant of eq. (6): M, n, g and the forward dynamics (cpp/plant.hpp).");
   bind_plant(m, plant);
+  bind_actuation(m);
   plant.def("__init__",
            [](Plant *self, nb::bytes model, nb::bytes fluid_model, std::vector<int> joints, const FluidModel &fluid,
               double quaternion_tolerance, double position_limit) {

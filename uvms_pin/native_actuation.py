@@ -1,0 +1,254 @@
+"""The native actuation: an :class:`~uvms_pin.actuation.Actuation` of thrusters computed in C++.
+
+:func:`native_actuation` builds, from a Python :class:`~uvms_pin.actuation.Actuation`,
+its twin in ``uvms_pin._native`` (``cpp/actuation.hpp``): each thruster's chain
+(rotor dynamics, thrust curve, clamps, gain, efficiencies, thrust limits), its
+allocator (the pseudo-inverse ones on the allocator's own pseudo-inverse; the
+bounded least squares on ProxQP's C++ API, with the two problems the Python
+allocator sets up: the same matrices, settings and order of calls) and the
+arm's effort limits. It copies the arrays the Python objects hold, private
+ones included (an allocator's near-limit bounds, its ProxQP settings, a
+table's mirror sign), so that the twin is the object as it is, not a second
+reading of its description.
+
+:class:`NativeActuation` computes what the Python path computes, call by call
+(``command``, ``respond``, ``thrusts``, ``state_rate``, ``saturates``,
+``steady_state``), held to it at 1e-12 relative and the bounded allocation to
+ProxQP's tolerance (``tests/test_native_actuation.py``). A native closed loop
+calls the C++ ``Actuation`` itself (:attr:`NativeActuation.native`) with its own
+``Command`` and ``Response``, and no Python.
+
+Its boundary, as :mod:`uvms_pin.native`'s: the C++ side checks sizes and values
+and refuses with ``_native.InputError``; this module then raises the error the
+Python path raises for the same input, by running the Python path's own checks.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .actuation import (
+    Actuation,
+    ActuatorCommand,
+    Allocation,
+    BasicConversion,
+    BessaDynamics,
+    BoundedLeastSquares,
+    DeadZoneConversion,
+    DirectionPreservingScaling,
+    FirstOrderDynamics,
+    LinearInterpConversion,
+    PseudoInverseClipping,
+    Thruster,
+    YoergerDynamics,
+    ZeroOrderDynamics,
+)
+from .errors import AllocationError, ParameterError, StateError
+from .native import _native
+from .validation import vector
+
+__all__ = ["NativeActuation", "native_actuation", "native_allocator", "native_curve", "native_rotor", "native_thruster"]
+
+#: The C++ RotorModel::Kind and ThrustCurve::Kind of each built-in model (exact types: a subclass may override).
+_ROTORS = {ZeroOrderDynamics: 0, FirstOrderDynamics: 1, YoergerDynamics: 2, BessaDynamics: 3}
+_CURVES = {BasicConversion: 0, DeadZoneConversion: 1, LinearInterpConversion: 2}
+#: where the Python path checks the joint torques of a response
+_FORCE = "Actuation.generalized_force"
+
+
+def native_rotor(dynamics) -> _native.RotorModel | None:
+    """The C++ twin of a built-in rotor model (:mod:`uvms_pin.actuation.rotor`), or None."""
+    kind = _ROTORS.get(type(dynamics))
+    return None if kind is None else _native.RotorModel(kind, list(dynamics.parameters().values()))
+
+
+def native_curve(conversion) -> _native.ThrustCurve | None:
+    """The C++ twin of a built-in thrust curve (:mod:`uvms_pin.actuation.conversion`), or None."""
+    kind = _CURVES.get(type(conversion))
+    if kind is None:
+        return None
+    if type(conversion) is LinearInterpConversion:
+        inputs, outputs = conversion.input_values.tolist(), conversion.output_values.tolist()
+        return _native.ThrustCurve(kind, [], inputs, outputs, conversion._sign)
+    if type(conversion) is BasicConversion:
+        parameters = [conversion.rotor_constant]
+    else:
+        parameters = [conversion.rotor_constant_l, conversion.rotor_constant_r, conversion.delta_l, conversion.delta_r]
+    return _native.ThrustCurve(kind, parameters, [], [], 1.0)
+
+
+def native_thruster(thruster) -> _native.ThrusterChain | None:
+    """The C++ chain of a :class:`~uvms_pin.actuation.Thruster` (its built-in dynamics and conversion), or None."""
+    if type(thruster) is not Thruster:
+        return None
+    rotor, curve = native_rotor(thruster.dynamics), native_curve(thruster.conversion)
+    if rotor is None or curve is None:
+        return None
+    return _native.ThrusterChain(
+        rotor,
+        curve,
+        thruster.command_clamp,
+        thruster.gain,
+        thruster.thrust_limits,
+        thruster.thrust_efficiency,
+        thruster.propeller_efficiency,
+        thruster.thrust_range,
+    )
+
+
+def native_allocator(allocator) -> _native.Allocator | None:
+    """The C++ twin of one of the three built-in allocators (exact types), or None."""
+    kind = type(allocator)
+    limits = (
+        np.asarray(allocator.matrix, dtype=float),
+        allocator.lower,
+        allocator.upper,
+        allocator._at_lower,
+        allocator._at_upper,
+        allocator.active.tolist(),
+    )
+    if kind in (PseudoInverseClipping, DirectionPreservingScaling):
+        return _native.PseudoInverseAllocator(*limits, allocator.pseudo_inverse, kind is DirectionPreservingScaling)
+    if kind is not BoundedLeastSquares:
+        return None
+    weighted = allocator.weighted
+    if allocator.unlimited:  # no ProxQP problem: the pseudo-inverse is the answer
+        basis, settings = np.zeros((0, 6)), (0.0, 0.0, 0)
+    else:
+        basis = allocator.range_basis
+        own = allocator._nearest.settings  # both stages have the same settings (BoundedLeastSquares._problems)
+        settings = (own.eps_abs, own.eps_rel, own.max_iter)
+    return _native.BoundedLeastSquaresAllocator(
+        *limits,
+        allocator.minimum_norm,
+        allocator.weights,
+        weighted,
+        weighted.T @ weighted,  # the nearest stage's H, as BoundedLeastSquares._problems computes it
+        basis,
+        basis @ weighted,  # the smallest stage's A
+        allocator.scale,
+        allocator.unlimited,
+        *settings,
+    )
+
+
+def native_actuation(actuation) -> NativeActuation | None:
+    """The :class:`NativeActuation` of ``actuation``, or None when a part of it has no native twin (a
+    thruster, rotor model, thrust curve or allocator of a user's class keeps the Python path)."""
+    try:
+        return NativeActuation(actuation)
+    except _Unconvertible:
+        return None
+
+
+class _Unconvertible(Exception):
+    """A part of the actuation has no native twin."""
+
+
+class NativeActuation:
+    """The compiled twin of one :class:`~uvms_pin.actuation.Actuation` (module docstring).
+
+    Built once from the actuation (it copies the thrusters and the allocator:
+    one changed afterwards needs a new twin). Not thread-safe: the bounded
+    allocator keeps its ProxQP problems, as the Python one does.
+
+    Args:
+        actuation: an :class:`~uvms_pin.actuation.Actuation` of the toolkit's own thrusters and allocators.
+
+    Raises:
+        ParameterError: not an Actuation, or one with a part of a user's class.
+    """
+
+    def __init__(self, actuation):
+        if not isinstance(actuation, Actuation):
+            raise ParameterError(
+                "must be an Actuation", source="NativeActuation", field="actuation", value=type(actuation).__name__
+            )
+        thrusters = [native_thruster(thruster) for thruster in actuation.thrusters]
+        allocator = native_allocator(actuation.allocator)
+        if allocator is None or any(thruster is None for thruster in thrusters):
+            raise _Unconvertible
+        self.actuation = actuation
+        #: the C++ ``Actuation``, for native callers (a closed loop)
+        self.native = _native.Actuation(thrusters, allocator, actuation.matrix, actuation.effort_limits)
+        self.state_size = self.native.state_size
+
+    def command(self, tau) -> ActuatorCommand:
+        """:meth:`Actuation.command <uvms_pin.actuation.Actuation.command>`: the same result and errors."""
+        out = _native.Command()
+        try:
+            self._command(tau, out)
+        except (TypeError, ValueError):
+            tau = vector(tau, self.actuation.robot.nv, field="tau", source="Actuation.command", error=StateError)
+            self._command(tau, out)  # a converted tau the Python path accepts: the native side does too
+        allocation = Allocation(
+            out.thrusts, out.realised_wrench, out.unrealised_wrench, np.asarray(out.saturated, dtype=bool)
+        )
+        return ActuatorCommand(allocation, out.commands, out.joint_torques, out.tau, out.unrealised)
+
+    def _command(self, tau, out) -> None:
+        try:
+            self.native.command(tau, out)
+        except _native.AllocationFailed as exc:
+            raise _allocation_error(exc, tau) from None
+
+    def respond(self, state, commands, joint_torques) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`Actuation.respond <uvms_pin.actuation.Actuation.respond>`: ``(thrusts, generalized force,
+        state rate)``."""
+        out = _native.Response()
+        try:
+            self.native.respond(state, commands, joint_torques, out)
+        except (TypeError, ValueError):
+            self.native.respond(*self._checked(state, commands, joint_torques, "Actuation.thrusts"), out)
+        return out.thrusts, out.tau, out.rate
+
+    def thrusts(self, state, commands) -> np.ndarray:
+        """(m,) :meth:`Actuation.thrusts <uvms_pin.actuation.Actuation.thrusts>`."""
+        return self._response(state, commands, "Actuation.thrusts")[0]
+
+    def state_rate(self, state, commands) -> np.ndarray:
+        """(state_size,) :meth:`Actuation.state_rate <uvms_pin.actuation.Actuation.state_rate>`."""
+        return self._response(state, commands, "Actuation.state_rate")[2]
+
+    def saturates(self, commands) -> bool:
+        """:meth:`Actuation.saturates <uvms_pin.actuation.Actuation.saturates>`."""
+        return self.native.saturates(self._commands(commands, "Actuation.saturates"))
+
+    def steady_state(self, commands) -> np.ndarray:
+        """(state_size,) :meth:`Actuation.steady_state <uvms_pin.actuation.Actuation.steady_state>`."""
+        return self.native.steady_state(self._commands(commands, "Actuation.steady_state"))
+
+    def _response(self, state, commands, where):
+        joints = np.zeros(self.actuation.robot.n_joints)
+        out = _native.Response()
+        self.native.respond(*self._checked(state, commands, joints, where), out)
+        return out.thrusts, out.tau, out.rate
+
+    def _checked(self, state, commands, joint_torques, where):
+        """The Python path's checks (:class:`~uvms_pin.actuation.Actuation`'s), in its order."""
+        return (
+            vector(state, self.state_size, field="state", source=where),
+            self._commands(commands, where),
+            vector(
+                joint_torques,
+                self.actuation.robot.n_joints,
+                field="joint_torques",
+                source="Actuation.generalized_force",
+            ),
+        )
+
+    def _commands(self, commands, where):
+        return vector(commands, self.native.n_thrusters, field="commands", source=where)
+
+
+def _allocation_error(exc, tau) -> AllocationError:
+    """BoundedLeastSquares' error for a ProxQP stage left unsolved (``exc``: ``status|stage|iterations``)."""
+    status, stage, iterations = str(exc).split("|")
+    wrench = np.asarray(tau, dtype=float)[:6]
+    return AllocationError(
+        f"ProxQP stopped without a solution ({status}, {stage} stage, {iterations} iterations) "
+        "for the wrench [F; M] (N, N m) asked for",
+        source="BoundedLeastSquares",
+        field="wrench",
+        value=np.round(wrench, 6).tolist(),
+    )
