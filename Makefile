@@ -46,6 +46,7 @@ bench: $(BENCH_INSTALLED)
 	$(BIN)/python benchmarks/bench_figures.py --json out/bench/figures.json
 	$(BIN)/python benchmarks/bench_dynamics.py
 	$(BIN)/python benchmarks/bench_native.py
+	$(BIN)/python benchmarks/bench_actuation.py
 	$(BIN)/python benchmarks/bench_closed_loop.py
 	$(BIN)/python benchmarks/bench_sweep.py
 	$(BIN)/python benchmarks/bench_budgets.py

@@ -40,10 +40,15 @@ struct RotorModel {
 // LinearInterp's table in `inputs`, `outputs` (checked by the Python constructor).
 struct ThrustCurve {
   enum Kind { Basic, DeadZone, LinearInterp } kind;
-  std::vector<double> parameters, inputs, outputs;
-  double sign = 1.0;  // LinearInterp: -1 for a decreasing table (mirrored for the inverse)
+  // `sign`: LinearInterp's -1 for a decreasing table, mirrored (T -> -T) for the inverse
+  ThrustCurve(Kind kind, std::vector<double> parameters, std::vector<double> inputs, std::vector<double> outputs,
+              double sign);
   double thrust(double rotor_speed) const;
   double rotor_speed_for(double thrust) const;
+
+ private:
+  std::vector<double> parameters_, inputs_, outputs_, mirrored_;  // mirrored_ = sign * outputs_
+  double sign_;
 };
 
 // thruster.py's Thruster: the chain, stage by stage, for one thruster.
@@ -125,7 +130,7 @@ class BoundedLeastSquaresAllocator : public Allocator {
 
  private:
   struct Problems;  // the two ProxQP problems (allocation.cpp), kept out of this header
-  VectorX solved(bool nearest);
+  const VectorX &solved(bool nearest);
   BoundedLeastSquaresArrays a_;
   std::unique_ptr<Problems> problems_;
 };

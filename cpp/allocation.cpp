@@ -103,7 +103,7 @@ BoundedLeastSquaresAllocator::BoundedLeastSquaresAllocator(AllocatorLimits limit
 
 BoundedLeastSquaresAllocator::~BoundedLeastSquaresAllocator() = default;
 
-VectorX BoundedLeastSquaresAllocator::solved(bool nearest) {
+const VectorX &BoundedLeastSquaresAllocator::solved(bool nearest) {
   Problems &p = *problems_;
   qp::dense::QP<double> &problem = nearest ? p.nearest : p.smallest;
   if (nearest)
@@ -129,8 +129,7 @@ void BoundedLeastSquaresAllocator::free_thrusts(const Vector6 &wrench, VectorX &
   Problems &p = *problems_;
   const Vector6 target = weighted_wrench / a_.scale;
   p.g.noalias() = -(a_.weighted.transpose() * target);
-  const VectorX nearest = solved(true);
-  const Vector6 reached = a_.weighted * nearest.cwiseMax(p.low_box).cwiseMin(p.high_box);
+  const Vector6 reached = a_.weighted * solved(true).cwiseMax(p.low_box).cwiseMin(p.high_box);
   p.b.noalias() = a_.range_basis * reached;
   out = a_.scale * solved(false);
 }

@@ -39,8 +39,8 @@ void bind_actuation(nb::module_ &m) {
              if (kind < ThrustCurve::Basic || kind > ThrustCurve::LinearInterp) throw InputError("kind", "unknown");
              if (kind == ThrustCurve::LinearInterp && (inputs.size() < 2 || inputs.size() != outputs.size()))
                throw InputError("inputs", "needs two or more knots, one output each");
-             new (self) ThrustCurve{static_cast<ThrustCurve::Kind>(kind), std::move(parameters), std::move(inputs),
-                                    std::move(outputs), sign};
+             new (self) ThrustCurve(static_cast<ThrustCurve::Kind>(kind), std::move(parameters), std::move(inputs),
+                                    std::move(outputs), sign);
            },
            nb::arg("kind"), nb::arg("parameters"), nb::arg("inputs"), nb::arg("outputs"), nb::arg("sign"),
            "kind: 0 Basic, 1 Bessa's dead zone, 2 LinearInterp.")

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "actuation.hpp"
 
@@ -95,8 +96,15 @@ double RotorModel::steady_input(double w) const {
 }
 
 // -- conversion.py -----------------------------------------------------------------------------------
+ThrustCurve::ThrustCurve(Kind kind, std::vector<double> parameters, std::vector<double> inputs,
+                         std::vector<double> outputs, double sign)
+    : kind(kind), parameters_(std::move(parameters)), inputs_(std::move(inputs)), outputs_(std::move(outputs)),
+      sign_(sign) {
+  for (double output : outputs_) mirrored_.push_back(sign_ * output);
+}
+
 double ThrustCurve::thrust(double w) const {
-  const std::vector<double> &p = parameters;
+  const std::vector<double> &p = parameters_;
   switch (kind) {
     case Basic:
       return p[0] * w * std::abs(w);
@@ -107,13 +115,13 @@ double ThrustCurve::thrust(double w) const {
       return below + above;
     }
     case LinearInterp:
-      return interp(w, inputs, outputs);
+      return interp(w, inputs_, outputs_);
   }
   return 0.0;
 }
 
 double ThrustCurve::rotor_speed_for(double thrust) const {
-  const std::vector<double> &p = parameters;
+  const std::vector<double> &p = parameters_;
   switch (kind) {
     case Basic:
       return signed_root(thrust / p[0]);
@@ -121,16 +129,13 @@ double ThrustCurve::rotor_speed_for(double thrust) const {
       return signed_root(thrust > 0 ? thrust / p[1] + p[3] : (thrust < 0 ? thrust / p[0] + p[2] : 0.0));
     case LinearInterp: {
       // the preimage [low, high] of the thrust, and its point closest to 0 (conversion.py)
-      std::vector<double> y(outputs.size());
-      for (std::size_t i = 0; i < y.size(); ++i) y[i] = sign * outputs[i];
+      const std::vector<double> &y = mirrored_, &x = inputs_;
       const long n = static_cast<long>(y.size());
-      const double target = clip(sign * thrust, y.front(), y.back());
+      const double target = clip(sign_ * thrust, y.front(), y.back());
       const long first = static_cast<long>(std::lower_bound(y.begin(), y.end(), target) - y.begin());
       const long last = static_cast<long>(std::upper_bound(y.begin(), y.end(), target) - y.begin()) - 1;
-      const double low =
-          y[first] == target ? inputs[first] : crossing(inputs, y, std::max(first - 1, 0L), first, target);
-      const double high =
-          y[last] == target ? inputs[last] : crossing(inputs, y, last, std::min(last + 1, n - 1), target);
+      const double low = y[first] == target ? x[first] : crossing(x, y, std::max(first - 1, 0L), first, target);
+      const double high = y[last] == target ? x[last] : crossing(x, y, last, std::min(last + 1, n - 1), target);
       return clip(0.0, low, high);
     }
   }
