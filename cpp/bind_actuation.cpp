@@ -22,7 +22,9 @@ void bind_actuation(nb::module_ &m) {
   nb::class_<RotorModel>(m, "RotorModel", "A rotor model of uvms_pin/actuation/rotor.py, native.")
       .def("__init__",
            [](RotorModel *self, int kind, std::vector<double> parameters) {
+             static const std::size_t counts[] = {0, 1, 2, 5};  // ZeroOrder, FirstOrder, Yoerger, Bessa
              if (kind < RotorModel::ZeroOrder || kind > RotorModel::Bessa) throw InputError("kind", "unknown");
+             if (parameters.size() != counts[kind]) throw InputError("parameters", "has the wrong count for kind");
              new (self) RotorModel{static_cast<RotorModel::Kind>(kind), std::move(parameters)};
            },
            nb::arg("kind"), nb::arg("parameters"), "kind: 0 ZeroOrder, 1 FirstOrder, 2 Yoerger, 3 Bessa.")
@@ -36,7 +38,9 @@ void bind_actuation(nb::module_ &m) {
       .def("__init__",
            [](ThrustCurve *self, int kind, std::vector<double> parameters, std::vector<double> inputs,
               std::vector<double> outputs, double sign) {
+             static const std::size_t counts[] = {1, 4, 0};  // Basic, dead zone, LinearInterp
              if (kind < ThrustCurve::Basic || kind > ThrustCurve::LinearInterp) throw InputError("kind", "unknown");
+             if (parameters.size() != counts[kind]) throw InputError("parameters", "has the wrong count for kind");
              if (kind == ThrustCurve::LinearInterp && (inputs.size() < 2 || inputs.size() != outputs.size()))
                throw InputError("inputs", "needs two or more knots, one output each");
              new (self) ThrustCurve(static_cast<ThrustCurve::Kind>(kind), std::move(parameters), std::move(inputs),

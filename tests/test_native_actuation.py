@@ -25,12 +25,13 @@ from test_thrusters import load as load_vehicle
 from test_uuv_simulator_descriptions import load_rexrov
 
 import uvms_pin
-from uvms_pin import errors
+from uvms_pin import _native, errors
 from uvms_pin.actuation import (
     ALLOCATORS,
     Actuation,
     BasicConversion,
     BessaDynamics,
+    BoundedLeastSquares,
     DeadZoneConversion,
     FirstOrderDynamics,
     LinearInterpConversion,
@@ -70,15 +71,21 @@ CHAINS = {
 
 
 def assert_close(native, python, tolerance=RELATIVE, scale=None):
-    """Equal to ``tolerance`` of ``scale`` (by default the largest finite entry of ``python``; exactly where that
-    is 0), and infinite where ``python`` is."""
+    """Equal to ``tolerance`` of ``scale``, a number or one per entry (by default the largest finite entry of
+    ``python``), and infinite where ``python`` is."""
     native, python = np.asarray(native, dtype=float), np.asarray(python, dtype=float)
     assert native.shape == python.shape
     finite = np.isfinite(python)
     assert np.array_equal(native[~finite], python[~finite])
     if scale is None:
         scale = np.max(np.abs(python[finite]), initial=0.0)
-    assert np.max(np.abs(native[finite] - python[finite]), initial=0.0) <= tolerance * scale
+    bound = tolerance * np.broadcast_to(scale, python.shape)[finite]
+    assert np.all(np.abs(native[finite] - python[finite]) <= bound)
+
+
+def assert_each(native, python):
+    """Each entry to 1e-12 of itself (exactly where it is 0): scalar arithmetic in numpy's order."""
+    assert_close(native, python, RELATIVE, np.abs(np.asarray(python, dtype=float)))
 
 
 def elementwise(method, *arrays):
@@ -107,9 +114,9 @@ def test_each_chain_is_the_python_chain(thruster, samples):
         ("command_for", (thrusts,)),
     ):
         python = getattr(thruster, name)(*args)
-        assert_close(elementwise(getattr(chain, name), *args), python)
+        assert_each(elementwise(getattr(chain, name), *args), python)
     # an infinite held command: the rotor's steady state is infinite as Python's is
-    assert_close(elementwise(chain.steady_state, [np.inf, -np.inf]), thruster.steady_state([np.inf, -np.inf]))
+    assert_each(elementwise(chain.steady_state, [np.inf, -np.inf]), thruster.steady_state([np.inf, -np.inf]))
 
 
 @pytest.mark.parametrize("rotor", ROTORS.values(), ids=ROTORS.keys())
@@ -117,10 +124,10 @@ def test_each_rotor_model_is_the_python_one(rotor, samples):
     commands, states, _ = samples
     native = native_rotor(rotor)
     assert native.state_size == rotor.state_size
-    assert_close(elementwise(native.rate, states, commands), rotor.rate(states, commands))
-    assert_close(elementwise(native.rotor_speed, states, commands), rotor.rotor_speed(states, commands))
-    assert_close(elementwise(native.steady_state, commands), rotor.steady_state(commands))
-    assert_close(elementwise(native.steady_input, states), rotor.steady_input(states))
+    assert_each(elementwise(native.rate, states, commands), rotor.rate(states, commands))
+    assert_each(elementwise(native.rotor_speed, states, commands), rotor.rotor_speed(states, commands))
+    assert_each(elementwise(native.steady_state, commands), rotor.steady_state(commands))
+    assert_each(elementwise(native.steady_input, states), rotor.steady_input(states))
 
 
 @pytest.mark.parametrize("curve", CURVES.values(), ids=CURVES.keys())
@@ -129,8 +136,8 @@ def test_each_thrust_curve_is_the_python_one(curve, samples):
     native = native_curve(curve)
     knots = getattr(curve, "input_values", np.zeros(0))
     speeds = np.r_[speeds, knots, np.inf, -np.inf]  # a table's knots are numpy.interp's special case
-    assert_close(elementwise(native.thrust, speeds), curve.thrust(speeds))
-    assert_close(elementwise(native.rotor_speed_for, thrusts), curve.rotor_speed_for(thrusts))
+    assert_each(elementwise(native.thrust, speeds), curve.thrust(speeds))
+    assert_each(elementwise(native.rotor_speed_for, thrusts), curve.rotor_speed_for(thrusts))
 
 
 def test_a_part_of_a_users_class_has_no_native_twin(odin):
@@ -146,14 +153,24 @@ def test_a_part_of_a_users_class_has_no_native_twin(odin):
         NativeActuation("odin")
 
 
+def test_a_native_part_with_the_wrong_parameters_is_refused():
+    with pytest.raises(ValueError, match="parameters: has the wrong count"):
+        _native.RotorModel(3, [1.0, 2.0])  # Bessa has five
+    with pytest.raises(ValueError, match="kind: unknown"):
+        _native.ThrustCurve(7, [], [], [], 1.0)
+    with pytest.raises(ValueError, match="inputs: needs two or more knots"):
+        _native.ThrustCurve(2, [], [0.0, 1.0], [0.0], 1.0)
+
+
 # -- allocators and the whole path on the bundled vehicles and the RexROV -------------------------------------
-def _mixed_vehicle():
-    """Four thrusters of four chains (every rotor kind; Basic, dead zone and table curves), clamps and efficiencies."""
+def _mixed_vehicle(efficiency=0.8):
+    """Four thrusters of four chains (every rotor kind; Basic, dead zone and table curves), clamps and efficiencies;
+    with ``efficiency`` 0, the second has failed (no thrust: the allocators leave it out)."""
     first = "<dynamics><type>FirstOrder</type><timeConstant>0.1</timeConstant></dynamics>"
     basic = "<conversion><type>Basic</type><rotorConstant>0.001</rotorConstant></conversion>"
     chains = (
         first + basic + "<clampMin>-250</clampMin><clampMax>250</clampMax><gain>-1.5</gain>",
-        "<dynamics><type>ZeroOrder</type></dynamics>" + basic + "<thrust_efficiency>0.8</thrust_efficiency>",
+        "<dynamics><type>ZeroOrder</type></dynamics>" + basic + f"<thrust_efficiency>{efficiency}</thrust_efficiency>",
         (
             "<dynamics><type>Yoerger</type><alpha>0.01</alpha><beta>5</beta></dynamics>"
             "<conversion><type>Bessa</type><rotorConstantL>0.001</rotorConstantL>"
@@ -170,7 +187,7 @@ def _mixed_vehicle():
     return load_vehicle(vehicle(*(layout.replace(first_basic, chain) for layout, chain in zip(LAYOUT, chains))))
 
 
-ROBOTS = ("odin", "workclass", "rexrov", "mixed")
+ROBOTS = ("odin", "workclass", "rexrov", "mixed", "failed_thruster")
 _LOADED: dict = {}
 
 
@@ -184,6 +201,7 @@ def robot(request):
                 "workclass": lambda: uvms_pin.load("workclass_rov"),
                 "rexrov": lambda: load_rexrov("rexrov_default"),
                 "mixed": _mixed_vehicle,
+                "failed_thruster": lambda: _mixed_vehicle(efficiency=0.0),
             }[request.param]()
     return _LOADED[request.param]
 
@@ -213,8 +231,8 @@ def test_each_allocator_is_the_python_one(robot, name, rng):
         wrench, size = np.max(np.abs(tau[:6])), np.max(np.abs(tau))
         assert_close(got.allocation.realised_wrench, expected.allocation.realised_wrench, tolerance, wrench)
         assert_close(got.allocation.unrealised_wrench, expected.allocation.unrealised_wrench, tolerance, wrench)
-        assert_close(got.commands, [float(t.command_for(f)) for t, f in zip(robot.thrusters, got.thrusts)])
-        assert_close(got.joint_torques, expected.joint_torques)
+        assert_each(got.commands, [float(t.command_for(f)) for t, f in zip(robot.thrusters, got.thrusts)])
+        assert_each(got.joint_torques, expected.joint_torques)
         assert_close(got.tau, expected.tau, tolerance, size)
         assert_close(got.unrealised, expected.unrealised, tolerance, size)
         assert got.allocation.saturated.dtype == bool
@@ -225,6 +243,27 @@ def test_each_allocator_is_the_python_one(robot, name, rng):
     assert 0 < saturated < len(taus(robot, rng)) if limited else saturated == 0
 
 
+def test_weighted_bounded_least_squares_is_the_python_one(odin, rng):
+    weights = [1.0, 2.0, 0.5, 10.0, 3.0, 0.1]
+    python = Actuation(odin, BoundedLeastSquares.for_robot(odin, wrench_weights=weights))
+    native = NativeActuation(Actuation(odin, BoundedLeastSquares.for_robot(odin, wrench_weights=weights)))
+    for tau in taus(odin, rng, count=20):
+        assert_close(native.command(tau).thrusts, python.command(tau).thrusts, QP_TOLERANCE, python.allocator.scale)
+
+
+def test_a_failed_thruster_takes_no_part():
+    robot = _LOADED.get("failed_thruster") or _mixed_vehicle(efficiency=0.0)
+    for name in ALLOCATORS:
+        command = NativeActuation(Actuation(robot, name)).command(np.full(6, 50.0))
+        assert command.thrusts[1] == 0.0 and command.commands[1] == 0.0 and not command.allocation.saturated[1]
+
+
+def test_a_list_of_ints_is_converted_as_the_python_path_converts_it(odin):
+    python, native = Actuation(odin), NativeActuation(Actuation(odin))
+    tau = [10, -20, 30, 1, 2, 3, 4, 5]
+    assert_close(native.command(tau).tau, python.command(tau).tau, QP_TOLERANCE, 1.0)
+
+
 def test_the_response_is_the_python_one(robot, rng):
     python = Actuation(robot)
     native = NativeActuation(python)
@@ -233,13 +272,18 @@ def test_the_response_is_the_python_one(robot, rng):
         command = python.command(tau)
         state = rng.normal(scale=80.0, size=python.state_size)
         joints = rng.normal(scale=30.0, size=robot.n_joints)
-        for got, expected in zip(
-            native.respond(state, command.commands, joints), python.respond(state, command.commands, joints)
-        ):
-            assert_close(got, expected)
-        assert_close(native.thrusts(state, command.commands), python.thrusts(state, command.commands))
-        assert_close(native.state_rate(state, command.commands), python.state_rate(state, command.commands))
-        assert_close(native.steady_state(command.commands), python.steady_state(command.commands))
+        (thrusts, force, rate), expected = (
+            native.respond(state, command.commands, joints),
+            python.respond(state, command.commands, joints),
+        )
+        assert_each(thrusts, expected[0])
+        assert_each(rate, expected[2])
+        # B f summed in another order: to 1e-12 of its largest term
+        assert_close(force[:6], expected[1][:6], RELATIVE, np.max(np.abs(python.matrix) @ np.abs(expected[0])))
+        assert_each(force[6:], expected[1][6:])
+        assert_each(native.thrusts(state, command.commands), python.thrusts(state, command.commands))
+        assert_each(native.state_rate(state, command.commands), python.state_rate(state, command.commands))
+        assert_each(native.steady_state(command.commands), python.steady_state(command.commands))
         assert native.saturates(command.commands) == python.saturates(command.commands)
 
 
