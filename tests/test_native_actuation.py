@@ -19,7 +19,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import refused
+from conftest import ECA_A9_XACRO, LAUV_XACRO, load_fetched, refused
 from test_thrusters import LAYOUT, make, vehicle
 from test_thrusters import load as load_vehicle
 from test_uuv_simulator_descriptions import load_rexrov
@@ -187,7 +187,9 @@ def _mixed_vehicle(efficiency=0.8):
     return load_vehicle(vehicle(*(layout.replace(first_basic, chain) for layout, chain in zip(LAYOUT, chains))))
 
 
-ROBOTS = ("odin", "workclass", "rexrov", "mixed", "failed_thruster")
+#: every vehicle with thrusters the repository holds: the bundled two, UUV Simulator's RexROV and the two AUVs'
+#: propellers (tests/data), and two made here
+ROBOTS = ("odin", "workclass", "rexrov", "eca_a9", "lauv", "mixed", "failed_thruster")
 _LOADED: dict = {}
 
 
@@ -200,6 +202,8 @@ def robot(request):
                 "odin": uvms_pin.load,
                 "workclass": lambda: uvms_pin.load("workclass_rov"),
                 "rexrov": lambda: load_rexrov("rexrov_default"),
+                "eca_a9": lambda: load_fetched(ECA_A9_XACRO),
+                "lauv": lambda: load_fetched(LAUV_XACRO),
                 "mixed": _mixed_vehicle,
                 "failed_thruster": lambda: _mixed_vehicle(efficiency=0.0),
             }[request.param]()
