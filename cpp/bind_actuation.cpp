@@ -56,12 +56,9 @@ void bind_actuation(nb::module_ &m) {
            [](ThrusterChain *self, const RotorModel &rotor, const ThrustCurve &curve, std::pair<double, double> clamp,
               double gain, std::pair<double, double> limits, double thrust_efficiency, double propeller_efficiency,
               std::pair<double, double> range) {
-             new (self) ThrusterChain{rotor,        curve,
-                                      clamp.first,  clamp.second,
-                                      gain,         limits.first,
-                                      limits.second, thrust_efficiency,
-                                      propeller_efficiency, range.first,
-                                      range.second};
+             new (self) ThrusterChain{rotor,        curve,        clamp.first,          clamp.second,
+                                      gain,         limits.first, limits.second,        thrust_efficiency,
+                                      propeller_efficiency,       range.first,          range.second};
            },
            nb::arg("rotor"), nb::arg("curve"), nb::arg("command_clamp"), nb::arg("gain"), nb::arg("thrust_limits"),
            nb::arg("thrust_efficiency"), nb::arg("propeller_efficiency"), nb::arg("thrust_range"))
