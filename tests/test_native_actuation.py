@@ -39,10 +39,18 @@ from uvms_pin.actuation import (
     YoergerDynamics,
     ZeroOrderDynamics,
 )
-from uvms_pin.native_actuation import NativeActuation, native_actuation, native_curve, native_rotor, native_thruster
+from uvms_pin.native_actuation import (
+    NativeActuation,
+    native_actuation,
+    native_allocator,
+    native_curve,
+    native_rotor,
+    native_thruster,
+)
 
 RELATIVE = 1e-12
-#: ProxQP's eps_abs (1e-10, allocation.py) with a margin of 10 for the residual-to-error factor
+#: ProxQP's eps_abs (1e-10, allocation.py) with a margin of 10 for the residual-to-error factor (both builds run
+#: the same iterations, so they agree far closer in practice: 5e-15 of the scale on 200 ODIN wrenches)
 QP_TOLERANCE = 1e-9
 
 ROTORS = {
@@ -149,6 +157,7 @@ def test_a_part_of_a_users_class_has_no_native_twin(odin):
 
     assert native_rotor(Mine(0.1)) is None and native_thruster(make(Mine(0.1))) is None
     assert native_actuation(Actuation(odin, MyAllocator.for_robot(odin))) is None
+    assert native_allocator(None) is None
     with refused(errors.ParameterError, "actuation = 'str'"):
         NativeActuation("odin")
 

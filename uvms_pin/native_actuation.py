@@ -99,6 +99,8 @@ def native_thruster(thruster) -> _native.ThrusterChain | None:
 def native_allocator(allocator) -> _native.Allocator | None:
     """The C++ twin of one of the three built-in allocators (exact types), or None."""
     kind = type(allocator)
+    if kind not in (PseudoInverseClipping, DirectionPreservingScaling, BoundedLeastSquares):
+        return None
     limits = (
         np.asarray(allocator.matrix, dtype=float),
         allocator.lower,
@@ -107,10 +109,8 @@ def native_allocator(allocator) -> _native.Allocator | None:
         allocator._at_upper,
         allocator.active.tolist(),
     )
-    if kind in (PseudoInverseClipping, DirectionPreservingScaling):
-        return _native.PseudoInverseAllocator(*limits, allocator.pseudo_inverse, kind is DirectionPreservingScaling)
     if kind is not BoundedLeastSquares:
-        return None
+        return _native.PseudoInverseAllocator(*limits, allocator.pseudo_inverse, kind is DirectionPreservingScaling)
     weighted = allocator.weighted
     if allocator.unlimited:  # no ProxQP problem: the pseudo-inverse is the answer
         basis, settings = np.zeros((0, 6)), (0.0, 0.0, 0)
