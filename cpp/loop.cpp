@@ -85,7 +85,8 @@ void ClosedLoop::task_space(const In &q, pinocchio::Data &data, bool attitude, T
   out.J.topLeftCorner<3, 3>() = rotation;
   out.J.middleRows<3>(6) = frame_jacobian.topRows<3>();
   out.eta.head<3>() = q.head<3>();
-  out.p_e.head<3>() = placement.translation();
+  // the plant's passes run with the vehicle at the earth origin (plant.cpp, at_origin): moved back here
+  out.p_e.head<3>() = placement.translation() + q.head<3>();
   out.eta.tail<3>().setZero();
   out.p_e.tail<3>().setZero();
   if (!attitude) return;

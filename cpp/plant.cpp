@@ -5,6 +5,7 @@
 
 #include "pinocchio/algorithm/crba.hpp"
 #include "pinocchio/algorithm/rnea.hpp"
+#include "currents.hpp"
 #include "plant.hpp"
 
 namespace uvms_native {
@@ -65,6 +66,16 @@ Plant::Plant(const std::string &model_bytes, const std::string &fluid_model_byte
   force_.resize(nv);
   residual_.resize(nv);
   zero_ = VectorX::Zero(nv);
+  // X_b = [E, -E [p]x; 0, E] is the motion transform of joint frame -> h, with E = R^T, R and p h's rotation
+  // and origin in the joint frame (Featherstone's form, pinocchio::SE3::toActionMatrix of h's placement
+  // inverted): so [p]x = -E^T (X_b's top-right block)
+  for (const Matrix6 &X : fluid_.body_transform) {
+    const Matrix3 skew = -X.topLeftCorner<3, 3>().transpose() * X.topRightCorner<3, 3>();
+    body_origin_.emplace_back(skew(2, 1), skew(0, 2), skew(1, 0));
+  }
+  centres_.resize(bodies);
+  frame_jacobian_.setZero(6, nv);
+  task_jacobian_.setZero(12, nv);
 }
 
 void Plant::check_state(const In &q, const In *zeta, const In *tau) const {
@@ -87,7 +98,19 @@ void Plant::check_flow_rows(long velocity, long time_rate, long gradient) const 
     throw InputError("flow", "needs one row per hydrodynamic body in velocity, time_rate and gradient");
 }
 
-void Plant::rigid_terms(const In &q, const In &zeta) {
+// The dynamics do not depend on where the vehicle is (velocities in the body frame, uniform gravity), but
+// Pinocchio's earth-frame algebra loses |p| eps of their precision at a distance |p| (uvms_pin/kernels/
+// checks.py). So the passes run with the vehicle moved to the earth origin; only the body centres, where a
+// current is read, are moved back (place_bodies).
+const In Plant::at_origin(const In &q) {
+  origin_q_ = q;
+  origin_q_.head<3>().setZero();
+  position_ = q.head<3>();
+  return In(origin_q_);
+}
+
+void Plant::rigid_terms(const In &given_q, const In &zeta) {
+  const In q = at_origin(given_q);
   // CRBA in the WORLD convention also leaves the placements and the WORLD Jacobians, and RNEA each joint's
   // acceleration with gravity (a_gf): two passes for M, n, the Jacobians and their rates
   pinocchio::crba(model_, data_, q, pinocchio::Convention::WORLD);
@@ -117,6 +140,22 @@ void Plant::rigid_terms(const In &q, const In &zeta) {
   }
 }
 
+void Plant::place_bodies() {
+  for (std::size_t b = 0; b < centres_.size(); ++b) {
+    const auto joint = static_cast<std::size_t>(joints_[static_cast<std::size_t>(fluid_.body_block[b])]);
+    centres_[b] = data_.oMi[joint].act(body_origin_[b]) + position_;
+  }
+}
+
+void Plant::all_terms(const In &q, const In &zeta, const Current &current, double t) {
+  if (!std::isfinite(t)) throw InputError("t", "is not a finite time");
+  rigid_terms(q, zeta);
+  place_bodies();
+  current.rows(t, centres_, rows_);
+  const FlowView flow = rows_.view();
+  add_fluid_terms(fluid_, blocks_, fluid_model_.gravity.linear(), &flow, mass_, force_);
+}
+
 void Plant::all_terms(const In &q, const In &zeta, const FlowView *flow) {
   rigid_terms(q, zeta);
   // the buoyancy is the fluid model's gravity (uvms_pin/hydrodynamics/model.py), applied body by body with
@@ -143,6 +182,13 @@ void Plant::prepare(const In &q, const In &zeta, const FlowView *flow, bool weig
   add_fluid_terms(fluid_, blocks_, Vector3::Zero(), flow, mass_, force_);
 }
 
+const VectorX &Plant::forward_dynamics(const In &q, const In &zeta, const In &tau, const Current &current,
+                                       double t) {
+  check_state(q, &zeta, &tau);
+  all_terms(q, zeta, current, t);
+  return accelerate(tau);
+}
+
 const VectorX &Plant::accelerate(const In &tau) {
   residual_ = tau - force_;
   if (!cholesky_solve(mass_, factor_, residual_, solution_)) throw InputError("M(q)", "is not positive definite");
@@ -164,10 +210,25 @@ const VectorX &Plant::bias_forces(const In &q, const In &zeta, const FlowView *f
   return force_;
 }
 
+const VectorX &Plant::bias_forces(const In &q, const In &zeta, const Current &current, double t) {
+  check_state(q, &zeta, nullptr);
+  all_terms(q, zeta, current, t);
+  if (!force_.allFinite()) throw InputError("result", "would not be finite");
+  return force_;
+}
+
+const std::vector<Vector3> &Plant::body_centres(const In &q) {
+  check_state(q, nullptr, nullptr);
+  rigid_terms(q, In(zero_));
+  place_bodies();
+  return centres_;
+}
+
 VectorX Plant::gravity(const In &q) {
   check_state(q, nullptr, nullptr);
-  VectorX g = pinocchio::computeGeneralizedGravity(model_, data_, q);
-  return g + pinocchio::computeGeneralizedGravity(fluid_model_, fluid_data_, q);
+  const In q0 = at_origin(q);
+  VectorX g = pinocchio::computeGeneralizedGravity(model_, data_, q0);
+  return g + pinocchio::computeGeneralizedGravity(fluid_model_, fluid_data_, q0);
 }
 
 }  // namespace uvms_native
