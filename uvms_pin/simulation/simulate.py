@@ -9,6 +9,10 @@
    and the run's events, watched by the progress display and Ctrl-C
    (:mod:`uvms_pin.simulation.watch`).
 3. Record the samples (:class:`~uvms_pin.simulation.record.Recorder`).
+   On the native engine (``engine="native"``, the default where
+   :func:`~uvms_pin.simulation.native_loop.unsupported` finds nothing), steps 2
+   and 3 are one C++ call (:mod:`~uvms_pin.simulation.native_engine`), or, for a
+   method other than DOP853, scipy over the native right-hand side.
 4. Return a :class:`~uvms_pin.result.SimulationResult` carrying its
    :class:`~uvms_pin.result.RunInfo`.
 
