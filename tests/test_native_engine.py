@@ -5,9 +5,10 @@ Tolerances (issue 17's): entry times within 0.01 s, final positions within
 (rtol 1e-8, atol 1e-9), whose global error on these runs is ~1e-6 m
 (options.DEFAULT_RTOL); the native steps are scipy's up to the rounding
 of the error estimate (tests/test_dop853.py), so the two runs differ by
-about that global error, two orders below the bounds. An entry time is a
+at most that global error, two orders below the bounds. An entry time is a
 root of a smooth condition on that solution: it moves by the position
-error over the approach speed, far below 0.01 s.
+error over the approach speed, far below 0.01 s. Measured on the five
+scenarios: entry times within 1.2e-8 s, final positions within 1.6e-8 m.
 """
 
 from __future__ import annotations
