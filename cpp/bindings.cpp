@@ -16,6 +16,7 @@ namespace uvms_native {
 void bind_plant(nb::module_ &m, nb::class_<Plant> &plant);  // bind_plant.cpp: currents, calls in them, J
 void bind_actuation(nb::module_ &m);                         // bind_actuation.cpp: thrusters, allocators
 }
+void bind_loop(nb::module_ &m);  // bind_loop.cpp: the closed loop, DOP853, a run
 
 namespace {
 
@@ -154,4 +155,5 @@ NB_MODULE(_native, m) {
            nb::arg("out"))
       .def("gravity", [](Plant &plant, const In &q, Out out) { write(plant.gravity(q), out); }, nb::arg("q"),
            nb::arg("out"));
+  bind_loop(m);
 }

@@ -64,6 +64,7 @@ Plant::Plant(const std::string &model_bytes, const std::string &fluid_model_byte
   factor_.resize(nv, nv);
   solution_.resize(nv);
   force_.resize(nv);
+  residual_.resize(nv);
   zero_ = VectorX::Zero(nv);
   // X_b = [E, -E [p]x; 0, E] is the motion transform of joint frame -> h, with E = R^T, R and p h's rotation
   // and origin in the joint frame (Featherstone's form, pinocchio::SE3::toActionMatrix of h's placement
@@ -165,19 +166,32 @@ void Plant::all_terms(const In &q, const In &zeta, const FlowView *flow) {
 const VectorX &Plant::forward_dynamics(const In &q, const In &zeta, const In &tau, const FlowView *flow) {
   check_state(q, &zeta, &tau);
   all_terms(q, zeta, flow);
-  return solve(tau);
+  return accelerate(tau);
+}
+
+void Plant::prepare(const In &q, const In &zeta, const FlowView *flow, bool weightless) {
+  check_state(q, &zeta, nullptr);
+  if (!weightless) {
+    all_terms(q, zeta, flow);
+    return;
+  }
+  const pinocchio::Motion gravity = model_.gravity;
+  model_.gravity.setZero();
+  rigid_terms(q, zeta);
+  model_.gravity = gravity;
+  add_fluid_terms(fluid_, blocks_, Vector3::Zero(), flow, mass_, force_);
 }
 
 const VectorX &Plant::forward_dynamics(const In &q, const In &zeta, const In &tau, const Current &current,
                                        double t) {
   check_state(q, &zeta, &tau);
   all_terms(q, zeta, current, t);
-  return solve(tau);
+  return accelerate(tau);
 }
 
-const VectorX &Plant::solve(const In &tau) {
-  force_ = tau - force_;
-  if (!cholesky_solve(mass_, factor_, force_, solution_)) throw InputError("M(q)", "is not positive definite");
+const VectorX &Plant::accelerate(const In &tau) {
+  residual_ = tau - force_;
+  if (!cholesky_solve(mass_, factor_, residual_, solution_)) throw InputError("M(q)", "is not positive definite");
   if (!solution_.allFinite()) throw InputError("result", "would not be finite");
   return solution_;
 }

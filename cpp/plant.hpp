@@ -115,6 +115,18 @@ class Plant {
   // g(q) (nv,): gravity on the dry mass and buoyancy.
   VectorX gravity(const In &q);
 
+  // The closed loop's two halves of forward_dynamics (cpp/loop.cpp): `prepare` checks (q, zeta) and computes
+  // M and n, leaving the placements and WORLD Jacobians of CRBA in data(); `accelerate` solves with them.
+  // `weightless`: n without g (no gravity, no buoyancy), for a force that leaves g out too.
+  void prepare(const In &q, const In &zeta, const FlowView *flow, bool weightless = false);
+  const VectorX &accelerate(const In &tau);
+  const pinocchio::Model &model() const { return model_; }
+  const pinocchio::Model &fluid_model() const { return fluid_model_; }
+  pinocchio::Data &data() { return data_; }  // the frames' placements are updated in it
+  const RowMatrixX &mass() const { return mass_; }  // M of the last prepare
+  const VectorX &bias() const { return force_; }    // n of the last prepare (before accelerate)
+  const Blocks &blocks() const { return blocks_; }  // each joint block's Jacobian, twist and rate of the last prepare
+  const FluidModel &fluid() const { return fluid_; }
   // The same two in a native current at time t (s): its rows at the body centres of q (no Python).
   const VectorX &forward_dynamics(const In &q, const In &zeta, const In &tau, const Current &current, double t);
   const VectorX &bias_forces(const In &q, const In &zeta, const Current &current, double t);
@@ -138,7 +150,6 @@ class Plant {
   void all_terms(const In &q, const In &zeta, const Current &current, double t);
   void place_bodies();  // centres_ from the placements of the last rigid_terms
   const In at_origin(const In &q);  // q with the vehicle at the earth origin (position_ keeps where it was)
-  const VectorX &solve(const In &tau);  // M^-1 (tau - n) of the last all_terms
 
   pinocchio::Model model_, fluid_model_;
   pinocchio::Data data_, fluid_data_;
@@ -147,7 +158,7 @@ class Plant {
   double quaternion_tolerance_, position_limit_;
   Blocks blocks_;
   RowMatrixX mass_, factor_;
-  VectorX force_, zero_;
+  VectorX force_, zero_, residual_;
   VectorX solution_;
   std::vector<Vector3> body_origin_, centres_;  // each body's h origin in its joint frame; and in the earth's
   FlowRows rows_;

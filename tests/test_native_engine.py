@@ -1,0 +1,184 @@
+"""The native engine (uvms_pin.simulation.native_engine, cpp/run.*): whole runs held to the Python path.
+
+Tolerances (issue 17's): entry times within 0.01 s, final positions within
+1e-4 m. Both paths integrate the same equations at the same tolerances
+(rtol 1e-8, atol 1e-9), whose global error on these runs is ~1e-6 m
+(options.DEFAULT_RTOL); the native steps are scipy's up to the rounding
+of the error estimate (tests/test_dop853.py), so the two runs differ by
+at most that global error, two orders below the bounds. An entry time is a
+root of a smooth condition on that solution: it moves by the position
+error over the approach speed, far below 0.01 s. Measured on the five
+scenarios: entry times within 1.2e-8 s, final positions within 1.6e-8 m.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_native_loop import native_scenarios
+
+from uvms_pin.resources import bundled
+from uvms_pin.scenario import load_scenario
+
+ENTRY_TIME = 0.01
+POSITION = 1e-4
+_RUNS: dict = {}
+
+
+def runs(name: str):
+    """The scenario's native and Python results (each made once)."""
+    if name not in _RUNS:
+        scenario = load_scenario(bundled("scenarios", name + ".toml"))
+        _RUNS[name] = scenario.run(progress=False), scenario.run(progress=False, engine="python")
+    return _RUNS[name]
+
+
+@pytest.mark.parametrize("name", native_scenarios())
+def test_a_native_run_is_the_python_run(name):
+    native, python = runs(name)
+    assert native.info.engine == "native" and native.info.engine_fallback is None
+    assert python.info.engine == "python"
+    assert set(native.entry_times) == set(python.entry_times)
+    for region, time in python.entry_times.items():
+        assert np.isnan(time) == np.isnan(native.entry_times[region])
+        assert np.isnan(time) or abs(native.entry_times[region] - time) < ENTRY_TIME
+    assert np.isnan(python.rest_time) == np.isnan(native.rest_time)
+    assert np.max(np.abs(native.eta[-1, :3] - python.eta[-1, :3])) < POSITION
+    assert np.max(np.abs(native.p_e[-1, :3] - python.p_e[-1, :3])) < POSITION
+    # the same series, sample for sample
+    assert np.array_equal(native.t, python.t)
+    assert list(native.monitors) == list(python.monitors)
+    for series in ("q", "eta", "p_e", "zeta", "tau", "V"):
+        assert getattr(native, series).shape == getattr(python, series).shape
+
+
+@pytest.mark.parametrize(
+    ("name", "overrides"),
+    [
+        ("paper_repulsive", {}),  # the joint box, repulsive regions
+        ("odin_3d", {"controller.integral_gain": 0.5, "controller.integral_limit": 20.0}),  # attitude, integral
+    ],
+)
+def test_the_records_are_the_python_records_of_the_same_samples(name, overrides):
+    """The C++ recording against the Python Recorder on the native run's own samples: the same numbers to the
+    rhs test's 1e-12 relative (tests/test_native_loop.py), every series and monitor."""
+    from uvms_pin.simulation import ClosedLoop, Plant
+    from uvms_pin.simulation.record import Recorder
+
+    scenario = load_scenario(bundled("scenarios", name + ".toml"), overrides)
+    native = scenario.run(duration=30.0, progress=False)
+    assert native.info.engine == "native"
+    loop = ClosedLoop(Plant(scenario.robot), scenario.controller, native.q[0])
+    integral = [native.monitors[f"z:{i}"] for i in range(scenario.controller.state_size)]
+    states = np.c_[native.zeta, np.array(integral).T.reshape(native.t.size, -1)]
+    python = Recorder(loop).series(native.t, native.q, states)
+    for series in ("eta", "p_e", "tau", "V"):
+        scale = np.max(np.abs(python[series]))
+        assert np.max(np.abs(getattr(native, series) - python[series])) <= 1e-12 * scale, series
+    assert list(native.monitors) == list(python["monitors"])
+    for monitor, values in python["monitors"].items():
+        scale = max(np.max(np.abs(values)), 1e-300)
+        assert np.max(np.abs(native.monitors[monitor] - values)) <= 1e-12 * scale, monitor
+
+
+def test_two_native_runs_are_bit_for_bit_the_same():
+    scenario = load_scenario(bundled("scenarios", "odin_3d.toml"))
+    first, second = (scenario.run(duration=20.0, progress=False) for _ in range(2))
+    for name in ("t", "q", "eta", "p_e", "zeta", "tau", "V"):
+        assert np.array_equal(getattr(first, name), getattr(second, name))
+    assert all(np.array_equal(first.monitors[k], second.monitors[k]) for k in first.monitors)
+    assert first.entry_times == second.entry_times and first.n_rhs == second.n_rhs
+
+
+def test_a_run_the_native_loop_does_not_cover_falls_back_and_says_why():
+    scenario = load_scenario(bundled("scenarios", "paper_square_thrusters.toml"))
+    result = scenario.run(duration=0.5, progress=False)
+    assert result.info.engine == "python" and "actuation" in result.info.engine_fallback
+    assert "python engine" in repr(result)
+    from uvms_pin.report import summary
+
+    assert "the Python path ran: an actuation" in summary(result)
+
+
+def test_the_python_engine_when_asked():
+    scenario = load_scenario(bundled("scenarios", "paper_square.toml"))
+    result = scenario.run(duration=0.5, progress=False, engine="python")
+    assert result.info.engine == "python" and result.info.engine_fallback is None
+
+
+def test_an_unknown_engine_is_refused():
+    from uvms_pin.errors import StateError
+
+    scenario = load_scenario(bundled("scenarios", "paper_square.toml"))
+    with pytest.raises(StateError, match="engine"):
+        scenario.run(duration=0.5, progress=False, engine="fortran")
+
+
+def test_an_implicit_method_runs_scipy_over_the_native_rhs():
+    scenario = load_scenario(bundled("scenarios", "paper_square.toml"), {"simulation.method": "Radau"})
+    native = scenario.run(duration=20.0, progress=False)
+    python = scenario.run(duration=20.0, progress=False, engine="python")
+    assert native.info.engine == "native"
+    # the same scipy steps over rates equal to 1e-12: the runs agree far inside the integration tolerance
+    assert np.max(np.abs(native.q - python.q)) < 1e-6
+    assert list(native.monitors) == list(python.monitors)
+
+
+def test_a_diverging_native_run_ends_as_the_python_run_does():
+    """The speed bound, on accepted steps: the same error, at nearly the same time."""
+    from uvms_pin.errors import SimulationError
+
+    scenario = load_scenario(bundled("scenarios", "paper_square.toml"), {"simulation.max_speed": 0.05})
+    times = {}
+    for engine in ("native", "python"):
+        with pytest.raises(SimulationError, match=r"diverged at t = .* \|zeta\| > 0\.05") as caught:
+            scenario.run(duration=20.0, progress=False, engine=engine)
+        assert caught.value.field == "zeta"
+        times[engine] = float(str(caught.value).split("t = ")[1].split(" s")[0])
+    assert abs(times["native"] - times["python"]) < ENTRY_TIME
+
+
+def test_a_run_that_turns_past_the_rebase_angle_is_the_python_run():
+    """The vehicle yaws by 2.5 rad: the tangent coordinates re-base on the way (at 1 rad), in C++ and in
+    Python, and the runs still agree."""
+    from uvms_pin import RegionController, simulate
+    from uvms_pin.regions import Box, Sphere
+
+    scenario = load_scenario(bundled("scenarios", "odin_3d.toml"))
+    robot = scenario.robot
+    controller = RegionController(
+        robot,
+        vehicle=[Box([2.5], [0.05], ("psi",), 200.0, "heading"), Sphere([0.0, 0.0, 0.5], 0.3, gain=5.0)],
+        end_effector=[Sphere([0.0, 0.0, 0.5], 3.0, gain=1.0, name="near")],
+        damping=[60.0, 0.5],
+    )
+    native, python = (
+        simulate(robot, controller, scenario.q0, None, 60.0, progress=False, engine=engine)
+        for engine in ("native", "python")
+    )
+    assert native.info.engine == "native"
+    assert abs(native.eta[-1, 5] - 2.5) < 0.06  # turned into the heading band
+    assert abs(native.entry_times["vehicle:heading"] - python.entry_times["vehicle:heading"]) < ENTRY_TIME
+    assert np.max(np.abs(native.eta[-1] - python.eta[-1])) < POSITION
+
+
+def test_an_entry_is_into_the_region_itself_not_its_margin():
+    """With a margin the potential starts inside the region, but entry is crossing the region's own boundary
+    (Region.boundary), on both engines."""
+    from uvms_pin import RegionController, simulate
+    from uvms_pin.regions import Box
+
+    scenario = load_scenario(bundled("scenarios", "paper_square.toml"))
+    c = scenario.controller
+    regions = [
+        [Box(r.center, r.half_widths, ("x", "z"), r.objectives[0].gain, r.name, margin=0.03) for r in s.regions]
+        for s in c.region_sets
+    ]
+    controller = RegionController(scenario.robot, vehicle=regions[0], end_effector=regions[1], damping=c.damping)
+    native, python = (
+        simulate(scenario.robot, controller, scenario.q0, None, 600.0, progress=False, engine=engine)
+        for engine in ("native", "python")
+    )
+    assert native.info.engine == "native"
+    for region, time in python.entry_times.items():
+        assert np.isfinite(time) and abs(native.entry_times[region] - time) < ENTRY_TIME
