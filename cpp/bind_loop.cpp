@@ -6,6 +6,8 @@
 #include <nanobind/stl/function.h>
 #include <nanobind/stl/vector.h>
 
+#include "actuation.hpp"
+#include "currents.hpp"
 #include "dop853.hpp"
 #include "loop.hpp"
 #include "run.hpp"
@@ -78,7 +80,8 @@ nb::dict run_result(RunResult &&result) {
   out["V"] = VectorX(Eigen::Map<const VectorX>(result.V.data(), n));
   for (const auto &[name, values] : {std::pair{"q", &result.q}, std::pair{"states", &result.states},
                                      std::pair{"eta", &result.eta}, std::pair{"p_e", &result.p_e},
-                                     std::pair{"tau", &result.tau}, std::pair{"monitors", &result.monitors}})
+                                     std::pair{"tau", &result.tau}, std::pair{"monitors", &result.monitors},
+                                     std::pair{"actuators", &result.actuators}})
     out[name] = table(*values, n);
   return out;
 }
@@ -106,9 +109,10 @@ void bind_loop(nb::module_ &m) {
            nb::arg("box_upper"), nb::arg("box_gain"), nb::arg("box_shape"));
 
   nb::class_<ClosedLoop>(m, "ClosedLoop", "The closed loop under the region controller (cpp/loop.hpp).")
-      .def(nb::init<Plant &, RegionLaw, int, const In &, Plant *>(), nb::arg("plant"), nb::arg("law"),
-           nb::arg("end_effector_frame"), nb::arg("q_ref"), nb::arg("compensator").none() = nullptr,
-           nb::keep_alive<1, 2>(), nb::keep_alive<1, 6>())
+      .def(nb::init<Plant &, RegionLaw, int, const In &, Plant *, const Current *, Actuation *>(), nb::arg("plant"),
+           nb::arg("law"), nb::arg("end_effector_frame"), nb::arg("q_ref"), nb::arg("compensator").none() = nullptr,
+           nb::arg("current").none() = nullptr, nb::arg("actuation").none() = nullptr, nb::keep_alive<1, 2>(),
+           nb::keep_alive<1, 6>(), nb::keep_alive<1, 7>(), nb::keep_alive<1, 8>())
       .def_prop_ro("size", &ClosedLoop::size)
       .def_rw("n_rhs", &ClosedLoop::n_rhs)
       .def_prop_rw(

@@ -26,11 +26,15 @@ Matrix3 vehicle_rotation(const In &q) { return Eigen::Quaterniond(q[6], q[3], q[
 
 }  // namespace
 
-ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, const In &q_ref, Plant *compensator)
+ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, const In &q_ref, Plant *compensator,
+                       const Current *current, Actuation *actuation)
     : plant_(plant),
       compensator_(compensator),
+      current_(current),
+      actuation_(actuation),
       law_(std::move(law)),
       nv_(plant.nv()),
+      rotors_(2 * nv_ + (law_.integral ? 12 : 0)),
       own_(plant.model()),
       own_fluid_(plant.fluid_model()) {
   const pinocchio::Model &model = plant_.model();
@@ -41,6 +45,8 @@ ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, cons
   if (law_.damping.size() != nv_) throw InputError("damping", "does not have nv entries");
   if (compensator_ != nullptr && (compensator_->nq() != model.nq || compensator_->nv() != nv_))
     throw InputError("compensator", "does not have the plant's configuration and velocity sizes");
+  if (actuation_ != nullptr && actuation_->nv() != nv_)
+    throw InputError("actuation", "is not for a robot of the plant's velocity size");
   const JointBand &box = law_.box;
   const std::size_t bands = box.q_index.size();
   for (const auto *size : {&box.center, &box.half_width, &box.lower, &box.upper})
@@ -158,13 +164,28 @@ void ClosedLoop::torque(const In &q, const In &zeta, const double *z, const Task
   }
 }
 
-void ClosedLoop::rhs(double, const double *y, double *dy) {
+void ClosedLoop::prepare(double t, const In &q, const In &zeta) {
+  if (current_ == nullptr)
+    plant_.prepare(q, zeta, nullptr, cancels());
+  else
+    plant_.prepare(q, zeta, *current_, t, cancels());
+}
+
+const VectorX &ClosedLoop::actuate(const double *rotors) {
+  if (actuation_ == nullptr) return tau_;
+  // ClosedLoop.actuate: the law's force allocated and commanded, then what the rotors deliver
+  actuation_->command(tau_, command_);
+  actuation_->respond(Eigen::Map<const VectorX>(rotors, rotor_size()), command_, response_);
+  return response_.tau;
+}
+
+void ClosedLoop::rhs(double t, const double *y, double *dy) {
   ++n_rhs;
   const Eigen::Index n = size();
   configuration(y, q_);
   zeta_ = Eigen::Map<const VectorX>(y + nv_, nv_);
   try {
-    plant_.prepare(q_, zeta_, nullptr, cancels());
+    prepare(t, q_, zeta_);
   } catch (const InputError &) {  // a trial stage's state that is no state: the step is rejected
     std::fill(dy, dy + n, std::numeric_limits<double>::quiet_NaN());
     return;
@@ -172,9 +193,10 @@ void ClosedLoop::rhs(double, const double *y, double *dy) {
   const double *z = law_.integral ? y + 2 * nv_ : nullptr;
   task_space(q_, plant_.data(), law_.attitude, task_);
   torque(q_, zeta_, z, task_, tau_, gradient_);
-  Eigen::Map<VectorX>(dy + nv_, nv_) = plant_.accelerate(tau_);
+  Eigen::Map<VectorX>(dy + nv_, nv_) = plant_.accelerate(actuate(y + rotors_));
   pinocchio::dDifference(plant_.model(), q_ref_, q_, d_difference_, pinocchio::ARG1);
   Eigen::Map<VectorX>(dy, nv_).noalias() = d_difference_ * zeta_;
+  if (actuation_ != nullptr) Eigen::Map<VectorX>(dy + rotors_, rotor_size()) = response_.rate;
   if (z == nullptr) return;
   // RegionController.state_rate: z_dot = Gamma grad P, zero where |z_i| is at its bound and would grow
   for (int i = 0; i < 12; ++i) {

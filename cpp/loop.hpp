@@ -1,14 +1,18 @@
 // The closed loop of uvms_pin/simulation/loop.py under the paper's region controller
-// (uvms_pin/controller/region.py), without actuation, in still water: its right-hand side in one call.
+// (uvms_pin/controller/region.py), in still water or a native current (currents.hpp), with the controller's
+// force applied as it is or through a thrusters' actuation (actuation.hpp): its right-hand side in one call.
 //
-// The state is y = [delta (nv), zeta (nv), z (12, with integral action)], integrated on the configuration
-// manifold as loop.py does: q = integrate(q_ref, delta), delta_dot = dDifference(q_ref, q, ARG1) zeta.
+// The state is y = [delta (nv), zeta (nv), z (12, with integral action), rotor states (with an actuation)],
+// integrated on the configuration manifold as loop.py does: q = integrate(q_ref, delta),
+// delta_dot = dDifference(q_ref, q, ARG1) zeta.
 // The law is eq. (23) with the regions' potentials (cpp/regions.cpp), the joint box of the joints' limits
 // (uvms_pin/controller/joint_box.py) and the region integral z_dot = Gamma grad P, projected at |z_i| = z_max.
 #pragma once
 
 #include <vector>
 
+#include "actuation.hpp"
+#include "currents.hpp"
 #include "dop853.hpp"
 #include "plant.hpp"
 #include "regions.hpp"
@@ -49,18 +53,26 @@ struct TaskSpace {
 class ClosedLoop : public System {
  public:
   // `compensator`: the plant whose g(eta, q) the law compensates, if not this one (a robustness study's
-  // nominal model; RegionController's gravity_compensation=<Robot>); null for this plant's.
-  ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, const In &q_ref, Plant *compensator = nullptr);
+  // nominal model; RegionController's gravity_compensation=<Robot>); null for this plant's. `current`: the
+  // water's motion, null for still water. `actuation`: the thrusters between the law and the plant (the
+  // law's force allocated, commanded, and delivered by the rotors, whose states join y), null for none.
+  // The loop keeps the three by reference: they outlive it.
+  ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, const In &q_ref, Plant *compensator = nullptr,
+             const Current *current = nullptr, Actuation *actuation = nullptr);
 
-  Eigen::Index size() const override { return 2 * nv_ + (law_.integral ? 12 : 0); }
+  Eigen::Index size() const override { return rotors_ + rotor_size(); }
+  // the offset of the rotor states in y, and their count
+  Eigen::Index rotors() const { return rotors_; }
+  Eigen::Index rotor_size() const { return actuation_ == nullptr ? 0 : actuation_->state_size(); }
+  const Actuation *actuation() const { return actuation_; }
   Eigen::Index nv() const { return nv_; }
   const RegionLaw &law() const { return law_; }
   Plant &plant() { return plant_; }
   Eigen::Index nq() const { return q_.size(); }
 
   // dy/dt at (t, y) (loop.py's ClosedLoop.rhs). A y whose configuration is no state (not finite, too far, a
-  // quaternion off unit norm) gets a NaN rate, so that the integrator rejects the step; a singular M or a
-  // rate that is not finite raises InputError.
+  // quaternion off unit norm) gets a NaN rate, so that the integrator rejects the step; a singular M, a rate
+  // or a force that is not finite raises InputError, an allocation ProxQP left unsolved AllocationFailed.
   void rhs(double t, const double *y, double *dy) override;
   long n_rhs = 0;
 
@@ -80,28 +92,44 @@ class ClosedLoop : public System {
   // evaluation of the plant (prepare) whose task space is `task`; z the integral (null without). With the
   // plant's own exact compensation (cancels()), tau leaves g_c = g out, as the plant's n then does.
   void torque(const In &q, const In &zeta, const double *z, const TaskSpace &task, VectorX &tau, Vector12 &gradient);
-  // The law compensates the plant's own g exactly: the loop then leaves g out of both tau and n, so that it
-  // cancels exactly, as it does on the Python path (whose g and n share Pinocchio's gravity passes).
-  bool cancels() const { return law_.compensate && compensator_ == nullptr; }
+  // The law compensates the plant's own g exactly and its force reaches the plant as it is: the loop then
+  // leaves g out of both tau and n, so that it cancels exactly, as it does on the Python path (whose g and n
+  // share Pinocchio's gravity passes). Through an actuation the force is allocated with its g, so g stays.
+  bool cancels() const { return law_.compensate && compensator_ == nullptr && actuation_ == nullptr; }
   // The joint box's P_J (J), and dP_J/dq_i added to `force` (nv,) on the joint rows; per band, P_i in `parts`.
   double joint_potential(const In &q, VectorX &force, std::vector<double> *parts) const;
   // g(eta, q) (nv,): gravity and buoyancy, from the loop's own working memory (the dry share kept apart).
   const VectorX &gravity(const In &q);
 
   // What a run keeps at one sample (cpp/record.cpp; uvms_pin/simulation/record.py with
-  // RegionController.record): eta, p_e (6,), tau (nv,), V, and the monitors in monitor_count() entries:
-  // dV/dt predicted, |grad P|, |J^T grad P|, P:joint limits (with the box), each objective's f and P (the
-  // vehicle's, then the end effector's), z (12, with integral action).
-  void record(const In &q, const In &zeta, const double *z, double *eta, double *p_e, double *tau, double &V,
-              double *monitors);
+  // RegionController.record) at time t and configuration q, from y without delta (`state`: zeta, z, the
+  // rotor states): eta, p_e (6,), tau (nv,: the force that reached the plant), V, the monitors in
+  // monitor_count() entries (dV/dt predicted, |grad P|, |J^T grad P|, P:joint limits (with the box), each
+  // objective's f and P (the vehicle's, then the end effector's), z (12, with integral action), the current
+  // at the vehicle (3, NED, in a current)), and with an actuation actuator_count() entries: the force
+  // requested (nv), the commands (m), the thrusts delivered (m) and 1 if the allocation saturated, else 0.
+  void record(double t, const In &q, const double *state, double *eta, double *p_e, double *tau, double &V,
+              double *monitors, double *actuators);
   Eigen::Index monitor_count() const;
+  Eigen::Index actuator_count() const;
 
  private:
+  // the plant's evaluation at (q, zeta), in the loop's current at t if it has one
+  void prepare(double t, const In &q, const In &zeta);
+  // the force that reaches the plant for the law's tau_ (tau_ itself without an actuation), and with one the
+  // rotor states' rates in response_.rate
+  const VectorX &actuate(const double *rotors);
+
   Plant &plant_;
   Plant *compensator_;
+  const Current *current_;
+  Actuation *actuation_;
   RegionLaw law_;
   pinocchio::FrameIndex frame_;
-  Eigen::Index nv_;
+  Eigen::Index nv_, rotors_;
+  Command command_;
+  Response response_;
+  FlowRows vehicle_flow_;  // the current at the vehicle, for the record
   VectorX q_ref_, q_, zeta_, tau_, gravity_, compensation_, dry_gravity_, box_force_;
   Vector12 gradient_;
   Eigen::MatrixXd d_difference_;

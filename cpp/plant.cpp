@@ -147,12 +147,16 @@ void Plant::place_bodies() {
   }
 }
 
-void Plant::all_terms(const In &q, const In &zeta, const Current &current, double t) {
+FlowView Plant::current_rows(const Current &current, double t) {
   if (!std::isfinite(t)) throw InputError("t", "is not a finite time");
-  rigid_terms(q, zeta);
   place_bodies();
   current.rows(t, centres_, rows_);
-  const FlowView flow = rows_.view();
+  return rows_.view();
+}
+
+void Plant::all_terms(const In &q, const In &zeta, const Current &current, double t) {
+  rigid_terms(q, zeta);
+  const FlowView flow = current_rows(current, t);
   add_fluid_terms(fluid_, blocks_, fluid_model_.gravity.linear(), &flow, mass_, force_);
 }
 
@@ -169,17 +173,32 @@ const VectorX &Plant::forward_dynamics(const In &q, const In &zeta, const In &ta
   return accelerate(tau);
 }
 
-void Plant::prepare(const In &q, const In &zeta, const FlowView *flow, bool weightless) {
-  check_state(q, &zeta, nullptr);
+Vector3 Plant::buoyancy(bool weightless) const {
+  return weightless ? Vector3::Zero() : Vector3(fluid_model_.gravity.linear());
+}
+
+void Plant::weighed_terms(const In &q, const In &zeta, bool weightless) {
   if (!weightless) {
-    all_terms(q, zeta, flow);
+    rigid_terms(q, zeta);
     return;
   }
   const pinocchio::Motion gravity = model_.gravity;
   model_.gravity.setZero();
   rigid_terms(q, zeta);
   model_.gravity = gravity;
-  add_fluid_terms(fluid_, blocks_, Vector3::Zero(), flow, mass_, force_);
+}
+
+void Plant::prepare(const In &q, const In &zeta, const FlowView *flow, bool weightless) {
+  check_state(q, &zeta, nullptr);
+  weighed_terms(q, zeta, weightless);
+  add_fluid_terms(fluid_, blocks_, buoyancy(weightless), flow, mass_, force_);
+}
+
+void Plant::prepare(const In &q, const In &zeta, const Current &current, double t, bool weightless) {
+  check_state(q, &zeta, nullptr);
+  weighed_terms(q, zeta, weightless);
+  const FlowView flow = current_rows(current, t);
+  add_fluid_terms(fluid_, blocks_, buoyancy(weightless), &flow, mass_, force_);
 }
 
 const VectorX &Plant::forward_dynamics(const In &q, const In &zeta, const In &tau, const Current &current,

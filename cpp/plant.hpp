@@ -119,6 +119,8 @@ class Plant {
   // M and n, leaving the placements and WORLD Jacobians of CRBA in data(); `accelerate` solves with them.
   // `weightless`: n without g (no gravity, no buoyancy), for a force that leaves g out too.
   void prepare(const In &q, const In &zeta, const FlowView *flow, bool weightless = false);
+  // The same in a native current at time t (s): its rows at the body centres of q.
+  void prepare(const In &q, const In &zeta, const Current &current, double t, bool weightless = false);
   const VectorX &accelerate(const In &tau);
   const pinocchio::Model &model() const { return model_; }
   const pinocchio::Model &fluid_model() const { return fluid_model_; }
@@ -148,6 +150,10 @@ class Plant {
   void all_terms(const In &q, const In &zeta, const FlowView *flow);
   // all_terms in a native current: its rows at the centres placed by rigid_terms' kinematics.
   void all_terms(const In &q, const In &zeta, const Current &current, double t);
+  // rigid_terms, without gravity if `weightless` (prepare's)
+  void weighed_terms(const In &q, const In &zeta, bool weightless);
+  Vector3 buoyancy(bool weightless) const;  // the fluid model's gravity (the buoyancy's), zero if weightless
+  FlowView current_rows(const Current &current, double t);  // the current's rows_ at the bodies of rigid_terms
   void place_bodies();  // centres_ from the placements of the last rigid_terms
   const In at_origin(const In &q);  // q with the vehicle at the earth origin (position_ keeps where it was)
 

@@ -1,5 +1,6 @@
 // One concern: what a run keeps at each sample (loop.hpp's ClosedLoop::record), as
 // uvms_pin/simulation/record.py's Recorder and RegionController.record compute it.
+#include <algorithm>
 #include <cmath>
 
 #include "loop.hpp"
@@ -8,12 +9,19 @@ namespace uvms_native {
 
 Eigen::Index ClosedLoop::monitor_count() const {
   const auto objectives = static_cast<Eigen::Index>(law_.vehicle.d.size() + law_.end_effector.d.size());
-  return 3 + (law_.joint_box ? 1 : 0) + 2 * objectives + (law_.integral ? 12 : 0);
+  return 3 + (law_.joint_box ? 1 : 0) + 2 * objectives + (law_.integral ? 12 : 0) + (current_ != nullptr ? 3 : 0);
 }
 
-void ClosedLoop::record(const In &q, const In &zeta, const double *z, double *eta, double *p_e, double *tau,
-                        double &V, double *monitors) {
-  plant_.prepare(q, zeta, nullptr, cancels());
+Eigen::Index ClosedLoop::actuator_count() const {
+  return actuation_ == nullptr ? 0 : nv_ + 2 * actuation_->n_thrusters() + 1;
+}
+
+void ClosedLoop::record(double t, const In &q, const double *state, double *eta, double *p_e, double *tau,
+                        double &V, double *monitors, double *actuators) {
+  // the state without delta: zeta, then z (with integral action), then the rotors (with an actuation)
+  const Eigen::Map<const VectorX> zeta(state, nv_);
+  const double *z = law_.integral ? state + nv_ : nullptr;
+  prepare(t, q, zeta);
   pinocchio::Data &data = plant_.data();
   // the record's task space has every angle (Terms.eta, Terms.J); the law's, only if a region reads one
   // (task_space without the attitude is this one with the angles and their rows zero)
@@ -25,10 +33,19 @@ void ClosedLoop::record(const In &q, const In &zeta, const double *z, double *et
     task_.J.middleRows<3>(3).setZero();
     task_.J.bottomRows<3>().setZero();
   }
-  // the force the plant received
+  // the force the plant received (ClosedLoop.applied): the law's, or what the thrusters delivered of it
   torque(q, zeta, z, task_, tau_, gradient_);
+  const VectorX &applied = actuate(state + rotors_ - nv_);
   gravity(q);  // g, and its dry share for the mass-rate power
-  Eigen::Map<VectorX>(tau, nv_) = cancels() ? VectorX(tau_ + gravity_) : tau_;
+  Eigen::Map<VectorX>(tau, nv_) = cancels() ? VectorX(applied + gravity_) : applied;
+  if (actuation_ != nullptr) {  // record.py's actuator series: requested, commands, thrusts, saturated
+    const Eigen::Index m = actuation_->n_thrusters();
+    Eigen::Map<VectorX>(actuators, nv_) = tau_;
+    Eigen::Map<VectorX>(actuators + nv_, m) = command_.commands;
+    Eigen::Map<VectorX>(actuators + nv_ + m, m) = response_.thrusts;
+    const auto &saturated = command_.saturated;
+    actuators[nv_ + 2 * m] = std::find(saturated.begin(), saturated.end(), true) != saturated.end() ? 1.0 : 0.0;
+  }
   Eigen::Map<Vector6>{eta} = full_task_.eta;
   Eigen::Map<Vector6>{p_e} = full_task_.p_e;
   const QuadraticStack &vehicle = law_.vehicle, &end_effector = law_.end_effector;
@@ -53,7 +70,7 @@ void ClosedLoop::record(const In &q, const In &zeta, const double *z, double *et
   V = kinetic + P_V + P_M + P_J;
   const VectorX pull = full_task_.J.transpose() * gradient + box_force_;
   Eigen::Index i = 0;
-  monitors[i++] = zeta.dot(tau_ - plant_.bias()) + mass_rate + gradient.dot(full_task_.J * zeta) + box_force_.dot(zeta);
+  monitors[i++] = zeta.dot(applied - plant_.bias()) + mass_rate + gradient.dot(full_task_.J * zeta) + box_force_.dot(zeta);
   monitors[i++] = std::hypot(gradient.norm(), box_force_.norm());
   monitors[i++] = pull.norm();
   if (law_.joint_box) monitors[i++] = P_J;
@@ -63,6 +80,10 @@ void ClosedLoop::record(const In &q, const In &zeta, const double *z, double *et
   }
   if (z != nullptr)
     for (int k = 0; k < 12; ++k) monitors[i++] = z[k];
+  if (current_ == nullptr) return;
+  // record.py: the current's velocity at the vehicle's origin, eta[:3] (CURRENT_MONITORS)
+  current_->rows(t, {full_task_.eta.head<3>()}, vehicle_flow_);
+  for (int k = 0; k < 3; ++k) monitors[i++] = vehicle_flow_.velocity(0, k);
 }
 
 }  // namespace uvms_native

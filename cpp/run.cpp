@@ -102,12 +102,13 @@ class Recording {
     out.states.reserve(samples * n);
     out.tau.reserve(samples * nv);
     out.monitors.reserve(samples * static_cast<std::size_t>(loop.monitor_count()));
+    out.actuators.reserve(samples * static_cast<std::size_t>(loop.actuator_count()));
   }
 
   // Keep the sample (t, y); false if y is not finite (the run then ends as the Python path's does).
   bool add(double t, const VectorX &y) {
     if (!y.allFinite()) return false;
-    const Eigen::Index nv = loop_.nv(), rest = y.size() - nv;
+    const Eigen::Index nv = loop_.nv();
     loop_.configuration(y.data(), q_);
     out_.t.push_back(t);
     out_.q.insert(out_.q.end(), q_.data(), q_.data() + q_.size());
@@ -118,10 +119,12 @@ class Recording {
     out_.tau.resize(static_cast<std::size_t>(nv) * (at + 1));
     out_.V.resize(at + 1);
     const auto m = static_cast<std::size_t>(loop_.monitor_count());
+    const auto a = static_cast<std::size_t>(loop_.actuator_count());
     out_.monitors.resize(m * (at + 1));
-    const double *z = rest > nv ? y.data() + 2 * nv : nullptr;
-    loop_.record(q_, Eigen::Map<const VectorX>(y.data() + nv, nv), z, &out_.eta[6 * at], &out_.p_e[6 * at],
-                 &out_.tau[static_cast<std::size_t>(nv) * at], out_.V[at], &out_.monitors[m * at]);
+    out_.actuators.resize(a * (at + 1));
+    loop_.record(t, q_, y.data() + nv, &out_.eta[6 * at], &out_.p_e[6 * at],
+                 &out_.tau[static_cast<std::size_t>(nv) * at], out_.V[at], out_.monitors.data() + m * at,
+                 out_.actuators.data() + a * at);
     return true;
   }
 

@@ -39,8 +39,9 @@ struct RunResult {
   VectorX y_end;                   // the state there (for an error's report)
   double rest_time = std::numeric_limits<double>::quiet_NaN();
   std::vector<double> entry;
-  // the samples, row by row: t, q (nq), y without delta (nv + k), eta, p_e (6), tau (nv), V, monitors
-  std::vector<double> t, q, states, eta, p_e, tau, V, monitors;
+  // the samples, row by row: t, q (nq), y without delta (nv + k + r), eta, p_e (6), tau (nv), V, monitors,
+  // actuators (ClosedLoop::record)
+  std::vector<double> t, q, states, eta, p_e, tau, V, monitors, actuators;
   long n_rhs = 0;
 };
 

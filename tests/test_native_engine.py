@@ -9,20 +9,40 @@ at most that global error, two orders below the bounds. An entry time is a
 root of a smooth condition on that solution: it moves by the position
 error over the approach speed, far below 0.01 s. Measured on the five
 scenarios: entry times within 1.2e-8 s, final positions within 1.6e-8 m.
+The same holds in a current and through the thrusters, whose right-hand
+sides agree to 1e-12 too (tests/test_native_loop.py).
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_native_loop import native_scenarios
+from test_native_loop import THRUSTER_SCENARIOS, native_scenarios
 
+from uvms_pin import simulate
+from uvms_pin.currents import GaussMarkov, Process, Profile, Uniform
 from uvms_pin.resources import bundled
 from uvms_pin.scenario import load_scenario
+from uvms_pin.simulation import ClosedLoop, Plant
+from uvms_pin.simulation.record import Recorder
 
 ENTRY_TIME = 0.01
 POSITION = 1e-4
 _RUNS: dict = {}
+#: currents of a tenth of the vehicle's speed, in which paper_square still enters its regions: steady, in
+#: depth (over the run's depths), and UUV Simulator's, drawn every 5 s over the whole run
+RUN_CURRENTS = {
+    "uniform": lambda: Uniform([0.06, -0.04, 0.01]),
+    "profile": lambda: Profile([0.0, 5.0, 10.0], [[0.06, 0.0, 0.0], [0.03, 0.03, 0.0], [-0.03, 0.02, 0.01]]),
+    "gauss_markov": lambda: GaussMarkov(
+        Process(0.06, 0.0, 0.1, mu=0.05, noise=0.02),
+        Process(0.3, -np.pi, np.pi, mu=0.05, noise=0.3),
+        Process(0.0, -0.2, 0.2, mu=0.05, noise=0.1),
+        seed=11,
+        step=5.0,
+        duration=600.0,
+    ),
+}
 
 
 def runs(name: str):
@@ -33,9 +53,8 @@ def runs(name: str):
     return _RUNS[name]
 
 
-@pytest.mark.parametrize("name", native_scenarios())
-def test_a_native_run_is_the_python_run(name):
-    native, python = runs(name)
+def assert_same_run(native, python):
+    """Issue 17's bounds on the entry times and final positions, and the same series, sample for sample."""
     assert native.info.engine == "native" and native.info.engine_fallback is None
     assert python.info.engine == "python"
     assert set(native.entry_times) == set(python.entry_times)
@@ -50,6 +69,79 @@ def test_a_native_run_is_the_python_run(name):
     assert list(native.monitors) == list(python.monitors)
     for series in ("q", "eta", "p_e", "zeta", "tau", "V"):
         assert getattr(native, series).shape == getattr(python, series).shape
+    assert list(native.actuators) == list(python.actuators)
+    for series, values in python.actuators.items():
+        assert native.actuators[series].shape == values.shape
+
+
+@pytest.mark.parametrize("name", native_scenarios())
+def test_a_native_run_is_the_python_run(name):
+    assert_same_run(*runs(name))
+
+
+def current_runs(flow: str):
+    """paper_square in the current, natively and on the Python path (made once), and the current."""
+    key = "current:" + flow
+    if key not in _RUNS:
+        scenario, current = load_scenario(bundled("scenarios", "paper_square.toml")), RUN_CURRENTS[flow]()
+        robot, controller, q0 = scenario.robot, scenario.controller, scenario.q0
+        results = [
+            simulate(robot, controller, q0, None, 600.0, progress=False, current=current, engine=engine)
+            for engine in ("native", "python")
+        ]
+        _RUNS[key] = current, *results
+    return _RUNS[key]
+
+
+@pytest.mark.parametrize("flow", list(RUN_CURRENTS))
+def test_a_native_run_in_a_current_is_the_python_run(flow):
+    _, native, python = current_runs(flow)
+    assert_same_run(native, python)
+    assert all(np.isfinite(time) for time in native.entry_times.values())  # the current does not keep it out
+    assert native.current is not None and python.current is not None
+
+
+def python_records(robot, controller, native, current=None, actuation=None) -> dict:
+    """The Python Recorder's series on the native run's own samples (y without delta: zeta, z, rotors)."""
+    loop = ClosedLoop(Plant.checked(robot, current, actuation), controller, native.q[0])
+    integral = [native.monitors[f"z:{i}"] for i in range(controller.state_size)]
+    rotors = native.actuators.get("rotors", np.zeros((native.t.size, 0)))
+    states = np.c_[native.zeta, np.array(integral).T.reshape(native.t.size, -1), rotors]
+    return Recorder(loop).series(native.t, native.q, states)
+
+
+def assert_same_records(native, python: dict):
+    """Every series, monitor and actuator series to the rhs test's 1e-12 of its scale (tests/test_native_loop.py)."""
+    for series in ("eta", "p_e", "tau", "V"):
+        scale = np.max(np.abs(python[series]))
+        assert np.max(np.abs(getattr(native, series) - python[series])) <= 1e-12 * scale, series
+    for kind, expected in (("monitors", python["monitors"]), ("actuators", python["actuators"])):
+        got = getattr(native, kind)
+        assert list(got) == list(expected), kind
+        for name, values in expected.items():
+            scale = max(np.max(np.abs(values)), 1e-300)
+            assert np.max(np.abs(got[name] - values)) <= 1e-12 * scale, name
+
+
+@pytest.mark.parametrize("flow", list(RUN_CURRENTS))
+def test_the_records_in_a_current_are_the_python_records(flow):
+    """The current at the vehicle (CURRENT_MONITORS) and the in-current n of dV/dt predicted included."""
+    current, native, _ = current_runs(flow)
+    scenario = load_scenario(bundled("scenarios", "paper_square.toml"))
+    assert_same_records(native, python_records(scenario.robot, scenario.controller, native, current))
+
+
+@pytest.mark.parametrize("name", THRUSTER_SCENARIOS)
+def test_the_records_through_the_thrusters_are_the_python_records(name):
+    """The actuator series (tau requested, unrealised, commands, thrusts, rotors, saturated) too; the bounded
+    allocation's ProxQP solutions agree far inside 1e-12 of the thrust scale (test_native_loop's docstring)."""
+    scenario = load_scenario(bundled("scenarios", name + ".toml"))
+    native, _ = runs(name)
+    # the allocation's bounded stages ran on paper_square's and paper_circle's approach (paper_repulsive's
+    # gentler one stays within the thrusters' ranges, on the pseudo-inverse)
+    assert native.actuators["saturated"].any() == (name != "paper_repulsive_thrusters")
+    actuation = scenario.options["actuation"]
+    assert_same_records(native, python_records(scenario.robot, scenario.controller, native, None, actuation))
 
 
 @pytest.mark.parametrize(
@@ -90,14 +182,26 @@ def test_two_native_runs_are_bit_for_bit_the_same():
     assert first.entry_times == second.entry_times and first.n_rhs == second.n_rhs
 
 
-def test_a_run_the_native_loop_does_not_cover_falls_back_and_says_why():
+def test_two_native_runs_through_the_thrusters_are_bit_for_bit_the_same():
     scenario = load_scenario(bundled("scenarios", "paper_square_thrusters.toml"))
-    result = scenario.run(duration=0.5, progress=False)
-    assert result.info.engine == "python" and "actuation" in result.info.engine_fallback
-    assert "python engine" in repr(result)
+    first, second = (scenario.run(duration=60.0, progress=False) for _ in range(2))
+    assert first.info.engine == "native"
+    for name in ("t", "q", "eta", "p_e", "zeta", "tau", "V"):
+        assert np.array_equal(getattr(first, name), getattr(second, name))
+    assert all(np.array_equal(first.actuators[k], second.actuators[k]) for k in first.actuators)
+    assert first.entry_times == second.entry_times and first.n_rhs == second.n_rhs
+
+
+def test_a_run_the_native_loop_does_not_cover_falls_back_and_says_why(rng):
+    from test_native import Linear
+
     from uvms_pin.report import summary
 
-    assert "the Python path ran: an actuation" in summary(result)
+    scenario = load_scenario(bundled("scenarios", "paper_square.toml"))
+    result = simulate(scenario.robot, scenario.controller, scenario.q0, None, 0.5, progress=False, current=Linear(rng))
+    assert result.info.engine == "python" and "current without a native twin" in result.info.engine_fallback
+    assert "python engine" in repr(result)
+    assert "the Python path ran: a current without a native twin" in summary(result)
 
 
 def test_the_python_engine_when_asked():

@@ -12,12 +12,23 @@ weight, 2.5e4 N on the work-class ROV) stays, and the Bravo's light wrist
 (cond(M) ~ 6e6) turns it into acceleration. Measured over 250 seeded
 states: at most 8e-15 of the largest rate on ODIN, 4.3e-13 on
 workclass_bravo; 1e-12 holds both.
+
+In a current the plant's rows come from the native twin of the current,
+which agrees with the Python current to the last bit (tests/test_native.py),
+so the same bound holds. Through the thrusters the law's force is allocated
+(with its g: no cancellation then), commanded and delivered by the rotors:
+the pseudo-inverse allocators and the chains repeat the Python operations
+(1e-12 as above); the bounded least squares solves ProxQP's problems, whose
+solutions agree to ProxQP's tolerance, measured at 5e-15 of the thrust
+scale (tests/test_native_actuation.py): a thrust error of that size is an
+acceleration error of the same relative size, inside 1e-12 too.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_native import currents
 
 from uvms_pin import RegionController
 from uvms_pin.regions import Box, Ellipsoid, HalfSpace, Intersection, RepulsiveSphere, Sphere
@@ -28,17 +39,25 @@ from uvms_pin.simulation.native_loop import NativeLoop, unsupported
 
 RELATIVE = 1e-12
 STATES = 6
+#: the built-in currents with a native twin (tests/test_native.py's, still water and the user's class left out)
+CURRENTS = ["uniform", "tabulated", "profile", "gauss_markov", "sum"]
+THRUSTER_SCENARIOS = ["paper_square_thrusters", "paper_circle_thrusters", "paper_repulsive_thrusters"]
 _SCENARIOS: dict = {}
 
 
 def native_scenarios() -> list[str]:
-    """The bundled scenarios the native loop covers: no thrusters, no current."""
-    names = []
-    for name in bundled_scenarios():
-        options = _scenario(name).options
-        if options.get("actuation") is None and options.get("current") is None:
-            names.append(name)
+    """The bundled scenarios the native loop covers: all of them, their thrusters and currents included."""
+    names = [
+        name for name in bundled_scenarios() if unsupported(scenario_plant(name), _scenario(name).controller) is None
+    ]
+    assert set(THRUSTER_SCENARIOS) <= set(names)
     return names
+
+
+def scenario_plant(name: str, current=None) -> Plant:
+    """The scenario's plant (its actuation, its current unless one is given)."""
+    options = _scenario(name).options
+    return Plant.checked(_scenario(name).robot, current or options.get("current"), options.get("actuation"))
 
 
 def _scenario(name: str):
@@ -53,21 +72,28 @@ def relative_error(native: np.ndarray, python: np.ndarray) -> float:
 
 
 def random_y(rng, loop: ClosedLoop, speed: float = 0.5) -> np.ndarray:
-    """A state near q_ref (delta of up to ~1 rad, as between two re-basings) with a random velocity and z."""
+    """A state near q_ref (delta of up to ~1 rad, as between two re-basings) with a random velocity and z,
+    and rotor states around their steady states at random commands (rotor speeds of either sign)."""
     nv = loop.robot.nv
     extra = rng.normal(0.0, 5.0, loop.controller.state_size)
-    return np.r_[rng.uniform(-0.6, 0.6, nv), speed * rng.normal(size=nv), extra]
+    rotors = np.zeros(0)
+    if loop.actuation is not None:
+        commands = rng.uniform(-1.0, 1.0, len(loop.actuation.thrusters))
+        steady = loop.actuation.steady_state(commands)
+        rotors = steady * rng.uniform(0.5, 1.5, steady.size)
+    return np.r_[rng.uniform(-0.6, 0.6, nv), speed * rng.normal(size=nv), extra, rotors]
 
 
-def pair(robot, controller, q0):
-    plant = Plant(robot)
+def pair(robot, controller, q0, current=None, actuation=None):
+    plant = Plant.checked(robot, current, actuation)
     assert unsupported(plant, controller) is None
     return ClosedLoop(plant, controller, q0), NativeLoop(plant, controller, q0)
 
 
 def check_rates(rng, python: ClosedLoop, native: NativeLoop):
     for _ in range(STATES):
-        y, t = random_y(rng, python), float(rng.uniform(0.0, 10.0))
+        # times over the test currents' tabulated spans (2 s, 3 s) and past them
+        y, t = random_y(rng, python), float(rng.uniform(0.0, 4.0))
         expected = python.rhs(t, y)
         assert np.isfinite(expected).all()
         assert relative_error(native.rhs(t, y), expected) < RELATIVE
@@ -76,8 +102,38 @@ def check_rates(rng, python: ClosedLoop, native: NativeLoop):
 
 @pytest.mark.parametrize("name", native_scenarios())
 def test_rhs_is_the_python_loop_on_each_scenario(name, rng):
-    scenario = _scenario(name)
-    check_rates(rng, *pair(scenario.robot, scenario.controller, scenario.q0))
+    scenario, plant = _scenario(name), scenario_plant(name)
+    check_rates(rng, *pair(scenario.robot, scenario.controller, scenario.q0, plant.current, plant.actuation))
+
+
+@pytest.mark.parametrize("flow", CURRENTS)
+@pytest.mark.parametrize("name", ["paper_square", "odin_3d", "paper_circle_thrusters"])
+def test_rhs_in_each_current_is_the_python_loop(name, flow, rng):
+    """Steady, tabulated, depth profile, Gauss-Markov and their sum: the plant's flow rows from the C++
+    current at each right-hand side (odin_3d reads attitude; the thrusters' run adds the actuation)."""
+    scenario, actuation = _scenario(name), scenario_plant(name).actuation
+    current = currents(rng)[flow]
+    python, native = pair(scenario.robot, scenario.controller, scenario.q0, current, actuation)
+    assert native.current is not None
+    check_rates(rng, python, native)
+
+
+@pytest.mark.parametrize("allocator", ["pseudo_inverse_clipping", "direction_preserving_scaling"])
+def test_rhs_through_the_other_allocators(allocator, rng):
+    scenario = _scenario("paper_square_thrusters")
+    check_rates(rng, *pair(scenario.robot, scenario.controller, scenario.q0, None, allocator))
+
+
+def test_the_thruster_states_have_rates(rng):
+    """The rotor states follow the controller's in y, and their rates are the Python loop's (not zero)."""
+    scenario = _scenario("paper_square_thrusters")
+    actuation = scenario_plant("paper_square_thrusters").actuation
+    python, native = pair(scenario.robot, scenario.controller, scenario.q0, None, actuation)
+    assert native.size == python.rotors.stop == 2 * scenario.robot.nv + python.plant.rotor_size
+    y = random_y(rng, python)
+    rates = native.rhs(0.5, y)[python.rotors]
+    assert np.all(rates != 0.0)
+    assert relative_error(rates, python.rhs(0.5, y)[python.rotors]) < RELATIVE
 
 
 def test_the_covered_scenarios_include_the_joint_box_and_attitude():
@@ -165,7 +221,32 @@ def test_a_state_that_is_no_state_gets_a_nan_rate(rng):
     assert np.isnan(python.rhs(0.0, y)).all() and np.isnan(native.rhs(0.0, y)).all()
 
 
-def test_unsupported_says_why():
+def test_unsupported_says_why(rng):
+    from test_native import Linear
+
+    from uvms_pin.controller import as_controller
+
     scenario = _scenario("paper_square_thrusters")
-    plant = Plant.checked(scenario.robot, None, scenario.options["actuation"])
-    assert "actuation" in unsupported(plant, scenario.controller)
+    robot, controller, actuation = scenario.robot, scenario.controller, scenario.options["actuation"]
+    assert "current without a native twin (Linear" in unsupported(Plant.checked(robot, Linear(rng)), controller)
+
+    class Direct:  # a controller that commands the thrusters itself
+        def torque(self, terms):
+            return np.zeros(robot.nv)
+
+        def actuator_commands(self, terms):
+            return np.zeros(len(robot.thrusters)), np.zeros(robot.n_joints)
+
+    direct = as_controller(Direct(), robot.nv)
+    assert "drives the actuators" in unsupported(Plant.checked(robot, None, actuation), direct)
+    assert "not a RegionController" in unsupported(Plant.checked(robot), direct)
+
+
+def test_a_robot_with_fins_stays_on_the_python_path():
+    from conftest import ECA_A9_XACRO, load_fetched
+
+    from uvms_pin.controller import as_controller
+
+    robot = load_fetched(ECA_A9_XACRO)
+    assert robot.fins
+    assert "fins" in unsupported(Plant.checked(robot), as_controller(None, robot.nv))

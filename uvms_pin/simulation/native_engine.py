@@ -27,7 +27,9 @@ from ..errors import SimulationError
 from ..kernels.potentials import QuadraticStack
 from ..native import quadratic_stack
 from ..regions.objective import SHAPES
+from ..result import CURRENT_MONITORS
 from .integrate import ENTRY_MARGIN, REBASE_ANGLE, Integral
+from .native_loop import allocation_failure
 
 __all__ = ["CHECK_EVERY", "NATIVE_METHODS", "run", "tableau"]
 
@@ -100,13 +102,17 @@ def run(loop, start, state0, samples, duration: float, options, entry: dict, che
     names = list(entry)
     try:
         out = _call(loop, start, state0, samples, duration, options, names, entry, check)
-    except _native.InputError as exc:  # a singular M, or a rate or a sample's state that is not finite
+    except _native.AllocationFailed as exc:
+        raise SimulationError(f"failed: {allocation_failure(exc)}", source="simulate", field="state") from None
+    except _native.InputError as exc:  # a singular M, or a rate, a force or a sample's state that is not finite
         raise SimulationError(f"failed: {exc}", source="simulate", field="state", value=None) from None
     _raise_failure(out, options, nv)
     entry.update(zip(names, out["entry"]))
     stopped = out["t_end"] if out["status"] == _INTERRUPTED else None
     integral = Integral([out["t"]], list(out["q"]), [out["states"]], entry, out["rest_time"], stopped)
     record_names = [name for name in controller.record(start, state0, robot.zero_v) if name != "V"]
+    if loop.current is not None:
+        record_names += CURRENT_MONITORS
     monitors = out["monitors"]
     if monitors.shape[1] != len(record_names):  # the C++ record and RegionController.record out of step
         raise SimulationError(
@@ -122,9 +128,27 @@ def run(loop, start, state0, samples, duration: float, options, entry: dict, che
         "tau": out["tau"],
         "V": out["V"],
         "monitors": dict(zip(record_names, monitors.T.copy())),
-        "actuators": {},
+        "actuators": _actuators(loop, out),
     }
     return integral, series
+
+
+def _actuators(loop, out: dict) -> dict:
+    """The thrusters' series of the run (record.py's ``_actuator_series``), from the C++ record's columns:
+    the force requested (nv), the commands and the thrusts delivered (m each), saturated (1)."""
+    if loop.actuation is None:
+        return {}
+    nv, m = loop.robot.nv, loop.actuation.native.n_thrusters
+    columns, rotors = out["actuators"], out["states"][:, out["states"].shape[1] - loop.actuation.state_size :]
+    requested = columns[:, :nv].copy()
+    return {
+        "tau requested": requested,
+        "unrealised": requested - out["tau"],
+        "commands": columns[:, nv : nv + m].copy(),
+        "thrusts": columns[:, nv + m : nv + 2 * m].copy(),
+        "rotors": rotors.copy(),
+        "saturated": columns[:, nv + 2 * m].copy(),
+    }
 
 
 def _call(loop, start, state0, samples, duration: float, options, names: list, entry: dict, check) -> dict:
@@ -143,7 +167,7 @@ def _call(loop, start, state0, samples, duration: float, options, names: list, e
         *_regions(loop.controller, names),
         [float(entry[name]) for name in names],
         CHECK_EVERY,
-        np.r_[np.zeros(loop.robot.nv), start.zeta, state0],
+        np.r_[np.zeros(loop.robot.nv), start.zeta, state0, np.zeros(loop.size - 2 * loop.robot.nv - state0.size)],
         lambda t: bool(check(t, loop.n_rhs)),
     )
 

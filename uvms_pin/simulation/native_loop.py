@@ -5,9 +5,14 @@ It covers the paper's :class:`~uvms_pin.controller.RegionController` with
 every built-in region type (the quadratic objectives of
 :class:`~uvms_pin.kernels.potentials.QuadraticStack`, both potential
 shapes), its joint box, gravity compensation (exact, by another robot's
-model, or none) and region integral action, without actuation, in still
-water. :func:`unsupported`
-says why a loop is not one of those; the Python path then runs it.
+model, or none) and region integral action; in still water or in a current
+with a native twin (:func:`~uvms_pin.native.native_current`: the plant reads
+its rows at each right-hand side); its force applied as it is or through a
+thrusters' actuation with a native twin
+(:func:`~uvms_pin.native_actuation.native_actuation`: allocation, commands,
+rotor dynamics, the rotor states after the controller's in ``y``).
+:func:`unsupported` says why a loop is not one of those; the Python path
+then runs it.
 """
 
 from __future__ import annotations
@@ -17,25 +22,37 @@ import numpy as np
 from .. import _native
 from ..controller import RegionController
 from ..errors import SimulationError
-from ..native import NativePlant, quadratic_stack
+from ..native import NativePlant, native_current, quadratic_stack
+from ..native_actuation import native_actuation
 from ..regions.objective import SHAPES
 from .loop import ClosedLoop
 
-__all__ = ["NativeLoop", "ScipyLoop", "unsupported"]
+__all__ = ["NativeLoop", "ScipyLoop", "allocation_failure", "unsupported"]
 
 
 def unsupported(plant, controller) -> str | None:
     """Why the native engine cannot run ``controller`` on ``plant`` (a :class:`~uvms_pin.simulation.Plant`);
     None when it can."""
-    if plant.current is not None:
-        return "a current: the native loop runs in still water only"
-    if plant.actuation is not None:
-        return "an actuation: the native loop applies the controller's force directly"
+    if plant.current is not None and native_current(plant.current) is None:
+        return f"a current without a native twin ({type(plant.current).__name__}: a wave or a user's class)"
+    if plant.robot.fins:
+        return "the robot has fins: the native loop drives thrusters only"
+    if plant.actuation is not None and controller.drives_actuators:
+        return "the controller drives the actuators itself (actuator_commands)"
+    if plant.actuation is not None and native_actuation(plant.actuation) is None:
+        return "an actuation with a part of a user's class (a thruster, rotor model, thrust curve or allocator)"
     if type(controller) is not RegionController:  # a subclass may change the law
         return f"the controller is a {type(controller).__name__}, not a RegionController"
     if any(region_set.function_objectives for region_set in controller.region_sets):
         return "a region with a user function (CustomRegion)"
     return None
+
+
+def allocation_failure(exc) -> str:
+    """What a native allocation ProxQP left unsolved says (``exc``: ``_native.AllocationFailed``), as the
+    Python path's :class:`~uvms_pin.errors.AllocationError` does."""
+    status, stage, iterations = str(exc).split("|")
+    return f"BoundedLeastSquares: ProxQP stopped without a solution ({status}, {stage} stage, {iterations} iterations)"
 
 
 def _law(controller: RegionController) -> _native.RegionLaw:
@@ -66,11 +83,11 @@ def _law(controller: RegionController) -> _native.RegionLaw:
 class NativeLoop:
     """A :class:`~uvms_pin.simulation.Plant` under a :class:`RegionController`, from ``q_ref``, in C++.
 
-    The state ``y = [delta, zeta, z]`` is :class:`~uvms_pin.simulation.ClosedLoop`'s
-    (``z`` with integral action only). Check :func:`unsupported` first.
+    The state ``y = [delta, zeta, z, rotor states]`` is :class:`~uvms_pin.simulation.ClosedLoop`'s
+    (``z`` with integral action only, the rotors with an actuation). Check :func:`unsupported` first.
 
     Args:
-        plant: the :class:`~uvms_pin.simulation.Plant` (still water, no actuation).
+        plant: the :class:`~uvms_pin.simulation.Plant` (its current and actuation with native twins).
         controller: the :class:`RegionController`.
         q_ref: the configuration (nq,) the tangent coordinates start from.
     """
@@ -82,12 +99,17 @@ class NativeLoop:
         other = controller.gravity_compensation
         #: the plant of the model whose g the law compensates, if not the robot's own (a perturbed twin's nominal)
         self.compensator = None if isinstance(other, bool) else NativePlant(other)
+        self.current = None if plant.current is None else native_current(plant.current)
+        #: the actuation's twin, made for this loop (its bounded allocator keeps ProxQP's problems)
+        self.actuation = None if plant.actuation is None else native_actuation(plant.actuation)
         self._loop = _native.ClosedLoop(
             self.native_plant._plant,
             _law(controller),
             robot.end_effector_frame,
             np.ascontiguousarray(q_ref, float),
             None if self.compensator is None else self.compensator._plant,
+            self.current,
+            None if self.actuation is None else self.actuation.native,
         )
         self.size = self._loop.size
 
@@ -111,6 +133,13 @@ class NativeLoop:
         out = np.empty(self.size)
         try:
             self._loop.rhs(float(t), np.ascontiguousarray(y, dtype=float), out)
+        except _native.AllocationFailed as exc:
+            raise SimulationError(
+                f"failed at t = {t:.6g} s: {allocation_failure(exc)}",
+                source="simulate",
+                field="state",
+                value=y,
+            ) from None
         except _native.InputError as exc:
             raise SimulationError(
                 f"failed at t = {t:.6g} s: {exc}", source="simulate", field="state", value=y
