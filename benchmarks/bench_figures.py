@@ -50,6 +50,8 @@ NAMES = (
 )
 #: Targets of issue 17, as ratios to ``aba`` (per call, or per right-hand side of a whole run).
 TARGETS = {"forward_dynamics getter": 3.0, "paper_square, whole run": 3.0}
+#: Issue 17's targets of whole runs as multiples of real time.
+REAL_TIME_TARGETS = {"paper_square": 5000.0, "paper_square_thrusters": 2000.0}
 
 
 @dataclass(frozen=True)
@@ -147,7 +149,11 @@ def run_figures(runs: int, repeats: int, number: int) -> list[Figure]:
             walls.append(time.perf_counter() - start)
             per_rhs.append(walls[-1] / result.n_rhs * 1e6)
         wall = float(np.median(walls))
-        note = f"{scenario.duration:g} s in {wall:.2f} s: {scenario.duration / wall:.0f}x real time, {result.n_rhs} rhs"
+        factor, target = scenario.duration / wall, REAL_TIME_TARGETS[name]
+        note = (
+            f"{scenario.duration:g} s in {wall:.2f} s: {factor:.0f}x real time "
+            f"(target >= {target:g}x: {'met' if factor >= target else 'NOT met'}), {result.n_rhs} rhs"
+        )
         figures.append(_figure(f"{name}, whole run", _engine(result), per_rhs, baseline, note))
     return figures
 

@@ -1,10 +1,12 @@
-"""The paper's square run on the native engine, as ratios to Pinocchio's own ``aba`` and to real time.
+"""The paper's square runs on the native engine, as ratios to Pinocchio's own ``aba`` and to real time.
 
-Each repeat times, back to back on the same shared machine:
+For ``paper_square`` (the force applied as the law gives it) and ``paper_square_thrusters`` (through
+ODIN's eight thrusters: bounded least-squares allocation on ProxQP, rotor dynamics), each repeat
+times, back to back on the same shared machine:
 
 * a batch of ``pinocchio.aba`` calls on the rigid model from Python (the baseline, as in
   ``bench_native.py``);
-* one whole :func:`uvms_pin.simulate` call of ``paper_square`` (600 s simulated) on the native engine:
+* one whole :func:`uvms_pin.simulate` call of the scenario (600 s simulated) on the native engine:
   checks, integration, events, sampling and recording, as a user calls it.
 
 The run's cost per right-hand side (its wall time over its right-hand-side count, the integrator and the
@@ -25,23 +27,23 @@ import pinocchio as pin
 
 from uvms_pin.scenario import load_scenario
 
-#: Targets of the compiled-loop issue (17).
-TARGET_REAL_TIME_FACTOR = 5000.0
-TARGET_RHS_RATIO = 3.0
+#: Targets of the compiled-loop issue (17), per scenario: real-time factor, and ratio to aba per rhs (or None).
+TARGETS = {"paper_square": (5000.0, 3.0), "paper_square_thrusters": (2000.0, None)}
 
 
-def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=9, help="runs, each with its aba batch (default 9)")
-    args = parser.parse_args(argv)
+def _met(value: float, target: float, above: bool) -> str:
+    return "met" if (value >= target if above else value <= target) else "NOT met"
 
-    scenario = load_scenario("paper_square")
+
+def scenario_figures(name: str, repeats: int) -> dict:
+    """The figures of one scenario's whole native run (module docstring)."""
+    scenario = load_scenario(name)
     robot = scenario.robot
     data = robot.model.createData()
     q, zeta, tau = scenario.q0, 0.1 * np.ones(robot.nv), np.ones(robot.nv)
     scenario.run(duration=1.0, progress=False)  # load and warm up
     aba, walls, per_rhs = [], [], []
-    for _ in range(args.repeats):
+    for _ in range(repeats):
         aba.append(timeit.timeit(lambda: pin.aba(robot.model, data, q, zeta, tau), number=20000) / 20000 * 1e6)
         began = time.perf_counter()
         run = scenario.run(progress=False)
@@ -54,23 +56,31 @@ def main(argv=None) -> dict:
     aba, walls, per_rhs = np.array(aba), np.array(walls), np.array(per_rhs)
     factors = scenario.duration / walls
     factor, ratio = float(np.median(factors)), float(np.median(per_rhs))
-    print(f"paper_square, {scenario.duration:g} s simulated, {run.info.engine} engine, {run.n_rhs} right-hand sides")
+    real_time_target, rhs_target = TARGETS[name]
+    print(f"{name}, {scenario.duration:g} s simulated, {run.info.engine} engine, {run.n_rhs} right-hand sides")
     print(f"  pinocchio.aba: {np.median(aba):.2f} us (range {aba.min():.2f}-{aba.max():.2f})")
     print(
         f"  whole simulate call: {np.median(walls) * 1e3:.1f} ms (range {walls.min() * 1e3:.1f}-"
         f"{walls.max() * 1e3:.1f}) = {factor:.0f}x real time (range {factors.min():.0f}-{factors.max():.0f}; "
-        f"target >= {TARGET_REAL_TIME_FACTOR:g}x: {'met' if factor >= TARGET_REAL_TIME_FACTOR else 'NOT met'})"
+        f"target >= {real_time_target:g}x: {_met(factor, real_time_target, True)})"
     )
+    rhs_note = "" if rhs_target is None else f"; target <= {rhs_target:g}x: {_met(ratio, rhs_target, False)}"
     print(
         f"  per right-hand side, integrator and recording included: {ratio:.2f}x pinocchio.aba (range "
-        f"{per_rhs.min():.2f}-{per_rhs.max():.2f}; target <= {TARGET_RHS_RATIO:g}x: "
-        f"{'met' if ratio <= TARGET_RHS_RATIO else 'NOT met'})"
+        f"{per_rhs.min():.2f}-{per_rhs.max():.2f}{rhs_note})"
     )
     print(
         f"  the Python engine, once: {python_wall:.2f} s = {scenario.duration / python_wall:.0f}x real time "
         f"({python.info.engine}); native speed-up {python_wall / np.median(walls):.1f}x"
     )
     return {"real_time_factor": factor, "rhs_ratio": ratio, "speedup": python_wall / float(np.median(walls))}
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=9, help="runs, each with its aba batch (default 9)")
+    args = parser.parse_args(argv)
+    return {name: scenario_figures(name, args.repeats) for name in TARGETS}
 
 
 if __name__ == "__main__":
