@@ -10,7 +10,10 @@ root of a smooth condition on that solution: it moves by the position
 error over the approach speed, far below 0.01 s. Measured on the five
 scenarios: entry times within 1.2e-8 s, final positions within 1.6e-8 m.
 The same holds in a current and through the thrusters, whose right-hand
-sides agree to 1e-12 too (tests/test_native_loop.py).
+sides agree to 1e-12 too (tests/test_native_loop.py). Measured: in the three
+currents entry times within 1.9e-7 s, final positions within 4.5e-7 m;
+through the thrusters within 1.9e-7 s and 3.1e-8 m; the records of the
+native samples within 4.1e-15 of each series' scale.
 """
 
 from __future__ import annotations
