@@ -21,9 +21,6 @@ constexpr std::int64_t PAPER = 0;
 
 double sign(double value) { return static_cast<double>((value > 0.0) - (value < 0.0)); }
 
-// The vehicle's rotation, body to earth, from the quaternion q[3:7] (x y z w), as pinocchio.XYZQUATToSE3.
-Matrix3 vehicle_rotation(const In &q) { return Eigen::Quaterniond(q[6], q[3], q[4], q[5]).toRotationMatrix(); }
-
 }  // namespace
 
 ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, const In &q_ref, Plant *compensator,
@@ -76,32 +73,6 @@ void ClosedLoop::rebase(double *y) {
   configuration(y, q_);
   q_ref_ = q_;
   std::fill(y, y + nv_, 0.0);
-}
-
-void ClosedLoop::task_space(const In &q, pinocchio::Data &data, bool attitude, TaskSpace &out) const {
-  const pinocchio::Model &model = plant_.model();
-  // Terms.positions_and_jacobian: J's position blocks R and J_e,lin, eta[:3] = q[:3], p_e[:3]; with the
-  // attitude, the Euler angles (Pinocchio's rpy) and their rows T(Theta) and T(Theta_e) R_e^T J_e,ang
-  const pinocchio::SE3 &placement = pinocchio::updateFramePlacement(model, data, frame_);
-  Matrix6x &frame_jacobian = frame_jacobian_;
-  frame_jacobian.setZero();
-  pinocchio::getFrameJacobian(model, data, frame_, pinocchio::LOCAL_WORLD_ALIGNED, frame_jacobian);
-  const Matrix3 rotation = vehicle_rotation(q);
-  out.J.setZero();
-  out.J.topLeftCorner<3, 3>() = rotation;
-  out.J.middleRows<3>(6) = frame_jacobian.topRows<3>();
-  out.eta.head<3>() = q.head<3>();
-  // the plant's passes run with the vehicle at the earth origin (plant.cpp, at_origin): moved back here
-  out.p_e.head<3>() = placement.translation() + q.head<3>();
-  out.eta.tail<3>().setZero();
-  out.p_e.tail<3>().setZero();
-  if (!attitude) return;
-  out.eta.tail<3>() = pinocchio::rpy::matrixToRpy(rotation);
-  out.p_e.tail<3>() = pinocchio::rpy::matrixToRpy(placement.rotation());
-  out.J.block<3, 3>(3, 3) = pinocchio::rpy::computeRpyJacobianInverse(Vector3(out.eta.tail<3>()), pinocchio::LOCAL);
-  const Matrix3 rates = pinocchio::rpy::computeRpyJacobianInverse(Vector3(out.p_e.tail<3>()), pinocchio::LOCAL) *
-                        placement.rotation().transpose();
-  out.J.bottomRows<3>().noalias() = rates * frame_jacobian.bottomRows<3>();
 }
 
 void ClosedLoop::poses(const In &q, Vector6 &eta, Vector6 &p_e) {
@@ -191,7 +162,7 @@ void ClosedLoop::rhs(double t, const double *y, double *dy) {
     return;
   }
   const double *z = law_.integral ? y + 2 * nv_ : nullptr;
-  task_space(q_, plant_.data(), law_.attitude, task_);
+  task_space(plant_.model(), plant_.data(), frame_, q_, law_.attitude, frame_jacobian_, task_);
   torque(q_, zeta_, z, task_, tau_, gradient_);
   Eigen::Map<VectorX>(dy + nv_, nv_) = plant_.accelerate(actuate(y + rotors_));
   pinocchio::dDifference(plant_.model(), q_ref_, q_, d_difference_, pinocchio::ARG1);

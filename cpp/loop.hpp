@@ -44,12 +44,6 @@ struct RegionLaw {
   JointBand box;
 };
 
-// The task space of eq. (4) at one configuration: eta, p_e (m, rad) and J (12, nv) (uvms_pin.terms.Terms).
-struct TaskSpace {
-  Vector6 eta, p_e;
-  RowMatrixX J;
-};
-
 class ClosedLoop : public System {
  public:
   // `compensator`: the plant whose g(eta, q) the law compensates, if not this one (a robustness study's
@@ -83,9 +77,6 @@ class ClosedLoop : public System {
   const VectorX &q_ref() const { return q_ref_; }
   void set_q_ref(const In &q_ref) { q_ref_ = q_ref; }  // the Python loop's, when scipy integrates (native_loop.py)
 
-  // The task space at q from the placements and WORLD Jacobians in `data` (a CRBA or computeJointJacobians
-  // pass at q); `attitude` as RegionLaw::attitude (false: the Euler angles and their rows are zero).
-  void task_space(const In &q, pinocchio::Data &data, bool attitude, TaskSpace &out) const;
   // eta and p_e at q with all their angles, from a kinematic pass of its own (no Jacobian).
   void poses(const In &q, Vector6 &eta, Vector6 &p_e);
   // tau of eq. (23) with the joint box, and the potentials' gradient [dP_V/d eta; dP_M/d p_e] (12,), at an
@@ -134,7 +125,7 @@ class ClosedLoop : public System {
   Vector12 gradient_;
   Eigen::MatrixXd d_difference_;
   TaskSpace task_, full_task_;
-  mutable Matrix6x frame_jacobian_;  // task_space's working memory
+  Matrix6x frame_jacobian_;  // task_space's working memory
   pinocchio::Data own_, own_fluid_;  // gravity and the poses, apart from the plant's working memory
 };
 

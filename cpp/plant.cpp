@@ -75,7 +75,7 @@ Plant::Plant(const std::string &model_bytes, const std::string &fluid_model_byte
   }
   centres_.resize(bodies);
   frame_jacobian_.setZero(6, nv);
-  task_jacobian_.setZero(12, nv);
+  task_.J.setZero(12, nv);
 }
 
 void Plant::check_state(const In &q, const In *zeta, const In *tau) const {

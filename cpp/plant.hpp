@@ -72,6 +72,22 @@ struct FlowRows {
 
 class Current;  // a native current (currents.hpp)
 
+// The task space of eq. (4) at one configuration: eta, p_e (m, rad) and J (12, nv) (uvms_pin.terms.Terms).
+struct TaskSpace {
+  Vector6 eta, p_e;
+  RowMatrixX J;
+};
+
+// The vehicle's rotation, body to earth, from the quaternion q[3:7] (x y z w), as pinocchio.XYZQUATToSE3.
+Matrix3 vehicle_rotation(const In &q);
+
+// The task space at q of `frame` (the end effector's), from the placements and WORLD Jacobians in `data` (a
+// CRBA or computeJointJacobians pass at q with the vehicle moved to the earth origin, as the plant's passes
+// run); without `attitude`, the Euler angles and their rows are zero. `frame_jacobian` (6, nv): working
+// memory (task_space.cpp).
+void task_space(const pinocchio::Model &model, pinocchio::Data &data, pinocchio::FrameIndex frame, const In &q,
+                bool attitude, Matrix6x &frame_jacobian, TaskSpace &out);
+
 // pinocchio::Model from the bytes of pinocchio.Model.saveToBinary (model_io.cpp).
 pinocchio::Model model_from_binary(const std::string &bytes);
 
@@ -171,7 +187,7 @@ class Plant {
   VectorX origin_q_;
   Vector3 position_ = Vector3::Zero();
   Matrix6x frame_jacobian_;
-  RowMatrixX task_jacobian_;
+  TaskSpace task_;  // task_jacobian's
 };
 
 }  // namespace uvms_native

@@ -25,7 +25,7 @@ void ClosedLoop::record(double t, const In &q, const double *state, double *eta,
   pinocchio::Data &data = plant_.data();
   // the record's task space has every angle (Terms.eta, Terms.J); the law's, only if a region reads one
   // (task_space without the attitude is this one with the angles and their rows zero)
-  task_space(q, data, true, full_task_);
+  task_space(plant_.model(), data, frame_, q, true, frame_jacobian_, full_task_);
   task_ = full_task_;
   if (!law_.attitude) {
     task_.eta.tail<3>().setZero();
