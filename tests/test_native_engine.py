@@ -289,3 +289,27 @@ def test_an_entry_is_into_the_region_itself_not_its_margin():
     assert native.info.engine == "native"
     for region, time in python.entry_times.items():
         assert np.isfinite(time) and abs(native.entry_times[region] - time) < ENTRY_TIME
+
+
+def test_an_allocation_proxqp_leaves_unsolved_ends_the_run_on_both_engines():
+    """ProxQP held to one iteration cannot solve paper_square's saturated start: both engines end the run with
+    a SimulationError that names the allocation's stage."""
+    from uvms_pin.actuation import Actuation
+    from uvms_pin.errors import SimulationError
+
+    scenario = load_scenario(bundled("scenarios", "paper_square_thrusters.toml"))
+    actuation = Actuation(scenario.robot, "bounded_least_squares")
+    for problem in (actuation.allocator._nearest, actuation.allocator._smallest):
+        problem.settings.max_iter = 1
+    for engine in ("native", "python"):
+        with pytest.raises(SimulationError, match=r"ProxQP stopped without a solution \(.*nearest wrench stage"):
+            simulate(
+                scenario.robot,
+                scenario.controller,
+                scenario.q0,
+                None,
+                5.0,
+                progress=False,
+                actuation=actuation,
+                engine=engine,
+            )
