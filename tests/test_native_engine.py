@@ -313,3 +313,15 @@ def test_an_allocation_proxqp_leaves_unsolved_ends_the_run_on_both_engines():
                 actuation=actuation,
                 engine=engine,
             )
+
+
+def test_another_method_through_the_thrusters_runs_scipy_over_the_native_rhs():
+    """RK45 over the native right-hand side with its rotor states, the Python events and recording."""
+    scenario = load_scenario(bundled("scenarios", "paper_square_thrusters.toml"), {"simulation.method": "RK45"})
+    native, python = (scenario.run(duration=10.0, progress=False, engine=engine) for engine in ("native", "python"))
+    assert native.info.engine == "native"
+    # the same scipy steps over rates equal to 1e-12: the runs agree far inside the integration tolerance
+    assert np.max(np.abs(native.q - python.q)) < 1e-6
+    assert np.max(np.abs(native.actuators["rotors"] - python.actuators["rotors"])) < 1e-6 * np.max(
+        np.abs(python.actuators["rotors"])
+    )
