@@ -75,6 +75,15 @@ def test_sphere_and_prolate_spheroids_within_one_percent(aspect_ratio):
     turning = [3] if aspect_ratio > 1.0 else [3, 4, 5]
     assert np.all(np.abs(diagonal[turning]) <= 0.01 * max(expected[4], RHO * volume * b**2))
     assert result.panels == bem.DEFAULT_PANELS and np.allclose(result.matrix, result.matrix.T)
+    # the estimated error of each group bounds the known error of its terms (measured: 0.4 % against
+    # an estimate of 0.8 % on the sphere, 0.5 % against 1.9 % on the 2:1 spheroid's rotations)
+    terms = result.term_errors()
+    known = np.abs(diagonal - expected) / np.where(expected > 0, expected, np.nan)
+    assert np.nanmax(known[:3]) <= terms["translational"]
+    if aspect_ratio > 1.0:
+        assert np.nanmax(known[4:]) <= terms["rotational"]
+    else:
+        assert np.isnan(terms["rotational"])  # a sphere's rotations are zeros: left out, not estimated
 
 
 def test_transport_gives_the_coupling_a_moved_body_shows():
@@ -252,8 +261,10 @@ def test_assemble_with_bem_gives_every_bravo_link_an_estimate(rng):
     arm = [b for b in robot.hydrodynamics.bodies if b.link.startswith("bravo_")]
     assert len(arm) == 9 and all(b.volume > 0 and b.added_mass[0, 0] > 0 for b in arm)
     assert sum("capytaine" in note for note in robot.notes) == 9
-    solved = [re.search(r"(\d+) and (\d+) panels", note) for note in robot.notes if "capytaine" in note]
-    assert all(int(found[1]) <= bem.DEFAULT_PANELS and int(found[2]) < int(found[1]) for found in solved)
+    solved = [re.search(r"(\d+) / (\d+) / (\d+) panels", note) for note in robot.notes if "capytaine" in note]
+    # the finest mesh has at most twice the triangles of a mesh drawn with up to 2 DEFAULT_PANELS of them
+    largest = 2 * bem.DRAWN * bem.DEFAULT_PANELS
+    assert all(int(found[1]) < int(found[2]) < int(found[3]) <= largest for found in solved)
     q, _ = random_state(robot, rng)
     assert np.linalg.eigvalsh(robot.mass_matrix(q)).min() > 0
 
@@ -459,3 +470,120 @@ def test_bad_settings_are_refused():
     box = trimesh.creation.box()
     with pytest.raises(ParameterError, match="is not closed"):
         bem.added_mass(trimesh.Trimesh(box.vertices, box.faces[:-1]), RHO)
+
+
+def test_the_six_problems_at_once_are_capytaines_solve():
+    """``_solve`` (one matrix, one LU, six right-hand sides) against six ``BEMSolver.solve`` calls of
+    capytaine's direct method on an off-centre ellipsoid: the same matrices and the same arithmetic up
+    to the order of the sums, so equal to round-off (5e-16 of the largest entry measured; 1e-12
+    allows a condition number of 1e3 on 320 panels)."""
+    cpt = pytest.importorskip("capytaine")
+    mesh = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
+    mesh.apply_scale([0.3, 0.15, 0.1])
+    mesh.apply_translation([0.4, -0.2, 0.6])
+    centre = np.array([0.1, 0.0, 0.2])
+    body = cpt.FloatingBody(
+        mesh=cpt.Mesh(vertices=mesh.vertices, faces=mesh.faces), dofs=cpt.rigid_body_dofs(rotation_center=centre)
+    )
+    green = cpt.Delhommeau(tabulation_nr=0, tabulation_nz=0)
+    solver = cpt.BEMSolver(engine=cpt.DefaultMatrixEngine(green_function=green), method="direct")
+    problems = [
+        cpt.RadiationProblem(body=body, radiating_dof=dof, free_surface=np.inf, water_depth=np.inf, omega=np.inf, rho=1)
+        for dof in bem._DOFS
+    ]
+    results = [solver.solve(problem, keep_details=False) for problem in problems]
+    expected = np.array([[result.added_mass[force] for result in results] for force in bem._DOFS])
+    expected = 0.5 * (expected + expected.T)
+    np.testing.assert_allclose(bem._solve(mesh, centre), expected, rtol=0, atol=1e-12 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("exponent", [1.0, 0.5, 2.0])
+def test_the_convergence_study_bounds_the_error_of_a_known_series(exponent):
+    """``M(N) = 1 + c N^-exponent`` at 150, 300, 600 panels: order 2, 1 and 4 in the panel size.
+
+    At the formal order (``1/N``) Richardson is exact and the GCI is 1.25 times the last change;
+    at first order it is still taken as converging, its GCI (1.25 e32 / (sqrt 2 - 1)) bounds the
+    error of the two-mesh extrapolation; faster than formal (order 4), the extrapolation at the
+    formal order over-corrects, by less than its own step, which the error then is.
+    """
+    panels = np.array([150, 300, 600])
+    solutions = 1.0 + 0.3 * panels.astype(float) ** -exponent
+    value, error = bem.convergence(solutions, panels)
+    assert abs(value - 1.0) <= error
+    if exponent == 1.0:
+        assert value == pytest.approx(1.0, abs=1e-15)
+        assert error == pytest.approx(1.25 * abs(solutions[2] - solutions[1]), rel=1e-9)
+
+
+def test_the_convergence_study_falls_back_when_the_meshes_do_not_converge():
+    """Oscillating (0.3, -0.2, 0.1 of a limit 0): Roache's three times the largest change over
+    ``r32^2 - 1 = 1``; a slower order than the first (N^-0.25), and a diverging series, too.
+    Two meshes of the same panels (a folded decimation): the two-mesh GCI of the other pair."""
+    panels = np.array([150, 300, 600])
+    value, error = bem.convergence(np.array([0.3, -0.2, 0.1]), panels)
+    assert error == pytest.approx(3 * 0.5) and abs(value) <= error
+    slow = 1.0 + 0.3 * panels.astype(float) ** -0.25
+    value, error = bem.convergence(slow, panels)
+    assert error == pytest.approx(3 * abs(slow[1] - slow[0]))  # the largest change, e21
+    diverging = np.array([1.0, 1.01, 1.03])
+    assert bem.convergence(diverging, panels)[1] == pytest.approx(3 * 0.02)
+    value, error = bem.convergence(np.array([1.1, 1.1, 1.025]), np.array([150, 150, 600]))
+    assert value == pytest.approx(1.0) and error == pytest.approx(3 * 0.075 / 3)
+
+
+def sphere_hull():
+    """The convex hull of 300 seeded random points on a sphere of radius 0.1 m (596 triangles)."""
+    points = np.random.default_rng(0).normal(size=(300, 3))
+    return trimesh.convex.convex_hull(0.1 * points / np.linalg.norm(points, axis=1)[:, None])
+
+
+def bravo_link(name: str):
+    pytest.importorskip("example_robot_data")
+    from uvms_pin.assembly import arm_description
+
+    text, source, package_dirs = arm_description("bravo7_no_ee")
+    link = next(link for link in ET.fromstring(text.encode()).findall("link") if link.get("name") == name)
+    return geometry.collision_surfaces(link, source, package_dirs)[0].mesh
+
+
+def relative_errors(result, reference) -> tuple[float, float]:
+    """The largest error of the translational and of the rotational diagonal terms, each as a
+    fraction of the reference's term (rotations that are zeros, as term_errors leaves out, skipped)."""
+    diagonal, expected = np.diag(result.matrix), np.diag(reference.matrix)
+    errors = np.abs(diagonal - expected) / np.abs(expected)
+    kept = reference.significant()[3:] & result.significant()[3:]
+    return float(errors[:3].max()), float(errors[3:][kept].max()) if kept.any() else 0.0
+
+
+@pytest.mark.parametrize("name", ["sphere hull", "link2"])
+def test_the_estimate_bounds_the_error_against_a_fine_solution(name):
+    """The default estimate against 2400 panels, a CAD-like random hull and the Bravo 7's link2.
+
+    The references are their own convergence study at 600 / 1200 / 2400 panels: their estimated
+    translational error is 0.2 % (hull) and 1.2 % (link2), and a 4800-panel solve moves them by 0.1 %
+    and 0.4 % (measured); link2's rotations are estimated to 6 %, its largest group there. The
+    default's errors (measured: 0.2 % and 2.7 %, 1.7 % and 15 %) are below its estimate (2.7 % and
+    154 %, 21 % and 104 %). The former estimate (a third of the change from 150 to 600 panels) said
+    0.1 % for the hull's translations where the former value was 1.2 % off: this test would fail on it.
+    """
+    mesh = sphere_hull() if name == "sphere hull" else bravo_link(name)
+    result, reference = bem.added_mass(mesh, RHO), bem.added_mass(mesh, RHO, panels=2400)
+    translational, rotational = relative_errors(result, reference)
+    terms = result.term_errors()
+    assert translational <= terms["translational"] and rotational <= terms["rotational"]
+    assert reference.term_errors()["translational"] < terms["translational"]  # a finer reference
+    if name == "sphere hull":
+        fine, coarse = (bem._solve(bem.panel_mesh(mesh, n), mesh.center_mass) for n in (600, 150))
+        former, former_error = fine + (fine - coarse) / 3, np.abs(fine - coarse) / 3
+        former_true = np.abs(np.diag(former) - np.diag(reference.matrix) / RHO)[:3]
+        assert np.any(np.diag(former_error)[:3] < former_true)
+
+
+def test_a_coarse_estimate_warns_naming_the_link_the_terms_and_the_estimate():
+    """A box at 192 panels (48 / 80 / 192 of its 12 triangles split): its sharp edges leave an
+    estimated 9-10 % (measured), above the 5 % of COARSE_ESTIMATE; at the default 600 a sphere's
+    tessellation (0.8 %) gives none. The comment states the two groups' estimates."""
+    with pytest.warns(UserWarning, match=r"test: link 'l' box .* 192 panels has an estimated error of translational"):
+        found = geometry.estimate_link(box_link('<box size="0.3 0.1 0.05"/>'), RHO, "test", panels=192)
+    assert re.search(r"translational \d+\.\d%, rotational \d+\.\d%", found.sources["added_mass"])
+    assert bem.added_mass(spheroid_mesh(0.2, 0.2), RHO).term_errors()["translational"] < geometry.COARSE_ESTIMATE

@@ -320,14 +320,38 @@ def _surface_parameters(surface: Surface, density: float, panels: int, cache: bo
         drag = np.r_[exact.quadratic_damping[:3], drag[3:]]
         return transported(exact.added_mass, centre), drag, exact.volume, centre, text, 0.0
     result = bem.added_mass(mesh, density, panels=panels, cache=cache, name=f"{where} {surface.name}")
-    errors = ", ".join(f"{e:.1%}" for e in result.relative_error())
+    terms = result.term_errors()
+    _warn_if_coarse(terms, where, surface.name, result.panels)
+    errors = ", ".join(f"{term} {_percent(error)}" for term, error in terms.items())
     text = (
         f"{surface.name}: capytaine {_capytaine_version()} BEM (direct, unbounded fluid), "
-        f"{result.panels} and {result.coarse_panels} panels extrapolated; estimated error of the diagonal "
-        f"({errors}){' (cached)' if result.cached else ''}; moved from the centre of buoyancy to the link origin"
+        f"{' / '.join(map(str, result.levels))} panels extrapolated; estimated error of the diagonal terms "
+        f"(GCI, Celik et al. 2008): {errors}{' (cached)' if result.cached else ''}; moved from the centre of "
+        "buoyancy to the link origin"
     )
     matrix = transported(result.matrix, result.centre)
     return matrix, drag, float(mesh.volume), np.asarray(mesh.center_mass, float), text, result.seconds
+
+
+#: The estimated error of a group of added-mass terms above which a warning names the link.
+COARSE_ESTIMATE = 0.05
+
+
+def _percent(error: float) -> str:
+    return "negligible (a body of revolution's own roll)" if np.isnan(error) else f"{error:.1%}"
+
+
+def _warn_if_coarse(terms: dict, where: str, name: str, panels: int):
+    """A warning naming the link, its surface and each group of terms estimated worse than
+    :data:`COARSE_ESTIMATE`: the numbers are kept (a finer solve costs ``N^2``-``N^3``), and the
+    user is told how to refine them."""
+    coarse = {term: error for term, error in terms.items() if error > COARSE_ESTIMATE}
+    if coarse:
+        listed = ", ".join(f"{term} terms {error:.0%}" for term, error in coarse.items())
+        warn(
+            f"{where} {name}: the BEM added mass at {panels} panels has an estimated error of {listed} "
+            f"(above {COARSE_ESTIMATE:.0%}); panels= (uvms-pin hydro --panels) larger refines it"
+        )
 
 
 def _capytaine_version() -> str:
