@@ -560,11 +560,11 @@ def test_the_estimate_bounds_the_error_against_a_fine_solution(name):
     """The default estimate against 2400 panels, a CAD-like random hull and the Bravo 7's link2.
 
     The references are their own convergence study at 600 / 1200 / 2400 panels: their estimated
-    translational error is 0.2 % (hull) and 1.2 % (link2), and a 4800-panel solve moves them by 0.1 %
+    translational error is 0.3 % (hull) and 1.2 % (link2), and a 4800-panel solve moves them by 0.1 %
     and 0.4 % (measured); link2's rotations are estimated to 6 %, its largest group there. The
     default's errors (measured: 0.2 % and 2.7 %, 1.7 % and 15 %) are below its estimate (2.7 % and
     154 %, 21 % and 104 %). The former estimate (a third of the change from 150 to 600 panels) said
-    0.1 % for the hull's translations where the former value was 1.2 % off: this test would fail on it.
+    0.1 % for the hull's translations where the former value was 1.4 % off: this test would fail on it.
     """
     mesh = sphere_hull() if name == "sphere hull" else bravo_link(name)
     result, reference = bem.added_mass(mesh, RHO), bem.added_mass(mesh, RHO, panels=2400)

@@ -338,7 +338,7 @@ def _parser() -> argparse.ArgumentParser:
     hydro.add_argument("model", help="a URDF or xacro file, or a bundled model's name")
     hydro.add_argument("--out", required=True, help="the URDF file to write")
     hydro.add_argument("--replace", action="store_true", help="also replace the links' existing hydrodynamic blocks")
-    hydro.add_argument("--panels", type=int, help="BEM panels of the finer mesh (default 600)")
+    hydro.add_argument("--panels", type=int, help="BEM panels of the finest of three meshes (default 600)")
     command("list", _list, "list the bundled scenarios and models")
     study = command("sweep", _sweep, "make the runs of a sweep spec on Dask, one row each in DIR/runs.parquet")
     study.add_argument("spec", help="a sweep spec .toml file (docs/studies.md)")
