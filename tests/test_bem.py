@@ -513,6 +513,13 @@ def test_the_convergence_study_bounds_the_error_of_a_known_series(exponent):
     if exponent == 1.0:
         assert value == pytest.approx(1.0, abs=1e-15)
         assert error == pytest.approx(1.25 * abs(solutions[2] - solutions[1]), rel=1e-9)
+        # unequal ratios (a decimation or a split that missed its count): Celik's fixed point still
+        # finds the order 2 of an exact 1/N series, and the GCI uses the finer pair's ratio
+        uneven = np.array([150, 230, 600])
+        series = 1.0 + 0.3 / uneven
+        value, error = bem.convergence(series, uneven)
+        assert value == pytest.approx(1.0, abs=1e-15)
+        assert error == pytest.approx(1.25 * abs(series[2] - series[1]) / (600 / 230 - 1), rel=1e-9)
 
 
 def test_the_convergence_study_falls_back_when_the_meshes_do_not_converge():
@@ -560,7 +567,7 @@ def test_the_estimate_bounds_the_error_against_a_fine_solution(name):
     """The default estimate against 2400 panels, a CAD-like random hull and the Bravo 7's link2.
 
     The references are their own convergence study at 600 / 1200 / 2400 panels: their estimated
-    translational error is 0.3 % (hull) and 1.2 % (link2), and a 4800-panel solve moves them by 0.1 %
+    translational error is 0.3 % (hull) and 1.1 % (link2), and a 4800-panel solve moves them by 0.1 %
     and 0.4 % (measured); link2's rotations are estimated to 6 %, its largest group there. The
     default's errors (measured: 0.2 % and 2.7 %, 1.7 % and 15 %) are below its estimate (2.7 % and
     154 %, 21 % and 104 %). The former estimate (a third of the change from 150 to 600 panels) said

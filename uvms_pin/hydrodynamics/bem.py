@@ -331,9 +331,10 @@ def convergence(solutions, panels) -> tuple[np.ndarray, np.ndarray]:
     with ``e21 = M2 - M1`` and ``e32 = M3 - M2`` (coarsest first) and the
     refinement ratios ``r21 = h1 / h2``, ``r32 = h2 / h3``, an entry that
     converges monotonically (``e21 e32 > 0``) has the apparent order ``p`` of
-    ``p ln r21 = abs(ln abs(e21 / e32) + ln((r21^p - s) / (r32^p - s)))``
-    (``s`` the sign of ``e32 / e21``), solved by fixed-point iteration. When
-    ``p`` is at least :data:`SLOWEST_ORDER`, it is capped at
+    ``p ln r32 = ln abs(e21 / e32) + ln((r32^p - 1) / (r21^p - 1))``, solved
+    by fixed-point iteration (an entry whose changes grow has no positive
+    solution and is not converging). When ``p`` is at least
+    :data:`SLOWEST_ORDER`, it is capped at
     :data:`FORMAL_ORDER` and the error is ``1.25 abs(e32) / (r32^p - 1)``
     (Roache 1998). Otherwise (oscillating, diverging or slower than first
     order: not yet in the asymptotic range) it is Roache's GCI with the
@@ -358,14 +359,15 @@ def convergence(solutions, panels) -> tuple[np.ndarray, np.ndarray]:
     e21, e32 = middle - coarse, fine - middle
     monotone = e21 * e32 > 0
     ratio = np.divide(np.abs(e21), np.abs(e32), out=np.ones_like(e21), where=monotone)
-    sign = np.where(monotone, 1.0, -1.0)
-    order = np.abs(np.log(ratio)) / np.log(r21)
-    with np.errstate(divide="ignore", invalid="ignore"):  # an order of 0 (e21 = e32) is left as 0
+    order = np.log(ratio) / np.log(r32)  # exact for equal ratios
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # a diverging entry's order is left < 0
         for _ in range(50):  # a contraction for refinement ratios near each other: converges in a few steps
             bounded = np.clip(order, 1e-6, 50.0)  # r^50 > 1e7: any larger order is as fast
-            shift = np.log((r21**bounded - sign) / (r32**bounded - sign))
-            order = np.nan_to_num(np.abs(np.log(ratio) + shift) / np.log(r21))
-    converging = monotone & (ratio > 1.0) & (order >= SLOWEST_ORDER)
+            order = np.nan_to_num((np.log(ratio) + np.log((r32**bounded - 1.0) / (r21**bounded - 1.0))) / np.log(r32))
+        bounded = np.clip(order, 1e-6, 50.0)
+        model = r32**bounded * (r21**bounded - 1.0) / (r32**bounded - 1.0)  # e21 / e32 for an error c h^p
+    consistent = np.abs(np.log(ratio) - np.log(model)) < 1e-9
+    converging = monotone & consistent & (order >= SLOWEST_ORDER)
     gain = r32 ** np.minimum(np.where(converging, order, FORMAL_ORDER), FORMAL_ORDER) - 1.0
     value = fine + (fine - coarse) / ((r21 * r32) ** FORMAL_ORDER - 1.0)
     assumed = SAFETY_ASSUMED * np.maximum(np.abs(e21), np.abs(e32)) / (r32**FORMAL_ORDER - 1.0)
