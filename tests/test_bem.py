@@ -594,3 +594,24 @@ def test_a_coarse_estimate_warns_naming_the_link_the_terms_and_the_estimate():
         found = geometry.estimate_link(box_link('<box size="0.3 0.1 0.05"/>'), RHO, "test", panels=192)
     assert re.search(r"translational \d+\.\d%, rotational \d+\.\d%", found.sources["added_mass"])
     assert bem.added_mass(spheroid_mesh(0.2, 0.2), RHO).term_errors()["translational"] < geometry.COARSE_ESTIMATE
+
+
+def test_a_face_of_no_area_is_cleaned_away_before_the_solve():
+    """A box whose edge a-b carries a midpoint m: one side split at m, the other kept, and the gap
+    closed by the zero-area triangle (a, b, m). The surface stays closed; capytaine's cleaning (run
+    only for such a mesh) drops the triangle, so the solve equals the one without it, to round-off."""
+    box = trimesh.creation.box(extents=[0.3, 0.1, 0.05])
+    vertices, faces = np.asarray(box.vertices), np.asarray(box.faces)
+    first = faces[0]
+    a, b, c = first
+    m = len(vertices)
+    split = [[a, m, c], [m, b, c]]
+    closed = trimesh.Trimesh(
+        np.vstack([vertices, 0.5 * (vertices[a] + vertices[b])]),
+        np.vstack([faces[1:], split, [[b, a, m]]]),
+        process=False,
+    )
+    assert closed.is_watertight and closed.area_faces.min() == 0.0
+    without = trimesh.Trimesh(closed.vertices, closed.faces[:-1], process=False)
+    expected = bem._solve(without, np.zeros(3))
+    np.testing.assert_allclose(bem._solve(closed, np.zeros(3)), expected, rtol=0, atol=1e-12 * np.abs(expected).max())

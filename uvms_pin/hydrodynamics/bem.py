@@ -81,8 +81,8 @@ LEVELS = (4, 2, 1)
 #: The formal order of flat constant panels in panel size h (error ~ h^2 ~ 1/N), the largest
 #: apparent order believed: a larger one is a coincidence of the three meshes.
 FORMAL_ORDER = 2.0
-#: The smallest apparent order taken as convergence (error ~ h, the rate near the sharp edges of a
-#: CAD hull, where the flow's velocity is singular); a slower one is treated as not converging.
+#: The smallest apparent order taken as convergence (error ~ h, half the formal order); a slower
+#: one is not yet the asymptotic range (Roache 1998), and is treated as not converging.
 SLOWEST_ORDER = 1.0
 #: Roache's (1998) safety factors of the GCI: 1.25 when three meshes give an apparent order, 3 when
 #: the order is not observed (two meshes, or three that do not converge monotonically).
@@ -293,8 +293,11 @@ def _solve(mesh, centre: np.ndarray) -> np.ndarray:
     from scipy.linalg import lu_factor, lu_solve
     from threadpoolctl import threadpool_limits
 
+    # capytaine's cleaning (merging vertices, dropping faces of no area: 1 s of the Bravo 7's 4 s of
+    # CPU) only where a face has no area; trimesh has merged the vertices
+    degenerate = bool(np.any(mesh.area_faces <= 1e-12 * mesh.area))
     body = cpt.FloatingBody(
-        mesh=cpt.Mesh(vertices=np.asarray(mesh.vertices), faces=np.asarray(mesh.faces)),
+        mesh=cpt.Mesh(vertices=np.asarray(mesh.vertices), faces=np.asarray(mesh.faces), auto_clean=degenerate),
         dofs=cpt.rigid_body_dofs(rotation_center=centre),
     )
     panels = body.mesh
