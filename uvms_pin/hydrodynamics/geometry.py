@@ -338,7 +338,7 @@ COARSE_ESTIMATE = 0.05
 
 
 def _percent(error: float) -> str:
-    return "negligible (a body of revolution's own roll)" if np.isnan(error) else f"{error:.1%}"
+    return "none: every term moves no fluid (a sphere's)" if np.isnan(error) else f"{error:.1%}"
 
 
 def _warn_if_coarse(terms: dict, where: str, name: str, panels: int):
