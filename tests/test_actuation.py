@@ -334,9 +334,10 @@ def test_the_right_hand_sides_response_is_the_three_public_calls(dynamics):
             rng.normal(0, 60, len(robot.thrusters)),
             rng.normal(0, 5, robot.n_joints),
         )
-        thrusts, applied, rate = actuation.respond(state, commands, joints)
+        response = actuation.respond(state, commands, joints)
         expected = actuation.thrusts(state, commands)
-        np.testing.assert_array_equal(thrusts, expected)
-        np.testing.assert_array_equal(applied, actuation.generalized_force(expected, joints))
-        np.testing.assert_array_equal(rate, actuation.state_rate(state, commands))
+        np.testing.assert_array_equal(response.thrusts, expected)
+        np.testing.assert_array_equal(response.tau, actuation.generalized_force(expected, joints))
+        np.testing.assert_array_equal(response.rate, actuation.state_rate(state, commands))
+        assert response.fin_angles.shape == (0,) and response.fin_wrenches.shape == (6, 0)
     assert (actuation.state_size > 0) == (dynamics == "FirstOrder")

@@ -339,7 +339,9 @@ def test_proxsuite_baseline_build_is_loaded():
 def test_solver_failure_names_the_wrench(odin):
     """A QP stopped at its iteration limit raises AllocationError naming the stage and the wrench asked for."""
     allocator = BoundedLeastSquares.for_robot(odin)
-    allocator._nearest.settings.max_iter = 1  # one iteration cannot reach the 1e-10 tolerance on a saturated command
+    allocator._problems[
+        0
+    ].settings.max_iter = 1  # one iteration cannot reach the 1e-10 tolerance on a saturated command
     wrench = np.array([900.0, -300.0, 250.0, 40.0, -30.0, 60.0])
     with pytest.raises(AllocationError, match=r"PROXQP_MAX_ITER_REACHED, nearest wrench stage") as caught:
         allocator.allocate(wrench)

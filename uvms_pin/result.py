@@ -203,7 +203,11 @@ class SimulationResult:
             reached the plant), ``"commands"`` and ``"thrusts"`` (N, m) per
             thruster (in ``metadata["actuation"]["thrusters"]`` order; N),
             ``"rotors"`` (N, r) the rotor states, ``"saturated"`` (N,) 1 where the
-            allocation put a thrust at a limit. Empty without.
+            allocation put a thrust (or a fin angle) at a limit; with fins,
+            ``"fin commands"`` and ``"fin angles"`` (N, k) (rad) and ``"fin
+            forces"`` (N, k, 3) each fin's lift and drag in the body frame (N,
+            FRD, acting at the fin), in ``metadata["actuation"]["fins"]`` order.
+            Empty without.
     """
 
     t: np.ndarray

@@ -31,6 +31,11 @@ and reports what it could not produce: ``tau - B f``.
 
 A thruster whose limits leave it no thrust (``lower = upper = 0``, a failed
 one) takes no part: the pseudo-inverses are taken over the others.
+
+The columns need not be thrusters': :meth:`Allocator.with_matrix` gives the
+same allocator (same kind, same options) over another matrix and limits, so
+that an effectiveness matrix that changes with the state (a fin's,
+:class:`~uvms_pin.actuation.Actuation`) is taken as it is at each step.
 """
 
 from __future__ import annotations
@@ -41,6 +46,7 @@ import types
 from abc import ABC, abstractmethod
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -183,6 +189,14 @@ class Allocator(ABC):
         ranges = np.array([thruster.thrust_range for thruster in robot.thrusters])
         return cls(robot.thruster_matrix(), ranges[:, 0], ranges[:, 1], **options)
 
+    def with_matrix(self, matrix, lower, upper) -> Allocator:
+        """This allocator, with its own options, over another ``matrix`` (6, n) and limits (n,) (checked as built)."""
+        return type(self)(matrix, lower, upper, **self.options())
+
+    def options(self) -> dict:
+        """The keywords it was built with beyond the matrix and the limits (none here)."""
+        return {}
+
     def allocate(self, wrench) -> Allocation:
         """Thrusts for the body wrench ``wrench`` (6,) ``[F; M]`` (N, N m), FRD, about the body origin.
 
@@ -273,9 +287,14 @@ class BoundedLeastSquares(Allocator):
         self.weighted = weights[:, None] * self.matrix
         self.minimum_norm = np.linalg.pinv(self.weighted, rcond=_RANK_TOLERANCE)
         if not self.unlimited:
-            self._nearest, self._smallest = self._problems()
+            _proxqp()  # imported now, in its baseline build, whatever is imported before the first saturated wrench
 
+    def options(self):
+        return {"wrench_weights": self.weights}
+
+    @cached_property
     def _problems(self):
+        """The two bounded stages' ProxQP problems, set up when a wrench first needs them."""
         proxqp = _proxqp()
         self._solved_status = proxqp.QPSolverOutput.PROXQP_SOLVED
         n = self.matrix.shape[1]
@@ -299,10 +318,11 @@ class BoundedLeastSquares(Allocator):
             # the pseudo-inverse minimises the (weighted) wrench error and then the thrust over all
             # thrusts; within the limits it therefore solves both bounded stages
             return free
+        nearest_problem, smallest_problem = self._problems
         target = self.weights * wrench / self.scale
-        nearest = self._solved(self._nearest, wrench, g=-self.weighted.T @ target)
+        nearest = self._solved(nearest_problem, wrench, g=-self.weighted.T @ target)
         reached = self.weighted @ np.clip(nearest, self.lower / self.scale, self.upper / self.scale)
-        return self.scale * self._solved(self._smallest, wrench, b=self.range_basis @ reached)
+        return self.scale * self._solved(smallest_problem, wrench, b=self.range_basis @ reached)
 
     def _solved(self, problem, wrench: np.ndarray, **vectors) -> np.ndarray:
         """``problem``'s solution with ``vectors`` updated; an error names the ``wrench`` (the caller, the time)."""
@@ -310,7 +330,7 @@ class BoundedLeastSquares(Allocator):
         problem.solve()
         status = problem.results.info.status
         if status != self._solved_status:
-            stage = "nearest wrench" if problem is self._nearest else "smallest thrusts"
+            stage = "nearest wrench" if problem is self._problems[0] else "smallest thrusts"
             raise AllocationError(
                 f"ProxQP stopped without a solution ({status.name}, {stage} stage, "
                 f"{problem.results.info.iter} iterations) for the wrench [F; M] (N, N m) asked for",

@@ -417,13 +417,17 @@ class Fin:
 
 
 def _velocities(fins: Sequence[Fin], nu, current) -> list[np.ndarray]:
-    return [fin.velocity_through_water(nu, current) for fin in fins]
+    """Each fin's velocity through the water; ``current`` None, (3,) for all, or (n, 3) one row per fin."""
+    if current is None or np.ndim(current) == 1:
+        return [fin.velocity_through_water(nu, current) for fin in fins]
+    return [fin.velocity_through_water(nu, row) for fin, row in zip(fins, current)]
 
 
 def fin_wrenches(fins: Sequence[Fin], angles, nu, current=None) -> np.ndarray:
     """(6, n) each fin's body wrench (:meth:`Fin.wrench`) at its angle (rad), for the body twist ``nu``.
 
-    ``current``: (3,) the current in the body frame (``R^T v_c``), the same at every fin; None in still water.
+    ``current``: the current in the body frame (``R^T v_c``, m/s): (3,) the
+    same at every fin, or (n, 3) one row per fin; None in still water.
     """
     angles = np.asarray(angles, dtype=float).reshape(len(fins))
     return (
@@ -438,7 +442,7 @@ def fin_effectiveness(fins: Sequence[Fin], angles, nu, current=None) -> np.ndarr
 
     The fins' body wrench is ``fin_wrenches(angles) + B (angles' - angles)`` to
     first order. It scales with the speed through the water squared: at rest
-    it is zero, and a fin cannot push.
+    it is zero, and a fin cannot push. ``current`` as :func:`fin_wrenches` takes it.
     """
     angles = np.asarray(angles, dtype=float).reshape(len(fins))
     return (

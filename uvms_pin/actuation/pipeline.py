@@ -1,27 +1,46 @@
 """The path from a controller's generalized force to what the actuators produce.
 
-For a robot with thrusters, :class:`Actuation` splits ``tau`` (nv,) into
+For a robot with thrusters (and fins), :class:`Actuation` splits ``tau`` (nv,) into
 
-* the vehicle's body wrench ``tau[:6]``, allocated to thrusts within their
-  ranges (:mod:`uvms_pin.actuation.allocation`), and each thrust turned into
-  the command that holds it once the rotor has settled
-  (:meth:`Thruster.command_for <uvms_pin.actuation.Thruster.command_for>`);
+* the vehicle's body wrench ``tau[:6]``, allocated over the thrusts within
+  their ranges and the fin angles within their joints' limits
+  (:mod:`uvms_pin.actuation.allocation`), each thrust turned into the command
+  that holds it once the rotor has settled
+  (:meth:`Thruster.command_for <uvms_pin.actuation.Thruster.command_for>`) and
+  each angle into the fin's command (:meth:`Fin.command_for <uvms_pin.actuation.Fin.command_for>`);
 * the arm's joint torques ``tau[6:]``, clipped to the URDF's
   ``<limit effort>`` (:attr:`Robot.effort_limits <uvms_pin.robot.Robot.effort_limits>`);
 
-and then, for a simulation, gives the rotor states' rates under those
-commands and the thrusts the rotors actually deliver, so that the wrench
-reaching the plant lags and saturates as the thrusters do::
+and then, for a simulation, gives the rotor and fin states' rates under those
+commands, the thrusts the rotors actually deliver and the lift and drag on
+the fins at the angles they actually have, so that the wrench reaching the
+plant lags and saturates as the actuators do::
 
-    command = actuation.command(tau)                      # allocation, once per evaluation
-    s_dot = actuation.state_rate(s, command.commands)     # rotor states join the ODE state
-    thrusts = actuation.thrusts(s, command.commands)
-    tau_applied = actuation.generalized_force(thrusts, command.joint_torques)
+    flow = actuation.fin_flow(terms)                      # the fins' flow: body twist, current at each fin
+    command = actuation.command(tau, s, flow)             # allocation, once per evaluation
+    response = actuation.respond(s, command.commands, command.joint_torques, command.fin_commands, flow)
+    s_dot, tau_applied = response.rate, response.tau      # rotor and fin states join the ODE state
 
-The rotor states are stacked thruster by thruster (``state_size`` entries in
-all; a ``ZeroOrder`` thruster has none). Thrusters with the same chain
-(:meth:`Thruster.same_chain <uvms_pin.actuation.Thruster.same_chain>`), as
-all eight of each bundled vehicle's are, are computed together, on arrays.
+The state ``s`` is the rotor states, thruster by thruster (``rotor_size``
+entries; a ``ZeroOrder`` thruster has none), then the fin angles, fin by fin
+(a ``ZeroOrder`` fin has none): ``state_size`` entries in all. Thrusters with
+the same chain (:meth:`Thruster.same_chain <uvms_pin.actuation.Thruster.same_chain>`),
+as all eight of each bundled vehicle's are, are computed together, on arrays.
+
+A fin's force depends on the flow past it, so the effectiveness matrix
+depends on the state: ``B(q, zeta) = [B_thrusters, d W_fins / d delta]``
+(:meth:`Actuation.effectiveness`), the fins' columns linearised about their
+current angles ``delta_0``. The allocation solves, at each evaluation, with
+that matrix as it is (:meth:`Allocator.with_matrix
+<uvms_pin.actuation.Allocator.with_matrix>`)::
+
+    W_thrusters f + W_fins(delta_0) + B_fins (delta - delta_0)  ~  tau[:6]
+
+for the thrusts ``f`` and the angles ``delta``. Each fin's angle is allocated
+in units of its range over the thrusters' (:attr:`Actuation.fin_scales`), so
+that the allocators' smallest-actuator stage weighs a fin's share of its
+range as a thruster's share of its own. At rest no fin can push
+(``B_fins = 0``): what the thrusters cannot produce is the unrealised wrench.
 """
 
 from __future__ import annotations
@@ -30,13 +49,15 @@ from dataclasses import dataclass
 from itertools import pairwise
 
 import numpy as np
+import pinocchio as pin
 
 from ..errors import ParameterError, StateError
 from ..robot import Robot
 from ..validation import choice, vector
 from .allocation import ALLOCATORS, Allocation, Allocator
+from .fin import fin_effectiveness, fin_wrenches
 
-__all__ = ["Actuation", "ActuatorCommand"]
+__all__ = ["Actuation", "ActuatorCommand", "Response"]
 
 
 @dataclass(frozen=True)
@@ -44,15 +65,20 @@ class ActuatorCommand:
     """What the actuators are asked for, for one generalized force.
 
     Attributes:
-        allocation: the thrust allocation of the body wrench.
+        allocation: the allocation of the body wrench over the thrusters and
+            the fins: its ``thrusts`` are the ``m`` thrusts (N) then the ``k``
+            fin angles (rad), its ``saturated`` flags each, and its realised
+            wrench is the linearised one (module docstring).
         commands: (m,) the thruster commands that hold the allocated thrusts at steady state.
+        fin_commands: (k,) the fin commands (rad) that hold the allocated angles at steady state.
         joint_torques: (n,) the arm's torques, clipped to their effort limits (N m or N).
-        tau: (nv,) ``[B f; joint torques]``: the generalized force once the rotors have settled.
+        tau: (nv,) ``[realised wrench; joint torques]``: the generalized force once the actuators have settled.
         unrealised: (nv,) the requested ``tau`` minus :attr:`tau`.
     """
 
     allocation: Allocation
     commands: np.ndarray
+    fin_commands: np.ndarray
     joint_torques: np.ndarray
     tau: np.ndarray
     unrealised: np.ndarray
@@ -60,17 +86,44 @@ class ActuatorCommand:
     @property
     def thrusts(self) -> np.ndarray:
         """(m,) the allocated thrusts (N)."""
-        return self.allocation.thrusts
+        return self.allocation.thrusts[: self.commands.size]
+
+    @property
+    def fin_angles(self) -> np.ndarray:
+        """(k,) the allocated fin angles (rad)."""
+        return self.allocation.thrusts[self.commands.size :]
+
+
+@dataclass(frozen=True)
+class Response:
+    """What the actuators deliver at one state under held commands.
+
+    Attributes:
+        thrusts: (m,) the thrusts the rotors deliver (N).
+        fin_angles: (k,) the fins' angles (rad).
+        fin_wrenches: (6, k) each fin's body wrench ``[F; r x F]`` (N, N m), FRD, about the body origin.
+        tau: (nv,) the generalized force that reaches the plant.
+        rate: (state_size,) the rotor and fin states' rates.
+    """
+
+    thrusts: np.ndarray
+    fin_angles: np.ndarray
+    fin_wrenches: np.ndarray
+    tau: np.ndarray
+    rate: np.ndarray
 
 
 class Actuation:
-    """A robot's thrusters, their allocation and its arm's effort limits.
+    """A robot's thrusters and fins, their allocation and its arm's effort limits.
 
     Args:
         robot: a :class:`~uvms_pin.robot.Robot` with thrusters.
         allocator: an :class:`~uvms_pin.actuation.Allocator` built for
-            ``robot``, or the name of one (:data:`~uvms_pin.actuation.ALLOCATORS`),
-            built with :meth:`Allocator.for_robot`.
+            ``robot``'s thrusters, or the name of one
+            (:data:`~uvms_pin.actuation.ALLOCATORS`), built with
+            :meth:`Allocator.for_robot`. With fins, each allocation uses the same
+            kind and options over the thrusters' and fins' columns of the moment
+            (:meth:`Allocator.with_matrix`).
 
     Raises:
         ParameterError: not a robot, a robot without thrusters, or an
@@ -83,7 +136,7 @@ class Actuation:
                 "must be a uvms_pin Robot", source="Actuation", field="robot", value=type(robot).__name__
             )
         self.robot = robot
-        self.thrusters = robot.thrusters
+        self.thrusters, self.fins = robot.thrusters, robot.fins
         if not self.thrusters:
             raise ParameterError(
                 "has no thrusters (no thruster plugin in its description)",
@@ -106,10 +159,18 @@ class Actuation:
         self.allocator = allocator
         self.matrix = robot.thruster_matrix()
         self.effort_limits = robot.effort_limits
-        ends = np.cumsum([0, *(thruster.state_size for thruster in self.thrusters)]).tolist()
+        sizes = [actuator.state_size for actuator in (*self.thrusters, *self.fins)]
+        ends = np.cumsum([0, *sizes]).tolist()
+        m = len(self.thrusters)
         #: thruster i's rotor states are ``state[slices[i]]``
-        self.slices = tuple(slice(a, b) for a, b in pairwise(ends))
+        self.slices = tuple(slice(a, b) for a, b in pairwise(ends[: m + 1]))
+        #: the rotor states' count; the fin angles follow them
+        self.rotor_size = ends[m]
         self.state_size = ends[-1]
+        #: each fin's angle state's index in the state, None for a fin without one (``ZeroOrder``)
+        self._fin_at = tuple(ends[m + i] if fin.state_size else None for i, fin in enumerate(self.fins))
+        self._fin_stateful = np.array([at is not None for at in self._fin_at], dtype=bool)
+        self._fin_states = np.array([at for at in self._fin_at if at is not None], dtype=int)
         #: (a thruster, the indices of the thrusters with its chain, and of their rotor states)
         self.groups = tuple(
             (
@@ -119,68 +180,180 @@ class Actuation:
             )
             for members in _same_chains(self.thrusters)
         )
+        ranges = np.array([thruster.thrust_range for thruster in self.thrusters])
+        #: (k,) rad per allocator unit of each fin's angle: its largest finite limit (pi for none)
+        #: over the thrusters' largest finite thrust (1 N for none), so both share one scale
+        self.fin_scales = np.array([_largest_finite(fin.angle_limits, np.pi) for fin in self.fins]) / (
+            _largest_finite(ranges.ravel(), 1.0)
+        )
+        limits = np.array([fin.angle_limits for fin in self.fins]).reshape(len(self.fins), 2)
+        self._lower = np.r_[ranges[:, 0], limits[:, 0] / self.fin_scales]
+        self._upper = np.r_[ranges[:, 1], limits[:, 1] / self.fin_scales]
 
     def describe(self) -> dict:
-        """A JSON-able description (kept in results): the allocator and each thruster's range."""
+        """A JSON-able description (kept in results): the allocator, each thruster's range, each fin's limits."""
         name = next(
             (key for key, kind in ALLOCATORS.items() if type(self.allocator) is kind), type(self.allocator).__name__
         )
-        return {
+        described = {
             "allocator": name,
             "thrusters": [thruster.name for thruster in self.thrusters],
             "thrust_range": [list(map(float, thruster.thrust_range)) for thruster in self.thrusters],
         }
+        if self.fins:
+            described["fins"] = [fin.name for fin in self.fins]
+            described["fin_limits"] = [list(map(float, fin.angle_limits)) for fin in self.fins]
+        return described
 
-    def command(self, tau) -> ActuatorCommand:
+    # -- the fins' flow and the effectiveness matrix ----------------------------------------
+    def fin_flow(self, terms) -> tuple[np.ndarray, np.ndarray | None]:
+        """``(nu, currents)``: the body twist (6,) and the current at each fin (k, 3), body frame (m/s), or None.
+
+        The current is evaluated at each fin's origin in the earth frame (once,
+        at the vehicle's origin, for a uniform one) and turned into the body
+        frame: ``R^T v_c`` (``FinPlugin.cc`` line 172 takes the flow's velocity
+        at the fin). None in still water.
+        """
+        nu, current = np.asarray(terms.zeta[:6], dtype=float), terms.current
+        if current is None or not self.fins:
+            return nu, None
+        placement = pin.XYZQUATToSE3(terms.q[:7])
+        rotation, origin = placement.rotation, placement.translation
+        if current.uniform:
+            velocities = np.tile(np.asarray(current.velocity(terms.t, origin), dtype=float), (len(self.fins), 1))
+        else:
+            velocities = np.array(
+                [current.velocity(terms.t, origin + rotation @ fin.position) for fin in self.fins], dtype=float
+            )
+        return nu, velocities @ rotation
+
+    def fin_angles(self, state, fin_commands) -> np.ndarray:
+        """(k,) the fins' angles (rad) at ``state`` under ``fin_commands`` (a ``ZeroOrder`` fin's is its command)."""
+        return self._fin_response(self._state(state, "Actuation.fin_angles"), fin_commands)[0]
+
+    def effectiveness(self, angles, flow) -> np.ndarray:
+        """``B(q, zeta)`` (6, m + k): the thruster matrix, then each fin's ``d wrench / d angle`` at ``angles``.
+
+        Columns in N per N of thrust and N (N m) per rad of angle, about the
+        body origin (FRD); ``flow`` is :meth:`fin_flow`'s.
+        """
+        return np.column_stack([self.matrix, fin_effectiveness(self.fins, angles, *flow)])
+
+    # -- allocation ---------------------------------------------------------------------------
+    def command(self, tau, state=None, flow=None) -> ActuatorCommand:
         """Allocate a generalized force ``tau`` (nv,) (module docstring).
 
+        Args:
+            tau: (nv,) the generalized force asked for.
+            state: (state_size,) the rotor and fin states: the fins' angles the
+                allocation is linearised about. Needed with fins only.
+            flow: :meth:`fin_flow`'s ``(nu, currents)``. Needed with fins only.
+
         Raises:
-            StateError: a ``tau`` of the wrong size, or not finite.
+            StateError: a ``tau`` or ``state`` of the wrong size, or not finite;
+                a robot with fins and no ``state`` or ``flow``.
         """
-        tau = vector(tau, self.robot.nv, field="tau", source="Actuation.command", error=StateError)
-        allocation = self.allocator.allocate(tau[:6])
-        commands = np.empty(len(self.thrusters))
+        where = "Actuation.command"
+        tau = vector(tau, self.robot.nv, field="tau", source=where, error=StateError)
+        if self.fins:
+            allocation = self._allocate_with_fins(tau[:6], state, flow, where)
+        else:
+            allocation = self.allocator.allocate(tau[:6])
+        m = len(self.thrusters)
+        commands = np.empty(m)
         for thruster, members, _ in self.groups:
             commands[members] = thruster.command_for(allocation.thrusts[members])
+        fin_commands = np.array([fin.command_for(a) for fin, a in zip(self.fins, allocation.thrusts[m:])], dtype=float)
         joints = np.clip(tau[6:], -self.effort_limits, self.effort_limits)
         applied = np.r_[allocation.realised_wrench, joints]
-        return ActuatorCommand(allocation, commands, joints, applied, tau - applied)
+        return ActuatorCommand(allocation, commands, fin_commands, joints, applied, tau - applied)
 
-    def saturates(self, commands) -> bool:
-        """True when held ``commands`` (m,) would put a thruster's steady thrust at a limit of its range."""
+    def _allocate_with_fins(self, wrench, state, flow, where: str) -> Allocation:
+        """The allocation over ``B(q, zeta)``, linearised about the fins' angles at ``state`` (module docstring)."""
+        if state is None or flow is None:
+            raise StateError(
+                "is needed: a fin's effectiveness depends on the flow past it and on its angle "
+                "(give state= and flow=actuation.fin_flow(terms))",
+                source=where,
+                field="state" if state is None else "flow",
+                value=None,
+            )
+        state = self._state(state, where)
+        angles = np.zeros(len(self.fins))
+        angles[self._fin_stateful] = state[self._fin_states]
+        fins = fin_effectiveness(self.fins, angles, *flow)
+        offset = fin_wrenches(self.fins, angles, *flow).sum(axis=1) - fins @ angles
+        scales = np.r_[np.ones(len(self.thrusters)), self.fin_scales]
+        allocator = self.allocator.with_matrix(
+            np.column_stack([self.matrix, fins * self.fin_scales]), self._lower, self._upper
+        )
+        scaled = allocator.allocate(wrench - offset)
+        return Allocation(
+            scaled.thrusts * scales, scaled.realised_wrench + offset, scaled.unrealised_wrench, scaled.saturated
+        )
+
+    # -- the actuators' response ------------------------------------------------------------
+    def saturates(self, commands, fin_commands=None) -> bool:
+        """True when held ``commands`` (m,) would put a thruster's steady thrust at a limit of its range,
+        or a fin command (k,) (rad) is at or beyond its angle limits."""
         commands = self._commands(commands, "Actuation.saturates")
         for thruster, members, _ in self.groups:
             low, high = thruster.thrust_range
             thrust = thruster.steady_thrust(commands[members])
             if np.any((thrust <= low) | (thrust >= high)):
                 return True
-        return False
+        fin_commands = self._fin_commands(fin_commands, "Actuation.saturates")
+        return any(not fin.angle_limits[0] < c < fin.angle_limits[1] for fin, c in zip(self.fins, fin_commands))
 
-    def steady_state(self, commands) -> np.ndarray:
-        """(state_size,) the rotor states at rest under held ``commands`` (m,): a start that needs no spin-up."""
-        commands = self._commands(commands, "Actuation.steady_state")
+    def steady_state(self, commands, fin_commands=None) -> np.ndarray:
+        """(state_size,) the rotor and fin states at rest under held ``commands`` (m,) and ``fin_commands`` (k,)
+        (0 by default): a start that needs no spin-up."""
+        where = "Actuation.steady_state"
+        commands, fin_commands = self._commands(commands, where), self._fin_commands(fin_commands, where)
         state = np.empty(self.state_size)
         for thruster, members, states in self.groups:
             if states.size:
                 state[states] = thruster.steady_state(commands[members])
+        state[self._fin_states] = [
+            fin.dynamics.steady_state(fin.dynamics_input(c))
+            for fin, c, kept in zip(self.fins, fin_commands, self._fin_stateful)
+            if kept
+        ]
         return state
 
-    def state_rate(self, state, commands) -> np.ndarray:
-        """(state_size,) the rotor states' rates (rad/s^2) under ``commands`` (m,)."""
-        return self._response(state, commands, "Actuation.state_rate")[1]
+    def state_rate(self, state, commands, fin_commands=None) -> np.ndarray:
+        """(state_size,) the rotor and fin states' rates (rad/s^2, rad/s) under ``commands`` (m,) and
+        ``fin_commands`` (k,) (0 by default)."""
+        return self._response(state, commands, fin_commands, "Actuation.state_rate")[2]
 
     def thrusts(self, state, commands) -> np.ndarray:
         """(m,) the thrusts (N) the rotors deliver at ``state`` under ``commands``."""
-        return self._response(state, commands, "Actuation.thrusts")[0]
+        return self._response(state, commands, None, "Actuation.thrusts")[0]
 
-    def respond(self, state, commands, joint_torques) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(thrusts, generalized force, state rate)`` at once: :meth:`thrusts`, :meth:`generalized_force`
-        and :meth:`state_rate` on one response of the rotors (the closed loop's right-hand side)."""
-        thrusts, rate = self._response(state, commands, "Actuation.thrusts")
-        return thrusts, self.generalized_force(thrusts, joint_torques), rate
+    def respond(self, state, commands, joint_torques, fin_commands=None, flow=None) -> Response:
+        """The actuators' :class:`Response` at ``state`` under held commands: one response of each chain.
 
-    def _response(self, state, commands, where: str) -> tuple[np.ndarray, np.ndarray]:
-        """``(thrusts (m,), rotor state rates (state_size,))``: each thruster chain's one response."""
+        Args:
+            state: (state_size,) the rotor and fin states.
+            commands: (m,) the thruster commands; ``fin_commands`` (k,) the fins' (rad), 0 by default.
+            joint_torques: (n,) the arm's torques.
+            flow: :meth:`fin_flow`'s ``(nu, currents)``; needed with fins only.
+        """
+        where = "Actuation.respond"
+        thrusts, angles, rate = self._response(state, commands, fin_commands, where)
+        if self.fins and flow is None:
+            raise StateError(
+                "is needed: a fin's lift and drag depend on the flow past it (give flow=actuation.fin_flow(terms))",
+                source=where,
+                field="flow",
+                value=None,
+            )
+        wrenches = fin_wrenches(self.fins, angles, *flow) if self.fins else np.zeros((6, 0))
+        tau = self.generalized_force(thrusts, joint_torques, wrenches.sum(axis=1))
+        return Response(thrusts, angles, wrenches, tau, rate)
+
+    def _response(self, state, commands, fin_commands, where: str):
+        """``(thrusts (m,), fin angles (k,), state rates (state_size,))``: each chain's one response."""
         state, commands = self._state(state, where), self._commands(commands, where)
         thrusts, rate = np.empty(len(self.thrusters)), np.empty(self.state_size)
         for thruster, members, states in self.groups:
@@ -188,20 +361,56 @@ class Actuation:
                 thrusts[members], rate[states] = thruster.response(state[states], commands[members])
             else:
                 thrusts[members] = thruster.thrust(np.zeros(members.size), commands[members])
-        return thrusts, rate
+        angles, rate[self.rotor_size :] = self._fin_response(state, self._fin_commands(fin_commands, where))
+        return thrusts, angles, rate
 
-    def generalized_force(self, thrusts, joint_torques) -> np.ndarray:
-        """(nv,) ``[B f; joint torques]``: the thrusts' body wrench and the arm's torques."""
+    def _fin_response(self, state, fin_commands) -> tuple[np.ndarray, np.ndarray]:
+        """``(angles (k,), angle rates (fin states,))`` of the fins at ``state`` under ``fin_commands``."""
+        angles, rates = np.empty(len(self.fins)), []
+        for i, (fin, at, command) in enumerate(zip(self.fins, self._fin_at, fin_commands)):
+            if at is None:
+                angles[i] = fin.angle(0.0, command)
+            else:
+                angles[i], rate = fin.response(state[at], command)
+                rates.append(rate)
+        return angles, np.array(rates, dtype=float)
+
+    def generalized_force(self, thrusts, joint_torques, fin_wrench=None) -> np.ndarray:
+        """(nv,) ``[B f + W_fins; joint torques]``: the thrusts' and fins' body wrench and the arm's torques.
+
+        ``fin_wrench``: (6,) the fins' summed body wrench (:attr:`Response.fin_wrenches`), none by default.
+        """
         where = "Actuation.generalized_force"
         thrusts = vector(thrusts, len(self.thrusters), field="thrusts", source=where)
         joints = vector(joint_torques, self.robot.n_joints, field="joint_torques", source=where)
-        return np.r_[self.matrix @ thrusts, joints]
+        wrench = self.matrix @ thrusts
+        if fin_wrench is not None:
+            wrench = wrench + vector(fin_wrench, 6, field="fin_wrench", source=where)
+        return np.r_[wrench, joints]
+
+    def split_commands(self, commands) -> tuple[np.ndarray, np.ndarray]:
+        """A directly driving controller's commands (m + k,) as ``(thruster commands (m,), fin commands (k,))``."""
+        m = len(self.thrusters)
+        commands = vector(commands, m + len(self.fins), field="commands", source="Actuation.split_commands")
+        return commands[:m], commands[m:]
 
     def _commands(self, commands, where: str) -> np.ndarray:
         return vector(commands, len(self.thrusters), field="commands", source=where)
 
+    def _fin_commands(self, fin_commands, where: str) -> np.ndarray:
+        if fin_commands is None:
+            return np.zeros(len(self.fins))
+        return vector(fin_commands, len(self.fins), field="fin_commands", source=where)
+
     def _state(self, state, where: str) -> np.ndarray:
         return vector(state, self.state_size, field="state", source=where)
+
+
+def _largest_finite(values, default: float) -> float:
+    """The largest finite ``|value|`` > 0 of ``values``, or ``default`` for none."""
+    finite = np.abs(np.asarray(values, dtype=float))
+    finite = finite[np.isfinite(finite) & (finite > 0)]
+    return float(finite.max()) if finite.size else default
 
 
 def _same_chains(thrusters) -> list[list[int]]:

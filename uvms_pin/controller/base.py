@@ -13,7 +13,8 @@ hook has a default that does nothing. Each hook has one signature:
 * ``actuator_commands(terms, state) -> (commands, joint_torques)``: for a
   controller that drives the thrusters itself (``drives_actuators = True``)
   instead of asking for a force the allocation shares out
-  (``docs/thrusters.md``);
+  (``docs/thrusters.md``); ``commands`` holds the thrusters' commands, then
+  the fins' angle commands (rad) on a robot with fins;
 * ``record(terms, state, tau) -> dict[str, float]``: values kept at each
   sample of a run, with ``tau`` (nv,) the force the plant received there
   (through thrusters, under saturation or a rotor's lag, not the one

@@ -11,9 +11,9 @@ both from Pinocchio; :meth:`ClosedLoop.rebase` moves ``q_ref`` to ``q`` and
 ``delta`` back to zero (:mod:`uvms_pin.simulation.integrate` does it when the
 rotation part of ``delta`` grows past one radian).
 
-The state is ``y = [delta (nv), zeta (nv), controller state (k), rotor states (r)]``:
-the controller's own state if it has one, the thrusters' rotors with an
-actuation. One right-hand side evaluates the model once
+The state is ``y = [delta (nv), zeta (nv), controller state (k), actuator states (r)]``:
+the controller's own state if it has one, the thrusters' rotors and the fins'
+angles with an actuation (:class:`~uvms_pin.actuation.Actuation`). One right-hand side evaluates the model once
 (:meth:`Robot.evaluation <uvms_pin.robot.Robot.evaluation>`, in the loop's
 own working memory), asks the controller for its force (or its thruster
 commands), passes it through the actuation, and solves for the
@@ -77,7 +77,7 @@ class ClosedLoop:
         self._empty = np.zeros(0)
 
     def initial(self, zeta0: np.ndarray, state0: np.ndarray) -> np.ndarray:
-        """``y`` at the start: ``delta = 0``, the velocity, the controller's state, the rotors at rest."""
+        """``y`` at the start: ``delta = 0``, the velocity, the controller's state, rotors at rest, fins at 0."""
         return np.r_[np.zeros(self.robot.nv), zeta0, state0, np.zeros(self.plant.rotor_size)]
 
     def configuration(self, y) -> np.ndarray:
@@ -105,19 +105,31 @@ class ClosedLoop:
         return terms
 
     def actuate(self, terms, y) -> Actuated:
-        """What the actuators do at an evaluation: the request, the commands, the thrusts, the force applied."""
+        """What the actuators do at an evaluation: the request, the commands, thrusts and fins, the force applied."""
         actuation, controller, state = self.actuation, self.controller, self.state(y)
+        actuators, flow = y[self.rotors], actuation.fin_flow(terms)
         if self.direct:
             commands, joints = controller.actuator_commands(terms, state)
-            requested, saturated = None, actuation.saturates(commands)
+            commands, fin_commands = actuation.split_commands(commands)
+            requested, saturated = None, actuation.saturates(commands, fin_commands)
         else:
             requested = controller.torque(terms, state)
-            command = actuation.command(requested)
-            commands, joints = command.commands, command.joint_torques
+            command = actuation.command(requested, actuators, flow)
+            commands, fin_commands, joints = command.commands, command.fin_commands, command.joint_torques
             saturated = bool(command.allocation.saturated.any())
-        thrusts, applied, rate = actuation.respond(y[self.rotors], commands, joints)
-        requested = applied if requested is None else requested
-        return Actuated(requested, np.asarray(commands, float), thrusts, applied, rate, saturated)
+        response = actuation.respond(actuators, commands, joints, fin_commands, flow)
+        requested = response.tau if requested is None else requested
+        return Actuated(
+            requested,
+            np.asarray(commands, float),
+            response.thrusts,
+            response.tau,
+            response.rate,
+            saturated,
+            np.asarray(fin_commands, float),
+            response.fin_angles,
+            response.fin_wrenches[:3].T,
+        )
 
     def applied(self, terms, y) -> np.ndarray:
         """The generalized force (nv,) that reaches the plant at an evaluation (without actuation, the controller's)."""

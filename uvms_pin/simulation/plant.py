@@ -44,7 +44,7 @@ class Plant:
 
     @property
     def rotor_size(self) -> int:
-        """The number of rotor states the actuation adds to the integrated state (0 without one)."""
+        """The rotor and fin states the actuation adds to the integrated state (0 without one)."""
         return 0 if self.actuation is None else self.actuation.state_size
 
     def describe(self) -> dict:
@@ -57,17 +57,20 @@ class Plant:
 
 @dataclass(frozen=True)
 class Actuated:
-    """What the actuators did at one evaluation (N, N m; commands in the thrusters' units).
+    """What the actuators did at one evaluation (N, N m; commands in the thrusters' units, fin angles in rad).
 
     Attributes:
         requested: (nv,) the controller's force (for a controller that
-            commands the thrusters itself, the applied force).
+            commands the actuators itself, the applied force).
         commands: (m,) the thruster commands.
         thrusts: (m,) the thrusts the rotors deliver.
         applied: (nv,) the generalized force that reaches the plant.
-        rotor_rate: the rotor states' rates.
-        saturated: True when the allocation put a thrust at a limit (or the
-            controller's own commands ask for more than a thruster gives).
+        rotor_rate: the rotor and fin states' rates.
+        saturated: True when the allocation put a thrust or a fin angle at a
+            limit (or the controller's own commands ask for more than an actuator gives).
+        fin_commands: (k,) the fin commands (rad).
+        fin_angles: (k,) the fins' angles (rad).
+        fin_forces: (k, 3) each fin's lift and drag in the body frame (N, FRD), acting at the fin.
     """
 
     requested: np.ndarray
@@ -76,6 +79,9 @@ class Actuated:
     applied: np.ndarray
     rotor_rate: np.ndarray
     saturated: bool
+    fin_commands: np.ndarray
+    fin_angles: np.ndarray
+    fin_forces: np.ndarray
 
 
 def _actuation(robot, actuation, source: str):

@@ -58,7 +58,7 @@ class Recorder:
                 values.update(zip(CURRENT_MONITORS, current.velocity(float(tk), terms.eta[:3])))
             records.append(values)
         monitors = _monitors(records)
-        rotors = states[:, loop.rotors.start - nv : loop.rotors.stop - nv]
+        actuators = states[:, loop.rotors.start - nv : loop.rotors.stop - nv]
         return {
             "eta": np.array(eta),
             "p_e": np.array(p_e),
@@ -66,7 +66,7 @@ class Recorder:
             "tau": np.array(tau),
             "V": monitors.pop("V", np.full(len(t), np.nan)),
             "monitors": monitors,
-            "actuators": _actuator_series(loop.actuation, actuated, rotors),
+            "actuators": _actuator_series(loop.actuation, actuated, actuators),
         }
 
 
@@ -114,17 +114,21 @@ def _monitors(records: list) -> dict:
         raise
 
 
-def _actuator_series(actuation, actuated, rotors) -> dict:
-    """The thrusters' series of a run with an actuation (:attr:`SimulationResult.actuators`)."""
+def _actuator_series(actuation, actuated, states) -> dict:
+    """The thrusters' and fins' series of a run with an actuation (:attr:`SimulationResult.actuators`)."""
     if actuation is None:
         return {}
     requested, applied = np.array([a.requested for a in actuated]), np.array([a.applied for a in actuated])
-    thrusts = np.array([a.thrusts for a in actuated])
-    return {
+    series = {
         "tau requested": requested,
         "unrealised": requested - applied,
         "commands": np.array([a.commands for a in actuated]),
-        "thrusts": thrusts,
-        "rotors": rotors,
+        "thrusts": np.array([a.thrusts for a in actuated]),
+        "rotors": states[:, : actuation.rotor_size],
         "saturated": np.array([a.saturated for a in actuated], dtype=float),
     }
+    if actuation.fins:
+        series["fin commands"] = np.array([a.fin_commands for a in actuated])
+        series["fin angles"] = np.array([a.fin_angles for a in actuated])
+        series["fin forces"] = np.array([a.fin_forces for a in actuated])
+    return series

@@ -1,0 +1,160 @@
+"""Fins as actuators in the closed loop: their angles in the state, their force in the plant, their allocation.
+
+The AUVs are UUV Simulator's ECA A9 (TwoLines fins, cda = 0) and LAUV
+(Quadratic fins), fetched under tests/data/ (tests/test_auv_descriptions.py
+holds each fin's lift and drag to the upstream formula, transcribed). Here
+the fins' place in the run is checked: the first-order angle against its
+closed form, the plant's force against the fins' wrenches summed by hand in
+a current evaluated at each fin's own frame, the allocation's effectiveness
+matrix against finite differences of the whole actuation path, and the
+power the fins exchange with the vehicle against its closed form.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import ECA_A9_XACRO, LAUV_XACRO, load_fetched
+
+import uvms_pin
+from uvms_pin import errors
+from uvms_pin.actuation import Actuation
+from uvms_pin.controller import as_controller
+from uvms_pin.currents import Profile
+from uvms_pin.simulation import ClosedLoop, Plant, SimulationResult
+
+
+@pytest.fixture(scope="module")
+def eca_a9():
+    return load_fetched(ECA_A9_XACRO)
+
+
+@pytest.fixture(scope="module")
+def lauv():
+    return load_fetched(LAUV_XACRO)
+
+
+def cruising(robot, rng, surge=1.5):
+    """A configuration at 20 m depth with a small random attitude, and a twist at cruise speed."""
+    q = robot.configuration(np.r_[rng.uniform(-5, 5, 2), 20.0, rng.uniform(-0.3, 0.3, 3)])
+    return q, np.r_[surge, rng.normal(scale=0.2, size=5)]
+
+
+#: A current that changes with depth (0.4 m/s north at 15 m, 0.1 m/s east at 25 m): each fin sees its own.
+SHEAR = Profile([15.0, 25.0], [[0.4, 0.0, 0.0], [0.0, 0.1, 0.05]])
+
+
+class FinCommander:
+    """Drives the actuators itself: a held thruster command and held fin commands (rad)."""
+
+    drives_actuators = True
+
+    def __init__(self, thruster_commands, fin_commands):
+        self.commands = np.r_[thruster_commands, fin_commands]
+
+    def torque(self, terms):  # pragma: no cover - not called: the commands go to the actuators
+        raise AssertionError
+
+    def actuator_commands(self, terms):
+        return self.commands, np.zeros(0)
+
+
+# -- the angles join the state ----------------------------------------------------------------
+def test_the_fin_angles_follow_their_limited_commands_in_the_state(eca_a9):
+    """FinPlugin.cc: the command limited to the joint (+-80 deg), then the first-order lag of tau = 0.1 s:
+    delta(t) = c (1 - exp(-t / tau)) from 0."""
+    actuation = Actuation(eca_a9)
+    assert (actuation.rotor_size, actuation.state_size) == (1, 5)
+    commands = np.array([0.3, 2.0, -2.0, -0.05])  # two beyond the limits
+    limited = np.clip(commands, *eca_a9.fins[0].angle_limits)
+    q0 = eca_a9.configuration([0, 0, 20, 0, 0, 0])
+    result = uvms_pin.simulate(
+        eca_a9, FinCommander([0.0], commands), q0, None, 0.5, actuation=actuation, rtol=1e-9, atol=1e-12,
+        sample_rate=50, progress=False,
+    )  # fmt: skip
+    expected = limited * (1 - np.exp(-result.t[:, None] / 0.1))
+    # rtol 1e-9 on angles of O(1 rad): the integration's error stays well below 1e-7 rad
+    np.testing.assert_allclose(result.actuators["fin angles"], expected, atol=1e-7)
+    np.testing.assert_array_equal(result.actuators["fin commands"], np.tile(commands, (result.t.size, 1)))
+    assert result.actuators["rotors"].shape == (result.t.size, 1)
+    assert result.actuators["saturated"].all()  # two fin commands at or beyond their limits
+    assert result.metadata["actuation"]["fins"] == [fin.name for fin in eca_a9.fins]
+
+
+def test_the_fins_lift_and_drag_reach_the_plant_in_the_current_at_each_fin(lauv, rng):
+    """The right-hand side's acceleration is the plant's under ``B f + sum_i [F_i; r_i x F_i]``, each fin's
+    flow its own: the twist at its frame (from Pinocchio's frame placement) less the current there."""
+    plant = Plant.checked(lauv, SHEAR, "pseudo_inverse_clipping")
+    controller = as_controller(FinCommander([40.0], [0.1, -0.2, 0.05, 0.3]), lauv.nv)
+    data = lauv.model.createData()
+    for _ in range(5):
+        q, zeta = cruising(lauv, rng)
+        loop = ClosedLoop(plant, controller, q)
+        actuators = np.r_[rng.uniform(0, 100, 1), rng.uniform(-0.4, 0.4, 4)]  # rotor speed (rad/s), fin angles
+        y = np.r_[np.zeros(lauv.nv), zeta, actuators]
+        zeta_dot = loop.rhs(0.0, y)[lauv.nv : 2 * lauv.nv]
+        pin.framesForwardKinematics(lauv.model, data, q)
+        body = pin.XYZQUATToSE3(q[:7])
+        wrench = lauv.thruster_matrix() @ lauv.thrusters[0].thrust(actuators[:1], [40.0])
+        for fin, angle in zip(lauv.fins, actuators[1:]):
+            frame = data.oMf[lauv.model.getFrameId(fin.link)]
+            r = body.actInv(frame).translation  # the fin's origin in the body frame
+            water = body.rotation.T @ SHEAR.velocity(0.0, frame.translation)
+            w = zeta[:3] + np.cross(zeta[3:6], r) - water
+            force = fin.frame_rotation(angle) @ fin.force(angle, w)
+            wrench = wrench + np.r_[force, np.cross(r, force)]
+        expected = lauv.forward_dynamics(q, zeta, wrench, current=SHEAR)
+        # two evaluations of one acceleration, their forces summed in another order: round-off of O(10) terms
+        np.testing.assert_allclose(zeta_dot, expected, rtol=1e-10, atol=1e-10)
+
+
+class Steady:
+    """Asks for one body wrench throughout (N, N m): the allocation shares it over the propeller and the fins."""
+
+    def __init__(self, wrench):
+        self.wrench = np.asarray(wrench, dtype=float)
+
+    def torque(self, terms):
+        return self.wrench
+
+
+def test_a_run_records_each_fins_command_angle_and_force_and_reads_them_back(lauv, rng, tmp_path):
+    q0, zeta0 = cruising(lauv, rng)
+    result = uvms_pin.simulate(
+        lauv, Steady([20.0, 0, 5.0, 0, 1.0, 0.5]), q0, zeta0, 2.0, actuation="bounded_least_squares",
+        current=SHEAR, sample_rate=10, progress=False,
+    )  # fmt: skip
+    actuation, actuators = Actuation(lauv), result.actuators
+    assert actuators["fin forces"].shape == (result.t.size, 4, 3)
+    for k in range(result.t.size):
+        terms = lauv.evaluate(result.q[k], result.zeta[k], t=result.t[k], current=SHEAR)
+        nu, water = actuation.fin_flow(terms)
+        forces = [
+            fin.frame_rotation(a) @ fin.force(a, fin.velocity_through_water(nu, w))
+            for fin, a, w in zip(lauv.fins, actuators["fin angles"][k], water)
+        ]
+        # the same products in the same order: equal to round-off
+        np.testing.assert_allclose(actuators["fin forces"][k], forces, rtol=1e-12, atol=1e-12)
+        wrench = lauv.thruster_matrix() @ actuators["thrusts"][k] + sum(
+            np.r_[f, np.cross(fin.position, f)] for fin, f in zip(lauv.fins, forces)
+        )
+        np.testing.assert_allclose(result.tau[k], wrench, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(actuators["unrealised"], actuators["tau requested"] - result.tau, atol=1e-12)
+    loaded = SimulationResult.load(result.save(tmp_path / "lauv.npz"))
+    assert loaded.actuators.keys() == actuators.keys()
+    for name, values in actuators.items():
+        np.testing.assert_array_equal(loaded.actuators[name], values)
+
+
+def test_fins_need_their_flow_and_a_direct_controller_commands_them_too(eca_a9):
+    actuation = Actuation(eca_a9)
+    with pytest.raises(errors.StateError, match=r"Actuation.command: state: is needed: a fin's effectiveness"):
+        actuation.command(np.zeros(6))
+    with pytest.raises(errors.StateError, match=r"Actuation.respond: flow: is needed"):
+        actuation.respond(np.zeros(5), [0.0], [], [0.0] * 4)
+    q0 = eca_a9.configuration([0, 0, 20, 0, 0, 0])
+    with pytest.raises(
+        errors.SimulationError, match=r"Actuation.split_commands: commands = .*has 1 values, expected 5"
+    ):
+        uvms_pin.simulate(eca_a9, FinCommander([1.0], []), q0, None, 1.0, actuation=actuation, progress=False)
