@@ -19,7 +19,7 @@ from conftest import ECA_A9_XACRO, LAUV_XACRO, load_fetched
 
 import uvms_pin
 from uvms_pin import errors
-from uvms_pin.actuation import Actuation
+from uvms_pin.actuation import ALLOCATORS, Actuation
 from uvms_pin.controller import as_controller
 from uvms_pin.currents import Profile
 from uvms_pin.simulation import ClosedLoop, Plant, SimulationResult
@@ -158,3 +158,108 @@ def test_fins_need_their_flow_and_a_direct_controller_commands_them_too(eca_a9):
         errors.SimulationError, match=r"Actuation.split_commands: commands = .*has 1 values, expected 5"
     ):
         uvms_pin.simulate(eca_a9, FinCommander([1.0], []), q0, None, 1.0, actuation=actuation, progress=False)
+
+
+# -- allocation over thrusters and fins -----------------------------------------------------------
+#: TwoLines' stall angle on the ECA A9 (rad): its lift's slope jumps there, and so would a finite difference.
+ECA_STALL = 0.174533
+
+
+def off_the_stall(actuation, angles, flow) -> bool:
+    nu, water = flow
+    alphas = [
+        fin.angle_of_attack(a, fin.velocity_through_water(nu, w)) for fin, a, w in zip(actuation.fins, angles, water)
+    ]
+    return all(abs(abs(alpha) - ECA_STALL) > 1e-3 for alpha in alphas)
+
+
+@pytest.mark.parametrize("name", ["eca_a9", "lauv"])
+def test_the_effectiveness_is_the_derivative_of_the_actuators_wrench(name, request, rng):
+    """B(q, zeta)'s fin columns against central differences of the whole path (respond's tau) in the fin angles,
+    in a current evaluated at each fin; its thruster column is the thruster matrix."""
+    robot = request.getfixturevalue(name)
+    actuation, h, checked = Actuation(robot), 1e-6, 0
+    while checked < 5:
+        q, zeta = cruising(robot, rng)
+        flow = actuation.fin_flow(robot.evaluate(q, zeta, current=SHEAR))
+        state = np.r_[rng.uniform(0, 50, 1), rng.uniform(-0.15, 0.15, 4)]
+        if not off_the_stall(actuation, state[1:], flow):
+            continue
+        B = actuation.effectiveness(state[1:], flow)
+        assert B.shape == (6, 5)
+        np.testing.assert_array_equal(B[:, 0], robot.thruster_matrix()[:, 0])
+
+        def wrench(s, flow=flow):
+            return actuation.respond(s, [0.0], [], s[1:], flow).tau
+
+        steps = h * np.eye(5)[1:]
+        finite = np.column_stack([(wrench(state + e) - wrench(state - e)) / (2 * h) for e in steps])
+        # truncation |W'''| h^2 ~ 1e-10 N; round-off eps |W| / h ~ 1e-9 N for |W| ~ 10 N
+        np.testing.assert_allclose(B[:, 1:], finite, rtol=1e-6, atol=1e-7)
+        checked += 1
+
+
+@pytest.mark.parametrize("name", ["eca_a9", "lauv"])
+@pytest.mark.parametrize("allocator", sorted(ALLOCATORS))
+def test_an_auv_at_rest_cannot_push_sideways(name, allocator, request, rng):
+    """At rest no fin can push (B's fin columns are 0): the propeller realises the request's part along its
+    column c, ``(c c^T / c^T c) tau``, and the rest, the lateral part, is the unrealised wrench."""
+    robot = request.getfixturevalue(name)
+    actuation = Actuation(robot, allocator)
+    q = robot.configuration([0, 0, 20, 0, 0, 0])
+    flow = actuation.fin_flow(robot.evaluate(q, np.zeros(6), current=None))
+    state = np.r_[0.0, rng.uniform(-0.5, 0.5, 4)]
+    np.testing.assert_array_equal(actuation.effectiveness(state[1:], flow)[:, 1:], np.zeros((6, 4)))
+    c = robot.thruster_matrix()[:, 0]
+    for _ in range(5):
+        tau = rng.normal(scale=20.0, size=6)  # |F_x| well within LAUV's 50 N
+        command = actuation.command(tau, state, flow)
+        lateral = tau - c * (c @ tau) / (c @ c)
+        # one projection, computed two ways (a pseudo-inverse, or ProxQP's 1e-10 on a scale of 1 to 50 N)
+        np.testing.assert_allclose(command.unrealised, lateral, rtol=1e-9, atol=1e-8)
+        np.testing.assert_allclose(command.thrusts, [(c @ tau) / (c @ c)], rtol=1e-9, atol=1e-8)
+
+
+def test_the_realised_wrench_is_the_allocation_to_second_order(lauv, rng):
+    """At cruise the allocation is linear in the fin angles about their current values: the wrench it
+    predicts and the one the fins give at the allocated angles part as the angles' change squared."""
+    actuation = Actuation(lauv, "pseudo_inverse_clipping")
+    for _ in range(3):
+        q, zeta = cruising(lauv, rng, surge=2.0)
+        flow = actuation.fin_flow(lauv.evaluate(q, zeta, current=SHEAR))
+        state = np.r_[30.0, rng.uniform(-0.1, 0.1, 4)]
+        now = actuation.respond(state, [actuation.thrusters[0].command_for(0.0)], [], state[1:], flow).tau
+        B = actuation.effectiveness(state[1:], flow)
+        direction = B @ np.r_[rng.normal(scale=5.0), rng.normal(scale=0.1, size=4)]
+        gaps = []
+        for scale in (0.2, 0.1, 0.05):
+            command = actuation.command(now + scale * direction, state, flow)
+            at = actuation.steady_state(command.commands, command.fin_commands)
+            reached = actuation.respond(at, command.commands, [], command.fin_commands, flow).tau
+            np.testing.assert_allclose(command.unrealised, now + scale * direction - command.tau, atol=1e-12)
+            gaps.append(np.linalg.norm(reached - command.tau))
+        # second order: halving the change quarters the gap (a first-order error would halve it)
+        assert 3.5 < gaps[0] / gaps[1] < 4.5 and 3.5 < gaps[1] / gaps[2] < 4.5
+
+
+@pytest.mark.parametrize("name", ["eca_a9", "lauv"])
+def test_the_fins_power_is_their_drag_on_the_flow(name, request, rng):
+    """In still water the fins' wrench does ``zeta . W = sum_i F_i . w_i`` of work on the vehicle: lift is
+    normal to the flow, so only drag works, ``-sum_i D_i u_i``. ECA A9's TwoLines drag is 0 (cda = cda_stall
+    = 0): its fins do no work. LAUV's Quadratic drag is ``K_D alpha^2 u^2``."""
+    robot = request.getfixturevalue(name)
+    actuation = Actuation(robot)
+    for _ in range(10):
+        q, zeta = cruising(robot, rng)
+        flow = actuation.fin_flow(robot.evaluate(q, zeta))
+        angles = rng.uniform(-0.6, 0.6, 4)
+        power = zeta[:6] @ actuation.respond(np.r_[0.0, angles], [0.0], [], angles, flow).tau
+        expected = 0.0
+        for fin, angle in zip(robot.fins, angles):
+            w = zeta[:3] + np.cross(zeta[3:6], fin.position)
+            local = (fin.rotation @ pin.exp3(angle * fin.axis)).T @ w
+            u, alpha = np.hypot(local[0], local[1]), np.arctan(local[1] / local[0])  # atan2 folded to +-pi/2
+            if name == "lauv":
+                expected -= fin.lift_drag.drag_constant * alpha**2 * u**3
+        # sums of products of forces ~10 N and speeds ~1.5 m/s: round-off ~1e-13 W
+        assert power == pytest.approx(expected, rel=1e-10, abs=1e-11)

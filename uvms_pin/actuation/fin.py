@@ -67,6 +67,11 @@ def _unit(vector3: np.ndarray) -> np.ndarray:
     return vector3 / length if length > 0 else np.zeros(3)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` of two 3-vectors (``numpy.cross`` costs some 30 us a call in its axis handling; this, 2 us)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def _folded(angle: float) -> float:
     """``angle`` moved by a half turn into ``[-pi/2, pi/2]`` (LiftDragModel.cc lines 116-125 and 209-226)."""
     while abs(angle) > 0.5 * np.pi:
@@ -120,7 +125,7 @@ class LiftDrag(ABC):
         """The lift and drag (3,) (N) in the fin frame, for the velocity (3,) (m/s) in its x-y plane."""
         velocity = np.asarray(velocity, dtype=float)
         lift, drag = self.magnitudes(self.angle_of_attack(velocity), float(np.linalg.norm(velocity)))[:2]
-        return lift * _unit(-np.cross(_UNIT_Z, velocity)) + drag * _unit(-velocity)
+        return lift * _unit(-_cross(_UNIT_Z, velocity)) + drag * _unit(-velocity)
 
     def force_jacobian(self, velocity) -> np.ndarray:
         """``d force / d velocity`` (3, 3) (N s/m) at an in-plane velocity, away from the folds of ``alpha``.
@@ -137,7 +142,7 @@ class LiftDrag(ABC):
         lift, drag, lift_alpha, lift_speed, drag_alpha, drag_speed = self.magnitudes(
             self.angle_of_attack(velocity), speed
         )
-        e_lift, e_drag = _unit(-np.cross(_UNIT_Z, velocity)), -velocity / speed
+        e_lift, e_drag = _unit(-_cross(_UNIT_Z, velocity)), -velocity / speed
         along_angle = (lift_alpha + drag) * e_lift + (drag_alpha - lift) * e_drag
         along_speed = lift_speed * e_lift + drag_speed * e_drag
         return -np.outer(along_angle, e_lift) / speed - np.outer(along_speed, e_drag)
@@ -374,7 +379,7 @@ class Fin:
                 (``R^T v_c``, m/s); None in still water.
         """
         nu = np.asarray(nu, dtype=float)
-        velocity = nu[:3] + np.cross(nu[3:], self.position)
+        velocity = nu[:3] + _cross(nu[3:], self.position)
         return velocity if current is None else velocity - np.asarray(current, dtype=float)
 
     def _in_plane(self, angle: float, velocity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -395,7 +400,7 @@ class Fin:
         """(6,) the fin's force and moment ``[F; r x F]`` in the body frame, about the body origin (N, N m)."""
         rotation, in_plane = self._in_plane(angle, np.asarray(velocity, dtype=float))
         force = rotation @ self.lift_drag.force(in_plane)
-        return np.r_[force, np.cross(self.position, force)]
+        return np.r_[force, _cross(self.position, force)]
 
     def wrench_rate(self, angle: float, velocity) -> np.ndarray:
         """(6,) ``d wrench / d angle`` (N/rad, N m/rad) at ``angle``, for a fixed body-frame ``velocity``.
@@ -409,11 +414,11 @@ class Fin:
         rotation = self.frame_rotation(angle)
         local = rotation.T @ velocity
         in_plane = local - local[2] * _UNIT_Z
-        turn = np.cross(local, self.axis)
+        turn = _cross(local, self.axis)
         turn[2] = 0.0
         local_force = self.lift_drag.force(in_plane)
-        rate = rotation @ (np.cross(self.axis, local_force) + self.lift_drag.force_jacobian(in_plane) @ turn)
-        return np.r_[rate, np.cross(self.position, rate)]
+        rate = rotation @ (_cross(self.axis, local_force) + self.lift_drag.force_jacobian(in_plane) @ turn)
+        return np.r_[rate, _cross(self.position, rate)]
 
 
 def _velocities(fins: Sequence[Fin], nu, current) -> list[np.ndarray]:

@@ -36,11 +36,17 @@ that matrix as it is (:meth:`Allocator.with_matrix
 
     W_thrusters f + W_fins(delta_0) + B_fins (delta - delta_0)  ~  tau[:6]
 
-for the thrusts ``f`` and the angles ``delta``. Each fin's angle is allocated
-in units of its range over the thrusters' (:attr:`Actuation.fin_scales`), so
-that the allocators' smallest-actuator stage weighs a fin's share of its
-range as a thruster's share of its own. At rest no fin can push
-(``B_fins = 0``): what the thrusters cannot produce is the unrealised wrench.
+for the thrusts ``f`` and the angles' changes ``delta - delta_0``, within
+``[lower - delta_0, upper - delta_0]`` (the smallest-actuator stage then
+takes the smallest change: a request that moves little moves the fins
+little). Each fin's change is allocated in units of the force it makes (its
+column of ``B`` normalised, ``|B_i| (delta_i - delta_0,i)`` in N), so that
+the smallest-actuator stage weighs a fin's change by its force as it weighs
+a thrust, the columns are balanced for the bounded least squares' solver,
+and a fin's range in those units shrinks with the flow past it. The
+directions of ``B`` that the actuators give only at great effort are left
+out (:data:`EFFECTIVE_RANK`). At rest no fin can push (``B_fins = 0``): what
+the thrusters cannot produce is the unrealised wrench.
 """
 
 from __future__ import annotations
@@ -57,7 +63,19 @@ from ..validation import choice, vector
 from .allocation import ALLOCATORS, Allocation, Allocator
 from .fin import fin_effectiveness, fin_wrenches
 
-__all__ = ["Actuation", "ActuatorCommand", "Response"]
+__all__ = ["EFFECTIVE_RANK", "FIN_COLUMN_FLOOR", "Actuation", "ActuatorCommand", "Response"]
+
+#: (N/rad) The smallest column norm a fin's angle is scaled by in the allocation: a fin nearly at rest
+#: in the water (its column below 1 N per rad, under 0.03 m/s for ECA A9's fins) keeps its angle in
+#: radians, so that its range in the allocator's units, and the bounded least squares' scale, stay finite.
+FIN_COLUMN_FLOOR = 1.0
+#: The allocation over thrusters and fins leaves out the directions of ``B`` (its columns normalised)
+#: whose singular value is below this fraction of the largest: wrenches the actuators give only at a
+#: hundred times the effort, which fins get from angle changes far beyond where the linearisation about
+#: the current angles holds. They are where the fins' columns are nearly dependent: the fourth of an
+#: X tail's four fins at small angles (its twist against the others), whose singular value grows from 0
+#: with the angles.
+EFFECTIVE_RANK = 1e-2
 
 
 @dataclass(frozen=True)
@@ -181,14 +199,8 @@ class Actuation:
             for members in _same_chains(self.thrusters)
         )
         ranges = np.array([thruster.thrust_range for thruster in self.thrusters])
-        #: (k,) rad per allocator unit of each fin's angle: its largest finite limit (pi for none)
-        #: over the thrusters' largest finite thrust (1 N for none), so both share one scale
-        self.fin_scales = np.array([_largest_finite(fin.angle_limits, np.pi) for fin in self.fins]) / (
-            _largest_finite(ranges.ravel(), 1.0)
-        )
-        limits = np.array([fin.angle_limits for fin in self.fins]).reshape(len(self.fins), 2)
-        self._lower = np.r_[ranges[:, 0], limits[:, 0] / self.fin_scales]
-        self._upper = np.r_[ranges[:, 1], limits[:, 1] / self.fin_scales]
+        self._thrust_lower, self._thrust_upper = ranges[:, 0], ranges[:, 1]
+        self._angle_limits = np.array([fin.angle_limits for fin in self.fins]).reshape(len(self.fins), 2).T
 
     def describe(self) -> dict:
         """A JSON-able description (kept in results): the allocator, each thruster's range, each fin's limits."""
@@ -281,16 +293,23 @@ class Actuation:
         state = self._state(state, where)
         angles = np.zeros(len(self.fins))
         angles[self._fin_stateful] = state[self._fin_states]
+        angles = np.clip(angles, *self._angle_limits)  # within them but for round-off of the integration
         fins = fin_effectiveness(self.fins, angles, *flow)
-        offset = fin_wrenches(self.fins, angles, *flow).sum(axis=1) - fins @ angles
-        scales = np.r_[np.ones(len(self.thrusters)), self.fin_scales]
+        now = fin_wrenches(self.fins, angles, *flow).sum(axis=1)
+        # each fin's change of angle in units of the force it makes per radian (module docstring)
+        per_unit = 1.0 / np.maximum(np.linalg.norm(fins, axis=0), FIN_COLUMN_FLOOR)
+        matrix = np.column_stack([self.matrix, fins * per_unit])
         allocator = self.allocator.with_matrix(
-            np.column_stack([self.matrix, fins * self.fin_scales]), self._lower, self._upper
+            _effective(matrix),
+            np.r_[self._thrust_lower, (self._angle_limits[0] - angles) / per_unit],
+            np.r_[self._thrust_upper, (self._angle_limits[1] - angles) / per_unit],
         )
-        scaled = allocator.allocate(wrench - offset)
-        return Allocation(
-            scaled.thrusts * scales, scaled.realised_wrench + offset, scaled.unrealised_wrench, scaled.saturated
-        )
+        scaled = allocator.allocate(wrench - now)
+        # what the allocated actuators give on the whole linearisation (the left-out directions included)
+        realised = matrix @ scaled.thrusts + now
+        m = len(self.thrusters)
+        values = np.r_[scaled.thrusts[:m], angles + scaled.thrusts[m:] * per_unit]
+        return Allocation(values, realised, wrench - realised, scaled.saturated)
 
     # -- the actuators' response ------------------------------------------------------------
     def saturates(self, commands, fin_commands=None) -> bool:
@@ -406,11 +425,10 @@ class Actuation:
         return vector(state, self.state_size, field="state", source=where)
 
 
-def _largest_finite(values, default: float) -> float:
-    """The largest finite ``|value|`` > 0 of ``values``, or ``default`` for none."""
-    finite = np.abs(np.asarray(values, dtype=float))
-    finite = finite[np.isfinite(finite) & (finite > 0)]
-    return float(finite.max()) if finite.size else default
+def _effective(matrix: np.ndarray) -> np.ndarray:
+    """``matrix`` without its directions of singular value below :data:`EFFECTIVE_RANK` of the largest."""
+    left, singular, right = np.linalg.svd(matrix, full_matrices=False)
+    return (left * np.where(singular < EFFECTIVE_RANK * singular[0], 0.0, singular)) @ right
 
 
 def _same_chains(thrusters) -> list[list[int]]:
