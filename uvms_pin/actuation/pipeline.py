@@ -66,7 +66,7 @@ from .fin import fin_effectiveness, fin_wrenches
 __all__ = ["EFFECTIVE_RANK", "FIN_COLUMN_FLOOR", "Actuation", "ActuatorCommand", "Response"]
 
 #: (N/rad) The smallest column norm a fin's angle is scaled by in the allocation: a fin nearly at rest
-#: in the water (its column below 1 N per rad, under 0.03 m/s for ECA A9's fins) keeps its angle in
+#: in the water (its column below 1 N per rad: under 0.05 m/s for ECA A9's, 800 N/rad at 1.5 m/s) keeps its angle in
 #: radians, so that its range in the allocator's units, and the bounded least squares' scale, stay finite.
 FIN_COLUMN_FLOOR = 1.0
 #: The allocation over thrusters and fins leaves out the directions of ``B`` (its columns normalised)
@@ -258,7 +258,8 @@ class Actuation:
         Args:
             tau: (nv,) the generalized force asked for.
             state: (state_size,) the rotor and fin states: the fins' angles the
-                allocation is linearised about. Needed with fins only.
+                allocation is linearised about (0 for a ``ZeroOrder`` fin, which
+                has no angle state). Needed with fins only.
             flow: :meth:`fin_flow`'s ``(nu, currents)``. Needed with fins only.
 
         Raises:
