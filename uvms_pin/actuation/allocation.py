@@ -297,6 +297,7 @@ class BoundedLeastSquares(Allocator):
         """The two bounded stages' ProxQP problems, set up when a wrench first needs them."""
         proxqp = _proxqp()
         self._solved_status = proxqp.QPSolverOutput.PROXQP_SOLVED
+        self._infeasible_status = proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE
         n = self.matrix.shape[1]
         left, singular, _ = np.linalg.svd(self.weighted)
         rank = int(np.sum(singular > _RANK_TOLERANCE * singular[0]))
@@ -320,15 +321,35 @@ class BoundedLeastSquares(Allocator):
             return free
         nearest_problem, smallest_problem = self._problems
         target = self.weights * wrench / self.scale
-        nearest = self._solved(nearest_problem, wrench, g=-self.weighted.T @ target)
-        reached = self.weighted @ np.clip(nearest, self.lower / self.scale, self.upper / self.scale)
-        return self.scale * self._solved(smallest_problem, wrench, b=self.range_basis @ reached)
+        nearest = np.clip(
+            self._solved(nearest_problem, wrench, g=-self.weighted.T @ target),
+            self.lower / self.scale,
+            self.upper / self.scale,
+        )
+        smallest = self._solved(smallest_problem, wrench, b=self.range_basis @ (self.weighted @ nearest))
+        if smallest is None:
+            # the second stage only picks, among the thrusts that give the nearest wrench, the smallest:
+            # the first stage's thrusts give that wrench too
+            _warn_once(
+                f"{type(self).__name__}: ProxQP reported the smallest-thrusts stage without a solution for the "
+                f"wrench {np.round(wrench, 6).tolist()} (N, N m); the nearest-wrench stage's thrusts are kept (the "
+                "same wrench, not the smallest thrusts). Further such cases are not reported"
+            )
+            return self.scale * nearest
+        return self.scale * smallest
 
-    def _solved(self, problem, wrench: np.ndarray, **vectors) -> np.ndarray:
-        """``problem``'s solution with ``vectors`` updated; an error names the ``wrench`` (the caller, the time)."""
+    def _solved(self, problem, wrench: np.ndarray, **vectors) -> np.ndarray | None:
+        """``problem``'s solution with ``vectors`` updated; an error names the ``wrench`` (the caller, the time).
+
+        None where the smallest-thrusts stage is reported infeasible: its feasible set holds the first
+        stage's solution, so that report is ProxQP's on an ill-conditioned equality (the fins' columns
+        of a state's ``B``), and the caller keeps the first stage's thrusts.
+        """
         problem.update(**vectors)
         problem.solve()
         status = problem.results.info.status
+        if status == self._infeasible_status and problem is self._problems[1]:
+            return None
         if status != self._solved_status:
             stage = "nearest wrench" if problem is self._problems[0] else "smallest thrusts"
             raise AllocationError(
@@ -369,6 +390,13 @@ def _proxqp():
             "for results that are the same bit for bit)"
         )
     return proxqp
+
+
+def _warn_once(message: str):
+    """A warning the first time only (per process): one allocation per right-hand side would repeat it."""
+    if "smallest-thrusts" not in _warned:
+        _warned.add("smallest-thrusts")
+        warn(message)
 
 
 #: The suffixes of ProxSuite's vectorised builds (``proxsuite_pywrap_avx2``, ``proxsuite_pywrap_avx512``).
