@@ -130,7 +130,8 @@ class BoundedLeastSquaresAllocator : public Allocator {
 
  private:
   struct Problems;  // the two ProxQP problems (allocation.cpp), kept out of this header
-  const VectorX &solved(bool nearest);
+  // A stage's solution; null for a smallest-thrusts stage ProxQP reports infeasible (allocation.py's _solved).
+  const VectorX *solved(bool nearest);
   BoundedLeastSquaresArrays a_;
   std::unique_ptr<Problems> problems_;
 };

@@ -74,7 +74,7 @@ struct BoundedLeastSquaresAllocator::Problems {
   Problems(long n, long rank) : nearest(n, 0, 0, true), smallest(n, rank, 0, true) {}
   qp::dense::QP<double> nearest, smallest;
   Eigen::MatrixXd hessian, equality;  // column-major, as ProxQP's MatRef takes them
-  VectorX low_box, high_box, g, b;
+  VectorX low_box, high_box, g, b, clipped;  // clipped: the first stage's thrusts within the limits
 };
 
 BoundedLeastSquaresAllocator::BoundedLeastSquaresAllocator(AllocatorLimits limits, BoundedLeastSquaresArrays arrays)
@@ -103,7 +103,7 @@ BoundedLeastSquaresAllocator::BoundedLeastSquaresAllocator(AllocatorLimits limit
 
 BoundedLeastSquaresAllocator::~BoundedLeastSquaresAllocator() = default;
 
-const VectorX &BoundedLeastSquaresAllocator::solved(bool nearest) {
+const VectorX *BoundedLeastSquaresAllocator::solved(bool nearest) {
   Problems &p = *problems_;
   qp::dense::QP<double> &problem = nearest ? p.nearest : p.smallest;
   if (nearest)
@@ -114,10 +114,11 @@ const VectorX &BoundedLeastSquaresAllocator::solved(bool nearest) {
                    std::nullopt, std::nullopt);
   problem.solve();
   const qp::QPSolverOutput status = problem.results.info.status;
+  if (!nearest && status == qp::QPSolverOutput::PROXQP_PRIMAL_INFEASIBLE) return nullptr;
   if (status != qp::QPSolverOutput::PROXQP_SOLVED)
     throw AllocationFailed(nearest ? "nearest wrench" : "smallest thrusts", status_name(status),
                            static_cast<long>(problem.results.info.iter));
-  return problem.results.x;
+  return &problem.results.x;
 }
 
 void BoundedLeastSquaresAllocator::free_thrusts(const Vector6 &wrench, VectorX &out) {
@@ -129,9 +130,14 @@ void BoundedLeastSquaresAllocator::free_thrusts(const Vector6 &wrench, VectorX &
   Problems &p = *problems_;
   const Vector6 target = weighted_wrench / a_.scale;
   p.g.noalias() = -(a_.weighted.transpose() * target);
-  const Vector6 reached = a_.weighted * solved(true).cwiseMax(p.low_box).cwiseMin(p.high_box);
+  p.clipped = solved(true)->cwiseMax(p.low_box).cwiseMin(p.high_box);
+  const Vector6 reached = a_.weighted * p.clipped;
   p.b.noalias() = a_.range_basis * reached;
-  out = a_.scale * solved(false);
+  // the second stage only picks the smallest thrusts among those that reach the nearest wrench: where ProxQP
+  // reports it infeasible, the first stage's thrusts, which reach it too, are kept (allocation.py; the
+  // Python path also warns, once per process)
+  const VectorX *smallest = solved(false);
+  out = a_.scale * (smallest == nullptr ? p.clipped : *smallest);
 }
 
 }  // namespace uvms_native

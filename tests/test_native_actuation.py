@@ -14,6 +14,7 @@ Tolerances:
 
 from __future__ import annotations
 
+import copy
 import itertools
 import warnings
 
@@ -211,12 +212,27 @@ def robot(request):
                 "odin": uvms_pin.load,
                 "workclass": lambda: uvms_pin.load("workclass_rov"),
                 "rexrov": lambda: load_rexrov("rexrov_default"),
-                "eca_a9": lambda: load_fetched(ECA_A9_XACRO),
-                "lauv": lambda: load_fetched(LAUV_XACRO),
+                "eca_a9": lambda: _propeller_only(load_fetched(ECA_A9_XACRO)),
+                "lauv": lambda: _propeller_only(load_fetched(LAUV_XACRO)),
                 "mixed": _mixed_vehicle,
                 "failed_thruster": lambda: _mixed_vehicle(efficiency=0.0),
             }[request.param]()
     return _LOADED[request.param]
+
+
+def _propeller_only(auv):
+    """The AUV without its fins: an actuation with fins has no native twin (below), its propeller has."""
+    robot = copy.copy(auv)
+    robot.fins = ()
+    return robot
+
+
+def test_an_actuation_with_fins_has_no_native_twin():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        auv = load_fetched(LAUV_XACRO)
+    assert auv.fins and native_actuation(Actuation(auv)) is None
+    assert native_actuation(Actuation(_propeller_only(auv))) is not None
 
 
 def taus(robot, rng, count=40):
@@ -285,15 +301,18 @@ def test_the_response_is_the_python_one(robot, rng):
         command = python.command(tau)
         state = rng.normal(scale=80.0, size=python.state_size)
         joints = rng.normal(scale=30.0, size=robot.n_joints)
-        (thrusts, force, rate), expected = (
+        response, expected = (
             native.respond(state, command.commands, joints),
             python.respond(state, command.commands, joints),
         )
-        assert_each(thrusts, expected[0])
-        assert_each(rate, expected[2])
+        assert_each(response.thrusts, expected.thrusts)
+        assert_each(response.rate, expected.rate)
+        assert response.fin_angles.shape == expected.fin_angles.shape == (0,)
+        assert response.fin_wrenches.shape == expected.fin_wrenches.shape == (6, 0)
         # B f summed in another order: to 1e-12 of its largest term
-        assert_close(force[:6], expected[1][:6], RELATIVE, np.max(np.abs(python.matrix) @ np.abs(expected[0])))
-        assert_each(force[6:], expected[1][6:])
+        force, scale = response.tau, np.max(np.abs(python.matrix) @ np.abs(expected.thrusts))
+        assert_close(force[:6], expected.tau[:6], RELATIVE, scale)
+        assert_each(force[6:], expected.tau[6:])
         assert_each(native.thrusts(state, command.commands), python.thrusts(state, command.commands))
         assert_each(native.state_rate(state, command.commands), python.state_rate(state, command.commands))
         assert_each(native.steady_state(command.commands), python.steady_state(command.commands))
@@ -335,7 +354,7 @@ def test_a_refused_input_raises_the_python_paths_error(odin, call):
 
 def test_an_unsolved_qp_raises_the_python_allocation_error(odin):
     python = Actuation(odin)
-    for problem in (python.allocator._nearest, python.allocator._smallest):
+    for problem in python.allocator._problems:
         problem.settings.max_iter = 1
     native = NativeActuation(python)  # copies the settings
     tau = np.r_[1e4, -3e3, 2e3, 50.0, -80.0, 120.0, 0.0, 0.0]

@@ -43,6 +43,7 @@ from .actuation import (
     YoergerDynamics,
     ZeroOrderDynamics,
 )
+from .actuation.pipeline import Response
 from .errors import AllocationError, ParameterError, StateError
 from .native import _native
 from .validation import vector
@@ -115,8 +116,8 @@ def native_allocator(allocator) -> _native.Allocator | None:
     if allocator.unlimited:  # no ProxQP problem: the pseudo-inverse is the answer
         basis, settings = np.zeros((0, 6)), (0.0, 0.0, 0)
     else:
-        basis = allocator.range_basis
-        own = allocator._nearest.settings  # both stages have the same settings (BoundedLeastSquares._problems)
+        nearest, _ = allocator._problems  # set up on first use: both stages have the same settings
+        basis, own = allocator.range_basis, nearest.settings
         settings = (own.eps_abs, own.eps_rel, own.max_iter)
     return _native.BoundedLeastSquaresAllocator(
         *limits,
@@ -134,11 +135,15 @@ def native_allocator(allocator) -> _native.Allocator | None:
 
 def native_actuation(actuation) -> NativeActuation | None:
     """The :class:`NativeActuation` of ``actuation``, or None when a part of it has no native twin (a
-    thruster, rotor model, thrust curve or allocator of a user's class keeps the Python path)."""
+    thruster, rotor model, thrust curve or allocator of a user's class, or a fin, keeps the Python path)."""
     try:
         return NativeActuation(actuation)
     except _Unconvertible:
         return None
+
+
+#: the fins' parts of a command and of a response, for an actuation without fins
+_NO_FINS, _NO_FIN_WRENCHES = np.zeros(0), np.zeros((6, 0))
 
 
 class _Unconvertible(Exception):
@@ -166,7 +171,7 @@ class NativeActuation:
             )
         thrusters = [native_thruster(thruster) for thruster in actuation.thrusters]
         allocator = native_allocator(actuation.allocator)
-        if allocator is None or any(thruster is None for thruster in thrusters):
+        if actuation.fins or allocator is None or any(thruster is None for thruster in thrusters):
             raise _Unconvertible
         self.actuation = actuation
         #: the C++ ``Actuation``, for native callers (a closed loop)
@@ -184,7 +189,7 @@ class NativeActuation:
         allocation = Allocation(
             out.thrusts, out.realised_wrench, out.unrealised_wrench, np.asarray(out.saturated, dtype=bool)
         )
-        return ActuatorCommand(allocation, out.commands, out.joint_torques, out.tau, out.unrealised)
+        return ActuatorCommand(allocation, out.commands, _NO_FINS, out.joint_torques, out.tau, out.unrealised)
 
     def _command(self, tau, out) -> None:
         try:
@@ -192,15 +197,14 @@ class NativeActuation:
         except _native.AllocationFailed as exc:
             raise _allocation_error(exc, tau) from None
 
-    def respond(self, state, commands, joint_torques) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`Actuation.respond <uvms_pin.actuation.Actuation.respond>`: ``(thrusts, generalized force,
-        state rate)``."""
+    def respond(self, state, commands, joint_torques) -> Response:
+        """:meth:`Actuation.respond <uvms_pin.actuation.Actuation.respond>` of an actuation without fins."""
         out = _native.Response()
         try:
             self.native.respond(state, commands, joint_torques, out)
         except (TypeError, ValueError):
-            self.native.respond(*self._checked(state, commands, joint_torques, "Actuation.thrusts"), out)
-        return out.thrusts, out.tau, out.rate
+            self.native.respond(*self._checked(state, commands, joint_torques, "Actuation.respond"), out)
+        return Response(out.thrusts, _NO_FINS, _NO_FIN_WRENCHES, out.tau, out.rate)
 
     def thrusts(self, state, commands) -> np.ndarray:
         """(m,) :meth:`Actuation.thrusts <uvms_pin.actuation.Actuation.thrusts>`."""
