@@ -299,7 +299,7 @@ def test_an_allocation_proxqp_leaves_unsolved_ends_the_run_on_both_engines():
 
     scenario = load_scenario(bundled("scenarios", "paper_square_thrusters.toml"))
     actuation = Actuation(scenario.robot, "bounded_least_squares")
-    for problem in (actuation.allocator._nearest, actuation.allocator._smallest):
+    for problem in actuation.allocator._problems:  # the two stages, set up on first use
         problem.settings.max_iter = 1
     for engine in ("native", "python"):
         with pytest.raises(SimulationError, match=r"ProxQP stopped without a solution \(.*nearest wrench stage"):

@@ -242,11 +242,16 @@ def test_unsupported_says_why(rng):
     assert "not a RegionController" in unsupported(Plant.checked(robot), direct)
 
 
-def test_a_robot_with_fins_stays_on_the_python_path():
+def test_an_actuation_with_fins_stays_on_the_python_path():
+    """The fins act through the actuation only: without one, the robot's fins are fixed frames."""
     from conftest import ECA_A9_XACRO, load_fetched
 
+    from uvms_pin.actuation import Actuation
     from uvms_pin.controller import as_controller
 
     robot = load_fetched(ECA_A9_XACRO)
-    assert robot.fins
-    assert "fins" in unsupported(Plant.checked(robot), as_controller(None, robot.nv))
+    free = as_controller(None, robot.nv)
+    actuation = Actuation(robot)
+    assert robot.fins and actuation.fins
+    assert "actuation with fins" in unsupported(Plant.checked(robot, None, actuation), free)
+    assert "fins" not in unsupported(Plant.checked(robot), free)

@@ -35,8 +35,8 @@ def unsupported(plant, controller) -> str | None:
     None when it can."""
     if plant.current is not None and native_current(plant.current) is None:
         return f"a current without a native twin ({type(plant.current).__name__}: a wave or a user's class)"
-    if plant.robot.fins:
-        return "the robot has fins: the native loop drives thrusters only"
+    if plant.actuation is not None and plant.actuation.fins:
+        return "an actuation with fins: the native loop drives thrusters only"
     if plant.actuation is not None and controller.drives_actuators:
         return "the controller drives the actuators itself (actuator_commands)"
     if plant.actuation is not None and native_actuation(plant.actuation) is None:
