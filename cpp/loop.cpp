@@ -21,16 +21,17 @@ constexpr std::int64_t PAPER = 0;
 
 double sign(double value) { return static_cast<double>((value > 0.0) - (value < 0.0)); }
 
-// The vehicle's rotation, body to earth, from the quaternion q[3:7] (x y z w), as pinocchio.XYZQUATToSE3.
-Matrix3 vehicle_rotation(const In &q) { return Eigen::Quaterniond(q[6], q[3], q[4], q[5]).toRotationMatrix(); }
-
 }  // namespace
 
-ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, const In &q_ref, Plant *compensator)
+ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, const In &q_ref, Plant *compensator,
+                       const Current *current, Actuation *actuation)
     : plant_(plant),
       compensator_(compensator),
+      current_(current),
+      actuation_(actuation),
       law_(std::move(law)),
       nv_(plant.nv()),
+      rotors_(2 * nv_ + (law_.integral ? 12 : 0)),
       own_(plant.model()),
       own_fluid_(plant.fluid_model()) {
   const pinocchio::Model &model = plant_.model();
@@ -41,6 +42,8 @@ ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, cons
   if (law_.damping.size() != nv_) throw InputError("damping", "does not have nv entries");
   if (compensator_ != nullptr && (compensator_->nq() != model.nq || compensator_->nv() != nv_))
     throw InputError("compensator", "does not have the plant's configuration and velocity sizes");
+  if (actuation_ != nullptr && actuation_->nv() != nv_)
+    throw InputError("actuation", "is not for a robot of the plant's velocity size");
   const JointBand &box = law_.box;
   const std::size_t bands = box.q_index.size();
   for (const auto *size : {&box.center, &box.half_width, &box.lower, &box.upper})
@@ -70,32 +73,6 @@ void ClosedLoop::rebase(double *y) {
   configuration(y, q_);
   q_ref_ = q_;
   std::fill(y, y + nv_, 0.0);
-}
-
-void ClosedLoop::task_space(const In &q, pinocchio::Data &data, bool attitude, TaskSpace &out) const {
-  const pinocchio::Model &model = plant_.model();
-  // Terms.positions_and_jacobian: J's position blocks R and J_e,lin, eta[:3] = q[:3], p_e[:3]; with the
-  // attitude, the Euler angles (Pinocchio's rpy) and their rows T(Theta) and T(Theta_e) R_e^T J_e,ang
-  const pinocchio::SE3 &placement = pinocchio::updateFramePlacement(model, data, frame_);
-  Matrix6x &frame_jacobian = frame_jacobian_;
-  frame_jacobian.setZero();
-  pinocchio::getFrameJacobian(model, data, frame_, pinocchio::LOCAL_WORLD_ALIGNED, frame_jacobian);
-  const Matrix3 rotation = vehicle_rotation(q);
-  out.J.setZero();
-  out.J.topLeftCorner<3, 3>() = rotation;
-  out.J.middleRows<3>(6) = frame_jacobian.topRows<3>();
-  out.eta.head<3>() = q.head<3>();
-  // the plant's passes run with the vehicle at the earth origin (plant.cpp, at_origin): moved back here
-  out.p_e.head<3>() = placement.translation() + q.head<3>();
-  out.eta.tail<3>().setZero();
-  out.p_e.tail<3>().setZero();
-  if (!attitude) return;
-  out.eta.tail<3>() = pinocchio::rpy::matrixToRpy(rotation);
-  out.p_e.tail<3>() = pinocchio::rpy::matrixToRpy(placement.rotation());
-  out.J.block<3, 3>(3, 3) = pinocchio::rpy::computeRpyJacobianInverse(Vector3(out.eta.tail<3>()), pinocchio::LOCAL);
-  const Matrix3 rates = pinocchio::rpy::computeRpyJacobianInverse(Vector3(out.p_e.tail<3>()), pinocchio::LOCAL) *
-                        placement.rotation().transpose();
-  out.J.bottomRows<3>().noalias() = rates * frame_jacobian.bottomRows<3>();
 }
 
 void ClosedLoop::poses(const In &q, Vector6 &eta, Vector6 &p_e) {
@@ -158,23 +135,39 @@ void ClosedLoop::torque(const In &q, const In &zeta, const double *z, const Task
   }
 }
 
-void ClosedLoop::rhs(double, const double *y, double *dy) {
+void ClosedLoop::prepare(double t, const In &q, const In &zeta) {
+  if (current_ == nullptr)
+    plant_.prepare(q, zeta, nullptr, cancels());
+  else
+    plant_.prepare(q, zeta, *current_, t, cancels());
+}
+
+const VectorX &ClosedLoop::actuate(const double *rotors) {
+  if (actuation_ == nullptr) return tau_;
+  // ClosedLoop.actuate: the law's force allocated and commanded, then what the rotors deliver
+  actuation_->command(tau_, command_);
+  actuation_->respond(Eigen::Map<const VectorX>(rotors, rotor_size()), command_, response_);
+  return response_.tau;
+}
+
+void ClosedLoop::rhs(double t, const double *y, double *dy) {
   ++n_rhs;
   const Eigen::Index n = size();
   configuration(y, q_);
   zeta_ = Eigen::Map<const VectorX>(y + nv_, nv_);
   try {
-    plant_.prepare(q_, zeta_, nullptr, cancels());
+    prepare(t, q_, zeta_);
   } catch (const InputError &) {  // a trial stage's state that is no state: the step is rejected
     std::fill(dy, dy + n, std::numeric_limits<double>::quiet_NaN());
     return;
   }
   const double *z = law_.integral ? y + 2 * nv_ : nullptr;
-  task_space(q_, plant_.data(), law_.attitude, task_);
+  task_space(plant_.model(), plant_.data(), frame_, q_, law_.attitude, frame_jacobian_, task_);
   torque(q_, zeta_, z, task_, tau_, gradient_);
-  Eigen::Map<VectorX>(dy + nv_, nv_) = plant_.accelerate(tau_);
+  Eigen::Map<VectorX>(dy + nv_, nv_) = plant_.accelerate(actuate(y + rotors_));
   pinocchio::dDifference(plant_.model(), q_ref_, q_, d_difference_, pinocchio::ARG1);
   Eigen::Map<VectorX>(dy, nv_).noalias() = d_difference_ * zeta_;
+  if (actuation_ != nullptr) Eigen::Map<VectorX>(dy + rotors_, rotor_size()) = response_.rate;
   if (z == nullptr) return;
   // RegionController.state_rate: z_dot = Gamma grad P, zero where |z_i| is at its bound and would grow
   for (int i = 0; i < 12; ++i) {

@@ -72,6 +72,22 @@ struct FlowRows {
 
 class Current;  // a native current (currents.hpp)
 
+// The task space of eq. (4) at one configuration: eta, p_e (m, rad) and J (12, nv) (uvms_pin.terms.Terms).
+struct TaskSpace {
+  Vector6 eta, p_e;
+  RowMatrixX J;
+};
+
+// The vehicle's rotation, body to earth, from the quaternion q[3:7] (x y z w), as pinocchio.XYZQUATToSE3.
+Matrix3 vehicle_rotation(const In &q);
+
+// The task space at q of `frame` (the end effector's), from the placements and WORLD Jacobians in `data` (a
+// CRBA or computeJointJacobians pass at q with the vehicle moved to the earth origin, as the plant's passes
+// run); without `attitude`, the Euler angles and their rows are zero. `frame_jacobian` (6, nv): working
+// memory (task_space.cpp).
+void task_space(const pinocchio::Model &model, pinocchio::Data &data, pinocchio::FrameIndex frame, const In &q,
+                bool attitude, Matrix6x &frame_jacobian, TaskSpace &out);
+
 // pinocchio::Model from the bytes of pinocchio.Model.saveToBinary (model_io.cpp).
 pinocchio::Model model_from_binary(const std::string &bytes);
 
@@ -119,6 +135,8 @@ class Plant {
   // M and n, leaving the placements and WORLD Jacobians of CRBA in data(); `accelerate` solves with them.
   // `weightless`: n without g (no gravity, no buoyancy), for a force that leaves g out too.
   void prepare(const In &q, const In &zeta, const FlowView *flow, bool weightless = false);
+  // The same in a native current at time t (s): its rows at the body centres of q.
+  void prepare(const In &q, const In &zeta, const Current &current, double t, bool weightless = false);
   const VectorX &accelerate(const In &tau);
   const pinocchio::Model &model() const { return model_; }
   const pinocchio::Model &fluid_model() const { return fluid_model_; }
@@ -148,6 +166,10 @@ class Plant {
   void all_terms(const In &q, const In &zeta, const FlowView *flow);
   // all_terms in a native current: its rows at the centres placed by rigid_terms' kinematics.
   void all_terms(const In &q, const In &zeta, const Current &current, double t);
+  // rigid_terms, without gravity if `weightless` (prepare's)
+  void weighed_terms(const In &q, const In &zeta, bool weightless);
+  Vector3 buoyancy(bool weightless) const;  // the fluid model's gravity (the buoyancy's), zero if weightless
+  FlowView current_rows(const Current &current, double t);  // the current's rows_ at the bodies of rigid_terms
   void place_bodies();  // centres_ from the placements of the last rigid_terms
   const In at_origin(const In &q);  // q with the vehicle at the earth origin (position_ keeps where it was)
 
@@ -165,7 +187,7 @@ class Plant {
   VectorX origin_q_;
   Vector3 position_ = Vector3::Zero();
   Matrix6x frame_jacobian_;
-  RowMatrixX task_jacobian_;
+  TaskSpace task_;  // task_jacobian's
 };
 
 }  // namespace uvms_native
