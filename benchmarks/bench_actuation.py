@@ -6,7 +6,7 @@ A step is what the closed loop's right-hand side asks of the actuation:
 generalized force, rotor rates), with the bounded least-squares allocator,
 for a ``tau`` the thrusters can produce (the pseudo-inverse answer) and for
 one beyond their reach (the two ProxQP stages). Timed, in interleaved
-batches (``bench_native.batch_microseconds``):
+batches (``timing.batch_microseconds``):
 
 * ``pinocchio.aba`` on the rigid model, from Python: the baseline;
 * the C++ ``Actuation`` called from Python with its reused ``Command`` and
@@ -23,7 +23,8 @@ import argparse
 
 import numpy as np
 import pinocchio as pin
-from bench_native import BASELINE, batch_microseconds
+from bench_native import BASELINE
+from timing import batch_microseconds, seeded_state
 
 import uvms_pin
 from uvms_pin import _native
@@ -60,8 +61,7 @@ def main(argv=None) -> dict[str, float]:
 
     robot = uvms_pin.load()
     rng = np.random.default_rng(0)
-    q = robot.configuration(np.r_[rng.normal(size=3), rng.uniform(-0.5, 0.5, 3)], rng.uniform(-1, 1, robot.n_joints))
-    zeta, tau = rng.normal(size=(2, robot.nv))
+    q, zeta, tau = seeded_state(robot, rng)
     rigid_data = robot.model.createData()
     state = rng.normal(scale=50.0, size=Actuation(robot).state_size)
     calls = {BASELINE: lambda: pin.aba(robot.model, rigid_data, q, zeta, tau)}

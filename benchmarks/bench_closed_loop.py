@@ -24,10 +24,10 @@ from __future__ import annotations
 
 import argparse
 import time
-import timeit
 
 import numpy as np
 import pinocchio as pin
+from timing import batch_microseconds
 
 from uvms_pin.actuation import Actuation
 from uvms_pin.currents import Uniform
@@ -121,10 +121,7 @@ def main(argv=None) -> dict:
     }
     for call in calls.values():
         call()
-    times = {name: [] for name in calls}
-    for _ in range(args.batches):
-        for name, call in calls.items():
-            times[name].append(timeit.timeit(call, number=1000) / 1000 * 1e6)
+    times = batch_microseconds(calls, args.batches, 1000)
     aba, rhs, rhs_current, rhs_thrusters = (
         float(np.median(times[name])) for name in ("aba", "rhs", "rhs in a current", "rhs with thrusters")
     )

@@ -10,24 +10,15 @@ Usage: python benchmarks/bench_dynamics.py [--repeats N]
 from __future__ import annotations
 
 import argparse
-import timeit
 
 import numpy as np
 import pinocchio as pin
+from timing import batch_microseconds, seeded_state
 
 import uvms_pin
 
 #: Target of the model issue: forward dynamics within 10x ``aba``.
 TARGET_FORWARD_DYNAMICS = 10.0
-
-
-def median_microseconds(calls: dict, repeats: int, number: int) -> dict[str, float]:
-    """Median time per call (us) of each callable, batches interleaved across callables."""
-    times = {name: [] for name in calls}
-    for _ in range(repeats):
-        for name, call in calls.items():
-            times[name].append(timeit.timeit(call, number=number) / number * 1e6)
-    return {name: float(np.median(values)) for name, values in times.items()}
 
 
 def main(argv=None) -> dict[str, float]:
@@ -38,8 +29,7 @@ def main(argv=None) -> dict[str, float]:
 
     robot = uvms_pin.load()
     rng = np.random.default_rng(0)
-    q = robot.configuration(np.r_[rng.normal(size=3), rng.uniform(-0.5, 0.5, 3)], rng.uniform(-1, 1, robot.n_joints))
-    zeta, tau = rng.normal(size=(2, robot.nv))
+    q, zeta, tau = seeded_state(robot, rng)
     rigid_data = robot.model.createData()
     calls = {
         "pinocchio.aba (rigid)": lambda: pin.aba(robot.model, rigid_data, q, zeta, tau),
@@ -50,7 +40,8 @@ def main(argv=None) -> dict[str, float]:
     }
     for call in calls.values():  # compile and warm up
         call()
-    medians = median_microseconds(calls, args.repeats, args.number)
+    batches = batch_microseconds(calls, args.repeats, args.number)
+    medians = {name: float(np.median(times)) for name, times in batches.items()}
     baseline = medians["pinocchio.aba (rigid)"]
     print(f"ODIN + 2-link arm (nv = {robot.nv}); median of {args.repeats} batches of {args.number} calls")
     print(f"{'call':<24}{'median (us)':>12}{'x aba':>9}")

@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from timing import batch_microseconds, seeded_state
 
 import uvms_pin
 from uvms_pin.scenario import load_scenario
@@ -78,22 +79,12 @@ def _figure(name, engine, times, baseline, note="") -> Figure:
     return Figure(name, engine, float(np.median(times)), ratio, float(per_batch.min()), float(per_batch.max()), note)
 
 
-def _batches(calls: dict, repeats: int, number: int) -> dict[str, list[float]]:
-    """Time per call (us) of each callable in each batch, the batches interleaved across callables."""
-    times = {name: [] for name in calls}
-    for _ in range(repeats):
-        for name, call in calls.items():
-            times[name].append(timeit.timeit(call, number=number) / number * 1e6)
-    return times
-
-
 def call_figures(repeats: int, number: int) -> list[Figure]:
     """The getter, the native plant, the Python evaluation and one closed-loop right-hand side, per call."""
     scenario = load_scenario("paper_square")
     robot = scenario.robot
     rng = np.random.default_rng(0)
-    q = robot.configuration(np.r_[rng.normal(size=3), rng.uniform(-0.5, 0.5, 3)], rng.uniform(-1, 1, robot.n_joints))
-    zeta, tau = rng.normal(size=(2, robot.nv))
+    q, zeta, tau = seeded_state(robot, rng)
     plant, data, working = robot.native_plant, robot.model.createData(), robot.create_data()
     loop = ClosedLoop(Plant(robot), scenario.controller, scenario.q0)
     state = np.r_[np.zeros(robot.nv), 0.1 * np.ones(robot.nv)]
@@ -110,7 +101,7 @@ def call_figures(repeats: int, number: int) -> list[Figure]:
     engines["Python evaluation, acceleration"] = engines["one closed-loop right-hand side"] = "python"
     for call in calls.values():  # compile and warm up
         call()
-    times = _batches(calls, repeats, number)
+    times = batch_microseconds(calls, repeats, number)
     baseline = times.pop("aba")
     return [_figure(name, engines[name], values, baseline) for name, values in times.items()]
 

@@ -20,10 +20,10 @@ Usage: python benchmarks/bench_native.py [--repeats N] [--number N]
 from __future__ import annotations
 
 import argparse
-import timeit
 
 import numpy as np
 import pinocchio as pin
+from timing import batch_microseconds, seeded_state
 
 import uvms_pin
 from uvms_pin.currents import Uniform
@@ -32,15 +32,6 @@ from uvms_pin.native import NativePlant
 #: Target of the compiled-loop issue (17): the native forward dynamics within 3x ``aba``.
 TARGET_FORWARD_DYNAMICS = 3.0
 BASELINE = "pinocchio.aba (rigid)"
-
-
-def batch_microseconds(calls: dict, repeats: int, number: int) -> dict[str, np.ndarray]:
-    """Time per call (us) of each callable in each batch, batches interleaved across callables."""
-    times = {name: [] for name in calls}
-    for _ in range(repeats):
-        for name, call in calls.items():
-            times[name].append(timeit.timeit(call, number=number) / number * 1e6)
-    return {name: np.array(values) for name, values in times.items()}
 
 
 def main(argv=None) -> dict[str, float]:
@@ -52,8 +43,7 @@ def main(argv=None) -> dict[str, float]:
     robot = uvms_pin.load()
     plant = NativePlant(robot)
     rng = np.random.default_rng(0)
-    q = robot.configuration(np.r_[rng.normal(size=3), rng.uniform(-0.5, 0.5, 3)], rng.uniform(-1, 1, robot.n_joints))
-    zeta, tau = rng.normal(size=(2, robot.nv))
+    q, zeta, tau = seeded_state(robot, rng)
     current = Uniform([0.3, -0.2, 0.1])
     rigid_data, working = robot.model.createData(), robot.create_data()
     calls = {

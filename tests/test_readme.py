@@ -57,7 +57,9 @@ def test_every_python_block_of_the_readme_runs_in_order(reader_home):
 
 
 def _benchmark(name: str):
-    """A script of benchmarks/ as a module (they are scripts, not a package)."""
+    """A script of benchmarks/ as a module (they are scripts, not a package: they import each other, as when run)."""
+    if str(REPO / "benchmarks") not in sys.path:
+        sys.path.append(str(REPO / "benchmarks"))
     spec = importlib.util.spec_from_file_location(name, REPO / "benchmarks" / f"{name}.py")
     module = sys.modules[name] = importlib.util.module_from_spec(spec)  # a dataclass looks its module up there
     spec.loader.exec_module(module)
