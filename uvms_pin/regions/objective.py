@@ -35,6 +35,7 @@ __all__ = [
     "axis_indices",
     "check_gain",
     "check_name",
+    "stacked",
 ]
 
 #: The potential shapes (:mod:`uvms_pin.kernels.potentials`): the paper's ``k/2 max(0, f)^2``,
@@ -172,14 +173,7 @@ class QuadraticObjective(Objective):
         self._excess = excess
         self.shape = choice(shape, SHAPES, field="potential", source=name, error=RegionError)
         #: this objective alone, stacked for :func:`~uvms_pin.kernels.quadratic_potentials`
-        self.stack = QuadraticStack(
-            self.A[None],
-            self.b[None],
-            self.c[None],
-            np.array([self.d]),
-            np.array([self.gain]),
-            np.array([SHAPES[self.shape]], dtype=np.int64),
-        )
+        self.stack = stacked([self])
         self._kernel = None
 
     def _potential(self, x) -> tuple[float, float, np.ndarray]:
@@ -307,3 +301,16 @@ class FunctionObjective(Objective):
             return np.array([self.excess(row) for row in x])
         f = self.value(x)
         return 0.0 if f <= 0 else f / max(np.linalg.norm(self.gradient(x)), 1e-300)
+
+
+def stacked(objectives: Sequence[QuadraticObjective]) -> QuadraticStack:
+    """The quadratic ``objectives``, in their order, as one :class:`~uvms_pin.kernels.QuadraticStack` for the
+    compiled kernels (and, through :func:`uvms_pin.native.quadratic_stack`, the native ones)."""
+    return QuadraticStack(
+        A=np.array([o.A for o in objectives]).reshape(-1, 6, 6),
+        b=np.array([o.b for o in objectives]).reshape(-1, 6),
+        c=np.array([o.c for o in objectives]).reshape(-1, 6),
+        d=np.array([o.d for o in objectives], dtype=float),
+        gain=np.array([o.gain for o in objectives], dtype=float),
+        shape=np.array([SHAPES[o.shape] for o in objectives], dtype=np.int64),
+    )

@@ -8,9 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import RegionError
-from ..kernels import QuadraticStack, bind, quadratic_potentials
+from ..kernels import bind, quadratic_potentials
 from .base import Region, point
-from .objective import SHAPES, FunctionObjective, QuadraticObjective
+from .objective import FunctionObjective, QuadraticObjective, stacked
 
 __all__ = ["POINTS", "RegionReport", "RegionSet"]
 
@@ -67,14 +67,7 @@ class RegionSet:
         quadratic = [o for o in self.objectives if isinstance(o, QuadraticObjective)]
         self.function_objectives = [o for o in self.objectives if isinstance(o, FunctionObjective)]
         #: The quadratic objectives, stacked for the compiled kernels.
-        self.quadratic_stack = QuadraticStack(
-            A=np.array([o.A for o in quadratic]).reshape(-1, 6, 6),
-            b=np.array([o.b for o in quadratic]).reshape(-1, 6),
-            c=np.array([o.c for o in quadratic]).reshape(-1, 6),
-            d=np.array([o.d for o in quadratic], dtype=float),
-            gain=np.array([o.gain for o in quadratic], dtype=float),
-            shape=np.array([SHAPES[o.shape] for o in quadratic], dtype=np.int64),
-        )
+        self.quadratic_stack = stacked(quadratic)
         self._order = np.argsort([self.objectives.index(o) for o in quadratic + self.function_objectives])
         self._values, self._potentials_of = np.zeros(len(quadratic)), np.zeros(len(quadratic))
         self._gradient = np.zeros(6)

@@ -24,9 +24,8 @@ import numpy as np
 
 from .. import _native
 from ..errors import SimulationError
-from ..kernels.potentials import QuadraticStack
 from ..native import quadratic_stack
-from ..regions.objective import SHAPES
+from ..regions.objective import stacked
 from ..result import CURRENT_MONITORS
 from .integrate import ENTRY_MARGIN, REBASE_ANGLE, Integral
 from .native_loop import allocation_failure
@@ -62,23 +61,9 @@ def _regions(controller, names) -> tuple:
             indices = list(range(offset, offset + len(region.boundary)))
             found[f"{region_set.point}:{region.name}"] = (point, -1.0 if region.repulsive else 1.0, indices)
             offset += len(region.boundary)
-        stacks.append(_stack(boundary))
+        stacks.append(quadratic_stack(stacked(boundary)))  # their values f_j are what the entry conditions read
     points, signs, objectives = zip(*(found[name] for name in names)) if names else ((), (), ())
     return list(points), list(signs), list(objectives), *stacks
-
-
-def _stack(objectives) -> _native.QuadraticStack:
-    """The C++ stack of quadratic objectives (their values f_j are what the entry conditions read)."""
-    return quadratic_stack(
-        QuadraticStack(
-            A=np.array([o.A for o in objectives]).reshape(-1, 6, 6),
-            b=np.array([o.b for o in objectives]).reshape(-1, 6),
-            c=np.array([o.c for o in objectives]).reshape(-1, 6),
-            d=np.array([o.d for o in objectives], dtype=float),
-            gain=np.array([o.gain for o in objectives], dtype=float),
-            shape=np.array([SHAPES[o.shape] for o in objectives], dtype=np.int64),
-        )
-    )
 
 
 def run(loop, start, state0, samples, duration: float, options, entry: dict, check) -> tuple[Integral, dict]:
