@@ -249,6 +249,18 @@ def load_fetched(path: Path):
         return uvms_pin.load(path, packages=PACKAGES)
 
 
+@pytest.fixture(scope="session")
+def eca_a9():
+    """UUV Simulator's ECA A9, as fetched (tests/data/eca_a9), loaded once."""
+    return load_fetched(ECA_A9_XACRO)
+
+
+@pytest.fixture(scope="session")
+def lauv():
+    """UUV Simulator's LAUV, as fetched (tests/data/lauv_gazebo), loaded once."""
+    return load_fetched(LAUV_XACRO)
+
+
 def newton_euler_inverse_dynamics(robot, q, zeta, zeta_dot) -> np.ndarray:
     """``tau`` of eq. (6) in still water by Newton-Euler: Pinocchio's RNEA with the fluid as external forces.
 

@@ -13,7 +13,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import ECA_A9_XACRO, LAUV_XACRO, load_fetched, random_state
+from conftest import random_state
 from scipy.spatial.transform import Rotation
 
 import uvms_pin
@@ -30,16 +30,6 @@ from uvms_pin.gazebo_links import lumped_masses
 from uvms_pin.hydrodynamics import HydrodynamicBody
 from uvms_pin.loader import parse_urdf
 from uvms_pin.urdf_checks import link_masses
-
-
-@pytest.fixture(scope="module")
-def eca_a9():
-    return load_fetched(ECA_A9_XACRO)
-
-
-@pytest.fixture(scope="module")
-def lauv():
-    return load_fetched(LAUV_XACRO)
 
 
 # -- the two AUVs ----------------------------------------------------------------------------

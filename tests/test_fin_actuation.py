@@ -15,7 +15,6 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import ECA_A9_XACRO, LAUV_XACRO, load_fetched
 
 import uvms_pin
 from uvms_pin import errors
@@ -23,16 +22,6 @@ from uvms_pin.actuation import ALLOCATORS, Actuation
 from uvms_pin.controller import as_controller
 from uvms_pin.currents import Profile
 from uvms_pin.simulation import ClosedLoop, Plant, SimulationResult
-
-
-@pytest.fixture(scope="module")
-def eca_a9():
-    return load_fetched(ECA_A9_XACRO)
-
-
-@pytest.fixture(scope="module")
-def lauv():
-    return load_fetched(LAUV_XACRO)
 
 
 def cruising(robot, rng, surge=1.5):
