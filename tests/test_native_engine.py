@@ -320,8 +320,13 @@ def test_another_method_through_the_thrusters_runs_scipy_over_the_native_rhs():
     scenario = load_scenario(bundled("scenarios", "paper_square_thrusters.toml"), {"simulation.method": "RK45"})
     native, python = (scenario.run(duration=10.0, progress=False, engine=engine) for engine in ("native", "python"))
     assert native.info.engine == "native"
-    # the same scipy steps over rates equal to 1e-12: the runs agree far inside the integration tolerance
-    assert np.max(np.abs(native.q - python.q)) < 1e-6
-    assert np.max(np.abs(native.actuators["rotors"] - python.actuators["rotors"])) < 1e-6 * np.max(
+    # The rates agree to 1e-15 relative, not bit for bit, and RK45's error estimate on its first steps (of
+    # 1e-6 s to 1e-4 s) is itself at round-off level: its step sizes then differ at 1e-8 relative (measured
+    # at the step to t = 1.4e-3 s, numpy 2.4 and scipy 1.17), and the saturated allocation carries that on.
+    # Measured over the 10 s: q within 7.7e-7 m, rotor states within 1.2e-6 of their largest; the bounds
+    # leave 10x for another platform's round-off, far inside the run's tolerance (entries within 0.01 s,
+    # positions within 1e-4 m, issue 17).
+    assert np.max(np.abs(native.q - python.q)) < 1e-5
+    assert np.max(np.abs(native.actuators["rotors"] - python.actuators["rotors"])) < 1e-5 * np.max(
         np.abs(python.actuators["rotors"])
     )
