@@ -108,34 +108,36 @@ void bind_loop(nb::module_ &m) {
            nb::arg("box_v"), nb::arg("box_center"), nb::arg("box_half_width"), nb::arg("box_lower"),
            nb::arg("box_upper"), nb::arg("box_gain"), nb::arg("box_shape"));
 
-  nb::class_<ClosedLoop>(m, "ClosedLoop", "The closed loop under the region controller (cpp/loop.hpp).")
-      .def(nb::init<Plant &, RegionLaw, int, const In &, Plant *, const Current *, Actuation *>(), nb::arg("plant"),
-           nb::arg("law"), nb::arg("end_effector_frame"), nb::arg("q_ref"), nb::arg("compensator").none() = nullptr,
-           nb::arg("current").none() = nullptr, nb::arg("actuation").none() = nullptr, nb::keep_alive<1, 2>(),
-           nb::keep_alive<1, 6>(), nb::keep_alive<1, 7>(), nb::keep_alive<1, 8>())
-      .def_prop_ro("size", &ClosedLoop::size)
-      .def_rw("n_rhs", &ClosedLoop::n_rhs)
+  nb::class_<Loop>(m, "Loop", "What a run integrates and records: the plant under a law (cpp/loop.hpp).")
+      .def_prop_ro("size", &Loop::size)
+      .def_rw("n_rhs", &Loop::n_rhs)
       .def_prop_rw(
-          "q_ref", [](const ClosedLoop &loop) { return VectorX(loop.q_ref()); },
-          [](ClosedLoop &loop, const In &q_ref) {
+          "q_ref", [](const Loop &loop) { return VectorX(loop.q_ref()); },
+          [](Loop &loop, const In &q_ref) {
             check_size(q_ref, loop.nq(), "q_ref");
             loop.set_q_ref(q_ref);
           })
       .def("rhs",
-           [](ClosedLoop &loop, double t, const In &y, Out out) {
+           [](Loop &loop, double t, const In &y, Out out) {
              check_size(y, loop.size(), "y");
              check_size(out, loop.size(), "out");
              loop.rhs(t, y.data(), out.data());
            },
            nb::arg("t"), nb::arg("y"), nb::arg("out"), "dy/dt at (t, y) into `out`.")
       .def("configuration",
-           [](const ClosedLoop &loop, const In &y) {
+           [](const Loop &loop, const In &y) {
              check_size(y, loop.size(), "y");
              VectorX q(loop.nq());
              loop.configuration(y.data(), q);
              return q;
            },
            nb::arg("y"), "The configuration (nq,) of the state y.");
+
+  nb::class_<ClosedLoop, Loop>(m, "ClosedLoop", "The closed loop under the region controller (cpp/loop.hpp).")
+      .def(nb::init<Plant &, RegionLaw, int, const In &, Plant *, const Current *, Actuation *>(), nb::arg("plant"),
+           nb::arg("law"), nb::arg("end_effector_frame"), nb::arg("q_ref"), nb::arg("compensator").none() = nullptr,
+           nb::arg("current").none() = nullptr, nb::arg("actuation").none() = nullptr, nb::keep_alive<1, 2>(),
+           nb::keep_alive<1, 6>(), nb::keep_alive<1, 7>(), nb::keep_alive<1, 8>());
 
   nb::class_<Tableau>(m, "Tableau", "Hairer's DOP853 coefficients (cpp/dop853.hpp).")
       .def("__init__",
@@ -145,7 +147,7 @@ void bind_loop(nb::module_ &m) {
            nb::arg("A"), nb::arg("B"), nb::arg("C"), nb::arg("D"), nb::arg("E3"), nb::arg("E5"));
 
   nb::class_<Dop853>(m, "Dop853", "The DOP853 integrator over a native closed loop, step by step (cpp/dop853.hpp).")
-      .def(nb::init<ClosedLoop &, Tableau, double, double>(), nb::arg("loop"), nb::arg("tableau"), nb::arg("rtol"),
+      .def(nb::init<Loop &, Tableau, double, double>(), nb::arg("loop"), nb::arg("tableau"), nb::arg("rtol"),
            nb::arg("atol"), nb::keep_alive<1, 2>())
       .def("start", &Dop853::start, nb::arg("t0"), nb::arg("y0"), nb::arg("t_bound"))
       .def("step", [](Dop853 &solver) { return static_cast<int>(solver.step()); },
@@ -165,7 +167,7 @@ void bind_loop(nb::module_ &m) {
 
   m.def(
       "run",
-      [](ClosedLoop &loop, const Tableau &tableau, double t_final, double rtol, double atol, double rest_speed,
+      [](Loop &loop, const Tableau &tableau, double t_final, double rtol, double atol, double rest_speed,
          double max_speed, double rebase_angle, double entry_margin, std::vector<double> samples,
          std::vector<int> points, std::vector<double> signs, std::vector<std::vector<Eigen::Index>> objectives,
          const QuadraticStack &vehicle_boundary, const QuadraticStack &end_effector_boundary,

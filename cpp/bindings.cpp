@@ -16,7 +16,8 @@ namespace uvms_native {
 void bind_plant(nb::module_ &m, nb::class_<Plant> &plant);  // bind_plant.cpp: currents, calls in them, J
 void bind_actuation(nb::module_ &m);                         // bind_actuation.cpp: thrusters, allocators
 }
-void bind_loop(nb::module_ &m);  // bind_loop.cpp: the closed loop, DOP853, a run
+void bind_loop(nb::module_ &m);      // bind_loop.cpp: the closed loop, DOP853, a run
+void bind_callback(nb::module_ &m);  // bind_callback.cpp: the loop under a Python controller
 
 namespace {
 
@@ -156,4 +157,5 @@ NB_MODULE(_native, m) {
       .def("gravity", [](Plant &plant, const In &q, Out out) { write(plant.gravity(q), out); }, nb::arg("q"),
            nb::arg("out"));
   bind_loop(m);
+  bind_callback(m);  // after bind_loop: its loop is a Loop
 }

@@ -23,15 +23,13 @@ double sign(double value) { return static_cast<double>((value > 0.0) - (value < 
 
 }  // namespace
 
-ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, const In &q_ref, Plant *compensator,
-                       const Current *current, Actuation *actuation)
+Loop::Loop(Plant &plant, int end_effector_frame, const In &q_ref, Eigen::Index control_size,
+           const Current *current, Actuation *actuation)
     : plant_(plant),
-      compensator_(compensator),
       current_(current),
       actuation_(actuation),
-      law_(std::move(law)),
       nv_(plant.nv()),
-      rotors_(2 * nv_ + (law_.integral ? 12 : 0)),
+      rotors_(2 * nv_ + control_size),
       own_(plant.model()),
       own_fluid_(plant.fluid_model()) {
   const pinocchio::Model &model = plant_.model();
@@ -39,11 +37,72 @@ ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, cons
     throw InputError("end_effector_frame", "is not a frame of the model");
   frame_ = static_cast<pinocchio::FrameIndex>(end_effector_frame);
   if (q_ref.size() != model.nq) throw InputError("q_ref", "does not have nq entries");
+  if (actuation_ != nullptr && actuation_->nv() != nv_)
+    throw InputError("actuation", "is not for a robot of the plant's velocity size");
+  q_ref_ = q_ref;
+  q_.resize(model.nq);
+  zeta_.resize(nv_);
+  d_difference_ = Eigen::MatrixXd::Zero(nv_, nv_);  // dDifference writes the joints' diagonal blocks only
+  full_task_.J = RowMatrixX::Zero(12, nv_);
+  frame_jacobian_ = Matrix6x::Zero(6, nv_);
+}
+
+void Loop::configuration(const double *delta, VectorX &q) const {
+  pinocchio::integrate(plant_.model(), q_ref_, Eigen::Map<const VectorX>(delta, nv_), q);
+}
+
+void Loop::rebase(double *y) {
+  configuration(y, q_);
+  q_ref_ = q_;
+  std::fill(y, y + nv_, 0.0);
+}
+
+void Loop::poses(const In &q, Vector6 &eta, Vector6 &p_e) {
+  const pinocchio::Model &model = plant_.model();
+  pinocchio::forwardKinematics(model, own_, q);
+  const pinocchio::SE3 &placement = pinocchio::updateFramePlacement(model, own_, frame_);
+  const Matrix3 rotation = vehicle_rotation(q);
+  eta << q.head<3>(), pinocchio::rpy::matrixToRpy(rotation);
+  p_e << placement.translation(), pinocchio::rpy::matrixToRpy(placement.rotation());
+}
+
+const VectorX &Loop::gravity(const In &q) {
+  // Terms.g: Pinocchio's generalized gravity of the dry model plus that of the displaced fluid (the buoyancy)
+  dry_gravity_ = pinocchio::computeGeneralizedGravity(plant_.model(), own_, q);
+  gravity_ = dry_gravity_ + pinocchio::computeGeneralizedGravity(plant_.fluid_model(), own_fluid_, q);
+  return gravity_;
+}
+
+void Loop::prepare(double t, const In &q, const In &zeta, bool weightless) {
+  if (current_ == nullptr)
+    plant_.prepare(q, zeta, nullptr, weightless);
+  else
+    plant_.prepare(q, zeta, *current_, t, weightless);
+}
+
+const VectorX &Loop::actuate(const VectorX &tau, const double *rotors) {
+  if (actuation_ == nullptr) return tau;
+  // ClosedLoop.actuate: the law's force allocated and commanded, then what the rotors deliver
+  actuation_->command(tau, command_);
+  actuation_->respond(Eigen::Map<const VectorX>(rotors, rotor_size()), command_, response_);
+  return response_.tau;
+}
+
+void Loop::manifold_rates(const In &q, const In &zeta, double *dy) {
+  pinocchio::dDifference(plant_.model(), q_ref_, q, d_difference_, pinocchio::ARG1);
+  Eigen::Map<VectorX>(dy, nv_).noalias() = d_difference_ * zeta;
+  if (actuation_ != nullptr) Eigen::Map<VectorX>(dy + rotors_, rotor_size()) = response_.rate;
+}
+
+ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, const In &q_ref, Plant *compensator,
+                       const Current *current, Actuation *actuation)
+    : Loop(plant, end_effector_frame, q_ref, law.integral ? 12 : 0, current, actuation),
+      compensator_(compensator),
+      law_(std::move(law)) {
+  const pinocchio::Model &model = plant_.model();
   if (law_.damping.size() != nv_) throw InputError("damping", "does not have nv entries");
   if (compensator_ != nullptr && (compensator_->nq() != model.nq || compensator_->nv() != nv_))
     throw InputError("compensator", "does not have the plant's configuration and velocity sizes");
-  if (actuation_ != nullptr && actuation_->nv() != nv_)
-    throw InputError("actuation", "is not for a robot of the plant's velocity size");
   const JointBand &box = law_.box;
   const std::size_t bands = box.q_index.size();
   for (const auto *size : {&box.center, &box.half_width, &box.lower, &box.upper})
@@ -53,42 +112,10 @@ ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, cons
   for (std::size_t i = 0; i < bands; ++i)
     if (box.q_index[i] < 7 || box.q_index[i] >= model.nq || box.v_index[i] < 6 || box.v_index[i] >= nv_)
       throw InputError("joint_box", "has a joint index outside the arm's");
-  q_ref_ = q_ref;
-  q_.resize(model.nq);
-  zeta_.resize(nv_);
   tau_.resize(nv_);
   compensation_ = VectorX::Zero(nv_);
   box_force_ = VectorX::Zero(nv_);
-  d_difference_ = Eigen::MatrixXd::Zero(nv_, nv_);  // dDifference writes the joints' diagonal blocks only
   task_.J = RowMatrixX::Zero(12, nv_);
-  full_task_.J = RowMatrixX::Zero(12, nv_);
-  frame_jacobian_ = Matrix6x::Zero(6, nv_);
-}
-
-void ClosedLoop::configuration(const double *delta, VectorX &q) const {
-  pinocchio::integrate(plant_.model(), q_ref_, Eigen::Map<const VectorX>(delta, nv_), q);
-}
-
-void ClosedLoop::rebase(double *y) {
-  configuration(y, q_);
-  q_ref_ = q_;
-  std::fill(y, y + nv_, 0.0);
-}
-
-void ClosedLoop::poses(const In &q, Vector6 &eta, Vector6 &p_e) {
-  const pinocchio::Model &model = plant_.model();
-  pinocchio::forwardKinematics(model, own_, q);
-  const pinocchio::SE3 &placement = pinocchio::updateFramePlacement(model, own_, frame_);
-  const Matrix3 rotation = vehicle_rotation(q);
-  eta << q.head<3>(), pinocchio::rpy::matrixToRpy(rotation);
-  p_e << placement.translation(), pinocchio::rpy::matrixToRpy(placement.rotation());
-}
-
-const VectorX &ClosedLoop::gravity(const In &q) {
-  // Terms.g: Pinocchio's generalized gravity of the dry model plus that of the displaced fluid (the buoyancy)
-  dry_gravity_ = pinocchio::computeGeneralizedGravity(plant_.model(), own_, q);
-  gravity_ = dry_gravity_ + pinocchio::computeGeneralizedGravity(plant_.fluid_model(), own_fluid_, q);
-  return gravity_;
 }
 
 double ClosedLoop::joint_potential(const In &q, VectorX &force, std::vector<double> *parts) const {
@@ -135,28 +162,13 @@ void ClosedLoop::torque(const In &q, const In &zeta, const double *z, const Task
   }
 }
 
-void ClosedLoop::prepare(double t, const In &q, const In &zeta) {
-  if (current_ == nullptr)
-    plant_.prepare(q, zeta, nullptr, cancels());
-  else
-    plant_.prepare(q, zeta, *current_, t, cancels());
-}
-
-const VectorX &ClosedLoop::actuate(const double *rotors) {
-  if (actuation_ == nullptr) return tau_;
-  // ClosedLoop.actuate: the law's force allocated and commanded, then what the rotors deliver
-  actuation_->command(tau_, command_);
-  actuation_->respond(Eigen::Map<const VectorX>(rotors, rotor_size()), command_, response_);
-  return response_.tau;
-}
-
 void ClosedLoop::rhs(double t, const double *y, double *dy) {
   ++n_rhs;
   const Eigen::Index n = size();
   configuration(y, q_);
   zeta_ = Eigen::Map<const VectorX>(y + nv_, nv_);
   try {
-    prepare(t, q_, zeta_);
+    prepare(t, q_, zeta_, cancels());
   } catch (const InputError &) {  // a trial stage's state that is no state: the step is rejected
     std::fill(dy, dy + n, std::numeric_limits<double>::quiet_NaN());
     return;
@@ -164,10 +176,8 @@ void ClosedLoop::rhs(double t, const double *y, double *dy) {
   const double *z = law_.integral ? y + 2 * nv_ : nullptr;
   task_space(plant_.model(), plant_.data(), frame_, q_, law_.attitude, frame_jacobian_, task_);
   torque(q_, zeta_, z, task_, tau_, gradient_);
-  Eigen::Map<VectorX>(dy + nv_, nv_) = plant_.accelerate(actuate(y + rotors_));
-  pinocchio::dDifference(plant_.model(), q_ref_, q_, d_difference_, pinocchio::ARG1);
-  Eigen::Map<VectorX>(dy, nv_).noalias() = d_difference_ * zeta_;
-  if (actuation_ != nullptr) Eigen::Map<VectorX>(dy + rotors_, rotor_size()) = response_.rate;
+  Eigen::Map<VectorX>(dy + nv_, nv_) = plant_.accelerate(actuate(tau_, y + rotors_));
+  manifold_rates(q_, zeta_, dy);
   if (z == nullptr) return;
   // RegionController.state_rate: z_dot = Gamma grad P, zero where |z_i| is at its bound and would grow
   for (int i = 0; i < 12; ++i) {

@@ -1,4 +1,4 @@
-// One concern: what a run keeps at each sample (loop.hpp's ClosedLoop::record), as
+// One concern: what a run keeps at each sample (loop.hpp's Loop::record), as
 // uvms_pin/simulation/record.py's Recorder and RegionController.record compute it.
 #include <algorithm>
 #include <cmath>
@@ -12,7 +12,7 @@ Eigen::Index ClosedLoop::monitor_count() const {
   return 3 + (law_.joint_box ? 1 : 0) + 2 * objectives + (law_.integral ? 12 : 0) + (current_ != nullptr ? 3 : 0);
 }
 
-Eigen::Index ClosedLoop::actuator_count() const {
+Eigen::Index Loop::actuator_count() const {
   return actuation_ == nullptr ? 0 : nv_ + 2 * actuation_->n_thrusters() + 1;
 }
 
@@ -21,7 +21,7 @@ void ClosedLoop::record(double t, const In &q, const double *state, double *eta,
   // the state without delta: zeta, then z (with integral action), then the rotors (with an actuation)
   const Eigen::Map<const VectorX> zeta(state, nv_);
   const double *z = law_.integral ? state + nv_ : nullptr;
-  prepare(t, q, zeta);
+  prepare(t, q, zeta, cancels());
   pinocchio::Data &data = plant_.data();
   // the record's task space has every angle (Terms.eta, Terms.J); the law's, only if a region reads one
   // (task_space without the attitude is this one with the angles and their rows zero)
@@ -35,17 +35,10 @@ void ClosedLoop::record(double t, const In &q, const double *state, double *eta,
   }
   // the force the plant received (ClosedLoop.applied): the law's, or what the thrusters delivered of it
   torque(q, zeta, z, task_, tau_, gradient_);
-  const VectorX &applied = actuate(state + rotors_ - nv_);
+  const VectorX &applied = actuate(tau_, state + rotors_ - nv_);
   gravity(q);  // g, and its dry share for the mass-rate power
   Eigen::Map<VectorX>(tau, nv_) = cancels() ? VectorX(applied + gravity_) : applied;
-  if (actuation_ != nullptr) {  // record.py's actuator series: requested, commands, thrusts, saturated
-    const Eigen::Index m = actuation_->n_thrusters();
-    Eigen::Map<VectorX>(actuators, nv_) = tau_;
-    Eigen::Map<VectorX>(actuators + nv_, m) = command_.commands;
-    Eigen::Map<VectorX>(actuators + nv_ + m, m) = response_.thrusts;
-    const auto &saturated = command_.saturated;
-    actuators[nv_ + 2 * m] = std::find(saturated.begin(), saturated.end(), true) != saturated.end() ? 1.0 : 0.0;
-  }
+  record_actuators(tau_, actuators);
   Eigen::Map<Vector6>{eta} = full_task_.eta;
   Eigen::Map<Vector6>{p_e} = full_task_.p_e;
   const QuadraticStack &vehicle = law_.vehicle, &end_effector = law_.end_effector;
@@ -80,10 +73,25 @@ void ClosedLoop::record(double t, const In &q, const double *state, double *eta,
   }
   if (z != nullptr)
     for (int k = 0; k < 12; ++k) monitors[i++] = z[k];
+  record_current(t, full_task_.eta, monitors + i);
+}
+
+void Loop::record_actuators(const VectorX &requested, double *actuators) const {
+  if (actuation_ == nullptr) return;
+  // record.py's actuator series: requested, commands, thrusts, saturated
+  const Eigen::Index m = actuation_->n_thrusters();
+  Eigen::Map<VectorX>(actuators, nv_) = requested;
+  Eigen::Map<VectorX>(actuators + nv_, m) = command_.commands;
+  Eigen::Map<VectorX>(actuators + nv_ + m, m) = response_.thrusts;
+  const auto &saturated = command_.saturated;
+  actuators[nv_ + 2 * m] = std::find(saturated.begin(), saturated.end(), true) != saturated.end() ? 1.0 : 0.0;
+}
+
+void Loop::record_current(double t, const Vector6 &eta, double *monitors) {
   if (current_ == nullptr) return;
   // record.py: the current's velocity at the vehicle's origin, eta[:3] (CURRENT_MONITORS)
-  current_->rows(t, {full_task_.eta.head<3>()}, vehicle_flow_);
-  for (int k = 0; k < 3; ++k) monitors[i++] = vehicle_flow_.velocity(0, k);
+  current_->rows(t, {eta.head<3>()}, vehicle_flow_);
+  for (int k = 0; k < 3; ++k) monitors[k] = vehicle_flow_.velocity(0, k);
 }
 
 }  // namespace uvms_native

@@ -19,16 +19,17 @@ enum Event { REBASE = 0, REST = 1, DIVERGED = 2, ENTRIES = 3 };
 
 class Events {
  public:
-  Events(ClosedLoop &loop, const RunSpec &spec, const std::vector<double> &entry)
-      : loop_(loop), spec_(spec), entry_(entry), q_(loop.nq()) {
+  Events(Loop &loop, const RunSpec &spec, const std::vector<double> &entry)
+      : loop_(loop), spec_(spec), entry_(entry), q_(loop.nq()), own_(loop.condition_count()) {
     for (const QuadraticStack &stack : spec.boundary) values_.emplace_back(stack.d.size());
   }
 
-  std::size_t size() const { return ENTRIES + spec_.regions.size(); }
+  std::size_t size() const { return ENTRIES + entry_.size(); }
 
   // integrate.py's Events: 1 - |delta_rot|, |zeta| - rest, limit - |zeta|, and each region's condition + margin
-  // (a region already entered is no longer watched: only its first entry counts)
-  void values(const double *y, std::vector<double> &g) {
+  // (a region already entered is no longer watched: only its first entry counts), then the loop's own
+  // conditions + margin at (t, y)
+  void values(double t, const double *y, std::vector<double> &g) {
     const Eigen::Index nv = loop_.nv();
     const double speed = Eigen::Map<const VectorX>(y + nv, nv).norm();
     g.resize(size());
@@ -54,6 +55,13 @@ class Events {
       for (Eigen::Index j : region.objectives) worst = std::max(worst, values_[region.point][j]);
       g[ENTRIES + i] = region.sign * worst + spec_.entry_margin;
     }
+    const auto regions = static_cast<Eigen::Index>(spec_.regions.size());
+    const auto watched = [&](Eigen::Index i) { return std::isnan(entry_[regions + i]); };
+    bool any = false;
+    for (Eigen::Index i = 0; i < own_.size(); ++i) any = any || watched(i);
+    if (any) loop_.conditions(t, y, own_.data());
+    for (Eigen::Index i = 0; i < own_.size(); ++i)
+      g[ENTRIES + regions + i] = watched(i) ? own_[i] + spec_.entry_margin : 1.0;
   }
 
   // scipy's find_active_events: a crossing in the event's direction (0: either, -1: downwards)
@@ -63,10 +71,10 @@ class Events {
   }
 
  private:
-  ClosedLoop &loop_;
+  Loop &loop_;
   const RunSpec &spec_;
   const std::vector<double> &entry_;
-  VectorX q_;
+  VectorX q_, own_;
   Vector6 eta_, p_e_;
   std::vector<std::vector<double>> values_;
 };
@@ -80,7 +88,7 @@ double locate(Dop853 &solver, Events &events, std::size_t e, double a, double b,
   for (int i = 0; i < 200 && b - a > 4.0 * EPS * (1.0 + std::abs(b)); ++i) {
     const double m = 0.5 * (a + b);
     solver.dense(m, y.data());
-    events.values(y.data(), g);
+    events.values(m, y.data(), g);
     const double gm = g[e];
     if (gm == 0.0) return m;
     if ((gm > 0.0) == (ga > 0.0)) {
@@ -95,7 +103,7 @@ double locate(Dop853 &solver, Events &events, std::size_t e, double a, double b,
 
 class Recording {
  public:
-  Recording(ClosedLoop &loop, RunResult &out, std::size_t samples) : loop_(loop), out_(out), q_(loop.nq()) {
+  Recording(Loop &loop, RunResult &out, std::size_t samples) : loop_(loop), out_(out), q_(loop.nq()) {
     const auto n = static_cast<std::size_t>(loop.size() - loop.nv()), nv = static_cast<std::size_t>(loop.nv());
     out.t.reserve(samples);
     out.q.reserve(samples * static_cast<std::size_t>(q_.size()));
@@ -131,17 +139,18 @@ class Recording {
   double last() const { return out_.t.empty() ? -std::numeric_limits<double>::infinity() : out_.t.back(); }
 
  private:
-  ClosedLoop &loop_;
+  Loop &loop_;
   RunResult &out_;
   VectorX q_;
 };
 
 }  // namespace
 
-RunResult run(ClosedLoop &loop, const Tableau &tableau, RunSpec spec, const VectorX &y0,
+RunResult run(Loop &loop, const Tableau &tableau, RunSpec spec, const VectorX &y0,
               const std::function<bool(double)> &check) {
   if (y0.size() != loop.size()) throw InputError("y0", "does not have the loop's state size");
-  if (spec.entry.size() != spec.regions.size()) throw InputError("entry", "needs one entry time per region");
+  if (spec.entry.size() != spec.regions.size() + static_cast<std::size_t>(loop.condition_count()))
+    throw InputError("entry", "needs one entry time per region and per condition of the loop's");
   for (const EntryRegion &region : spec.regions)
     for (Eigen::Index j : region.objectives)
       if (region.point < 0 || region.point > 1 || j < 0 ||
@@ -165,12 +174,12 @@ RunResult run(ClosedLoop &loop, const Tableau &tableau, RunSpec spec, const Vect
     return std::move(out);
   };
   solver.start(0.0, y, spec.t_final);
-  events.values(y.data(), g);
+  events.values(0.0, y.data(), g);
   while (true) {
     const Dop853::Status status = solver.step();
     if (status == Dop853::Status::too_small) return stop(RunStatus::gave_up, solver.t, solver.y);
     ++steps;
-    events.values(solver.y.data(), g_new);
+    events.values(solver.t, solver.y.data(), g_new);
     const bool interrupted = spec.check_every > 0 && steps % spec.check_every == 0 && check(solver.t);
     // the step's events in time order, up to the first terminal one
     std::vector<std::pair<double, std::size_t>> found;
@@ -201,7 +210,7 @@ RunResult run(ClosedLoop &loop, const Tableau &tableau, RunSpec spec, const Vect
       // re-base on the manifold and start a new segment there
       loop.rebase(at.data());
       solver.start(t_end, at, spec.t_final);
-      events.values(at.data(), g);
+      events.values(t_end, at.data(), g);
       continue;
     }
     if (interrupted) {  // Ctrl-C: the samples so far, and the state it stopped at

@@ -27,7 +27,9 @@ struct RunSpec {
   std::vector<double> samples;   // the sample times (s), increasing
   std::vector<EntryRegion> regions;
   QuadraticStack boundary[2];    // the regions' boundary objectives, the vehicle's and the end effector's
-  std::vector<double> entry;     // per region: 0 if entered at the start, NaN otherwise; completed by the run
+  // per region, then per condition of the loop's own (Loop::conditions): 0 if entered at the start, NaN
+  // otherwise; completed by the run
+  std::vector<double> entry;
   long check_every = 200;        // accepted steps between two calls of `check`
 };
 
@@ -40,7 +42,7 @@ struct RunResult {
   double rest_time = std::numeric_limits<double>::quiet_NaN();
   std::vector<double> entry;
   // the samples, row by row: t, q (nq), y without delta (nv + k + r), eta, p_e (6), tau (nv), V, monitors,
-  // actuators (ClosedLoop::record)
+  // actuators (Loop::record)
   std::vector<double> t, q, states, eta, p_e, tau, V, monitors, actuators;
   long n_rhs = 0;
 };
@@ -48,7 +50,7 @@ struct RunResult {
 // Integrate `loop` from y0 at t = 0 (its q_ref moves at each re-basing). `check(t)` is called every
 // spec.check_every accepted steps (the Python side checks for Ctrl-C there, and shows progress); true stops
 // the run at the end of that step, as the Python path's Ctrl-C event does.
-RunResult run(ClosedLoop &loop, const Tableau &tableau, RunSpec spec, const VectorX &y0,
+RunResult run(Loop &loop, const Tableau &tableau, RunSpec spec, const VectorX &y0,
               const std::function<bool(double)> &check);
 
 }  // namespace uvms_native

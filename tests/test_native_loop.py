@@ -239,7 +239,7 @@ def test_unsupported_says_why(rng):
 
     direct = as_controller(Direct(), robot.nv)
     assert "drives the actuators" in unsupported(Plant.checked(robot, None, actuation), direct)
-    assert "not a RegionController" in unsupported(Plant.checked(robot), direct)
+    assert unsupported(Plant.checked(robot), direct) is None  # its force, in Python, on the native plant
 
 
 def test_an_actuation_with_fins_stays_on_the_python_path():
@@ -254,4 +254,4 @@ def test_an_actuation_with_fins_stays_on_the_python_path():
     actuation = Actuation(robot)
     assert robot.fins and actuation.fins
     assert "actuation with fins" in unsupported(Plant.checked(robot, None, actuation), free)
-    assert "fins" not in unsupported(Plant.checked(robot), free)
+    assert unsupported(Plant.checked(robot), free) is None  # without the actuation, the native plant runs it

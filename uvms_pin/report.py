@@ -131,6 +131,7 @@ def summary(result) -> str:
         (
             f"  simulated {result.t[-1]:g} s {_timing(result)}, {result.n_rhs} right-hand-side evaluations, "
             f"{meta.get('engine', 'python')} engine"
+            + (" (the controller in Python)" if meta.get("controller_engine") == "python" else "")
         ),
     ]
     if meta.get("engine_fallback"):

@@ -128,6 +128,9 @@ class RunInfo:
         stiff: right-hand sides per simulated second when the run was found stiff, else None.
         engine: the engine that ran (``"native"`` or ``"python"``; :func:`~uvms_pin.simulate`).
         engine_fallback: why the Python path ran where the native engine was asked for, else None.
+        controller_engine: on the native engine, what computed the controller's force: ``"native"`` (the
+            region law in C++) or ``"python"`` (a Python controller, called once per right-hand side by the
+            native loop: ``simulation/native_loop.py``'s ``CallbackLoop``); None on the Python path.
         interrupted_at: the time Ctrl-C stopped the run (s), or None.
         recording_time: wall time (s) of recording the samples (the integration's is the result's ``wall_time``).
         run_time: wall time (s) of the whole :func:`~uvms_pin.simulate` call: checks, integration, recording.
@@ -142,6 +145,7 @@ class RunInfo:
     stiff: float | None = None
     engine: str = "python"
     engine_fallback: str | None = None
+    controller_engine: str | None = None
     interrupted_at: float | None = None
     recording_time: float | None = None
     run_time: float | None = None
@@ -153,6 +157,8 @@ class RunInfo:
         metadata["engine"] = self.engine
         if self.engine_fallback is not None:
             metadata["engine_fallback"] = self.engine_fallback
+        if self.controller_engine is not None:
+            metadata["controller_engine"] = self.controller_engine
         if self.stiff is not None:
             metadata["stiff"] = self.stiff
         if self.interrupted_at is not None:
@@ -177,6 +183,7 @@ class RunInfo:
             stiff=metadata.get("stiff"),
             engine=metadata.get("engine", "python"),
             engine_fallback=metadata.get("engine_fallback"),
+            controller_engine=metadata.get("controller_engine"),
             interrupted_at=metadata.get("interrupted_at"),
             recording_time=metadata.get("recording_time"),
             run_time=metadata.get("run_time"),
@@ -452,6 +459,7 @@ _METADATA = {
     "stiff": Real,
     "engine": str,
     "engine_fallback": str,
+    "controller_engine": str,
     "interrupted_at": Real,
     "recording_time": Real,
     "run_time": Real,

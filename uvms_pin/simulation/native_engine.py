@@ -1,4 +1,5 @@
-"""The native engine: a whole run of a :class:`~uvms_pin.simulation.native_loop.NativeLoop` in one C++ call.
+"""The native engine: a whole run of a :class:`~uvms_pin.simulation.native_loop.NativeLoop` (or a
+:class:`~uvms_pin.simulation.native_loop.CallbackLoop`) in one C++ call.
 
 :func:`run` integrates, locates the events, re-bases, samples and records
 in C++ (``cpp/run.hpp``), as :func:`~uvms_pin.simulation.integrate.integrate`
@@ -24,9 +25,6 @@ import numpy as np
 
 from .. import _native
 from ..errors import SimulationError
-from ..native import quadratic_stack
-from ..regions.objective import stacked
-from ..result import CURRENT_MONITORS
 from .integrate import ENTRY_MARGIN, REBASE_ANGLE, Integral
 from .native_loop import allocation_failure
 
@@ -49,25 +47,9 @@ def tableau() -> _native.Tableau:
     return _native.Tableau(*(np.ascontiguousarray(array, dtype=float) for array in arrays))
 
 
-def _regions(controller, names) -> tuple:
-    """Each entry condition's point (0 vehicle, 1 end effector), sign and objectives, in the order of
-    ``names`` (``"<point>:<region>"``, the controller's entry conditions), and the two boundary stacks they
-    index: the regions' own objectives, without the potential's margin (``Region.boundary``)."""
-    found, stacks = {}, []
-    for point, region_set in enumerate(controller.region_sets):
-        boundary = [objective for region in region_set.regions for objective in region.boundary]
-        offset = 0
-        for region in region_set.regions:
-            indices = list(range(offset, offset + len(region.boundary)))
-            found[f"{region_set.point}:{region.name}"] = (point, -1.0 if region.repulsive else 1.0, indices)
-            offset += len(region.boundary)
-        stacks.append(quadratic_stack(stacked(boundary)))  # their values f_j are what the entry conditions read
-    points, signs, objectives = zip(*(found[name] for name in names)) if names else ((), (), ())
-    return list(points), list(signs), list(objectives), *stacks
-
-
 def run(loop, start, state0, samples, duration: float, options, entry: dict, check) -> tuple[Integral, dict]:
-    """Integrate and record ``loop`` (a :class:`~uvms_pin.simulation.native_loop.NativeLoop`) from ``start``
+    """Integrate and record ``loop`` (a :class:`~uvms_pin.simulation.native_loop.NativeLoop` or
+    :class:`~uvms_pin.simulation.native_loop.CallbackLoop`) from ``start``
     (the evaluation at ``t = 0``) and the controller's ``state0`` to ``duration``.
 
     Args:
@@ -82,8 +64,7 @@ def run(loop, start, state0, samples, duration: float, options, entry: dict, che
     Raises:
         SimulationError: divergence, a non-finite state, or an integrator that gave up (with the time and the state).
     """
-    controller, robot = loop.controller, loop.robot
-    nv = robot.nv
+    nv = loop.robot.nv
     names = list(entry)
     try:
         out = _call(loop, start, state0, samples, duration, options, names, entry, check)
@@ -95,24 +76,14 @@ def run(loop, start, state0, samples, duration: float, options, entry: dict, che
     entry.update(zip(names, out["entry"]))
     stopped = out["t_end"] if out["status"] == _INTERRUPTED else None
     integral = Integral([out["t"]], list(out["q"]), [out["states"]], entry, out["rest_time"], stopped)
-    record_names = [name for name in controller.record(start, state0, robot.zero_v) if name != "V"]
-    if loop.current is not None:
-        record_names += CURRENT_MONITORS
-    monitors = out["monitors"]
-    if monitors.shape[1] != len(record_names):  # the C++ record and RegionController.record out of step
-        raise SimulationError(
-            f"recorded {monitors.shape[1]} monitors, the controller names {len(record_names)}",
-            source="simulate",
-            field="engine",
-            value="native",
-        )
+    V, monitors = loop.monitor_series(out, start, state0)
     series = {
         "eta": out["eta"],
         "p_e": out["p_e"],
         "zeta": out["states"][:, :nv],
         "tau": out["tau"],
-        "V": out["V"],
-        "monitors": dict(zip(record_names, monitors.T.copy())),
+        "V": V,
+        "monitors": monitors,
         "actuators": _actuators(loop, out),
     }
     return integral, series
@@ -149,7 +120,7 @@ def _call(loop, start, state0, samples, duration: float, options, names: list, e
         REBASE_ANGLE,
         ENTRY_MARGIN,
         list(map(float, samples)),
-        *_regions(loop.controller, names),
+        *loop.regions(names),
         [float(entry[name]) for name in names],
         CHECK_EVERY,
         np.r_[np.zeros(loop.robot.nv), start.zeta, state0, np.zeros(loop.size - 2 * loop.robot.nv - state0.size)],

@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import StateError
 from ..result import CURRENT_MONITORS
 
-__all__ = ["Recorder", "checked_record"]
+__all__ = ["Recorder", "checked_record", "monitor_series"]
 
 
 class Recorder:
@@ -57,17 +57,24 @@ class Recorder:
             if current is not None:
                 values.update(zip(CURRENT_MONITORS, current.velocity(float(tk), terms.eta[:3])))
             records.append(values)
-        monitors = _monitors(records)
+        V, monitors = monitor_series(records, len(t))
         actuators = states[:, loop.rotors.start - nv : loop.rotors.stop - nv]
         return {
             "eta": np.array(eta),
             "p_e": np.array(p_e),
             "zeta": states[:, :nv],
             "tau": np.array(tau),
-            "V": monitors.pop("V", np.full(len(t), np.nan)),
+            "V": V,
             "monitors": monitors,
             "actuators": _actuator_series(loop.actuation, actuated, actuators),
         }
+
+
+def monitor_series(records: list, samples: int) -> tuple[np.ndarray, dict]:
+    """``V`` (NaN where the controller records none) and the other monitors, as series (N,), of the
+    ``record()`` values of ``samples`` samples, each checked (:func:`checked_record`)."""
+    monitors = _monitors(records)
+    return monitors.pop("V", np.full(samples, np.nan)), monitors
 
 
 def checked_record(values) -> dict:

@@ -12,7 +12,9 @@
    On the native engine (``engine="native"``, the default where
    :func:`~uvms_pin.simulation.native_loop.unsupported` finds nothing), steps 2
    and 3 are one C++ call (:mod:`~uvms_pin.simulation.native_engine`), or, for a
-   method other than DOP853, scipy over the native right-hand side.
+   method other than DOP853, scipy over the native right-hand side; a
+   controller other than the region law is called from C++ once per
+   right-hand side (``info.controller_engine`` is then ``"python"``).
 4. Return a :class:`~uvms_pin.result.SimulationResult` carrying its
    :class:`~uvms_pin.result.RunInfo`.
 
@@ -36,7 +38,7 @@ from . import native_engine
 from .integrate import ENTRY_MARGIN, Events, integrate
 from .loop import ClosedLoop
 from .native_engine import NATIVE_METHODS
-from .native_loop import NativeLoop, ScipyLoop, unsupported
+from .native_loop import ScipyLoop, native_loop, region_law, unsupported
 from .plant import Plant
 from .record import Recorder, checked_record
 from .watch import Interrupt, Progress, SimulationInterrupted, check_memory, progress_mode
@@ -138,10 +140,11 @@ def simulate(
     }
     watch = Progress(duration, progress_mode(progress), run_options.method)
     if engine == "native" and run_options.method in NATIVE_METHODS:
-        run = _native_run(plant, controller, start, state0, samples, duration, run_options, entry, watch)
+        native = native_loop(plant, controller, start.q, conditions)
+        run = _native_run(native, start, state0, samples, duration, run_options, entry, watch)
     else:
         if engine == "native":  # scipy's other methods over the native right-hand side
-            loop = ScipyLoop(plant, controller, start.q)
+            loop = ScipyLoop(plant, controller, start.q, conditions)
         run = _python_run(loop, y0, samples, duration, run_options, entry, watch, conditions)
     integral, series, n_rhs, wall, recording = run
     began = time.perf_counter()
@@ -160,6 +163,7 @@ def simulate(
         stiff=watch.stiff,
         engine=engine,
         engine_fallback=fallback,
+        controller_engine=None if engine == "python" else ("native" if region_law(controller) else "python"),
         interrupted_at=integral.stopped,
         recording_time=recording,
         run_time=time.perf_counter() - called,
@@ -215,10 +219,10 @@ def _python_run(loop, y0, samples, duration, options, entry, watch, conditions):
     return integral, series, loop.n_rhs, wall, time.perf_counter() - began - wall
 
 
-def _native_run(plant, controller, start, state0, samples, duration, options, entry, watch):
-    """The same in one native call (:func:`native_engine.run <uvms_pin.simulation.native_engine.run>`), whose
-    recording is part of the integration's wall time."""
-    loop = NativeLoop(plant, controller, start.q)
+def _native_run(loop, start, state0, samples, duration, options, entry, watch):
+    """The same in one native call (:func:`native_engine.run <uvms_pin.simulation.native_engine.run>`) of
+    ``loop`` (:func:`~uvms_pin.simulation.native_loop.native_loop`'s), whose recording is part of the
+    integration's wall time."""
     watch.restart()
     began = time.perf_counter()
     try:
