@@ -40,6 +40,8 @@ from uvms_pin.simulation import ClosedLoop, Plant
 
 #: The scenarios run whole, and the figures in the order they are printed (``benchmarks/readme_table.py``'s rows).
 RUNS = ("paper_square", "paper_square_thrusters")
+#: The engines paper_square runs on under a Python controller (the region law as a subclass: the same run).
+PYTHON_CONTROLLER = {engine: f"Python controller, paper_square, {engine} engine" for engine in ("python", "native")}
 NAMES = (
     "forward_dynamics getter",
     "NativePlant.forward_dynamics",
@@ -48,9 +50,12 @@ NAMES = (
     "jacobian getter",
     "one closed-loop right-hand side",
     *(f"{run}, whole run" for run in RUNS),
+    *PYTHON_CONTROLLER.values(),
 )
 #: Targets of issue 17, as ratios to ``aba`` (per call, or per right-hand side of a whole run).
 TARGETS = {"forward_dynamics getter": 3.0, "paper_square, whole run": 3.0}
+#: Issue 17's target for a Python controller: its whole run on the native plant this many times faster.
+PYTHON_CONTROLLER_SPEEDUP = 3.0
 #: Issue 17's targets of whole runs as multiples of real time.
 REAL_TIME_TARGETS = {"paper_square": 5000.0, "paper_square_thrusters": 2000.0}
 
@@ -111,8 +116,8 @@ def _engine(result) -> str:
     return str(getattr(result.info, "engine", None) or "python")
 
 
-def run_figures(runs: int, repeats: int, number: int) -> list[Figure]:
-    """Whole ``simulate`` calls of the two square runs: per right-hand side against ``aba``, and real time."""
+def _aba_batch(repeats: int, number: int):
+    """A function timing one batch of ``pin.aba`` on ODIN's rigid model: the median of ``repeats`` (us)."""
     robot = uvms_pin.load()
     rng = np.random.default_rng(1)
     q, zeta, tau = robot.neutral_configuration, rng.normal(size=robot.nv), rng.normal(size=robot.nv)
@@ -128,6 +133,12 @@ def run_figures(runs: int, repeats: int, number: int) -> list[Figure]:
             )
         )
 
+    return aba_batch
+
+
+def run_figures(runs: int, repeats: int, number: int) -> list[Figure]:
+    """Whole ``simulate`` calls of the two square runs: per right-hand side against ``aba``, and real time."""
+    aba_batch = _aba_batch(repeats, number)
     figures = []
     for name in RUNS:
         scenario = load_scenario(name)
@@ -149,6 +160,50 @@ def run_figures(runs: int, repeats: int, number: int) -> list[Figure]:
     return figures
 
 
+class _PythonRegionLaw(uvms_pin.RegionController):
+    """paper_square's region law as a Python controller: a subclass, which the native region law is not."""
+
+
+def python_controller_figures(runs: int, repeats: int, number: int) -> list[Figure]:
+    """paper_square's whole run under a Python controller on each engine, interleaved: per right-hand side
+    against ``aba``, and the native plant's speed-up over the Python path (median wall over median wall)."""
+    aba_batch = _aba_batch(repeats, number)
+    scenario = load_scenario("paper_square")
+    c = scenario.controller
+    regions = {"vehicle": c.vehicle_regions.regions, "end_effector": c.end_effector_regions.regions}
+    controller = _PythonRegionLaw(scenario.robot, **regions, damping=c.damping)
+
+    def run(engine: str):
+        return uvms_pin.simulate(
+            scenario.robot, controller, scenario.q0, None, scenario.duration, progress=False, engine=engine
+        )
+
+    for engine in PYTHON_CONTROLLER:  # compile and warm up
+        run(engine)
+    per_rhs, baseline, walls, results = {e: [] for e in PYTHON_CONTROLLER}, [], {e: [] for e in PYTHON_CONTROLLER}, {}
+    for _ in range(runs):
+        baseline.append(aba_batch())
+        for engine in PYTHON_CONTROLLER:
+            start = time.perf_counter()
+            results[engine] = run(engine)
+            walls[engine].append(time.perf_counter() - start)
+            per_rhs[engine].append(walls[engine][-1] / results[engine].n_rhs * 1e6)
+    wall = {engine: float(np.median(times)) for engine, times in walls.items()}
+    speedup = wall["python"] / wall["native"]
+    notes = {
+        "python": f"{scenario.duration:g} s in {wall['python']:.2f} s, {results['python'].n_rhs} rhs",
+        "native": (
+            f"{scenario.duration:g} s in {wall['native']:.2f} s, {results['native'].n_rhs} rhs: {speedup:.1f}x the "
+            f"python engine's (target >= {PYTHON_CONTROLLER_SPEEDUP:g}x: "
+            f"{'met' if speedup >= PYTHON_CONTROLLER_SPEEDUP else 'NOT met'})"
+        ),
+    }
+    return [
+        _figure(name, _engine(results[engine]), per_rhs[engine], baseline, notes[engine])
+        for engine, name in PYTHON_CONTROLLER.items()
+    ]
+
+
 def table(figures: list[Figure]) -> str:
     """The figures as printed."""
     lines = [f"{'figure':<34}{'engine':>8}{'median (us)':>13}{'x aba':>9}{'range':>16}  note"]
@@ -166,6 +221,7 @@ def main(argv=None) -> list[Figure]:
     parser.add_argument("--json", type=Path, help="also save the figures here, for benchmarks/readme_table.py")
     args = parser.parse_args(argv)
     figures = call_figures(args.repeats, args.number) + run_figures(args.runs, args.repeats, args.number)
+    figures += python_controller_figures(args.runs, args.repeats, args.number)
     assert tuple(f.name for f in figures) == NAMES, "NAMES lists the figures in their order"
     aba = "ratios to pinocchio.aba on ODIN's rigid model (nv = 8), from Python, measured in this run"
     print(f"Issue 17's figures: {aba}")

@@ -41,6 +41,9 @@ class HoldPose(_HoldDepth):
     """PD on the vehicle's pose with g compensation, reading eta, J, g and zeta; with ``integral``, integral
     action on depth (tests/test_controller.py's), and a record of its own."""
 
+    def __init__(self, robot, eta_goal, integral: bool = False):  # without integral action by default
+        super().__init__(robot, eta_goal, integral)
+
     def record(self, terms, state, tau):
         """A Lyapunov-like V and the power tau . zeta, from the terms (M and tau)."""
         error = terms.eta - self.eta_goal

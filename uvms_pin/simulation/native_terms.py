@@ -48,6 +48,7 @@ class Buffers:
         y, q, zeta, state, eta, p_e, J, M, n, g: what the loop wrote (read-only views);
         tau, state_rate, values: what the law writes (the force, the state's rate, the entry conditions' values);
         applied: at a sample, the force that reached the plant (read-only).
+        data: the working memory the terms' Python evaluations share.
     """
 
     __slots__ = (
@@ -55,6 +56,7 @@ class Buffers:
         "M",
         "applied",
         "current",
+        "data",
         "eta",
         "g",
         "loop",
@@ -72,6 +74,8 @@ class Buffers:
 
     def __init__(self, loop: _native.CallbackLoop, robot, current):
         self.loop, self.robot, self.current = loop, robot, current
+        #: the working memory of the terms' Python evaluations (NativeTerms._reference)
+        self.data = robot.create_data()
         for name, array in loop.views().items():
             if name not in ("tau", "state_rate", "values"):
                 array.setflags(write=False)
@@ -108,10 +112,14 @@ class NativeTerms(Terms):
         self._g = self._M = self._n = None
 
     def _reference(self) -> Terms:
-        """The Python evaluation of this state (:meth:`Robot.evaluate <uvms_pin.robot.Robot.evaluate>`), made once."""
-        if self._python is None:
-            self._python = self._robot.evaluate(self._q, self._zeta, t=self._t, current=self._current)
-        return self._python
+        """The Python evaluation of this state (:meth:`Robot.evaluate <uvms_pin.robot.Robot.evaluate>`), in the
+        loop's shared working memory: made on first need, and again once another evaluation has reused it."""
+        python, data = self._python, self._buffers.data
+        if python is None or python._stamp != data.generation:
+            python = self._python = self._robot.evaluate(
+                self._q, self._zeta, t=self._t, current=self._current, data=data
+            )
+        return python
 
     def positions_and_jacobian(self, attitude: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         task = self._task
