@@ -31,9 +31,9 @@ View view(Values &values, nb::handle owner) {
 // The loop's law: the Python callable `law(phase)`, called with the GIL (a run releases it, cpp/run.cpp's
 // binding); what it raises goes through the loop and the run as nb::python_error, and out of the run as itself.
 CallbackLoop::Law python_law(nb::callable law) {
-  return [law = std::move(law)](Phase phase) {
+  return [law = std::move(law)](Phase phase, double t) {
     nb::gil_scoped_acquire gil;
-    law(static_cast<int>(phase));
+    law(static_cast<int>(phase), t);
   };
 }
 
@@ -52,24 +52,19 @@ void bind_callback(nb::module_ &m) {
            nb::arg("conditions"), nb::arg("law"), nb::arg("current").none() = nullptr,
            nb::arg("actuation").none() = nullptr, nb::keep_alive<1, 2>(), nb::keep_alive<1, 8>(),
            nb::keep_alive<1, 9>())
-      .def_prop_ro("generation", [](CallbackLoop &loop) { return loop.evaluation().generation; },
-                   "The evaluations so far (a terms value of an earlier one is stale).")
-      .def_prop_ro("t", [](CallbackLoop &loop) { return loop.evaluation().t; }, "The last evaluation's time (s).")
       .def(
           "views",
           [](nb::handle self) {
             Evaluation &e = nb::cast<CallbackLoop &>(self).evaluation();
             nb::dict out;
             out["y"] = view(e.y, self);
-            out["q"] = view(e.q, self);
-            out["zeta"] = view(e.zeta, self);
+            out["q_zeta"] = view(e.q_zeta, self);
             out["state"] = view(e.state, self);
-            out["eta"] = view(e.task.eta, self);
-            out["p_e"] = view(e.task.p_e, self);
-            out["J"] = view(e.task.J, self);
+            out["task"] = view(e.task_values, self);
             out["M"] = view(e.M, self);
             out["n"] = view(e.n, self);
             out["g"] = view(e.g, self);
+            out["mass_rate"] = view(e.mass_rate, self);
             out["tau"] = view(e.tau, self);
             out["state_rate"] = view(e.state_rate, self);
             out["applied"] = view(e.applied, self);

@@ -12,15 +12,19 @@
 namespace uvms_native {
 
 // What the law reads and writes at one evaluation. The loop writes the state and the plant's terms before
-// each call; the law writes tau (and state_rate at a right-hand side, values for the entry conditions). The
-// arrays keep their sizes from construction on (the Python side holds views of them).
+// each call, and only once the state is checked (a state that is no state leaves them as they were); the law
+// writes tau (and state_rate at a right-hand side, values for the entry conditions). The arrays keep their
+// sizes from construction on (the Python side holds views of them).
 struct Evaluation {
-  long generation = 0;            // the evaluations so far: a terms value of an earlier one is stale
   double t = 0.0;                 // s
   VectorX y, q, zeta, state;      // the integrator's y, its configuration, velocity and the controller's state
   TaskSpace task;                 // eta, p_e and J of eq. (4), every angle computed
+  // the same two packed for one copy each on the Python side: [q, zeta] (nq + nv), and [J (row-major), eta,
+  // p_e] (12 nv + 12), uvms_pin/terms.py's task-space buffer
+  VectorX q_zeta, task_values;
   RowMatrixX M;                   // M(q) (nv, nv)
   VectorX n, g;                   // n = C zeta + D zeta + g and g (nv,), eq. (6)
+  VectorX mass_rate;              // (1,) 1/2 zeta^T (dM/dt) zeta (W): Terms.mass_rate_power
   VectorX tau, state_rate;        // written by the law: the force (nv,) and the state's rate (k,)
   VectorX applied;                // at a sample: the force that reached the plant (nv,), for the law's record
   VectorX values;                 // written by the law: the entry conditions' values
@@ -32,7 +36,7 @@ enum class Phase : int { rhs = 0, sample = 1, record = 2, conditions = 3 };
 
 class CallbackLoop : public Loop {
  public:
-  using Law = std::function<void(Phase)>;
+  using Law = std::function<void(Phase, double)>;  // the phase, and the evaluation's time t (s)
 
   // `state_size`: the controller's own state k (it follows zeta in y); `conditions`: how many entry
   // conditions the law evaluates. See Loop for the rest.
@@ -56,9 +60,10 @@ class CallbackLoop : public Loop {
   const VectorX &acceleration(const In &tau) { return plant_.accelerate(tau); }
 
  private:
-  // The evaluation at time t, configuration q and `state` (zeta, then the controller's state): the plant's
-  // prepare (InputError for a state that is no state), the task space, M, n and g.
-  void evaluate(double t, const In &q, const double *state);
+  // The evaluation at time t, configuration q and `state` (zeta, then the controller's state) of y: the
+  // plant's prepare (InputError for a state that is no state, before anything is written), the task space,
+  // M, n, g and the mass-rate power.
+  void evaluate(double t, const In &q, const double *state, const Eigen::Ref<const VectorX> &y);
 
   Law law_;
   Eigen::Index state_size_;

@@ -104,6 +104,9 @@ class Loop : public System {
   void record_actuators(const VectorX &requested, double *actuators) const;
   // record.py's CURRENT_MONITORS: the current's velocity at the vehicle's origin eta[:3] (3,), in a current
   void record_current(double t, const Vector6 &eta, double *monitors);
+  // Terms.mass_rate_power, 1/2 zeta^T (dM/dt) zeta (W), after prepare() and gravity() at the same state
+  // (`weightless`: prepare's), from the plant's RNEA and each joint block's twist and bias acceleration
+  double mass_rate_power(const In &zeta, bool weightless) const;
 
   Plant &plant_;
   const Current *current_;

@@ -51,15 +51,10 @@ void ClosedLoop::record(double t, const In &q, const double *state, double *eta,
   gradient << gradient_V, gradient_M;
   box_force_.setZero();
   const double P_J = law_.joint_box ? joint_potential(q, box_force_, nullptr) : 0.0;
-  // Terms.kinetic_energy and Terms.mass_rate_power: zeta . C_RB zeta (RNEA at zero acceleration, in data.tau,
-  // less the dry gravity) plus sum_k V_k^T M_A,k Jdot_k zeta
+  // Terms.kinetic_energy and Terms.mass_rate_power
   const RowMatrixX &M = plant_.mass();
   const double kinetic = 0.5 * zeta.dot(M * zeta);
-  // (tau - n: both without g when the loop cancels it; data.tau is RNEA's, with gravity unless it does)
-  double mass_rate = cancels() ? zeta.dot(data.tau) : zeta.dot(data.tau - dry_gravity_);
-  const Blocks &blocks = plant_.blocks();
-  for (std::size_t k = 0; k < blocks.twists.size(); ++k)
-    mass_rate += blocks.twists[k].dot(plant_.fluid().block_added_mass[k] * blocks.biases[k]);
+  const double mass_rate = mass_rate_power(zeta, cancels());
   V = kinetic + P_V + P_M + P_J;
   const VectorX pull = full_task_.J.transpose() * gradient + box_force_;
   Eigen::Index i = 0;
@@ -74,6 +69,17 @@ void ClosedLoop::record(double t, const In &q, const double *state, double *eta,
   if (z != nullptr)
     for (int k = 0; k < 12; ++k) monitors[i++] = z[k];
   record_current(t, full_task_.eta, monitors + i);
+}
+
+double Loop::mass_rate_power(const In &zeta, bool weightless) const {
+  // zeta . C_RB zeta (RNEA at zero acceleration, in data.tau, less the dry gravity: without g when prepare
+  // left it out) plus sum_k V_k^T M_A,k Jdot_k zeta
+  const pinocchio::Data &data = plant_.data();
+  double power = weightless ? zeta.dot(data.tau) : zeta.dot(data.tau - dry_gravity_);
+  const Blocks &blocks = plant_.blocks();
+  for (std::size_t k = 0; k < blocks.twists.size(); ++k)
+    power += blocks.twists[k].dot(plant_.fluid().block_added_mass[k] * blocks.biases[k]);
+  return power;
 }
 
 void Loop::record_actuators(const VectorX &requested, double *actuators) const {

@@ -148,6 +148,21 @@ def test_an_evaluation_kept_past_the_next_is_still_its_own(odin, rng):
     assert not np.allclose(controller.seen[1].M, python.M)  # the second evaluation is another state's
 
 
+def test_a_state_that_is_no_state_leaves_the_latest_evaluation_as_it_was(odin, rng):
+    """A trial state with a NaN gets a NaN rate before the law is called, and the buffers keep the evaluation
+    before it: the terms of that one still read their own state's numbers."""
+    controller = _Keep()
+    loop = CallbackLoop(Plant(odin), controller, odin.neutral_configuration, {})
+    y = np.r_[0.3 * rng.normal(size=odin.nv), rng.normal(size=odin.nv)]
+    loop.rhs(0.0, y)
+    bad = y.copy()
+    bad[odin.nv] = np.nan
+    assert np.isnan(loop.rhs(0.0, bad)).all() and len(controller.seen) == 1
+    python = odin.evaluate(loop.configuration(y), y[odin.nv :])
+    for name in ("zeta", "M", "g", "J", "mass_rate_power"):
+        _close(getattr(controller.seen[0], name), getattr(python, name), name)
+
+
 def test_the_python_path_runs_what_the_native_plant_cannot(odin):
     plant = Plant.checked(odin, actuation="pseudo_inverse_clipping")
 

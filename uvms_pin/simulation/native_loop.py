@@ -249,7 +249,7 @@ class CallbackLoop(_Loop):
             np.ascontiguousarray(q_ref, float),
             controller.state_size,
             len(self.conditions),
-            lambda phase: law()(phase),
+            lambda phase, t: law()(phase, t),
             self.current,
             None if self.actuation is None else self.actuation.native,
         )
@@ -258,13 +258,16 @@ class CallbackLoop(_Loop):
         self._stateful, self._empty = controller.state_size > 0, np.zeros(0)
         self._last = (None, self._empty)  # the sample's evaluation and state, for its record
 
-    def law(self, phase: int) -> None:
-        """What the C++ loop asks of the controller at its latest evaluation (``phase``: cpp/callback_loop.hpp)."""
+    def law(self, phase: int, t: float) -> None:
+        """What the C++ loop asks of the controller at its latest evaluation, at time ``t`` (``phase``:
+        cpp/callback_loop.hpp; each but the record's follows an evaluation of its own)."""
         buffers, controller = self.buffers, self.controller
         if phase == _RECORD:
             terms, state = self._last
             self.records.append(controller.record(terms, state, buffers.applied.copy()))
             return
+        buffers.generation += 1
+        buffers.t = t
         terms = NativeTerms(buffers, "simulate")
         if phase == _CONDITIONS:
             for i, condition in enumerate(self.conditions):

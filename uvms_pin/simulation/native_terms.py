@@ -8,8 +8,8 @@ evaluation as a :class:`~uvms_pin.terms.Terms`, the same read-only value the
 Python path hands a controller:
 
 * ``q``, ``zeta``, ``t``, the task space of eq. (4) (``eta``, ``p_e``,
-  ``J``, ``task_space(attitude)``), ``g``, ``M``, ``n``, ``kinetic_energy``
-  and ``acceleration(tau)`` are the native evaluation's numbers (held to
+  ``J``, ``task_space(attitude)``), ``g``, ``M``, ``n``, ``kinetic_energy``,
+  ``mass_rate_power`` and ``acceleration(tau)`` are the native evaluation's numbers (held to
   :meth:`Robot.evaluate <uvms_pin.robot.Robot.evaluate>` at 1e-12 relative,
   ``tests/test_native_controller.py``), copied out of the buffers on first
   read: read-only, and this value's alone, as a ``Terms``'s arrays are;
@@ -31,7 +31,7 @@ import functools
 import numpy as np
 
 from .. import _native
-from ..terms import Terms
+from ..terms import Terms, _split
 
 __all__ = ["Buffers", "NativeTerms"]
 
@@ -45,37 +45,42 @@ class Buffers:
         current: the current it evaluates in, or None.
 
     Attributes:
-        y, q, zeta, state, eta, p_e, J, M, n, g: what the loop wrote (read-only views);
+        y, q_zeta, state, task, M, n, g, mass_rate: what the loop wrote (read-only views; ``q_zeta`` is
+            ``[q, zeta]``, ``task`` the task-space buffer of :class:`~uvms_pin.terms.Terms`, ``[J, eta, p_e]``);
         tau, state_rate, values: what the law writes (the force, the state's rate, the entry conditions' values);
         applied: at a sample, the force that reached the plant (read-only).
         data: the working memory the terms' Python evaluations share.
+        generation, t: the loop's evaluations so far and the latest one's time (s), which the law keeps: the
+            loop writes its buffers just before it calls the law, and not at all for a state that is no state.
     """
 
     __slots__ = (
-        "J",
         "M",
         "applied",
         "current",
         "data",
-        "eta",
         "g",
+        "generation",
         "loop",
+        "mass_rate",
         "n",
-        "p_e",
-        "q",
+        "nq",
+        "q_zeta",
         "robot",
         "state",
         "state_rate",
+        "t",
+        "task",
         "tau",
         "values",
         "y",
-        "zeta",
     )
 
     def __init__(self, loop: _native.CallbackLoop, robot, current):
-        self.loop, self.robot, self.current = loop, robot, current
+        self.loop, self.robot, self.current, self.nq = loop, robot, current, robot.nq
         #: the working memory of the terms' Python evaluations (NativeTerms._reference)
         self.data = robot.create_data()
+        self.generation, self.t = 0, 0.0
         for name, array in loop.views().items():
             if name not in ("tau", "state_rate", "values"):
                 array.setflags(write=False)
@@ -83,7 +88,7 @@ class Buffers:
 
     def _fresh(self, generation: int) -> bool:
         """Whether the loop's latest evaluation is still the one of ``generation``."""
-        return self.loop.generation == generation
+        return self.generation == generation
 
 
 def _frozen_copy(array: np.ndarray) -> np.ndarray:
@@ -105,9 +110,10 @@ class NativeTerms(Terms):
     __slots__ = ("_buffers", "_generation", "_python")
 
     def __init__(self, buffers: Buffers, source: str):  # no Terms.__init__: it has no working memory of its own
-        self._buffers, self._generation, self._python = buffers, buffers.loop.generation, None
+        self._buffers, self._generation, self._python = buffers, buffers.generation, None
         self._robot, self._current, self._source = buffers.robot, buffers.current, source
-        self._q, self._zeta, self._t = _frozen_copy(buffers.q), _frozen_copy(buffers.zeta), buffers.loop.t
+        state = _frozen_copy(buffers.q_zeta)
+        self._q, self._zeta, self._t = state[: buffers.nq], state[buffers.nq :], buffers.t
         self._task = [None, None]
         self._g = self._M = self._n = None
 
@@ -130,12 +136,12 @@ class NativeTerms(Terms):
         if not buffers._fresh(self._generation):
             cached = self._reference().positions_and_jacobian(attitude)
         else:
-            eta, p_e, J = buffers.eta.copy(), buffers.p_e.copy(), buffers.J.copy()
+            values = buffers.task.copy()
+            eta, p_e, J = _split(values, self._robot.nv)
             if not attitude:  # Terms.task_space without the attitude: the angles and their rows are zero
                 eta[3:] = p_e[3:] = J[3:6] = J[9:12] = 0.0
-            for array in (eta, p_e, J):
-                array.setflags(write=False)
-            cached = (eta, p_e, J)
+            values.setflags(write=False)  # and the views made from it
+            cached = _split(values, self._robot.nv)
         task[attitude] = cached
         return cached
 
@@ -145,6 +151,13 @@ class NativeTerms(Terms):
             buffers = self._buffers
             self._g = _frozen_copy(buffers.g) if buffers._fresh(self._generation) else self._reference().g
         return self._g
+
+    @property
+    def mass_rate_power(self) -> float:
+        buffers = self._buffers
+        if buffers._fresh(self._generation):
+            return float(buffers.mass_rate[0])
+        return self._reference().mass_rate_power
 
     def _dynamics(self):
         """``M`` and ``n`` of the native evaluation (or, once stale, of the Python one)."""
