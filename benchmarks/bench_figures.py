@@ -40,8 +40,15 @@ from uvms_pin.simulation import ClosedLoop, Plant
 
 #: The scenarios run whole, and the figures in the order they are printed (``benchmarks/readme_table.py``'s rows).
 RUNS = ("paper_square", "paper_square_thrusters")
-#: The engines paper_square runs on under a Python controller (the region law as a subclass: the same run).
-PYTHON_CONTROLLER = {engine: f"Python controller, paper_square, {engine} engine" for engine in ("python", "native")}
+#: The Python controllers paper_square's robot runs whole under, from its start, for its duration, on each
+#: engine (issue 17's "a Python controller on the native plant"): its region law as a subclass (the same run,
+#: the paper's law and record in Python) and a user's PD on the vehicle's pose (a light law, no record).
+PYTHON_CONTROLLERS = ("paper_square's law in Python", "a Python PD on paper_square")
+PYTHON_CONTROLLER = {
+    (controller, engine): f"{controller}, {engine} engine"
+    for controller in PYTHON_CONTROLLERS
+    for engine in ("python", "native")
+}
 NAMES = (
     "forward_dynamics getter",
     "NativePlant.forward_dynamics",
@@ -164,44 +171,61 @@ class _PythonRegionLaw(uvms_pin.RegionController):
     """paper_square's region law as a Python controller: a subclass, which the native region law is not."""
 
 
+class _PosePD(uvms_pin.Controller):
+    """A user's PD on the vehicle's pose with g compensation: ``tau = g - J_eta^T K_p (eta - eta_goal) - K_d
+    zeta``, reading eta, J, g and zeta (tests/test_controller.py's _HoldDepth without its integral)."""
+
+    def __init__(self, robot, eta_goal):
+        self.eta_goal = np.asarray(eta_goal, float)
+        self.kp = np.array([200.0, 200.0, 200.0, 400.0, 400.0, 400.0])  # N/m, N m/rad
+        self.kd = np.r_[np.full(6, 300.0), np.full(robot.n_joints, 0.5)]  # N s/m, N m s/rad
+
+    def torque(self, terms, state):
+        return terms.g - terms.J[:6].T @ (self.kp * (terms.eta - self.eta_goal)) - self.kd * terms.zeta
+
+
+def _python_controller(name: str, scenario):
+    """The controller of :data:`PYTHON_CONTROLLERS` named ``name``, for ``scenario`` (paper_square)."""
+    robot, c = scenario.robot, scenario.controller
+    if name == PYTHON_CONTROLLERS[0]:
+        regions = {"vehicle": c.vehicle_regions.regions, "end_effector": c.end_effector_regions.regions}
+        return _PythonRegionLaw(robot, **regions, damping=c.damping)
+    return _PosePD(robot, robot.evaluate(scenario.q0).eta + [1.0, 0.0, 0.5, 0.0, 0.0, 0.0])
+
+
 def python_controller_figures(runs: int, repeats: int, number: int) -> list[Figure]:
-    """paper_square's whole run under a Python controller on each engine, interleaved: per right-hand side
-    against ``aba``, and the native plant's speed-up over the Python path (median wall over median wall)."""
+    """paper_square's robot under each Python controller, a whole run on each engine, interleaved: per
+    right-hand side against ``aba``, and the native plant's speed-up (median wall over median wall)."""
     aba_batch = _aba_batch(repeats, number)
     scenario = load_scenario("paper_square")
-    c = scenario.controller
-    regions = {"vehicle": c.vehicle_regions.regions, "end_effector": c.end_effector_regions.regions}
-    controller = _PythonRegionLaw(scenario.robot, **regions, damping=c.damping)
+    controllers = {name: _python_controller(name, scenario) for name in PYTHON_CONTROLLERS}
 
-    def run(engine: str):
+    def run(controller, engine: str):
         return uvms_pin.simulate(
             scenario.robot, controller, scenario.q0, None, scenario.duration, progress=False, engine=engine
         )
 
-    for engine in PYTHON_CONTROLLER:  # compile and warm up
-        run(engine)
-    per_rhs, baseline, walls, results = {e: [] for e in PYTHON_CONTROLLER}, [], {e: [] for e in PYTHON_CONTROLLER}, {}
+    for controller, engine in PYTHON_CONTROLLER:  # compile and warm up
+        run(controllers[controller], engine)
+    per_rhs, walls, results = ({key: [] for key in PYTHON_CONTROLLER} for _ in range(3))
+    baseline = []
     for _ in range(runs):
         baseline.append(aba_batch())
-        for engine in PYTHON_CONTROLLER:
+        for key in PYTHON_CONTROLLER:
             start = time.perf_counter()
-            results[engine] = run(engine)
-            walls[engine].append(time.perf_counter() - start)
-            per_rhs[engine].append(walls[engine][-1] / results[engine].n_rhs * 1e6)
-    wall = {engine: float(np.median(times)) for engine, times in walls.items()}
-    speedup = wall["python"] / wall["native"]
-    notes = {
-        "python": f"{scenario.duration:g} s in {wall['python']:.2f} s, {results['python'].n_rhs} rhs",
-        "native": (
-            f"{scenario.duration:g} s in {wall['native']:.2f} s, {results['native'].n_rhs} rhs: {speedup:.1f}x the "
-            f"python engine's (target >= {PYTHON_CONTROLLER_SPEEDUP:g}x: "
-            f"{'met' if speedup >= PYTHON_CONTROLLER_SPEEDUP else 'NOT met'})"
-        ),
-    }
-    return [
-        _figure(name, _engine(results[engine]), per_rhs[engine], baseline, notes[engine])
-        for engine, name in PYTHON_CONTROLLER.items()
-    ]
+            results[key].append(run(controllers[key[0]], key[1]))
+            walls[key].append(time.perf_counter() - start)
+            per_rhs[key].append(walls[key][-1] / results[key][-1].n_rhs * 1e6)
+    figures = []
+    for (controller, engine), name in PYTHON_CONTROLLER.items():
+        wall, result = float(np.median(walls[controller, engine])), results[controller, engine][-1]
+        note = f"{scenario.duration:g} s in {wall:.2f} s, {result.n_rhs} rhs"
+        if engine == "native":
+            speedup = float(np.median(walls[controller, "python"])) / wall
+            met = "met" if speedup >= PYTHON_CONTROLLER_SPEEDUP else "NOT met"
+            note += f": {speedup:.1f}x the python engine's (target >= {PYTHON_CONTROLLER_SPEEDUP:g}x: {met})"
+        figures.append(_figure(name, _engine(result), per_rhs[controller, engine], baseline, note))
+    return figures
 
 
 def table(figures: list[Figure]) -> str:

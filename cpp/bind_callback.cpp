@@ -71,13 +71,5 @@ void bind_callback(nb::module_ &m) {
             out["values"] = view(e.values, self);
             return out;
           },
-          "The Evaluation's arrays (cpp/callback_loop.hpp) as numpy arrays over the loop's memory, by name.")
-      .def(
-          "acceleration",
-          [](CallbackLoop &loop, const In &tau, nb::DRef<VectorX> out) {
-            if (tau.size() != loop.nv() || out.size() != loop.nv())
-              throw InputError("tau", "has the wrong number of entries");
-            out = loop.acceleration(tau);
-          },
-          nb::arg("tau"), nb::arg("out"), "zeta_dot = M^-1 (tau - n) at the last evaluation, into `out`.");
+          "The Evaluation's arrays (cpp/callback_loop.hpp) as numpy arrays over the loop's memory, by name.");
 }

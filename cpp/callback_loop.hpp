@@ -56,8 +56,6 @@ class CallbackLoop : public Loop {
   void conditions(double t, const double *y, double *values) override;
 
   Evaluation &evaluation() { return evaluation_; }
-  // zeta_dot = M^-1 (tau - n) (nv,) at the last evaluation (Terms.acceleration).
-  const VectorX &acceleration(const In &tau) { return plant_.accelerate(tau); }
 
  private:
   // The evaluation at time t, configuration q and `state` (zeta, then the controller's state) of y: the

@@ -61,7 +61,6 @@ class Buffers:
         "data",
         "g",
         "generation",
-        "loop",
         "mass_rate",
         "n",
         "nq",
@@ -77,7 +76,7 @@ class Buffers:
     )
 
     def __init__(self, loop: _native.CallbackLoop, robot, current):
-        self.loop, self.robot, self.current, self.nq = loop, robot, current, robot.nq
+        self.robot, self.current, self.nq = robot, current, robot.nq
         #: the working memory of the terms' Python evaluations (NativeTerms._reference)
         self.data = robot.create_data()
         self.generation, self.t = 0, 0.0
@@ -136,12 +135,12 @@ class NativeTerms(Terms):
         if not buffers._fresh(self._generation):
             cached = self._reference().positions_and_jacobian(attitude)
         else:
-            values = buffers.task.copy()
-            eta, p_e, J = _split(values, self._robot.nv)
-            if not attitude:  # Terms.task_space without the attitude: the angles and their rows are zero
-                eta[3:] = p_e[3:] = J[3:6] = J[9:12] = 0.0
+            values, nv = buffers.task.copy(), self._robot.nv
+            if not attitude:  # Terms.task_space without the attitude: the angles and their rows (J, eta, p_e) zero
+                values[3 * nv : 6 * nv] = values[9 * nv : 12 * nv] = 0.0
+                values[12 * nv + 3 : 12 * nv + 6] = values[12 * nv + 9 :] = 0.0
             values.setflags(write=False)  # and the views made from it
-            cached = _split(values, self._robot.nv)
+            cached = _split(values, nv)
         task[attitude] = cached
         return cached
 
