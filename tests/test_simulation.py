@@ -304,7 +304,8 @@ def test_same_run_same_bits_in_one_process_and_in_three_others(tmp_path):
     assert all((int(n), digest) == here[0] for n, digest in others), (here, others)
 
 
-def test_a_state_that_stops_being_finite_stops_the_run_with_it(odin):
+@pytest.mark.parametrize("engine", ["native", "python"])
+def test_a_state_that_stops_being_finite_stops_the_run_with_it(odin, engine):
     class Runaway:
         """A controller whose own state's rate is NaN: nothing in the model catches it, the solve loop does."""
 
@@ -317,7 +318,9 @@ def test_a_state_that_stops_being_finite_stops_the_run_with_it(odin):
         def torque(self, terms, state):
             return terms.g
 
+    # solve_ivp gives up, or the native DOP853 does, at the first step: every trial rate is NaN
     with pytest.raises(
-        errors.SimulationError, match=r"simulate: state = .*: (the state is not finite|solve_ivp gave up)"
+        errors.SimulationError,
+        match=r"simulate: state = .*: (the state is not finite|solve_ivp gave up|the integrator gave up)",
     ):
-        uvms_pin.simulate(odin, Runaway(), None, None, 1.0, progress=False)
+        uvms_pin.simulate(odin, Runaway(), None, None, 1.0, progress=False, engine=engine)

@@ -26,7 +26,9 @@ STIFF = {"controller.damping": [35.0, 1000.0]}
 
 def test_progress_goes_out_as_lines_without_a_terminal(odin, capsys, monkeypatch):
     monkeypatch.setattr(simulation.watch, "PROGRESS_INTERVAL", 0.0)  # a line at every look at the clock
-    uvms_pin.simulate(odin, None, None, None, 2.0)  # stderr is not a terminal under pytest
+    # stderr is not a terminal under pytest; the Python path looks at the clock at each right-hand side (the
+    # native engine every CHECK_EVERY steps, which this short free run does not reach)
+    uvms_pin.simulate(odin, None, None, None, 2.0, engine="python")
     lines = capsys.readouterr().err.splitlines()
     assert lines and all(line.startswith("simulate: ") and " of 2 s simulated (" in line for line in lines)
     assert "%) in " in lines[-1]

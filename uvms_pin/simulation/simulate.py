@@ -25,6 +25,7 @@ is reported in ``metadata["joint_limits"]`` (:mod:`uvms_pin.limits`).
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -195,6 +196,22 @@ def _engine(engine, plant: Plant, controller: Controller) -> tuple[str, str | No
     return ("python", reason) if reason is not None else ("native", None)
 
 
+@contextmanager
+def _watched(watch):
+    """Ctrl-C as the run's terminal event (:class:`Interrupt`, yielded) while ``watch`` shows its progress; a
+    second Ctrl-C inside a compiled kernel, as numba reports it (a ``SystemError`` from a
+    ``KeyboardInterrupt``: a Python controller's kernels on either engine), raised as what it is."""
+    try:
+        with Interrupt() as interrupt:
+            yield interrupt
+    except SystemError as exc:
+        if isinstance(exc.__cause__, KeyboardInterrupt):
+            raise KeyboardInterrupt from None
+        raise
+    finally:
+        watch.close()
+
+
 def _python_run(loop, y0, samples, duration, options, entry, watch, conditions):
     """Integrate ``loop`` over scipy (:func:`integrate`) and record its samples (:class:`Recorder`): the
     integral, the series, the right-hand sides, and the wall times (s) of the integration and the recording."""
@@ -203,16 +220,9 @@ def _python_run(loop, y0, samples, duration, options, entry, watch, conditions):
     loop.n_rhs = 0
     watch.restart()
     began = time.perf_counter()
-    try:
-        with Interrupt() as interrupt:
-            events = Events(loop, options, conditions, interrupt.event())
-            integral = integrate(loop, y0, samples, duration, events, options, entry)
-    except SystemError as exc:  # a second Ctrl-C inside a compiled kernel, as numba reports it
-        if isinstance(exc.__cause__, KeyboardInterrupt):
-            raise KeyboardInterrupt from None
-        raise
-    finally:
-        watch.close()
+    with _watched(watch) as interrupt:
+        events = Events(loop, options, conditions, interrupt.event())
+        integral = integrate(loop, y0, samples, duration, events, options, entry)
     wall = time.perf_counter() - began
     t, q = np.concatenate(integral.times), np.array(integral.configurations)
     series = Recorder(loop).series(t, q, np.vstack(integral.states))
@@ -225,16 +235,13 @@ def _native_run(loop, start, state0, samples, duration, options, entry, watch):
     integration's wall time."""
     watch.restart()
     began = time.perf_counter()
-    try:
-        with Interrupt() as interrupt:
+    with _watched(watch) as interrupt:
 
-            def check(t, calls):
-                watch.reached(t, calls)
-                return interrupt.requested
+        def check(t, calls):
+            watch.reached(t, calls)
+            return interrupt.requested
 
-            integral, series = native_engine.run(loop, start, state0, samples, duration, options, entry, check)
-    finally:
-        watch.close()
+        integral, series = native_engine.run(loop, start, state0, samples, duration, options, entry, check)
     return integral, series, loop.n_rhs, time.perf_counter() - began, 0.0
 
 
