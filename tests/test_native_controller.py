@@ -25,6 +25,7 @@ import uvms_pin
 from uvms_pin import RegionController, simulate
 from uvms_pin.currents import Uniform
 from uvms_pin.errors import SimulationError, StateError
+from uvms_pin.regions import CustomRegion
 from uvms_pin.resources import bundled
 from uvms_pin.result import CURRENT_MONITORS
 from uvms_pin.scenario import load_scenario
@@ -230,6 +231,35 @@ def test_a_region_controller_subclass_enters_its_regions_alike_on_both_engines()
     assert np.max(np.abs(native.q - python.q)) < SAMPLES
     assert native.entry_times and all(np.isfinite(time) for time in native.entry_times.values())
     assert list(native.monitors) == list(python.monitors) and "dV/dt predicted" in native.monitors
+
+
+def test_a_region_controller_with_a_custom_region_runs_alike_on_both_engines():
+    """A CustomRegion's function is Python's: the region law then runs as a Python controller, its entry
+    condition located by the law's own conditions."""
+    scenario = load_scenario(bundled("scenarios", "paper_square.toml"))
+    c = scenario.controller
+    centre = c.end_effector_regions.regions[0].center  # a disc of 1 m about the end effector's goal (x, z)
+    disc = CustomRegion(
+        lambda y: (y[0] - centre[0]) ** 2 + (y[1] - centre[-1]) ** 2 - 1.0,
+        lambda y: np.array([2.0 * (y[0] - centre[0]), 2.0 * (y[1] - centre[-1])]),
+        ("x", "z"),
+        [[centre[0], centre[-1]]],
+        1.0,
+        "disc",
+    )
+    controller = RegionController(
+        scenario.robot,
+        vehicle=c.vehicle_regions.regions,
+        end_effector=[*c.end_effector_regions.regions, disc],
+        damping=c.damping,
+        check_reachability=False,
+    )
+    native, python = (
+        simulate(scenario.robot, controller, scenario.q0, None, 100.0, progress=False, engine=engine)
+        for engine in ("native", "python")
+    )
+    assert_same_run(native, python, bound=1e-4)  # as the subclass's run above
+    assert np.isfinite(native.entry_times["end_effector:disc"])
 
 
 def test_the_records_are_the_python_recorders_on_the_native_samples(odin):
