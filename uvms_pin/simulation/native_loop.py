@@ -1,7 +1,8 @@
-"""The native engine's closed loop: :class:`NativeLoop`, :class:`~uvms_pin.simulation.ClosedLoop`'s right-hand
-side in one C++ call (``cpp/loop.hpp``).
+"""The native engine's closed loops: :class:`NativeLoop`, :class:`~uvms_pin.simulation.ClosedLoop`'s
+right-hand side in one C++ call (``cpp/loop.hpp``), and :class:`CallbackLoop`, the same plant under a
+Python controller.
 
-It covers the paper's :class:`~uvms_pin.controller.RegionController` with
+:class:`NativeLoop` covers the paper's :class:`~uvms_pin.controller.RegionController` with
 every built-in region type (the quadratic objectives of
 :class:`~uvms_pin.kernels.potentials.QuadraticStack`, both potential
 shapes), its joint box, gravity compensation (exact, by another robot's
