@@ -40,6 +40,15 @@ from uvms_pin.simulation import ClosedLoop, Plant
 
 #: The scenarios run whole, and the figures in the order they are printed (``benchmarks/readme_table.py``'s rows).
 RUNS = ("paper_square", "paper_square_thrusters")
+#: The Python controllers paper_square's robot runs whole under, from its start, for its duration, on each
+#: engine (issue 17's "a Python controller on the native plant"): its region law as a subclass (the same run,
+#: the paper's law and record in Python) and a user's PD on the vehicle's pose (a light law, no record).
+PYTHON_CONTROLLERS = ("paper_square's law in Python", "a Python PD on paper_square")
+PYTHON_CONTROLLER = {
+    (controller, engine): f"{controller}, {engine} engine"
+    for controller in PYTHON_CONTROLLERS
+    for engine in ("python", "native")
+}
 NAMES = (
     "forward_dynamics getter",
     "NativePlant.forward_dynamics",
@@ -48,9 +57,12 @@ NAMES = (
     "jacobian getter",
     "one closed-loop right-hand side",
     *(f"{run}, whole run" for run in RUNS),
+    *PYTHON_CONTROLLER.values(),
 )
 #: Targets of issue 17, as ratios to ``aba`` (per call, or per right-hand side of a whole run).
 TARGETS = {"forward_dynamics getter": 3.0, "paper_square, whole run": 3.0}
+#: Issue 17's target for a Python controller: its whole run on the native plant this many times faster.
+PYTHON_CONTROLLER_SPEEDUP = 3.0
 #: Issue 17's targets of whole runs as multiples of real time.
 REAL_TIME_TARGETS = {"paper_square": 5000.0, "paper_square_thrusters": 2000.0}
 
@@ -111,8 +123,8 @@ def _engine(result) -> str:
     return str(getattr(result.info, "engine", None) or "python")
 
 
-def run_figures(runs: int, repeats: int, number: int) -> list[Figure]:
-    """Whole ``simulate`` calls of the two square runs: per right-hand side against ``aba``, and real time."""
+def _aba_batch(repeats: int, number: int):
+    """A function timing one batch of ``pin.aba`` on ODIN's rigid model: the median of ``repeats`` (us)."""
     robot = uvms_pin.load()
     rng = np.random.default_rng(1)
     q, zeta, tau = robot.neutral_configuration, rng.normal(size=robot.nv), rng.normal(size=robot.nv)
@@ -128,6 +140,12 @@ def run_figures(runs: int, repeats: int, number: int) -> list[Figure]:
             )
         )
 
+    return aba_batch
+
+
+def run_figures(runs: int, repeats: int, number: int) -> list[Figure]:
+    """Whole ``simulate`` calls of the two square runs: per right-hand side against ``aba``, and real time."""
+    aba_batch = _aba_batch(repeats, number)
     figures = []
     for name in RUNS:
         scenario = load_scenario(name)
@@ -149,6 +167,67 @@ def run_figures(runs: int, repeats: int, number: int) -> list[Figure]:
     return figures
 
 
+class _PythonRegionLaw(uvms_pin.RegionController):
+    """paper_square's region law as a Python controller: a subclass, which the native region law is not."""
+
+
+class _PosePD(uvms_pin.Controller):
+    """A user's PD on the vehicle's pose with g compensation: ``tau = g - J_eta^T K_p (eta - eta_goal) - K_d
+    zeta``, reading eta, J, g and zeta (tests/test_controller.py's _HoldDepth without its integral)."""
+
+    def __init__(self, robot, eta_goal):
+        self.eta_goal = np.asarray(eta_goal, float)
+        self.kp = np.array([200.0, 200.0, 200.0, 400.0, 400.0, 400.0])  # N/m, N m/rad
+        self.kd = np.r_[np.full(6, 300.0), np.full(robot.n_joints, 0.5)]  # N s/m, N m s/rad
+
+    def torque(self, terms, state):
+        return terms.g - terms.J[:6].T @ (self.kp * (terms.eta - self.eta_goal)) - self.kd * terms.zeta
+
+
+def _python_controller(name: str, scenario):
+    """The controller of :data:`PYTHON_CONTROLLERS` named ``name``, for ``scenario`` (paper_square)."""
+    robot, c = scenario.robot, scenario.controller
+    if name == PYTHON_CONTROLLERS[0]:
+        regions = {"vehicle": c.vehicle_regions.regions, "end_effector": c.end_effector_regions.regions}
+        return _PythonRegionLaw(robot, **regions, damping=c.damping)
+    return _PosePD(robot, robot.evaluate(scenario.q0).eta + [1.0, 0.0, 0.5, 0.0, 0.0, 0.0])
+
+
+def python_controller_figures(runs: int, repeats: int, number: int) -> list[Figure]:
+    """paper_square's robot under each Python controller, a whole run on each engine, interleaved: per
+    right-hand side against ``aba``, and the native plant's speed-up (median wall over median wall)."""
+    aba_batch = _aba_batch(repeats, number)
+    scenario = load_scenario("paper_square")
+    controllers = {name: _python_controller(name, scenario) for name in PYTHON_CONTROLLERS}
+
+    def run(controller, engine: str):
+        return uvms_pin.simulate(
+            scenario.robot, controller, scenario.q0, None, scenario.duration, progress=False, engine=engine
+        )
+
+    for controller, engine in PYTHON_CONTROLLER:  # compile and warm up
+        run(controllers[controller], engine)
+    per_rhs, walls, results = ({key: [] for key in PYTHON_CONTROLLER} for _ in range(3))
+    baseline = []
+    for _ in range(runs):
+        baseline.append(aba_batch())
+        for key in PYTHON_CONTROLLER:
+            start = time.perf_counter()
+            results[key].append(run(controllers[key[0]], key[1]))
+            walls[key].append(time.perf_counter() - start)
+            per_rhs[key].append(walls[key][-1] / results[key][-1].n_rhs * 1e6)
+    figures = []
+    for (controller, engine), name in PYTHON_CONTROLLER.items():
+        wall, result = float(np.median(walls[controller, engine])), results[controller, engine][-1]
+        note = f"{scenario.duration:g} s in {wall:.2f} s, {result.n_rhs} rhs"
+        if engine == "native":
+            speedup = float(np.median(walls[controller, "python"])) / wall
+            met = "met" if speedup >= PYTHON_CONTROLLER_SPEEDUP else "NOT met"
+            note += f": {speedup:.1f}x the python engine's (target >= {PYTHON_CONTROLLER_SPEEDUP:g}x: {met})"
+        figures.append(_figure(name, _engine(result), per_rhs[controller, engine], baseline, note))
+    return figures
+
+
 def table(figures: list[Figure]) -> str:
     """The figures as printed."""
     lines = [f"{'figure':<34}{'engine':>8}{'median (us)':>13}{'x aba':>9}{'range':>16}  note"]
@@ -166,6 +245,7 @@ def main(argv=None) -> list[Figure]:
     parser.add_argument("--json", type=Path, help="also save the figures here, for benchmarks/readme_table.py")
     args = parser.parse_args(argv)
     figures = call_figures(args.repeats, args.number) + run_figures(args.runs, args.repeats, args.number)
+    figures += python_controller_figures(args.runs, args.repeats, args.number)
     assert tuple(f.name for f in figures) == NAMES, "NAMES lists the figures in their order"
     aba = "ratios to pinocchio.aba on ODIN's rigid model (nv = 8), from Python, measured in this run"
     print(f"Issue 17's figures: {aba}")
