@@ -20,7 +20,7 @@ find_package(nanobind CONFIG REQUIRED)
 # NOMINSIZE: nanobind optimises for size (-Os) by default, which costs the dynamics a factor of two
 nanobind_add_module(_native NB_STATIC NOMINSIZE cpp/bindings.cpp cpp/plant.cpp cpp/fluid.cpp cpp/cholesky.cpp cpp/regions.cpp
                     cpp/model_io.cpp cpp/currents.cpp cpp/task_space.cpp cpp/bind_plant.cpp
-                    cpp/thrusters.cpp cpp/allocation.cpp cpp/actuation.cpp cpp/bind_actuation.cpp
+                    cpp/thrusters.cpp cpp/fins.cpp cpp/allocation.cpp cpp/actuation.cpp cpp/bind_actuation.cpp
                     cpp/loop.cpp cpp/dop853.cpp cpp/record.cpp cpp/run.cpp cpp/bind_loop.cpp)
 target_link_libraries(_native PRIVATE pinocchio::pinocchio_default)
 # ProxQP's dense solver is header-only (the proxsuite wheel's headers, in the same cmeel prefix); its CMake

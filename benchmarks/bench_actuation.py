@@ -37,10 +37,11 @@ def step_calls(robot, tau, state) -> dict:
     python = Actuation(robot)
     native = NativeActuation(Actuation(robot))
     core, command, response = native.native, _native.Command(), _native.Response()
+    still = np.zeros(6)  # the fins' flow: read with fins only
 
     def core_step():
-        core.command(tau, command)
-        core.respond_to(state, command, response)
+        core.command(tau, state, still, None, command)
+        core.respond_to(state, command, still, None, response)
 
     def boundary_step():
         out = native.command(tau)

@@ -1,10 +1,13 @@
 // One concern: the Python bindings of the native actuation (actuation.hpp). uvms_pin/native_actuation.py
 // builds its objects from the Python ones and raises uvms_pin's errors for what they refuse.
 #include <memory>
+#include <optional>
 #include <utility>
 
 #include <nanobind/eigen/dense.h>
 #include <nanobind/nanobind.h>
+#include <nanobind/stl/array.h>
+#include <nanobind/stl/optional.h>
 #include <nanobind/stl/pair.h>
 #include <nanobind/stl/shared_ptr.h>
 #include <nanobind/stl/string.h>
@@ -15,6 +18,24 @@
 namespace nb = nanobind;
 
 namespace uvms_native {
+
+namespace {
+
+// The Python flow (nu, currents (k, 3) or None) as each fin's velocity through the water.
+FinFlow flow_of(const Actuation &actuation, const Vector6 &nu, const std::optional<RowMatrixX> &currents) {
+  FinFlow flow;
+  if (!currents) {
+    actuation.fin_velocities(nu, nullptr, flow);
+    return flow;
+  }
+  if (currents->rows() != actuation.n_fins() || currents->cols() != 3 || !currents->allFinite())
+    throw InputError("flow", "needs a finite current (3,) at each fin");
+  const Eigen::Matrix<double, 3, Eigen::Dynamic> columns = currents->transpose();
+  actuation.fin_velocities(nu, &columns, flow);
+  return flow;
+}
+
+}  // namespace
 
 void bind_actuation(nb::module_ &m) {
   nb::exception<AllocationFailed>(m, "AllocationFailed", PyExc_RuntimeError);
@@ -68,10 +89,48 @@ void bind_actuation(nb::module_ &m) {
       .def("steady_thrust", &ThrusterChain::steady_thrust, nb::arg("command"))
       .def("command_for", &ThrusterChain::command_for, nb::arg("thrust"));
 
+  nb::class_<LiftDragModel>(m, "LiftDragModel", "A lift-drag model of uvms_pin/actuation/fin.py, native.")
+      .def("__init__",
+           [](LiftDragModel *self, int kind, std::vector<double> parameters) {
+             static const std::size_t counts[] = {2, 8};  // Quadratic, TwoLines
+             if (kind < LiftDragModel::Quadratic || kind > LiftDragModel::TwoLines) throw InputError("kind", "unknown");
+             if (parameters.size() != counts[kind]) throw InputError("parameters", "has the wrong count for kind");
+             new (self) LiftDragModel{static_cast<LiftDragModel::Kind>(kind), std::move(parameters)};
+           },
+           nb::arg("kind"), nb::arg("parameters"), "kind: 0 Quadratic, 1 TwoLines.")
+      .def("angle_of_attack", &LiftDragModel::angle_of_attack, nb::arg("velocity"))
+      .def("magnitudes", &LiftDragModel::magnitudes, nb::arg("alpha"), nb::arg("speed"))
+      .def("force", &LiftDragModel::force, nb::arg("velocity"))
+      .def("force_jacobian", &LiftDragModel::force_jacobian, nb::arg("velocity"));
+
+  nb::class_<FinModel>(m, "FinModel", "A Fin of uvms_pin/actuation/fin.py, native.")
+      .def("__init__",
+           [](FinModel *self, const RotorModel &dynamics, const LiftDragModel &lift_drag, const Vector3 &position,
+              const Matrix3 &rotation, const Vector3 &axis, std::pair<double, double> limits) {
+             new (self) FinModel{dynamics, lift_drag, position, rotation, axis, limits.first, limits.second};
+           },
+           nb::arg("dynamics"), nb::arg("lift_drag"), nb::arg("position"), nb::arg("rotation"), nb::arg("axis"),
+           nb::arg("angle_limits"))
+      .def("dynamics_input", &FinModel::dynamics_input, nb::arg("command"))
+      .def("command_for", &FinModel::command_for, nb::arg("angle"))
+      .def("frame_rotation", &FinModel::frame_rotation, nb::arg("angle"))
+      .def("velocity_through_water", &FinModel::velocity_through_water, nb::arg("nu"), nb::arg("current"))
+      .def("wrench", &FinModel::wrench, nb::arg("angle"), nb::arg("velocity"))
+      .def("wrench_rate", &FinModel::wrench_rate, nb::arg("angle"), nb::arg("velocity"));
+
+  nb::class_<FinAllocationConstants>(m, "FinAllocationConstants", "pipeline.py's and allocation.py's constants.")
+      .def("__init__",
+           [](FinAllocationConstants *self, double column_floor, double effective_rank, double at_limit,
+              double rank_tolerance) {
+             new (self) FinAllocationConstants{column_floor, effective_rank, at_limit, rank_tolerance};
+           },
+           nb::arg("column_floor"), nb::arg("effective_rank"), nb::arg("at_limit"), nb::arg("rank_tolerance"));
+
   nb::class_<Command>(m, "Command", "ActuatorCommand's arrays (filled by Actuation.command).")
       .def(nb::init<>())
       .def_prop_ro("thrusts", [](const Command &c) { return VectorX(c.thrusts); })
       .def_prop_ro("commands", [](const Command &c) { return VectorX(c.commands); })
+      .def_prop_ro("fin_commands", [](const Command &c) { return VectorX(c.fin_commands); })
       .def_prop_ro("joint_torques", [](const Command &c) { return VectorX(c.joint_torques); })
       .def_prop_ro("tau", [](const Command &c) { return VectorX(c.tau); })
       .def_prop_ro("unrealised", [](const Command &c) { return VectorX(c.unrealised); })
@@ -83,6 +142,8 @@ void bind_actuation(nb::module_ &m) {
   nb::class_<Response>(m, "Response", "Actuation.respond's arrays.")
       .def(nb::init<>())
       .def_prop_ro("thrusts", [](const Response &r) { return VectorX(r.thrusts); })
+      .def_prop_ro("fin_angles", [](const Response &r) { return VectorX(r.fin_angles); })
+      .def_prop_ro("fin_wrenches", [](const Response &r) { return Matrix6x(r.fin_wrenches); })
       .def_prop_ro("tau", [](const Response &r) { return VectorX(r.tau); })
       .def_prop_ro("rate", [](const Response &r) { return VectorX(r.rate); });
 
@@ -139,19 +200,50 @@ void bind_actuation(nb::module_ &m) {
            nb::arg("range_basis"), nb::arg("equality"), nb::arg("scale"), nb::arg("unlimited"), nb::arg("eps_abs"),
            nb::arg("eps_rel"), nb::arg("max_iter"));
 
-  nb::class_<Actuation>(m, "Actuation", "pipeline.py's Actuation for thrusters, native (cpp/actuation.hpp).")
-      .def(nb::init<std::vector<ThrusterChain>, std::shared_ptr<Allocator>, Matrix6x, VectorX>(),
-           nb::arg("thrusters"), nb::arg("allocator"), nb::arg("matrix"), nb::arg("effort_limits"))
+  nb::class_<Actuation>(m, "Actuation", "pipeline.py's Actuation, native (cpp/actuation.hpp).")
+      .def(nb::init<std::vector<ThrusterChain>, std::shared_ptr<Allocator>, Matrix6x, VectorX, std::vector<FinModel>,
+                    FinAllocationConstants>(),
+           nb::arg("thrusters"), nb::arg("allocator"), nb::arg("matrix"), nb::arg("effort_limits"), nb::arg("fins"),
+           nb::arg("constants"))
       .def_prop_ro("state_size", &Actuation::state_size)
+      .def_prop_ro("rotor_size", &Actuation::rotor_size)
       .def_prop_ro("n_thrusters", &Actuation::n_thrusters)
+      .def_prop_ro("n_fins", &Actuation::n_fins)
       .def_prop_ro("nv", &Actuation::nv)
-      .def("command", &Actuation::command, nb::arg("tau"), nb::arg("out"))
-      .def("respond",
-           nb::overload_cast<const In &, const In &, const In &, Response &>(&Actuation::respond, nb::const_),
-           nb::arg("state"), nb::arg("commands"), nb::arg("joint_torques"), nb::arg("out"))
-      .def("respond_to",
-           nb::overload_cast<const In &, const Command &, Response &>(&Actuation::respond, nb::const_),
-           nb::arg("state"), nb::arg("command"), nb::arg("out"), "respond to a Command's commands and torques.")
+      .def(
+          "command",
+          [](Actuation &actuation, const In &tau, const In &state, const Vector6 &nu,
+             const std::optional<RowMatrixX> &currents, Command &out) {
+            actuation.command(tau, state, flow_of(actuation, nu, currents), out);
+          },
+          nb::arg("tau"), nb::arg("state"), nb::arg("nu"), nb::arg("currents").none(), nb::arg("out"),
+          "Actuation.command(tau, state, flow=(nu, currents)); the state and flow are read with fins only.")
+      .def(
+          "respond",
+          [](const Actuation &actuation, const In &state, const In &commands, const In &joint_torques,
+             const In &fin_commands, const Vector6 &nu, const std::optional<RowMatrixX> &currents, Response &out) {
+            actuation.respond(state, commands, joint_torques, fin_commands, flow_of(actuation, nu, currents), out);
+          },
+          nb::arg("state"), nb::arg("commands"), nb::arg("joint_torques"), nb::arg("fin_commands"), nb::arg("nu"),
+          nb::arg("currents").none(), nb::arg("out"))
+      .def(
+          "respond_to",
+          [](const Actuation &actuation, const In &state, const Command &command, const Vector6 &nu,
+             const std::optional<RowMatrixX> &currents, Response &out) {
+            actuation.respond(state, command, flow_of(actuation, nu, currents), out);
+          },
+          nb::arg("state"), nb::arg("command"), nb::arg("nu"), nb::arg("currents").none(), nb::arg("out"),
+          "respond to a Command's commands, torques and fin commands.")
+      .def(
+          "fin_effectiveness",
+          [](const Actuation &actuation, const VectorX &angles, const Vector6 &nu,
+             const std::optional<RowMatrixX> &currents) {
+            if (angles.size() != actuation.n_fins()) throw InputError("angles", "needs one angle per fin");
+            Matrix6x out;
+            actuation.fin_effectiveness(angles, flow_of(actuation, nu, currents), out);
+            return out;
+          },
+          nb::arg("angles"), nb::arg("nu"), nb::arg("currents").none(), "fin_effectiveness (6, k).")
       .def("saturates", &Actuation::saturates, nb::arg("commands"))
       .def(
           "steady_state",

@@ -142,11 +142,14 @@ void ClosedLoop::prepare(double t, const In &q, const In &zeta) {
     plant_.prepare(q, zeta, *current_, t, cancels());
 }
 
-const VectorX &ClosedLoop::actuate(const double *rotors) {
+const VectorX &ClosedLoop::actuate(double t, const In &q, const In &zeta, const double *rotors) {
   if (actuation_ == nullptr) return tau_;
-  // ClosedLoop.actuate: the law's force allocated and commanded, then what the rotors deliver
-  actuation_->command(tau_, command_);
-  actuation_->respond(Eigen::Map<const VectorX>(rotors, rotor_size()), command_, response_);
+  // ClosedLoop.actuate: the fins' flow, the law's force allocated and commanded, then what the rotors and
+  // fins deliver
+  const Eigen::Map<const VectorX> states(rotors, rotor_size());
+  if (actuation_->n_fins()) actuation_->fin_flow(t, q, zeta, current_, flow_);
+  actuation_->command(tau_, states, flow_, command_);
+  actuation_->respond(states, command_, flow_, response_);
   return response_.tau;
 }
 
@@ -164,7 +167,7 @@ void ClosedLoop::rhs(double t, const double *y, double *dy) {
   const double *z = law_.integral ? y + 2 * nv_ : nullptr;
   task_space(plant_.model(), plant_.data(), frame_, q_, law_.attitude, frame_jacobian_, task_);
   torque(q_, zeta_, z, task_, tau_, gradient_);
-  Eigen::Map<VectorX>(dy + nv_, nv_) = plant_.accelerate(actuate(y + rotors_));
+  Eigen::Map<VectorX>(dy + nv_, nv_) = plant_.accelerate(actuate(t, q_, zeta_, y + rotors_));
   pinocchio::dDifference(plant_.model(), q_ref_, q_, d_difference_, pinocchio::ARG1);
   Eigen::Map<VectorX>(dy, nv_).noalias() = d_difference_ * zeta_;
   if (actuation_ != nullptr) Eigen::Map<VectorX>(dy + rotors_, rotor_size()) = response_.rate;

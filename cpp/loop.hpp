@@ -98,7 +98,8 @@ class ClosedLoop : public System {
   // monitor_count() entries (dV/dt predicted, |grad P|, |J^T grad P|, P:joint limits (with the box), each
   // objective's f and P (the vehicle's, then the end effector's), z (12, with integral action), the current
   // at the vehicle (3, NED, in a current)), and with an actuation actuator_count() entries: the force
-  // requested (nv), the commands (m), the thrusts delivered (m) and 1 if the allocation saturated, else 0.
+  // requested (nv), the commands (m), the thrusts delivered (m), 1 if the allocation saturated, else 0, and
+  // with k fins their commands (k), angles (k) and forces (3 k, fin by fin: the body-frame F of each).
   void record(double t, const In &q, const double *state, double *eta, double *p_e, double *tau, double &V,
               double *monitors, double *actuators);
   Eigen::Index monitor_count() const;
@@ -107,9 +108,9 @@ class ClosedLoop : public System {
  private:
   // the plant's evaluation at (q, zeta), in the loop's current at t if it has one
   void prepare(double t, const In &q, const In &zeta);
-  // the force that reaches the plant for the law's tau_ (tau_ itself without an actuation), and with one the
-  // rotor states' rates in response_.rate
-  const VectorX &actuate(const double *rotors);
+  // the force that reaches the plant for the law's tau_ at (t, q, zeta) (tau_ itself without an actuation),
+  // and with one the rotor and fin states' rates in response_.rate
+  const VectorX &actuate(double t, const In &q, const In &zeta, const double *rotors);
 
   Plant &plant_;
   Plant *compensator_;
@@ -120,6 +121,7 @@ class ClosedLoop : public System {
   Eigen::Index nv_, rotors_;
   Command command_;
   Response response_;
+  FinFlow flow_;  // each fin's velocity through the water, with fins
   FlowRows vehicle_flow_;  // the current at the vehicle, for the record
   VectorX q_ref_, q_, zeta_, tau_, gravity_, compensation_, dry_gravity_, box_force_;
   Vector12 gradient_;

@@ -13,7 +13,7 @@ Eigen::Index ClosedLoop::monitor_count() const {
 }
 
 Eigen::Index ClosedLoop::actuator_count() const {
-  return actuation_ == nullptr ? 0 : nv_ + 2 * actuation_->n_thrusters() + 1;
+  return actuation_ == nullptr ? 0 : nv_ + 2 * actuation_->n_thrusters() + 1 + 5 * actuation_->n_fins();
 }
 
 void ClosedLoop::record(double t, const In &q, const double *state, double *eta, double *p_e, double *tau,
@@ -35,7 +35,7 @@ void ClosedLoop::record(double t, const In &q, const double *state, double *eta,
   }
   // the force the plant received (ClosedLoop.applied): the law's, or what the thrusters delivered of it
   torque(q, zeta, z, task_, tau_, gradient_);
-  const VectorX &applied = actuate(state + rotors_ - nv_);
+  const VectorX &applied = actuate(t, q, zeta, state + rotors_ - nv_);
   gravity(q);  // g, and its dry share for the mass-rate power
   Eigen::Map<VectorX>(tau, nv_) = cancels() ? VectorX(applied + gravity_) : applied;
   if (actuation_ != nullptr) {  // record.py's actuator series: requested, commands, thrusts, saturated
@@ -45,6 +45,12 @@ void ClosedLoop::record(double t, const In &q, const double *state, double *eta,
     Eigen::Map<VectorX>(actuators + nv_ + m, m) = response_.thrusts;
     const auto &saturated = command_.saturated;
     actuators[nv_ + 2 * m] = std::find(saturated.begin(), saturated.end(), true) != saturated.end() ? 1.0 : 0.0;
+    // the fins' series: commands, angles, forces (record.py's "fin commands", "fin angles", "fin forces")
+    const Eigen::Index k = actuation_->n_fins();
+    double *fins = actuators + nv_ + 2 * m + 1;
+    Eigen::Map<VectorX>(fins, k) = command_.fin_commands;
+    Eigen::Map<VectorX>(fins + k, k) = response_.fin_angles;
+    Eigen::Map<Eigen::Matrix<double, 3, Eigen::Dynamic>>(fins + 2 * k, 3, k) = response_.fin_wrenches.topRows<3>();
   }
   Eigen::Map<Vector6>{eta} = full_task_.eta;
   Eigen::Map<Vector6>{p_e} = full_task_.p_e;

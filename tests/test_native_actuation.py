@@ -221,18 +221,20 @@ def robot(request):
 
 
 def _propeller_only(auv):
-    """The AUV without its fins: an actuation with fins has no native twin (below), its propeller has."""
+    """The AUV without its fins: its propeller alone, allocated without a flow (tests/test_native_fins.py takes
+    the fins)."""
     robot = copy.copy(auv)
     robot.fins = ()
     return robot
 
 
-def test_an_actuation_with_fins_has_no_native_twin():
+def test_an_actuation_with_fins_has_a_native_twin():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
         auv = load_fetched(LAUV_XACRO)
-    assert auv.fins and native_actuation(Actuation(auv)) is None
-    assert native_actuation(Actuation(_propeller_only(auv))) is not None
+    twin = native_actuation(Actuation(auv))
+    assert auv.fins and twin.native.n_fins == len(auv.fins)
+    assert twin.state_size == Actuation(auv).state_size == twin.native.rotor_size + len(auv.fins)
 
 
 def taus(robot, rng, count=40):

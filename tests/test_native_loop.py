@@ -242,16 +242,15 @@ def test_unsupported_says_why(rng):
     assert "not a RegionController" in unsupported(Plant.checked(robot), direct)
 
 
-def test_an_actuation_with_fins_stays_on_the_python_path():
-    """The fins act through the actuation only: without one, the robot's fins are fixed frames."""
+def test_an_actuation_with_fins_runs_natively():
+    """The fins' model, flow and allocation are native (tests/test_native_fins.py holds them to the Python path)."""
     from conftest import ECA_A9_XACRO, load_fetched
 
     from uvms_pin.actuation import Actuation
-    from uvms_pin.controller import as_controller
 
     robot = load_fetched(ECA_A9_XACRO)
-    free = as_controller(None, robot.nv)
-    actuation = Actuation(robot)
-    assert robot.fins and actuation.fins
-    assert "actuation with fins" in unsupported(Plant.checked(robot, None, actuation), free)
-    assert "fins" not in unsupported(Plant.checked(robot), free)
+    law = RegionController(
+        robot, vehicle=[Box([0.3], [0.1], ("psi",), 5.0, "heading")], end_effector=[], damping=np.full(6, 10.0)
+    )
+    assert robot.fins and Actuation(robot).fins
+    assert unsupported(Plant.checked(robot, None, Actuation(robot)), law) is None

@@ -1,22 +1,28 @@
-"""The native actuation: an :class:`~uvms_pin.actuation.Actuation` of thrusters computed in C++.
+"""The native actuation: an :class:`~uvms_pin.actuation.Actuation` of thrusters and fins computed in C++.
 
 :func:`native_actuation` builds, from a Python :class:`~uvms_pin.actuation.Actuation`,
 its twin in ``uvms_pin._native`` (``cpp/actuation.hpp``): each thruster's chain
-(rotor dynamics, thrust curve, clamps, gain, efficiencies, thrust limits), its
-allocator (the pseudo-inverse ones on the allocator's own pseudo-inverse; the
-bounded least squares on ProxQP's C++ API, with the two problems the Python
-allocator sets up: the same matrices, settings and order of calls) and the
-arm's effort limits. It copies the arrays the Python objects hold, private
-ones included (an allocator's near-limit bounds, its ProxQP settings, a
-table's mirror sign), so that the twin is the object as it is, not a second
-reading of its description.
+(rotor dynamics, thrust curve, clamps, gain, efficiencies, thrust limits), each
+fin (its frame, axis, angle limits, angle dynamics and lift-drag model,
+:func:`native_fin`), its allocator (the pseudo-inverse ones on the allocator's
+own pseudo-inverse; the bounded least squares on ProxQP's C++ API, with the
+two problems the Python allocator sets up: the same matrices, settings and
+order of calls) and the arm's effort limits. It copies the arrays the Python
+objects hold, private ones included (an allocator's near-limit bounds, its
+ProxQP settings, a table's mirror sign, the allocation's constants), so that
+the twin is the object as it is, not a second reading of its description.
+
+With fins, the C++ allocator is set up again at every command over that
+state's ``B(q, zeta)``, as :meth:`Allocator.with_matrix
+<uvms_pin.actuation.Allocator.with_matrix>` builds a new Python one
+(``Allocator::set_matrix``: the same arrays, computed in C++).
 
 :class:`NativeActuation` computes what the Python path computes, call by call
-(``command``, ``respond``, ``thrusts``, ``state_rate``, ``saturates``,
-``steady_state``), held to it at 1e-12 relative and the bounded allocation to
-ProxQP's tolerance (``tests/test_native_actuation.py``). A native closed loop
-calls the C++ ``Actuation`` itself (:attr:`NativeActuation.native`) with its own
-``Command`` and ``Response``, and no Python.
+(``command``, ``respond``, ``effectiveness``, ``thrusts``, ``state_rate``,
+``saturates``, ``steady_state``), held to it at 1e-12 relative and the bounded
+allocation to ProxQP's tolerance (``tests/test_native_actuation.py``). A native
+closed loop calls the C++ ``Actuation`` itself (:attr:`NativeActuation.native`)
+with its own ``Command``, ``Response`` and fins' flow, and no Python.
 
 Its boundary, as :mod:`uvms_pin.native`'s: the C++ side checks sizes and values
 and refuses with ``_native.InputError``; this module then raises the error the
@@ -36,23 +42,39 @@ from .actuation import (
     BoundedLeastSquares,
     DeadZoneConversion,
     DirectionPreservingScaling,
+    Fin,
     FirstOrderDynamics,
     LinearInterpConversion,
     PseudoInverseClipping,
+    QuadraticLiftDrag,
     Thruster,
+    TwoLinesLiftDrag,
     YoergerDynamics,
     ZeroOrderDynamics,
 )
+from .actuation import allocation as _allocation
+from .actuation import pipeline as _pipeline
 from .actuation.pipeline import Response
 from .errors import AllocationError, ParameterError, StateError
 from .native import _native
 from .validation import vector
 
-__all__ = ["NativeActuation", "native_actuation", "native_allocator", "native_curve", "native_rotor", "native_thruster"]
+__all__ = [
+    "NativeActuation",
+    "native_actuation",
+    "native_allocator",
+    "native_curve",
+    "native_fin",
+    "native_lift_drag",
+    "native_rotor",
+    "native_thruster",
+]
 
 #: The C++ RotorModel::Kind and ThrustCurve::Kind of each built-in model (exact types: a subclass may override).
 _ROTORS = {ZeroOrderDynamics: 0, FirstOrderDynamics: 1, YoergerDynamics: 2, BessaDynamics: 3}
 _CURVES = {BasicConversion: 0, DeadZoneConversion: 1, LinearInterpConversion: 2}
+#: The C++ LiftDragModel::Kind of each built-in lift-drag model
+_LIFT_DRAGS = {QuadraticLiftDrag: 0, TwoLinesLiftDrag: 1}
 #: where the Python path checks the joint torques of a response
 _FORCE = "Actuation.generalized_force"
 
@@ -97,6 +119,22 @@ def native_thruster(thruster) -> _native.ThrusterChain | None:
     )
 
 
+def native_lift_drag(model) -> _native.LiftDragModel | None:
+    """The C++ twin of a built-in lift-drag model (:mod:`uvms_pin.actuation.fin`), or None."""
+    kind = _LIFT_DRAGS.get(type(model))
+    return None if kind is None else _native.LiftDragModel(kind, [float(v) for v in model.parameters().values()])
+
+
+def native_fin(fin) -> _native.FinModel | None:
+    """The C++ twin of a :class:`~uvms_pin.actuation.Fin` (its built-in dynamics and lift-drag model), or None."""
+    if type(fin) is not Fin:
+        return None
+    dynamics, lift_drag = native_rotor(fin.dynamics), native_lift_drag(fin.lift_drag)
+    if dynamics is None or lift_drag is None:
+        return None
+    return _native.FinModel(dynamics, lift_drag, fin.position, fin.rotation, fin.axis, fin.angle_limits)
+
+
 def native_allocator(allocator) -> _native.Allocator | None:
     """The C++ twin of one of the three built-in allocators (exact types), or None."""
     kind = type(allocator)
@@ -113,8 +151,9 @@ def native_allocator(allocator) -> _native.Allocator | None:
     if kind is not BoundedLeastSquares:
         return _native.PseudoInverseAllocator(*limits, allocator.pseudo_inverse, kind is DirectionPreservingScaling)
     weighted = allocator.weighted
-    if allocator.unlimited:  # no ProxQP problem: the pseudo-inverse is the answer
-        basis, settings = np.zeros((0, 6)), (0.0, 0.0, 0)
+    if allocator.unlimited:  # no ProxQP problem: the pseudo-inverse is the answer (but over fins' limits)
+        basis = np.zeros((0, 6))
+        settings = (_allocation._QP_TOLERANCE, 0.0, _allocation._QP_MAX_ITERATIONS)  # what _problems sets
     else:
         nearest, _ = allocator._problems  # set up on first use: both stages have the same settings
         basis, own = allocator.range_basis, nearest.settings
@@ -135,15 +174,20 @@ def native_allocator(allocator) -> _native.Allocator | None:
 
 def native_actuation(actuation) -> NativeActuation | None:
     """The :class:`NativeActuation` of ``actuation``, or None when a part of it has no native twin (a
-    thruster, rotor model, thrust curve or allocator of a user's class, or a fin, keeps the Python path)."""
+    thruster, fin, rotor model, thrust curve, lift-drag model or allocator of a user's class keeps the
+    Python path)."""
     try:
         return NativeActuation(actuation)
     except _Unconvertible:
         return None
 
 
-#: the fins' parts of a command and of a response, for an actuation without fins
-_NO_FINS, _NO_FIN_WRENCHES = np.zeros(0), np.zeros((6, 0))
+#: the allocation's constants over thrusters and fins (pipeline.py, allocation.py), as the Python path has them
+_CONSTANTS = _native.FinAllocationConstants(
+    _pipeline.FIN_COLUMN_FLOOR, _pipeline.EFFECTIVE_RANK, _allocation._AT_LIMIT, _allocation._RANK_TOLERANCE
+)
+#: the flow of an actuation without fins (read with fins only)
+_STILL = (np.zeros(6), None)
 
 
 class _Unconvertible(Exception):
@@ -170,62 +214,88 @@ class NativeActuation:
                 "must be an Actuation", source="NativeActuation", field="actuation", value=type(actuation).__name__
             )
         thrusters = [native_thruster(thruster) for thruster in actuation.thrusters]
+        fins = [native_fin(fin) for fin in actuation.fins]
         allocator = native_allocator(actuation.allocator)
-        if actuation.fins or allocator is None or any(thruster is None for thruster in thrusters):
+        if allocator is None or any(part is None for part in (*thrusters, *fins)):
             raise _Unconvertible
         self.actuation = actuation
         #: the C++ ``Actuation``, for native callers (a closed loop)
-        self.native = _native.Actuation(thrusters, allocator, actuation.matrix, actuation.effort_limits)
+        self.native = _native.Actuation(
+            thrusters, allocator, actuation.matrix, actuation.effort_limits, fins, _CONSTANTS
+        )
         self.state_size = self.native.state_size
 
-    def command(self, tau) -> ActuatorCommand:
+    def command(self, tau, state=None, flow=None) -> ActuatorCommand:
         """:meth:`Actuation.command <uvms_pin.actuation.Actuation.command>`: the same result and errors."""
+        where = "Actuation.command"
+        if self.actuation.fins:
+            # the Python path's checks of the fins' state and flow, in its order (a checked tau first)
+            tau = vector(tau, self.actuation.robot.nv, field="tau", source=where, error=StateError)
+            if state is None or flow is None:
+                self.actuation.command(tau, state, flow)  # raises its StateError
+            state = self.actuation._state(state, where)
+        else:
+            state, flow = np.zeros(self.state_size), _STILL
         out = _native.Command()
         try:
-            self._command(tau, out)
+            self._command(tau, state, flow, out)
         except (TypeError, ValueError):
-            tau = vector(tau, self.actuation.robot.nv, field="tau", source="Actuation.command", error=StateError)
-            self._command(tau, out)  # a converted tau the Python path accepts: the native side does too
+            tau = vector(tau, self.actuation.robot.nv, field="tau", source=where, error=StateError)
+            self._command(tau, state, flow, out)  # a converted tau the Python path accepts: the native side does too
         allocation = Allocation(
             out.thrusts, out.realised_wrench, out.unrealised_wrench, np.asarray(out.saturated, dtype=bool)
         )
-        return ActuatorCommand(allocation, out.commands, _NO_FINS, out.joint_torques, out.tau, out.unrealised)
+        return ActuatorCommand(allocation, out.commands, out.fin_commands, out.joint_torques, out.tau, out.unrealised)
 
-    def _command(self, tau, out) -> None:
+    def _command(self, tau, state, flow, out) -> None:
         try:
-            self.native.command(tau, out)
+            self.native.command(tau, state, *_flow(flow), out)
         except _native.AllocationFailed as exc:
             raise _allocation_error(exc, tau) from None
 
-    def respond(self, state, commands, joint_torques) -> Response:
-        """:meth:`Actuation.respond <uvms_pin.actuation.Actuation.respond>` of an actuation without fins."""
+    def effectiveness(self, angles, flow) -> np.ndarray:
+        """(6, m + k) :meth:`Actuation.effectiveness <uvms_pin.actuation.Actuation.effectiveness>`."""
+        angles = vector(angles, len(self.actuation.fins), field="angles", source="Actuation.effectiveness")
+        return np.column_stack([self.actuation.matrix, self.native.fin_effectiveness(angles, *_flow(flow))])
+
+    def respond(self, state, commands, joint_torques, fin_commands=None, flow=None) -> Response:
+        """:meth:`Actuation.respond <uvms_pin.actuation.Actuation.respond>`: the same result and errors."""
+        where = "Actuation.respond"
+        fins = self.actuation.fins
+        if fins and flow is None:
+            return self.actuation.respond(state, commands, joint_torques, fin_commands, flow)  # raises its StateError
+        fin_commands = self.actuation._fin_commands(fin_commands, where)
         out = _native.Response()
+        arguments = (fin_commands, *_flow(flow if fins else _STILL), out)
         try:
-            self.native.respond(state, commands, joint_torques, out)
+            self.native.respond(state, commands, joint_torques, *arguments)
         except (TypeError, ValueError):
-            self.native.respond(*self._checked(state, commands, joint_torques, "Actuation.respond"), out)
-        return Response(out.thrusts, _NO_FINS, _NO_FIN_WRENCHES, out.tau, out.rate)
+            self.native.respond(*self._checked(state, commands, joint_torques, where), *arguments)
+        return Response(out.thrusts, out.fin_angles, out.fin_wrenches, out.tau, out.rate)
 
     def thrusts(self, state, commands) -> np.ndarray:
         """(m,) :meth:`Actuation.thrusts <uvms_pin.actuation.Actuation.thrusts>`."""
         return self._response(state, commands, "Actuation.thrusts")[0]
 
-    def state_rate(self, state, commands) -> np.ndarray:
+    def state_rate(self, state, commands, fin_commands=None) -> np.ndarray:
         """(state_size,) :meth:`Actuation.state_rate <uvms_pin.actuation.Actuation.state_rate>`."""
-        return self._response(state, commands, "Actuation.state_rate")[2]
+        return self._response(state, commands, "Actuation.state_rate", fin_commands)[2]
 
     def saturates(self, commands) -> bool:
-        """:meth:`Actuation.saturates <uvms_pin.actuation.Actuation.saturates>`."""
+        """:meth:`Actuation.saturates <uvms_pin.actuation.Actuation.saturates>` of an actuation without fins."""
         return self.native.saturates(self._commands(commands, "Actuation.saturates"))
 
     def steady_state(self, commands) -> np.ndarray:
-        """(state_size,) :meth:`Actuation.steady_state <uvms_pin.actuation.Actuation.steady_state>`."""
+        """(state_size,) :meth:`Actuation.steady_state <uvms_pin.actuation.Actuation.steady_state>` (the fins
+        held at command 0)."""
         return self.native.steady_state(self._commands(commands, "Actuation.steady_state"))
 
-    def _response(self, state, commands, where):
+    def _response(self, state, commands, where, fin_commands=None):
         joints = np.zeros(self.actuation.robot.n_joints)
+        fin_commands = self.actuation._fin_commands(fin_commands, where)
         out = _native.Response()
-        self.native.respond(*self._checked(state, commands, joints, where), out)
+        # the rates and thrusts read no flow: a still one stands in for the fins' (their wrenches are not kept)
+        self.native.respond(*self._checked(state, commands, joints, where), fin_commands, *_STILL, out)
         return out.thrusts, out.tau, out.rate
 
     def _checked(self, state, commands, joint_torques, where):
@@ -243,6 +313,14 @@ class NativeActuation:
 
     def _commands(self, commands, where):
         return vector(commands, self.native.n_thrusters, field="commands", source=where)
+
+
+def _flow(flow) -> tuple[np.ndarray, np.ndarray | None]:
+    """:meth:`Actuation.fin_flow <uvms_pin.actuation.Actuation.fin_flow>`'s ``(nu, currents)`` as the C++ side
+    takes them: nu (6,), the current at each fin (k, 3) or None (the Python path's checks first)."""
+    nu, currents = flow
+    nu = vector(np.asarray(nu, dtype=float)[:6], 6, field="flow", source="Actuation.fin_flow")
+    return nu, None if currents is None else np.ascontiguousarray(currents, dtype=float)
 
 
 def _allocation_error(exc, tau) -> AllocationError:

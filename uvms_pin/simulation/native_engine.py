@@ -119,21 +119,30 @@ def run(loop, start, state0, samples, duration: float, options, entry: dict, che
 
 
 def _actuators(loop, out: dict) -> dict:
-    """The thrusters' series of the run (record.py's ``_actuator_series``), from the C++ record's columns:
-    the force requested (nv), the commands and the thrusts delivered (m each), saturated (1)."""
+    """The thrusters' and fins' series of the run (record.py's ``_actuator_series``), from the C++ record's
+    columns: the force requested (nv), the commands and the thrusts delivered (m each), saturated (1), then
+    with k fins their commands, angles (k each) and forces (3 k)."""
     if loop.actuation is None:
         return {}
-    nv, m = loop.robot.nv, loop.actuation.native.n_thrusters
-    columns, rotors = out["actuators"], out["states"][:, out["states"].shape[1] - loop.actuation.state_size :]
+    native = loop.actuation.native
+    nv, m, k = loop.robot.nv, native.n_thrusters, native.n_fins
+    columns = out["actuators"]
+    states = out["states"][:, out["states"].shape[1] - native.state_size :]
     requested = columns[:, :nv].copy()
-    return {
+    series = {
         "tau requested": requested,
         "unrealised": requested - out["tau"],
         "commands": columns[:, nv : nv + m].copy(),
         "thrusts": columns[:, nv + m : nv + 2 * m].copy(),
-        "rotors": rotors.copy(),
+        "rotors": states[:, : native.rotor_size].copy(),
         "saturated": columns[:, nv + 2 * m].copy(),
     }
+    if k:
+        fins = columns[:, nv + 2 * m + 1 :]
+        series["fin commands"] = fins[:, :k].copy()
+        series["fin angles"] = fins[:, k : 2 * k].copy()
+        series["fin forces"] = fins[:, 2 * k :].reshape(-1, k, 3).copy()
+    return series
 
 
 def _call(loop, start, state0, samples, duration: float, options, names: list, entry: dict, check) -> dict:

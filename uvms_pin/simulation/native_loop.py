@@ -35,12 +35,13 @@ def unsupported(plant, controller) -> str | None:
     None when it can."""
     if plant.current is not None and native_current(plant.current) is None:
         return f"a current without a native twin ({type(plant.current).__name__}: a wave or a user's class)"
-    if plant.actuation is not None and plant.actuation.fins:
-        return "an actuation with fins: the native loop drives thrusters only"
     if plant.actuation is not None and controller.drives_actuators:
         return "the controller drives the actuators itself (actuator_commands)"
     if plant.actuation is not None and native_actuation(plant.actuation) is None:
-        return "an actuation with a part of a user's class (a thruster, rotor model, thrust curve or allocator)"
+        return (
+            "an actuation with a part of a user's class (a thruster, fin, rotor model, thrust curve, lift-drag "
+            "model or allocator)"
+        )
     if type(controller) is not RegionController:  # a subclass may change the law
         return f"the controller is a {type(controller).__name__}, not a RegionController"
     if any(region_set.function_objectives for region_set in controller.region_sets):
