@@ -13,6 +13,10 @@ The run's cost per right-hand side (its wall time over its right-hand-side count
 recording included) is given as a multiple of that repeat's ``aba``, and the run as a multiple of real
 time; medians over the repeats, with their ranges. One Python-engine run gives the speed-up.
 
+The same figures for an AUV with fins (``lauv_fins``): UUV Simulator's LAUV (tests/data/lauv_gazebo) at
+1.2 m/s from 10 m into a pitch and heading band for 5 s through its propeller and four fins
+(pseudo-inverse with clipping over ``B(q, zeta)``), tests/test_native_fins.py's cruise.
+
 Usage: python benchmarks/bench_native_loop.py [--repeats N]
 """
 
@@ -21,14 +25,29 @@ from __future__ import annotations
 import argparse
 import time
 import timeit
+import warnings
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
+import uvms_pin
+from uvms_pin.actuation import Actuation
+from uvms_pin.controller import RegionController
+from uvms_pin.regions import Box
 from uvms_pin.scenario import load_scenario
 
-#: Targets of the compiled-loop issue (17), per scenario: real-time factor, and ratio to aba per rhs (or None).
-TARGETS = {"paper_square": (5000.0, 3.0), "paper_square_thrusters": (2000.0, None)}
+#: Targets of the compiled-loop issue (17), per run: real-time factor, and ratio to aba per rhs (None: no target).
+TARGETS = {"paper_square": (5000.0, 3.0), "paper_square_thrusters": (2000.0, None), "lauv_fins": (None, None)}
+#: UUV Simulator's descriptions as fetched into the tests (tests/conftest.py's PACKAGES, the ones LAUV reads)
+DATA = Path(__file__).resolve().parent.parent / "tests" / "data"
+LAUV_PACKAGES = {
+    **{
+        name: DATA / "uuv_simulator" / name
+        for name in ("uuv_descriptions", "uuv_sensor_ros_plugins", "uuv_gazebo_ros_plugins")
+    },
+    "lauv_description": DATA / "lauv_gazebo" / "lauv_description",
+}
 
 
 def _met(value: float, target: float, above: bool) -> str:
@@ -37,7 +56,7 @@ def _met(value: float, target: float, above: bool) -> str:
 
 def scenario_figures(name: str, repeats: int) -> dict:
     """The figures of one scenario's whole native run (module docstring)."""
-    scenario = load_scenario(name)
+    scenario = _FinRun() if name == "lauv_fins" else load_scenario(name)
     robot = scenario.robot
     data = robot.model.createData()
     q, zeta, tau = scenario.q0, 0.1 * np.ones(robot.nv), np.ones(robot.nv)
@@ -59,10 +78,13 @@ def scenario_figures(name: str, repeats: int) -> dict:
     real_time_target, rhs_target = TARGETS[name]
     print(f"{name}, {scenario.duration:g} s simulated, {run.info.engine} engine, {run.n_rhs} right-hand sides")
     print(f"  pinocchio.aba: {np.median(aba):.2f} us (range {aba.min():.2f}-{aba.max():.2f})")
+    real_time_note = (
+        "" if real_time_target is None else f"; target >= {real_time_target:g}x: {_met(factor, real_time_target, True)}"
+    )
     print(
         f"  whole simulate call: {np.median(walls) * 1e3:.1f} ms (range {walls.min() * 1e3:.1f}-"
-        f"{walls.max() * 1e3:.1f}) = {factor:.0f}x real time (range {factors.min():.0f}-{factors.max():.0f}; "
-        f"target >= {real_time_target:g}x: {_met(factor, real_time_target, True)})"
+        f"{walls.max() * 1e3:.1f}) = {factor:.0f}x real time (range {factors.min():.0f}-{factors.max():.0f}"
+        f"{real_time_note})"
     )
     rhs_note = "" if rhs_target is None else f"; target <= {rhs_target:g}x: {_met(ratio, rhs_target, False)}"
     print(
@@ -74,6 +96,37 @@ def scenario_figures(name: str, repeats: int) -> dict:
         f"({python.info.engine}); native speed-up {python_wall / np.median(walls):.1f}x"
     )
     return {"real_time_factor": factor, "rhs_ratio": ratio, "speedup": python_wall / float(np.median(walls))}
+
+
+class _FinRun:
+    """LAUV's cruise through its fins (module docstring), a ``run(engine=...)`` as a scenario's."""
+
+    duration = 5.0
+
+    def __init__(self):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # each of LAUV's quirks is a warning (docs/fins.md)
+            self.robot = uvms_pin.load(
+                DATA / "lauv_gazebo" / "lauv_description" / "robots" / "default.xacro", packages=LAUV_PACKAGES
+            )
+        band = Box([0.0, 0.45], [0.05, 0.35], ("theta", "psi"), 50.0, "pitch and heading", margin=0.02)
+        self.law = RegionController(
+            self.robot, vehicle=[band], end_effector=[], damping=np.array([1.0, 10, 10, 5, 40, 20])
+        )
+        self.q0 = self.robot.configuration([0.0, 0.0, 10.0, 0.0, 0.0, 0.0])
+
+    def run(self, duration=None, progress=False, engine="native"):
+        return uvms_pin.simulate(
+            self.robot,
+            self.law,
+            self.q0,
+            np.r_[1.2, np.zeros(5)],
+            duration or self.duration,
+            actuation=Actuation(self.robot, "pseudo_inverse_clipping"),
+            sample_rate=5,
+            progress=progress,
+            engine=engine,
+        )
 
 
 def main(argv=None) -> dict:

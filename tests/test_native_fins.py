@@ -37,6 +37,7 @@ from uvms_pin.native_actuation import NativeActuation, native_actuation, native_
 from uvms_pin.regions import Box
 from uvms_pin.simulation import ClosedLoop, Plant
 from uvms_pin.simulation.native_loop import NativeLoop, unsupported
+from uvms_pin.simulation.record import Recorder
 
 RELATIVE = 1e-12
 ALLOCATION = 1e-10
@@ -243,8 +244,8 @@ def test_rhs_through_the_fins_is_the_python_loop(auv, name, flow, rng):
 CRUISE_SECONDS = 5.0
 
 
-def cruise_runs(robot, allocator):
-    """LAUV at 1.2 m/s from 10 m into the pitch and heading band, on both engines (notebooks/09_auv.ipynb's case
+def cruise_runs(robot, allocator, engines=("native", "python")):
+    """LAUV at 1.2 m/s from 10 m into the pitch and heading band, on each engine (notebooks/09_auv.ipynb's case
     with the region controller itself: the notebook's Cruise law is a Python controller)."""
     q0 = robot.configuration([0.0, 0.0, 10.0, 0.0, 0.0, 0.0])
     zeta0 = np.r_[1.2, np.zeros(5)]
@@ -260,7 +261,7 @@ def cruise_runs(robot, allocator):
             progress=False,
             engine=engine,
         )
-        for engine in ("native", "python")
+        for engine in engines
     ]
 
 
@@ -287,3 +288,27 @@ def test_a_native_cruise_through_the_fins_is_the_python_run(allocator):
         values = python.actuators[series]
         bound = 1e-4 * np.ptp(values) + 1e-6
         assert np.max(np.abs(native.actuators[series] - values)) < bound, series
+
+
+#: the actuator series a record computes from the allocation (to ALLOCATION), the others from the states (1e-12)
+ALLOCATED = {"commands", "fin commands"}
+
+
+def test_the_records_through_the_fins_are_the_python_records():
+    """The C++ record's series on the native run's own samples against the Python Recorder's: the fins' commands,
+    angles and forces included (module docstring's tolerances)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        robot = load_fetched(LAUV_XACRO)
+    (native,) = cruise_runs(robot, "pseudo_inverse_clipping", engines=("native",))
+    plant = Plant.checked(robot, None, Actuation(robot, "pseudo_inverse_clipping"))
+    loop = ClosedLoop(plant, cruise_law(robot), native.q[0])
+    states = np.c_[native.zeta, native.actuators["rotors"], native.actuators["fin angles"]]  # FirstOrder angles
+    expected = Recorder(loop).series(native.t, native.q, states)
+    for series in ("eta", "p_e", "tau", "V"):
+        assert_close(getattr(native, series), expected[series], RELATIVE, largest(expected[series]))
+    assert list(native.actuators) == list(expected["actuators"])
+    assert {"fin commands", "fin angles", "fin forces"} <= set(native.actuators)
+    for name, values in expected["actuators"].items():
+        tolerance = ALLOCATION if name in ALLOCATED else RELATIVE
+        assert_close(native.actuators[name], values, tolerance, max(largest(values), 1e-300))
