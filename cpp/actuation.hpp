@@ -253,7 +253,6 @@ class Actuation {
   // Raises InputError for a tau of the wrong size or not finite (before anything is solved). `state` and
   // `flow` are read with fins only: the allocation is linearised about the fins' angles in `state`.
   void command(const In &tau, const In &state, const FinFlow &flow, Command &out);
-  void command(const In &tau, Command &out) { command(tau, VectorX::Zero(state_size_), FinFlow{}, out); }
   // thrusts, fin angles and wrenches, generalized force and state rates at actuator state `state` under held
   // commands, joint torques and fin commands, in `flow` (read with fins only).
   void respond(const In &state, const In &commands, const In &joint_torques, const In &fin_commands,
