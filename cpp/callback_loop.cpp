@@ -65,7 +65,7 @@ void CallbackLoop::rhs(double t, const double *y, double *dy) {
   }
   law_(Phase::rhs, t);
   const Evaluation &e = evaluation_;
-  Eigen::Map<VectorX>(dy + nv_, nv_) = plant_.accelerate(actuate(e.tau, y + rotors_));
+  Eigen::Map<VectorX>(dy + nv_, nv_) = plant_.accelerate(actuate(e.tau, t, e.q, e.zeta, y + rotors_));
   manifold_rates(e.q, e.zeta, dy);
   Eigen::Map<VectorX>(dy + 2 * nv_, state_size_) = e.state_rate;
 }
@@ -77,7 +77,7 @@ void CallbackLoop::record(double t, const In &q, const double *state, double *et
   y << VectorX::Zero(nv_), Eigen::Map<const VectorX>(state, size() - nv_);
   evaluate(t, q, state, y);
   law_(Phase::sample, t);
-  e.applied = actuate(e.tau, state + rotors_ - nv_);
+  e.applied = actuate(e.tau, t, e.q, e.zeta, state + rotors_ - nv_);
   law_(Phase::record, t);
   Eigen::Map<Vector6>{eta} = e.task.eta;
   Eigen::Map<Vector6>{p_e} = e.task.p_e;

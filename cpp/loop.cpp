@@ -80,11 +80,14 @@ void Loop::prepare(double t, const In &q, const In &zeta, bool weightless) {
     plant_.prepare(q, zeta, *current_, t, weightless);
 }
 
-const VectorX &Loop::actuate(const VectorX &tau, const double *rotors) {
+const VectorX &Loop::actuate(const VectorX &tau, double t, const In &q, const In &zeta, const double *rotors) {
   if (actuation_ == nullptr) return tau;
-  // ClosedLoop.actuate: the law's force allocated and commanded, then what the rotors deliver
-  actuation_->command(tau, command_);
-  actuation_->respond(Eigen::Map<const VectorX>(rotors, rotor_size()), command_, response_);
+  // ClosedLoop.actuate: the fins' flow, the law's force allocated and commanded, then what the rotors and
+  // fins deliver
+  const Eigen::Map<const VectorX> states(rotors, rotor_size());
+  if (actuation_->n_fins()) actuation_->fin_flow(t, q, zeta, current_, flow_);
+  actuation_->command(tau, states, flow_, command_);
+  actuation_->respond(states, command_, flow_, response_);
   return response_.tau;
 }
 
@@ -176,7 +179,7 @@ void ClosedLoop::rhs(double t, const double *y, double *dy) {
   const double *z = law_.integral ? y + 2 * nv_ : nullptr;
   task_space(plant_.model(), plant_.data(), frame_, q_, law_.attitude, frame_jacobian_, task_);
   torque(q_, zeta_, z, task_, tau_, gradient_);
-  Eigen::Map<VectorX>(dy + nv_, nv_) = plant_.accelerate(actuate(tau_, y + rotors_));
+  Eigen::Map<VectorX>(dy + nv_, nv_) = plant_.accelerate(actuate(tau_, t, q_, zeta_, y + rotors_));
   manifold_rates(q_, zeta_, dy);
   if (z == nullptr) return;
   // RegionController.state_rate: z_dot = Gamma grad P, zero where |z_i| is at its bound and would grow

@@ -81,8 +81,9 @@ class Loop : public System {
   // What a run keeps at one sample (uvms_pin/simulation/record.py) at time t and configuration q, from y
   // without delta (`state`: zeta, the law's state, the rotor states): eta, p_e (6,), tau (nv,: the force
   // that reached the plant), V, the law's monitors in monitor_count() entries, and with an actuation
-  // actuator_count() entries: the force requested (nv), the commands (m), the thrusts delivered (m) and 1 if
-  // the allocation saturated, else 0.
+  // actuator_count() entries: the force requested (nv), the commands (m), the thrusts delivered (m), 1 if
+  // the allocation saturated, else 0, and with k fins their commands (k), angles (k) and forces (3 k, fin by
+  // fin: the body-frame F of each).
   virtual void record(double t, const In &q, const double *state, double *eta, double *p_e, double *tau,
                       double &V, double *monitors, double *actuators) = 0;
   virtual Eigen::Index monitor_count() const = 0;
@@ -95,9 +96,9 @@ class Loop : public System {
  protected:
   // the plant's evaluation at (q, zeta), in the loop's current at t if it has one; `weightless`: n without g
   void prepare(double t, const In &q, const In &zeta, bool weightless);
-  // the force that reaches the plant for the law's `tau` (`tau` itself without an actuation), and with one
-  // the rotor states' rates in response_.rate
-  const VectorX &actuate(const VectorX &tau, const double *rotors);
+  // the force that reaches the plant for the law's `tau` at (t, q, zeta) (`tau` itself without an actuation),
+  // and with one the rotor and fin states' rates in response_.rate
+  const VectorX &actuate(const VectorX &tau, double t, const In &q, const In &zeta, const double *rotors);
   // dy/dt of delta and of the rotors (with an actuation) at q: dDifference(q_ref, q, ARG1) zeta
   void manifold_rates(const In &q, const In &zeta, double *dy);
   // record.py's actuator series for the law's `requested` force, after actuate()
@@ -115,6 +116,7 @@ class Loop : public System {
   Eigen::Index nv_, rotors_;
   Command command_;
   Response response_;
+  FinFlow flow_;  // each fin's velocity through the water, with fins
   FlowRows vehicle_flow_;  // the current at the vehicle, for the record
   VectorX q_ref_, q_, zeta_, gravity_, dry_gravity_;
   Eigen::MatrixXd d_difference_;
