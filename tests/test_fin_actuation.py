@@ -12,6 +12,8 @@ power the fins exchange with the vehicle against its closed form.
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -21,7 +23,7 @@ from uvms_pin import errors
 from uvms_pin.actuation import ALLOCATORS, Actuation
 from uvms_pin.controller import as_controller
 from uvms_pin.currents import Profile
-from uvms_pin.simulation import ClosedLoop, Plant, SimulationResult
+from uvms_pin.simulation import ClosedLoop, Plant, SimulationResult, sample_bytes
 
 
 def cruising(robot, rng, surge=1.5):
@@ -252,3 +254,20 @@ def test_the_fins_power_is_their_drag_on_the_flow(name, request, rng):
                 expected -= fin.lift_drag.drag_constant * alpha**2 * u**3
         # sums of products of forces ~10 N and speeds ~1.5 m/s: round-off ~1e-13 W
         assert power == pytest.approx(expected, rel=1e-10, abs=1e-11)
+
+
+def test_the_memory_estimate_counts_each_fins_series(lauv, rng, monkeypatch):
+    """``sample_bytes`` grows with the fins by what a result keeps of them per sample (their command,
+    angle and force), and a run asks the memory check for its fins."""
+    q0, zeta0 = cruising(lauv, rng)
+    asked = {}
+    checking = sys.modules["uvms_pin.simulation.simulate"]  # the module, which its function's name shadows
+    monkeypatch.setattr(checking, "check_memory", lambda *args: asked.setdefault("args", args))
+    result = uvms_pin.simulate(
+        lauv, Steady([20.0, 0, 5.0, 0, 1.0, 0.5]), q0, zeta0, 0.4, actuation="pseudo_inverse_clipping",
+        sample_rate=10, progress=False,
+    )  # fmt: skip
+    assert asked["args"][-1] == len(lauv.fins)
+    held = sum(result.actuators[name].nbytes for name in ("fin commands", "fin angles", "fin forces"))
+    estimate = sample_bytes(lauv, 0.4, 10, fins=4) - sample_bytes(lauv, 0.4, 10, fins=0)
+    assert estimate == pytest.approx(held, rel=1e-12)  # 5 doubles per fin and sample, counted exactly

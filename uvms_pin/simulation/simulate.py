@@ -305,10 +305,18 @@ def _check_memory(loop: ClosedLoop, start, state0, duration: float, options: Sim
     robot, controller, plant = loop.robot, loop.controller, loop.plant
     monitors = len(checked_record(controller.record(start, state0, robot.zero_v)))
     regions = len(controller.region_records(start.eta[None], start.p_e[None]))
-    thrusters = 0 if plant.actuation is None else len(plant.actuation.thrusters)
+    actuation = plant.actuation
+    thrusters, fins = (0, 0) if actuation is None else (len(actuation.thrusters), len(actuation.fins))
     states = state0.size + plant.rotor_size
     check_memory(
-        robot, duration, options.sample_rate, states, monitors + 3 * (plant.current is not None), regions, thrusters
+        robot,
+        duration,
+        options.sample_rate,
+        states,
+        monitors + 3 * (plant.current is not None),
+        regions,
+        thrusters,
+        fins,
     )
 
 

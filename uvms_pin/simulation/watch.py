@@ -54,6 +54,9 @@ PROGRESS_INTERVAL = 10.0
 _CHECK_EVERY = 200
 #: The share of this machine's memory a run's samples may take.
 _MEMORY_SHARE = 0.5
+#: Numbers a fin adds to each sample: its command, its angle and its force's 3 components
+#: (``SimulationResult.actuators``' ``"fin commands"``, ``"fin angles"``, ``"fin forces"``).
+_FIN_NUMBERS = 5
 _SCIPY = str(Path(scipy.__file__).resolve().parent)
 
 
@@ -205,21 +208,29 @@ class Interrupt:
 
 
 def sample_bytes(
-    robot, t_final: float, sample_rate: float, states: int = 0, monitors: int = 0, regions: int = 0, thrusters: int = 0
+    robot,
+    t_final: float,
+    sample_rate: float,
+    states: int = 0,
+    monitors: int = 0,
+    regions: int = 0,
+    thrusters: int = 0,
+    fins: int = 0,
 ) -> float:
     """An estimate of the memory (bytes) a run's samples take while its result is made.
 
     Per sample: ``t``, ``q``, ``eta``, ``p_e``, ``zeta``, ``tau`` and ``V``
     with their solver copy (``states`` extra state entries each), the
     ``monitors`` and ``regions`` series (the monitors first kept in a dict
-    per sample, about 100 bytes an entry), the thrusters' series, and
-    Python's overhead for the arrays kept per sample (about 400 bytes).
+    per sample, about 100 bytes an entry), the thrusters' series, the fins'
+    (each fin's command, angle and 3 force components), and Python's
+    overhead for the arrays kept per sample (about 400 bytes).
     """
     samples = t_final * sample_rate + 1.0
     nq, nv = robot.nq, robot.nv
     numbers = (
         1 + nq + 12 + 2 * nv + 1 + (2 * nv + states) + (nv + states) + monitors + regions + 2 * nv + 3 * thrusters + 1
-    )
+    ) + _FIN_NUMBERS * fins
     return samples * (8.0 * numbers + 100.0 * monitors + 400.0)
 
 
@@ -232,13 +243,15 @@ def _memory_budget() -> float:
     return _MEMORY_SHARE * memory
 
 
-def check_memory(robot, t_final: float, sample_rate: float, states: int, monitors: int, regions: int, thrusters: int):
+def check_memory(
+    robot, t_final: float, sample_rate: float, states: int, monitors: int, regions: int, thrusters: int, fins: int = 0
+):
     """Refuse a run whose samples would not fit in memory, before anything is allocated (:func:`sample_bytes`).
 
     Raises:
         SimulationError: the estimate is above a share of this machine's memory.
     """
-    needed = sample_bytes(robot, t_final, sample_rate, states, monitors, regions, thrusters)
+    needed = sample_bytes(robot, t_final, sample_rate, states, monitors, regions, thrusters, fins)
     budget = _memory_budget()
     if needed > budget:
         samples = t_final * sample_rate + 1
