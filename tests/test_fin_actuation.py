@@ -271,3 +271,64 @@ def test_the_memory_estimate_counts_each_fins_series(lauv, rng, monkeypatch):
     held = sum(result.actuators[name].nbytes for name in ("fin commands", "fin angles", "fin forces"))
     estimate = sample_bytes(lauv, 0.4, 10, fins=4) - sample_bytes(lauv, 0.4, 10, fins=0)
     assert estimate == pytest.approx(held, rel=1e-12)  # 5 doubles per fin and sample, counted exactly
+
+
+class Capped(Steady):
+    """:class:`Steady`, refusing to be asked more than ``cap`` times: a run that crawls fails, not hangs."""
+
+    def __init__(self, wrench, cap):
+        super().__init__(wrench)
+        self.cap, self.calls = cap, 0
+
+    def torque(self, terms):
+        self.calls += 1
+        if self.calls > self.cap:
+            raise RuntimeError(f"more than {self.cap} right-hand sides")
+        return self.wrench
+
+
+def test_a_saturating_request_keeps_the_bounded_allocation_smooth(lauv):
+    """A surge request beyond the propeller's 50 N, at cruise: what the propeller cannot give must not steer
+    the fins. Allocated against it, the fins traded their heave and pitch for a few newtons of drag, and their
+    allocation hinged on the drag's curvature times the surge left over: with 950 N of it the closed loop's
+    fin modes went to -4.5e4 /s, and DOP853 took 4.6 million right-hand sides per simulated second. The fins
+    are allocated the part of the request off the thrusters' columns: two requests that differ only in
+    surge beyond the propeller's limit give one run."""
+    q0 = lauv.configuration([0, 0, 20, 0, 0, 0])
+    # 935 right-hand sides with the fix; 20,000 is far below what the stiff loop takes (4.6e6)
+    runs = [
+        uvms_pin.simulate(
+            lauv,
+            Capped([surge, -20, -80, 0, -30, 8], cap=20_000),
+            q0,
+            np.r_[1.2, 0, 0, 0, 0, 0],
+            1.0,
+            actuation="bounded_least_squares",
+            sample_rate=10,
+            progress=False,
+        )
+        for surge in (1000.0, 60.0)
+    ]
+    assert runs[0].actuators["saturated"].all()
+    # the same allocations but for ProxQP's tolerance (1e-10 on thrusts of 50 N), through one integration
+    np.testing.assert_allclose(runs[0].actuators["fin angles"], runs[1].actuators["fin angles"], atol=1e-7)
+    np.testing.assert_allclose(runs[0].zeta, runs[1].zeta, atol=1e-7)
+
+
+@pytest.mark.parametrize("allocator", ["bounded_least_squares", "pseudo_inverse_clipping"])
+def test_the_fins_are_allocated_what_the_thrusters_do_not_span(lauv, allocator, rng):
+    """LAUV's propeller spans surge alone: a request's surge, within the propeller's range or beyond it,
+    moves the thrust and leaves the fins' allocated angles as they are. (The direction-preserving scaling
+    scales every actuator by one factor, the fins with a saturated propeller, by its definition.)"""
+    actuation = Actuation(lauv, allocator)
+    for _ in range(3):
+        q, zeta = cruising(lauv, rng)
+        flow = actuation.fin_flow(lauv.evaluate(q, zeta, current=SHEAR))
+        state = np.r_[30.0, rng.uniform(-0.2, 0.2, 4)]
+        tau = np.r_[0.0, rng.normal(scale=5.0, size=5)]
+        angles = [
+            actuation.command(tau + np.r_[surge, 0, 0, 0, 0, 0], state, flow).fin_angles for surge in (0, 30, 900)
+        ]
+        # one solve per request, the fins' part decoupled from surge: equal but for ProxQP's 1e-10 (scaled)
+        np.testing.assert_allclose(angles[1], angles[0], atol=1e-8)
+        np.testing.assert_allclose(angles[2], angles[0], atol=1e-8)

@@ -44,6 +44,16 @@ column of ``B`` normalised, ``|B_i| (delta_i - delta_0,i)`` in N), so that
 the smallest-actuator stage weighs a fin's change by its force as it weighs
 a thrust, the columns are balanced for the bounded least squares' solver,
 and a fin's range in those units shrinks with the flow past it. The
+allocator sees each fin's column without its part along the thrusters'
+columns, ``(I - B_T B_T^+) B_fins``: the fins are allocated the wrench the
+thrusters do not span (an AUV's heave, sway and moments), and what the
+thrusters cannot give along their own columns (a surge beyond the
+propeller's limit) does not steer them. Without it, a saturated propeller's
+leftover surge dominated the fins' nearest-wrench objective, the fins traded
+their heave and pitch for a few newtons of drag, and their allocation
+followed the drag's curvature times that leftover: the closed loop's fin
+modes went to ``-4.5e4 /s`` and an explicit integrator crawled (docs/fins.md).
+The realised wrench is the linearised one on the whole ``B``. The
 directions of ``B`` that the actuators give only at great effort are left
 out (:data:`EFFECTIVE_RANK`). At rest no fin can push (``B_fins = 0``): what
 the thrusters cannot produce is the unrealised wrench.
@@ -201,6 +211,10 @@ class Actuation:
         ranges = np.array([thruster.thrust_range for thruster in self.thrusters])
         self._thrust_lower, self._thrust_upper = ranges[:, 0], ranges[:, 1]
         self._angle_limits = np.array([fin.angle_limits for fin in self.fins]).reshape(len(self.fins), 2).T
+        #: the projector on the wrenches the columns of the thrusters that can push (a failed one's range is
+        #: [0, 0]) do not span: the fins are allocated only there (module docstring)
+        pushing = self.matrix[:, self._thrust_upper > self._thrust_lower]
+        self._off_thrusters = np.eye(6) - pushing @ np.linalg.pinv(pushing)
 
     def describe(self) -> dict:
         """A JSON-able description (kept in results): the allocator, each thruster's range, each fin's limits."""
@@ -301,7 +315,7 @@ class Actuation:
         per_unit = 1.0 / np.maximum(np.linalg.norm(fins, axis=0), FIN_COLUMN_FLOOR)
         matrix = np.column_stack([self.matrix, fins * per_unit])
         allocator = self.allocator.with_matrix(
-            _effective(matrix),
+            _effective(np.column_stack([self.matrix, self._off_thrusters @ (fins * per_unit)])),
             np.r_[self._thrust_lower, (self._angle_limits[0] - angles) / per_unit],
             np.r_[self._thrust_upper, (self._angle_limits[1] - angles) / per_unit],
         )
