@@ -20,7 +20,7 @@ import pytest
 
 import uvms_pin
 from uvms_pin import errors
-from uvms_pin.actuation import ALLOCATORS, Actuation
+from uvms_pin.actuation import ALLOCATORS, Actuation, fin_wrenches
 from uvms_pin.controller import as_controller
 from uvms_pin.currents import Profile
 from uvms_pin.simulation import ClosedLoop, Plant, SimulationResult, sample_bytes
@@ -332,3 +332,54 @@ def test_the_fins_are_allocated_what_the_thrusters_do_not_span(lauv, allocator, 
         # one solve per request, the fins' part decoupled from surge: equal but for ProxQP's 1e-10 (scaled)
         np.testing.assert_allclose(angles[1], angles[0], atol=1e-8)
         np.testing.assert_allclose(angles[2], angles[0], atol=1e-8)
+
+
+@pytest.mark.parametrize("allocator", sorted(ALLOCATORS))
+def test_the_allocated_angles_stay_below_stall_and_are_continuous_in_the_request(eca_a9, allocator):
+    """ECA A9's TwoLines fins stall at 10 deg (cla_stall = 0: no more lift beyond). A growing request of the
+    tail's heave and pitch pair (``M_y = -x_f F_z``) at 1.5 m/s moves the fins' angles continuously up to the
+    stall angle of attack and holds them there; the moment the fins give at the allocated angles (the lift
+    model, not its linearisation) rises with the request and never past what the fins give at stall."""
+    actuation = Actuation(eca_a9, allocator)
+    q = eca_a9.configuration([0, 0, 20, 0, 0, 0])
+    flow = actuation.fin_flow(eca_a9.evaluate(q, np.r_[1.5, 0, 0, 0, 0, 0]))
+    state = np.r_[0.0, np.zeros(4)]
+    tail = eca_a9.fins[0].position[0]
+    heaves = np.linspace(0.0, 600.0, 1201)  # N: beyond the 325 N the four fins give at stall at this speed
+    angles, moments = [], []
+    for heave in heaves:
+        command = actuation.command(np.r_[0, 0, heave, 0, -tail * heave, 0], state, flow)
+        angles.append(command.fin_angles)
+        moments.append(fin_wrenches(eca_a9.fins, command.fin_angles, *flow).sum(axis=1)[4])
+    angles, moments = np.array(angles), np.array(moments)
+    nu = flow[0]
+    alphas = np.array(
+        [[fin.angle_of_attack(a, fin.velocity_through_water(nu)) for fin, a in zip(eca_a9.fins, row)] for row in angles]
+    )
+    assert np.abs(alphas).max() <= ECA_STALL + 1e-12  # the stall bound, to round-off
+    assert np.isclose(np.abs(alphas).max(), ECA_STALL)  # and reached: the request is beyond it
+    # continuous: no step between neighbouring requests beyond the first ones' slope (a linear allocation)
+    steps = np.abs(np.diff(angles, axis=0)).max(axis=1)
+    assert steps.max() <= 1.01 * steps[0]
+    assert np.all(np.diff(moments) >= -1e-9)  # the moment given rises with the moment asked for, to round-off
+
+
+@pytest.mark.parametrize("name", ["eca_a9", "lauv"])
+def test_a_fins_allocation_range_ends_where_its_lift_stops_rising(name, request, rng):
+    """Each end of ``Fin.allocation_range`` within the joint's limits has the angle of attack at an end of the
+    lift's rising range (ECA A9's +-alpha_stall, LAUV's Quadratic fold +-pi/2), for a flow with sway and heave."""
+    robot = request.getfixturevalue(name)
+    for fin in robot.fins:
+        rising = fin.lift_drag.lift_range()
+        for _ in range(5):
+            velocity = np.r_[1.5, rng.normal(scale=0.1, size=2)]
+            angle = rng.uniform(-0.05, 0.05)
+            ends = fin.allocation_range(angle, velocity)
+            assert ends[0] <= angle <= ends[1]
+            for end, limit in zip(ends, fin.angle_limits):
+                if end != limit:
+                    alpha = fin.angle_of_attack(end, velocity)
+                    # one rotation about the lift plane's normal, undone: round-off of a few angles of O(1) rad
+                    assert min(abs(alpha - a) for a in rising) < 1e-12
+    expected = (-ECA_STALL, ECA_STALL) if name == "eca_a9" else (-np.pi / 2, np.pi / 2)
+    assert robot.fins[0].lift_drag.lift_range() == expected

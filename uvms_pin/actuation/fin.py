@@ -54,6 +54,7 @@ __all__ = [
     "LiftDrag",
     "QuadraticLiftDrag",
     "TwoLinesLiftDrag",
+    "fin_allocation_ranges",
     "fin_effectiveness",
     "fin_wrenches",
 ]
@@ -116,6 +117,14 @@ class LiftDrag(ABC):
     @abstractmethod
     def magnitudes(self, alpha: float, speed: float) -> tuple[float, float, float, float, float, float]:
         """``(L, D, dL/dalpha, dL/du, dD/dalpha, dD/du)`` at angle of attack ``alpha`` (rad) and speed ``u`` (m/s)."""
+
+    def lift_range(self) -> tuple[float, float]:
+        """``(lowest, highest)`` angle of attack (rad) between which the lift rises with ``alpha``.
+
+        The whole folded range ``[-pi/2, pi/2]`` by default (``Quadratic``: ``K_L alpha u^2``); at its
+        ends the fold turns the lift over.
+        """
+        return -0.5 * np.pi, 0.5 * np.pi
 
     def angle_of_attack(self, velocity: np.ndarray) -> float:
         """The angle of attack (rad) of a velocity in the fin frame's x-y plane."""
@@ -217,6 +226,15 @@ class TwoLinesLiftDrag(LiftDrag):
 
     def angle_of_attack(self, velocity):
         return _folded(super().angle_of_attack(velocity) + self.a0)
+
+    def lift_range(self):
+        """``+-alpha_stall``, or the fold where the slope beyond stall still rises (``cla_stall`` above stall,
+        ``cda_stall`` below it, as :meth:`coefficients` follows upstream's line 249)."""
+        rising = (self.cla_stall * self.cla > 0, self.cda_stall * self.cla > 0)
+        return (
+            -0.5 * np.pi if rising[1] else -self.alpha_stall,
+            0.5 * np.pi if rising[0] else self.alpha_stall,
+        )
 
     def coefficients(self, alpha: float) -> tuple[float, float, float, float]:
         """``(c_L, c_D, dc_L/dalpha, dc_D/dalpha)`` at ``alpha`` (rad)."""
@@ -364,6 +382,24 @@ class Fin:
             self.dynamics.steady_input(np.clip(np.asarray(angle, dtype=float), *self.angle_limits))
         )
 
+    def allocation_range(self, angle: float, velocity) -> tuple[float, float]:
+        """``(lower, upper)`` fin angles (rad) an allocation may ask for, from ``angle``, in ``velocity``.
+
+        Within :attr:`angle_limits`, the angles whose angle of attack stays in the lift's rising range
+        (:meth:`LiftDrag.lift_range`: ECA A9's TwoLines fins stall at 10 deg, ``LiftDragModel.cc`` lines
+        197-267): beyond it a column linearised about the angle has a lift slope of the wrong sign or
+        none, and a larger angle gives no more lift. Widened to hold ``angle`` itself (a fin past stall
+        may stay, or come back). The angle of attack turns by ``-a_z`` per radian of fin angle (exactly
+        -1 for an axis along the fin frame's z, as in every upstream snippet).
+        """
+        turn = -float(self.axis[2])
+        lower, upper = self.angle_limits
+        if turn == 0.0:
+            return lower, upper
+        alpha = self.angle_of_attack(angle, velocity)
+        ends = sorted(angle + (end - alpha) / turn for end in self.lift_drag.lift_range())
+        return max(lower, min(ends[0], angle)), min(upper, max(ends[1], angle))
+
     # -- where it sits, and the lift and drag -----------------------------------------------
 
     def frame_rotation(self, angle: float) -> np.ndarray:
@@ -453,5 +489,16 @@ def fin_effectiveness(fins: Sequence[Fin], angles, nu, current=None) -> np.ndarr
     return (
         np.array([fin.wrench_rate(angle, w) for fin, angle, w in zip(fins, angles, _velocities(fins, nu, current))])
         .reshape(len(fins), 6)
+        .T
+    )
+
+
+def fin_allocation_ranges(fins: Sequence[Fin], angles, nu, current=None) -> np.ndarray:
+    """(2, n) each fin's :meth:`Fin.allocation_range` (lower, upper) at its angle; ``current`` as
+    :func:`fin_wrenches` takes it."""
+    angles = np.asarray(angles, dtype=float).reshape(len(fins))
+    return (
+        np.array([fin.allocation_range(a, w) for fin, a, w in zip(fins, angles, _velocities(fins, nu, current))])
+        .reshape(len(fins), 2)
         .T
     )

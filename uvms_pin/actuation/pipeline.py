@@ -71,7 +71,7 @@ from ..errors import ParameterError, StateError
 from ..robot import Robot
 from ..validation import choice, vector
 from .allocation import ALLOCATORS, Allocation, Allocator
-from .fin import fin_effectiveness, fin_wrenches
+from .fin import fin_allocation_ranges, fin_effectiveness, fin_wrenches
 
 __all__ = ["EFFECTIVE_RANK", "FIN_COLUMN_FLOOR", "Actuation", "ActuatorCommand", "Response"]
 
@@ -311,13 +311,14 @@ class Actuation:
         angles = np.clip(angles, *self._angle_limits)  # within them but for round-off of the integration
         fins = fin_effectiveness(self.fins, angles, *flow)
         now = fin_wrenches(self.fins, angles, *flow).sum(axis=1)
+        lower, upper = fin_allocation_ranges(self.fins, angles, *flow)
         # each fin's change of angle in units of the force it makes per radian (module docstring)
         per_unit = 1.0 / np.maximum(np.linalg.norm(fins, axis=0), FIN_COLUMN_FLOOR)
         matrix = np.column_stack([self.matrix, fins * per_unit])
         allocator = self.allocator.with_matrix(
             _effective(np.column_stack([self.matrix, self._off_thrusters @ (fins * per_unit)])),
-            np.r_[self._thrust_lower, (self._angle_limits[0] - angles) / per_unit],
-            np.r_[self._thrust_upper, (self._angle_limits[1] - angles) / per_unit],
+            np.r_[self._thrust_lower, (lower - angles) / per_unit],
+            np.r_[self._thrust_upper, (upper - angles) / per_unit],
         )
         scaled = allocator.allocate(wrench - now)
         # what the allocated actuators give on the whole linearisation (the left-out directions included)
