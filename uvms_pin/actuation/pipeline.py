@@ -37,7 +37,10 @@ that matrix as it is (:meth:`Allocator.with_matrix
     W_thrusters f + W_fins(delta_0) + B_fins (delta - delta_0)  ~  tau[:6]
 
 for the thrusts ``f`` and the angles' changes ``delta - delta_0``, within
-``[lower - delta_0, upper - delta_0]`` (the smallest-actuator stage then
+``[lower - delta_0, upper - delta_0]``, ``(lower, upper)`` each fin's
+joint limits narrowed to the lift's rising range
+(:meth:`Fin.allocation_range <uvms_pin.actuation.Fin.allocation_range>`:
+below TwoLines' stall) (the smallest-actuator stage then
 takes the smallest change: a request that moves little moves the fins
 little). Each fin's change is allocated in units of the force it makes (its
 column of ``B`` normalised, ``|B_i| (delta_i - delta_0,i)`` in N), so that
