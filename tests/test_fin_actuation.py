@@ -12,16 +12,18 @@ power the fins exchange with the vehicle against its closed form.
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import uvms_pin
 from uvms_pin import errors
-from uvms_pin.actuation import ALLOCATORS, Actuation
+from uvms_pin.actuation import ALLOCATORS, Actuation, fin_wrenches
 from uvms_pin.controller import as_controller
 from uvms_pin.currents import Profile
-from uvms_pin.simulation import ClosedLoop, Plant, SimulationResult
+from uvms_pin.simulation import ClosedLoop, Plant, SimulationResult, sample_bytes
 
 
 def cruising(robot, rng, surge=1.5):
@@ -252,3 +254,132 @@ def test_the_fins_power_is_their_drag_on_the_flow(name, request, rng):
                 expected -= fin.lift_drag.drag_constant * alpha**2 * u**3
         # sums of products of forces ~10 N and speeds ~1.5 m/s: round-off ~1e-13 W
         assert power == pytest.approx(expected, rel=1e-10, abs=1e-11)
+
+
+def test_the_memory_estimate_counts_each_fins_series(lauv, rng, monkeypatch):
+    """``sample_bytes`` grows with the fins by what a result keeps of them per sample (their command,
+    angle and force), and a run asks the memory check for its fins."""
+    q0, zeta0 = cruising(lauv, rng)
+    asked = {}
+    checking = sys.modules["uvms_pin.simulation.simulate"]  # the module, which its function's name shadows
+    monkeypatch.setattr(checking, "check_memory", lambda *args: asked.setdefault("args", args))
+    result = uvms_pin.simulate(
+        lauv, Steady([20.0, 0, 5.0, 0, 1.0, 0.5]), q0, zeta0, 0.4, actuation="pseudo_inverse_clipping",
+        sample_rate=10, progress=False,
+    )  # fmt: skip
+    assert asked["args"][-1] == len(lauv.fins)
+    held = sum(result.actuators[name].nbytes for name in ("fin commands", "fin angles", "fin forces"))
+    estimate = sample_bytes(lauv, 0.4, 10, fins=4) - sample_bytes(lauv, 0.4, 10, fins=0)
+    assert estimate == pytest.approx(held, rel=1e-12)  # 5 doubles per fin and sample, counted exactly
+
+
+class Capped(Steady):
+    """:class:`Steady`, refusing to be asked more than ``cap`` times: a run that crawls fails, not hangs."""
+
+    def __init__(self, wrench, cap):
+        super().__init__(wrench)
+        self.cap, self.calls = cap, 0
+
+    def torque(self, terms):
+        self.calls += 1
+        if self.calls > self.cap:
+            raise RuntimeError(f"more than {self.cap} right-hand sides")
+        return self.wrench
+
+
+def test_a_saturating_request_keeps_the_bounded_allocation_smooth(lauv):
+    """A surge request beyond the propeller's 50 N, at cruise: what the propeller cannot give must not steer
+    the fins. Allocated against it, the fins traded their heave and pitch for a few newtons of drag, and their
+    allocation hinged on the drag's curvature times the surge left over: with 950 N of it the closed loop's
+    fin modes went to -4.5e4 /s, and DOP853 took 4.6 million right-hand sides per simulated second. The fins
+    are allocated the part of the request off the thrusters' columns: two requests that differ only in
+    surge beyond the propeller's limit give one run."""
+    q0 = lauv.configuration([0, 0, 20, 0, 0, 0])
+    # 935 right-hand sides with the fix; 20,000 is far below what the stiff loop takes (4.6e6)
+    runs = [
+        uvms_pin.simulate(
+            lauv,
+            Capped([surge, -20, -80, 0, -30, 8], cap=20_000),
+            q0,
+            np.r_[1.2, 0, 0, 0, 0, 0],
+            1.0,
+            actuation="bounded_least_squares",
+            sample_rate=10,
+            progress=False,
+        )
+        for surge in (1000.0, 60.0)
+    ]
+    assert runs[0].actuators["saturated"].all()
+    # the same allocations but for ProxQP's tolerance (1e-10 on thrusts of 50 N), through one integration
+    np.testing.assert_allclose(runs[0].actuators["fin angles"], runs[1].actuators["fin angles"], atol=1e-7)
+    np.testing.assert_allclose(runs[0].zeta, runs[1].zeta, atol=1e-7)
+
+
+@pytest.mark.parametrize("allocator", ["bounded_least_squares", "pseudo_inverse_clipping"])
+def test_the_fins_are_allocated_what_the_thrusters_do_not_span(lauv, allocator, rng):
+    """LAUV's propeller spans surge alone: a request's surge, within the propeller's range or beyond it,
+    moves the thrust and leaves the fins' allocated angles as they are. (The direction-preserving scaling
+    scales every actuator by one factor, the fins with a saturated propeller, by its definition.)"""
+    actuation = Actuation(lauv, allocator)
+    for _ in range(3):
+        q, zeta = cruising(lauv, rng)
+        flow = actuation.fin_flow(lauv.evaluate(q, zeta, current=SHEAR))
+        state = np.r_[30.0, rng.uniform(-0.2, 0.2, 4)]
+        tau = np.r_[0.0, rng.normal(scale=5.0, size=5)]
+        angles = [
+            actuation.command(tau + np.r_[surge, 0, 0, 0, 0, 0], state, flow).fin_angles for surge in (0, 30, 900)
+        ]
+        # one solve per request, the fins' part decoupled from surge: equal but for ProxQP's 1e-10 (scaled)
+        np.testing.assert_allclose(angles[1], angles[0], atol=1e-8)
+        np.testing.assert_allclose(angles[2], angles[0], atol=1e-8)
+
+
+@pytest.mark.parametrize("allocator", sorted(ALLOCATORS))
+def test_the_allocated_angles_stay_below_stall_and_are_continuous_in_the_request(eca_a9, allocator):
+    """ECA A9's TwoLines fins stall at 10 deg (cla_stall = 0: no more lift beyond). A growing request of the
+    tail's heave and pitch pair (``M_y = -x_f F_z``) at 1.5 m/s moves the fins' angles continuously up to the
+    stall angle of attack and holds them there; the moment the fins give at the allocated angles (the lift
+    model, not its linearisation) rises with the request and never past what the fins give at stall."""
+    actuation = Actuation(eca_a9, allocator)
+    q = eca_a9.configuration([0, 0, 20, 0, 0, 0])
+    flow = actuation.fin_flow(eca_a9.evaluate(q, np.r_[1.5, 0, 0, 0, 0, 0]))
+    state = np.r_[0.0, np.zeros(4)]
+    tail = eca_a9.fins[0].position[0]
+    heaves = np.linspace(0.0, 600.0, 1201)  # N: beyond the 325 N the four fins give at stall at this speed
+    angles, moments = [], []
+    for heave in heaves:
+        command = actuation.command(np.r_[0, 0, heave, 0, -tail * heave, 0], state, flow)
+        angles.append(command.fin_angles)
+        moments.append(fin_wrenches(eca_a9.fins, command.fin_angles, *flow).sum(axis=1)[4])
+    angles, moments = np.array(angles), np.array(moments)
+    nu = flow[0]
+    alphas = np.array(
+        [[fin.angle_of_attack(a, fin.velocity_through_water(nu)) for fin, a in zip(eca_a9.fins, row)] for row in angles]
+    )
+    assert np.abs(alphas).max() <= ECA_STALL + 1e-12  # the stall bound, to round-off
+    assert np.isclose(np.abs(alphas).max(), ECA_STALL)  # and reached: the request is beyond it
+    # continuous: no step between neighbouring requests beyond the first ones' slope (a linear allocation)
+    steps = np.abs(np.diff(angles, axis=0)).max(axis=1)
+    assert steps.max() <= 1.01 * steps[0]
+    assert np.all(np.diff(moments) >= -1e-9)  # the moment given rises with the moment asked for, to round-off
+
+
+@pytest.mark.parametrize("name", ["eca_a9", "lauv"])
+def test_a_fins_allocation_range_ends_where_its_lift_stops_rising(name, request, rng):
+    """Each end of ``Fin.allocation_range`` within the joint's limits has the angle of attack at an end of the
+    lift's rising range (ECA A9's +-alpha_stall, LAUV's Quadratic fold +-pi/2), for a flow with sway and heave."""
+    robot = request.getfixturevalue(name)
+    for fin in robot.fins:
+        rising = fin.lift_drag.lift_range()
+        for _ in range(5):
+            velocity = np.r_[1.5, rng.normal(scale=0.1, size=2)]
+            angle = rng.uniform(-0.05, 0.05)
+            ends = fin.allocation_range(angle, velocity)
+            assert ends[0] <= angle <= ends[1]
+            for end, limit in zip(ends, fin.angle_limits):
+                if end != limit:
+                    alpha = fin.angle_of_attack(end, velocity)
+                    # one rotation about the lift plane's normal, undone: round-off of a few angles of O(1) rad
+                    assert min(abs(alpha - a) for a in rising) < 1e-12
+    expected = (-ECA_STALL, ECA_STALL) if name == "eca_a9" else (-np.pi / 2, np.pi / 2)
+    assert robot.fins[0].lift_drag.lift_range() == expected
