@@ -38,7 +38,7 @@ Vector6 relative_to_flow(const FluidModel &fluid, std::size_t b, const Matrix6x 
 }  // namespace
 
 void add_fluid_terms(const FluidModel &fluid, Blocks &blocks, const Vector3 &fluid_gravity, const FlowView *flow,
-                     RowMatrixX &mass, VectorX &force) {
+                     RowMatrixX *mass, VectorX &force) {
   const Matrix3 &rotation = blocks.rotations[0];  // the vehicle's, body to earth
   for (auto &wrench : blocks.wrenches) wrench.setZero();
   for (std::size_t b = 0; b < fluid.body_block.size(); ++b) {
@@ -62,22 +62,21 @@ void add_fluid_terms(const FluidModel &fluid, Blocks &blocks, const Vector3 &flu
   }
   // the root block's Jacobian is [I 0]: J_0^T w_0 and J_0^T M_A,0 J_0 are w_0 and M_A,0 in the vehicle's rows
   force.head<6>() += blocks.wrenches[0];
-  mass.topLeftCorner<6, 6>() += fluid.block_added_mass[0];
+  if (mass != nullptr) mass->topLeftCorner<6, 6>() += fluid.block_added_mass[0];
   // the others: J_k^T w_k and J_k^T M_A,k J_k on the columns that move block k (J_k is zero on the rest);
   // the product is symmetric: one triangle, mirrored
   for (std::size_t k = 1; k < blocks.jacobians.size(); ++k) {
     const Matrix6x &J = blocks.jacobians[k];
     const std::vector<Eigen::Index> &support = blocks.support[k];
-    for (Eigen::Index c : support) {
-      force[c] += J.col(c).dot(blocks.wrenches[k]);
-      blocks.inertia_jacobian.col(c).noalias() = fluid.block_added_mass[k] * J.col(c);
-    }
+    for (Eigen::Index c : support) force[c] += J.col(c).dot(blocks.wrenches[k]);
+    if (mass == nullptr) continue;
+    for (Eigen::Index c : support) blocks.inertia_jacobian.col(c).noalias() = fluid.block_added_mass[k] * J.col(c);
     for (std::size_t r = 0; r < support.size(); ++r)
       for (std::size_t s = r; s < support.size(); ++s) {
         const Eigen::Index row = support[r], col = support[s];
         const double value = J.col(row).dot(blocks.inertia_jacobian.col(col));
-        mass(row, col) += value;
-        if (col != row) mass(col, row) += value;
+        (*mass)(row, col) += value;
+        if (col != row) (*mass)(col, row) += value;
       }
   }
 }

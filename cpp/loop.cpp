@@ -59,10 +59,14 @@ ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, cons
   tau_.resize(nv_);
   compensation_ = VectorX::Zero(nv_);
   box_force_ = VectorX::Zero(nv_);
+  pull_.resize(nv_);
   d_difference_ = Eigen::MatrixXd::Zero(nv_, nv_);  // dDifference writes the joints' diagonal blocks only
   task_.J = RowMatrixX::Zero(12, nv_);
   full_task_.J = RowMatrixX::Zero(12, nv_);
   frame_jacobian_ = Matrix6x::Zero(6, nv_);
+  const std::size_t objectives = law_.vehicle.d.size() + law_.end_effector.d.size();
+  values_.resize(objectives);
+  potentials_.resize(objectives);
 }
 
 void ClosedLoop::configuration(const double *delta, VectorX &q) const {
@@ -135,11 +139,11 @@ void ClosedLoop::torque(const In &q, const In &zeta, const double *z, const Task
   }
 }
 
-void ClosedLoop::prepare(double t, const In &q, const In &zeta) {
+void ClosedLoop::prepare(double t, const In &q, const In &zeta, Terms terms) {
   if (current_ == nullptr)
-    plant_.prepare(q, zeta, nullptr, cancels());
+    plant_.prepare(q, zeta, nullptr, cancels(), terms);
   else
-    plant_.prepare(q, zeta, *current_, t, cancels());
+    plant_.prepare(q, zeta, *current_, t, cancels(), terms);
 }
 
 const VectorX &ClosedLoop::actuate(const double *rotors) {

@@ -106,7 +106,7 @@ class ClosedLoop : public System {
 
  private:
   // the plant's evaluation at (q, zeta), in the loop's current at t if it has one
-  void prepare(double t, const In &q, const In &zeta);
+  void prepare(double t, const In &q, const In &zeta, Terms terms = Terms::mass_and_forces);
   // the force that reaches the plant for the law's tau_ (tau_ itself without an actuation), and with one the
   // rotor states' rates in response_.rate
   const VectorX &actuate(const double *rotors);
@@ -121,8 +121,9 @@ class ClosedLoop : public System {
   Command command_;
   Response response_;
   FlowRows vehicle_flow_;  // the current at the vehicle, for the record
-  VectorX q_ref_, q_, zeta_, tau_, gravity_, compensation_, dry_gravity_, box_force_;
+  VectorX q_ref_, q_, zeta_, tau_, gravity_, compensation_, dry_gravity_, box_force_, pull_;
   Vector12 gradient_;
+  std::vector<double> values_, potentials_;  // the record's f_j and P_j, the vehicle's then the end effector's
   Eigen::MatrixXd d_difference_;
   TaskSpace task_, full_task_;
   Matrix6x frame_jacobian_;  // task_space's working memory

@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "pinocchio/algorithm/crba.hpp"
+#include "pinocchio/algorithm/jacobian.hpp"
 #include "pinocchio/algorithm/rnea.hpp"
 #include "currents.hpp"
 #include "plant.hpp"
@@ -109,12 +110,17 @@ const In Plant::at_origin(const In &q) {
   return In(origin_q_);
 }
 
-void Plant::rigid_terms(const In &given_q, const In &zeta) {
+void Plant::rigid_terms(const In &given_q, const In &zeta, Terms terms) {
   const In q = at_origin(given_q);
   // CRBA in the WORLD convention also leaves the placements and the WORLD Jacobians, and RNEA each joint's
-  // acceleration with gravity (a_gf): two passes for M, n, the Jacobians and their rates
-  pinocchio::crba(model_, data_, q, pinocchio::Convention::WORLD);
-  mass_ = data_.M.selfadjointView<Eigen::Upper>();  // CRBA fills the upper triangle
+  // acceleration with gravity (a_gf): two passes for M, n, the Jacobians and their rates (without M, the
+  // forward pass of computeJointJacobians leaves the same placements and Jacobians)
+  if (terms == Terms::forces) {
+    pinocchio::computeJointJacobians(model_, data_, q);
+  } else {
+    pinocchio::crba(model_, data_, q, pinocchio::Convention::WORLD);
+    mass_ = data_.M.selfadjointView<Eigen::Upper>();  // CRBA fills the upper triangle
+  }
   force_ = pinocchio::rnea(model_, data_, q, zeta, In(zero_));
   const pinocchio::Motion &gravity = model_.gravity;
   // Each block's LOCAL Jacobian (getJointJacobian's: the WORLD columns that move it, in its frame) and
@@ -157,14 +163,14 @@ FlowView Plant::current_rows(const Current &current, double t) {
 void Plant::all_terms(const In &q, const In &zeta, const Current &current, double t) {
   rigid_terms(q, zeta);
   const FlowView flow = current_rows(current, t);
-  add_fluid_terms(fluid_, blocks_, fluid_model_.gravity.linear(), &flow, mass_, force_);
+  add_fluid_terms(fluid_, blocks_, fluid_model_.gravity.linear(), &flow, &mass_, force_);
 }
 
 void Plant::all_terms(const In &q, const In &zeta, const FlowView *flow) {
   rigid_terms(q, zeta);
   // the buoyancy is the fluid model's gravity (uvms_pin/hydrodynamics/model.py), applied body by body with
   // the fluid's other forces rather than by a second pass over the tree
-  add_fluid_terms(fluid_, blocks_, fluid_model_.gravity.linear(), flow, mass_, force_);
+  add_fluid_terms(fluid_, blocks_, fluid_model_.gravity.linear(), flow, &mass_, force_);
 }
 
 const VectorX &Plant::forward_dynamics(const In &q, const In &zeta, const In &tau, const FlowView *flow) {
@@ -177,28 +183,39 @@ Vector3 Plant::buoyancy(bool weightless) const {
   return weightless ? Vector3::Zero() : Vector3(fluid_model_.gravity.linear());
 }
 
-void Plant::weighed_terms(const In &q, const In &zeta, bool weightless) {
+void Plant::weighed_terms(const In &q, const In &zeta, bool weightless, Terms terms) {
   if (!weightless) {
-    rigid_terms(q, zeta);
+    rigid_terms(q, zeta, terms);
     return;
   }
   const pinocchio::Motion gravity = model_.gravity;
   model_.gravity.setZero();
-  rigid_terms(q, zeta);
+  rigid_terms(q, zeta, terms);
   model_.gravity = gravity;
 }
 
-void Plant::prepare(const In &q, const In &zeta, const FlowView *flow, bool weightless) {
+void Plant::prepare(const In &q, const In &zeta, const FlowView *flow, bool weightless, Terms terms) {
   check_state(q, &zeta, nullptr);
-  weighed_terms(q, zeta, weightless);
-  add_fluid_terms(fluid_, blocks_, buoyancy(weightless), flow, mass_, force_);
+  weighed_terms(q, zeta, weightless, terms);
+  add_fluid_terms(fluid_, blocks_, buoyancy(weightless), flow, terms == Terms::forces ? nullptr : &mass_, force_);
 }
 
-void Plant::prepare(const In &q, const In &zeta, const Current &current, double t, bool weightless) {
+void Plant::prepare(const In &q, const In &zeta, const Current &current, double t, bool weightless, Terms terms) {
   check_state(q, &zeta, nullptr);
-  weighed_terms(q, zeta, weightless);
+  weighed_terms(q, zeta, weightless, terms);
   const FlowView flow = current_rows(current, t);
-  add_fluid_terms(fluid_, blocks_, buoyancy(weightless), &flow, mass_, force_);
+  add_fluid_terms(fluid_, blocks_, buoyancy(weightless), &flow, terms == Terms::forces ? nullptr : &mass_, force_);
+}
+
+double Plant::kinetic_energy() const {
+  // zeta^T M zeta = sum_i v_i^T I_i v_i over the rigid bodies (RNEA's LOCAL velocities, as Pinocchio's
+  // computeKineticEnergy sums them) plus sum_k V_k^T M_A,k V_k over the blocks (V_k = J_k zeta: M's added share)
+  double twice = 0.0;
+  for (pinocchio::JointIndex i = 1; i < static_cast<pinocchio::JointIndex>(model_.njoints); ++i)
+    twice += model_.inertias[i].vtiv(data_.v[i]);
+  for (std::size_t k = 0; k < blocks_.twists.size(); ++k)
+    twice += blocks_.twists[k].dot(fluid_.block_added_mass[k] * blocks_.twists[k]);
+  return 0.5 * twice;
 }
 
 const VectorX &Plant::forward_dynamics(const In &q, const In &zeta, const In &tau, const Current &current,

@@ -102,14 +102,20 @@ struct Blocks {
 };
 
 // x = M^-1 rhs for a symmetric positive definite M (row-major; only its lower triangle is read), by a
-// Cholesky factorisation in `factor`; false if M is not positive definite (cholesky.cpp).
+// Cholesky factorisation in `factor` (L, with 1 / L_jj on its diagonal); false if M is not positive definite
+// (cholesky.cpp).
 bool cholesky_solve(const RowMatrixX &mass, RowMatrixX &factor, const In &rhs, VectorX &x);
 
-// Add the fluid's added mass to `mass` and its force sum_k J_k^T sum_b X_b^T w_b to `force`, at zero
-// acceleration, in still water (flow null) or in a current (fluid.cpp; uvms_pin/kernels/fluid.py), and the
+// Add the fluid's added mass to `mass` (unless null) and its force sum_k J_k^T sum_b X_b^T w_b to `force`, at
+// zero acceleration, in still water (flow null) or in a current (fluid.cpp; uvms_pin/kernels/fluid.py), and the
 // buoyancy: the displaced fluid's weight rho V `fluid_gravity` (earth frame) at each centre of buoyancy.
 void add_fluid_terms(const FluidModel &fluid, Blocks &blocks, const Vector3 &fluid_gravity, const FlowView *flow,
-                     RowMatrixX &mass, VectorX &force);
+                     RowMatrixX *mass, VectorX &force);
+
+// What an evaluation computes: M and n, to solve for the acceleration; or n alone, with the same placements,
+// Jacobians, twists and rates, for a record, which solves for nothing and reads the kinetic energy from the
+// twists (Plant::kinetic_energy).
+enum class Terms { mass_and_forces, forces };
 
 class Plant {
  public:
@@ -133,10 +139,15 @@ class Plant {
 
   // The closed loop's two halves of forward_dynamics (cpp/loop.cpp): `prepare` checks (q, zeta) and computes
   // M and n, leaving the placements and WORLD Jacobians of CRBA in data(); `accelerate` solves with them.
-  // `weightless`: n without g (no gravity, no buoyancy), for a force that leaves g out too.
-  void prepare(const In &q, const In &zeta, const FlowView *flow, bool weightless = false);
+  // `weightless`: n without g (no gravity, no buoyancy), for a force that leaves g out too. `terms`: without M
+  // (Terms::forces), mass() is not this evaluation's.
+  void prepare(const In &q, const In &zeta, const FlowView *flow, bool weightless = false,
+               Terms terms = Terms::mass_and_forces);
   // The same in a native current at time t (s): its rows at the body centres of q.
-  void prepare(const In &q, const In &zeta, const Current &current, double t, bool weightless = false);
+  void prepare(const In &q, const In &zeta, const Current &current, double t, bool weightless = false,
+               Terms terms = Terms::mass_and_forces);
+  // (1/2) zeta^T M zeta (J) at the last prepare's (q, zeta), from its twists, without M.
+  double kinetic_energy() const;
   const VectorX &accelerate(const In &tau);
   const pinocchio::Model &model() const { return model_; }
   const pinocchio::Model &fluid_model() const { return fluid_model_; }
@@ -160,14 +171,15 @@ class Plant {
 
  private:
   // CRBA (WORLD convention) and RNEA: M (symmetric) and n without the fluid, and each block's Jacobian,
-  // twist and bias acceleration.
-  void rigid_terms(const In &q, const In &zeta);
+  // twist and bias acceleration; with Terms::forces, the WORLD Jacobians of computeJointJacobians instead of
+  // CRBA's, and no M.
+  void rigid_terms(const In &q, const In &zeta, Terms terms = Terms::mass_and_forces);
   // M and n with the fluid and the buoyancy, as forward_dynamics solves with.
   void all_terms(const In &q, const In &zeta, const FlowView *flow);
   // all_terms in a native current: its rows at the centres placed by rigid_terms' kinematics.
   void all_terms(const In &q, const In &zeta, const Current &current, double t);
   // rigid_terms, without gravity if `weightless` (prepare's)
-  void weighed_terms(const In &q, const In &zeta, bool weightless);
+  void weighed_terms(const In &q, const In &zeta, bool weightless, Terms terms);
   Vector3 buoyancy(bool weightless) const;  // the fluid model's gravity (the buoyancy's), zero if weightless
   FlowView current_rows(const Current &current, double t);  // the current's rows_ at the bodies of rigid_terms
   void place_bodies();  // centres_ from the placements of the last rigid_terms

@@ -21,7 +21,7 @@ void ClosedLoop::record(double t, const In &q, const double *state, double *eta,
   // the state without delta: zeta, then z (with integral action), then the rotors (with an actuation)
   const Eigen::Map<const VectorX> zeta(state, nv_);
   const double *z = law_.integral ? state + nv_ : nullptr;
-  prepare(t, q, zeta);
+  prepare(t, q, zeta, Terms::forces);  // no acceleration to solve for: no M (the kinetic energy from the twists)
   pinocchio::Data &data = plant_.data();
   // the record's task space has every angle (Terms.eta, Terms.J); the law's, only if a region reads one
   // (task_space without the attitude is this one with the angles and their rows zero)
@@ -37,7 +37,9 @@ void ClosedLoop::record(double t, const In &q, const double *state, double *eta,
   torque(q, zeta, z, task_, tau_, gradient_);
   const VectorX &applied = actuate(state + rotors_ - nv_);
   gravity(q);  // g, and its dry share for the mass-rate power
-  Eigen::Map<VectorX>(tau, nv_) = cancels() ? VectorX(applied + gravity_) : applied;
+  Eigen::Map<VectorX> force(tau, nv_);
+  force = applied;
+  if (cancels()) force += gravity_;
   if (actuation_ != nullptr) {  // record.py's actuator series: requested, commands, thrusts, saturated
     const Eigen::Index m = actuation_->n_thrusters();
     Eigen::Map<VectorX>(actuators, nv_) = tau_;
@@ -49,8 +51,8 @@ void ClosedLoop::record(double t, const In &q, const double *state, double *eta,
   Eigen::Map<Vector6>{eta} = full_task_.eta;
   Eigen::Map<Vector6>{p_e} = full_task_.p_e;
   const QuadraticStack &vehicle = law_.vehicle, &end_effector = law_.end_effector;
-  const std::size_t m_V = vehicle.d.size(), m_M = end_effector.d.size();
-  std::vector<double> f(m_V + m_M), P(m_V + m_M);
+  const std::size_t m_V = vehicle.d.size();
+  std::vector<double> &f = values_, &P = potentials_;
   Vector6 gradient_V = Vector6::Zero(), gradient_M = Vector6::Zero();
   const double P_V = quadratic_potentials(full_task_.eta, vehicle, gradient_V, f.data(), P.data());
   const double P_M = quadratic_potentials(full_task_.p_e, end_effector, gradient_M, f.data() + m_V, P.data() + m_V);
@@ -60,19 +62,19 @@ void ClosedLoop::record(double t, const In &q, const double *state, double *eta,
   const double P_J = law_.joint_box ? joint_potential(q, box_force_, nullptr) : 0.0;
   // Terms.kinetic_energy and Terms.mass_rate_power: zeta . C_RB zeta (RNEA at zero acceleration, in data.tau,
   // less the dry gravity) plus sum_k V_k^T M_A,k Jdot_k zeta
-  const RowMatrixX &M = plant_.mass();
-  const double kinetic = 0.5 * zeta.dot(M * zeta);
+  const double kinetic = plant_.kinetic_energy();
   // (tau - n: both without g when the loop cancels it; data.tau is RNEA's, with gravity unless it does)
   double mass_rate = cancels() ? zeta.dot(data.tau) : zeta.dot(data.tau - dry_gravity_);
   const Blocks &blocks = plant_.blocks();
   for (std::size_t k = 0; k < blocks.twists.size(); ++k)
     mass_rate += blocks.twists[k].dot(plant_.fluid().block_added_mass[k] * blocks.biases[k]);
   V = kinetic + P_V + P_M + P_J;
-  const VectorX pull = full_task_.J.transpose() * gradient + box_force_;
+  const Vector12 task_rate = full_task_.J * zeta;
   Eigen::Index i = 0;
-  monitors[i++] = zeta.dot(applied - plant_.bias()) + mass_rate + gradient.dot(full_task_.J * zeta) + box_force_.dot(zeta);
+  monitors[i++] = zeta.dot(applied - plant_.bias()) + mass_rate + gradient.dot(task_rate) + box_force_.dot(zeta);
   monitors[i++] = std::hypot(gradient.norm(), box_force_.norm());
-  monitors[i++] = pull.norm();
+  pull_.noalias() = full_task_.J.transpose() * gradient;
+  monitors[i++] = (pull_ + box_force_).norm();
   if (law_.joint_box) monitors[i++] = P_J;
   for (std::size_t j = 0; j < f.size(); ++j) {
     monitors[i++] = f[j];
