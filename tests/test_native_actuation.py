@@ -40,6 +40,7 @@ from uvms_pin.actuation import (
     YoergerDynamics,
     ZeroOrderDynamics,
 )
+from uvms_pin.actuation import allocation as allocation_module
 from uvms_pin.native_actuation import (
     NativeActuation,
     native_actuation,
@@ -362,3 +363,33 @@ def test_an_unsolved_qp_raises_the_python_allocation_error(odin):
     assert kind is errors.AllocationError
     assert message == _message(lambda: python.command(tau))[1]
     assert "nearest wrench stage" in message and "BoundedLeastSquares" in message
+
+
+def _ill_conditioned_allocation() -> tuple[BoundedLeastSquares, np.ndarray]:
+    """Eight thrusters of +-1 N whose last two columns are the first two within 1e-9, and a wrench that
+    saturates them (seeded): B has full rank, but the smallest-thrusts stage's equality (B's range basis times
+    B) is ill-conditioned, and ProxQP reports that stage PRIMAL_INFEASIBLE, though the first stage's thrusts
+    satisfy it (seed 15 is the first of 0-19 for which it does)."""
+    rng = np.random.default_rng(15)
+    matrix = rng.normal(size=(6, 8))
+    matrix[:, 6:] = matrix[:, :2] + 1e-9 * rng.normal(size=(6, 2))
+    return BoundedLeastSquares(matrix, -np.ones(8), np.ones(8)), 100.0 * rng.normal(size=6)
+
+
+def test_an_infeasible_second_stage_keeps_the_first_stages_thrusts_on_both_engines(monkeypatch):
+    """Where ProxQP calls the smallest-thrusts stage infeasible, both engines keep the nearest-wrench stage's
+    thrusts (clipped to the limits), the Python path with its one warning, and they agree to the QP tolerance."""
+    monkeypatch.setattr(allocation_module, "_warned", set())  # the warning is once per process
+    python, wrench = _ill_conditioned_allocation()
+    with pytest.warns(UserWarning, match="smallest-thrusts stage without a solution"):
+        expected = python.allocate(wrench)
+    nearest, smallest = python._problems
+    assert smallest.results.info.status == python._infeasible_status  # the path under test was taken
+    # what ProxQP left in that stage is no answer (zero thrusts here): an engine that took it would differ by 1 N
+    assert np.max(np.abs(python.scale * np.asarray(smallest.results.x) - expected.thrusts)) > 0.5
+    first_stage = python.scale * np.clip(nearest.results.x, python.lower / python.scale, python.upper / python.scale)
+    np.testing.assert_array_equal(expected.thrusts, first_stage)
+    native, out = native_allocator(_ill_conditioned_allocation()[0]), _native.Command()
+    native.allocate(wrench, out)
+    assert_close(out.thrusts, expected.thrusts, QP_TOLERANCE, python.scale)
+    assert_close(out.realised_wrench, expected.realised_wrench, QP_TOLERANCE, np.max(np.abs(wrench)))
