@@ -21,7 +21,7 @@ find_package(nanobind CONFIG REQUIRED)
 nanobind_add_module(_native NB_STATIC NOMINSIZE cpp/bindings.cpp cpp/plant.cpp cpp/fluid.cpp cpp/cholesky.cpp cpp/regions.cpp
                     cpp/model_io.cpp cpp/currents.cpp cpp/task_space.cpp cpp/bind_plant.cpp
                     cpp/thrusters.cpp cpp/allocation.cpp cpp/actuation.cpp cpp/bind_actuation.cpp
-                    cpp/loop.cpp cpp/dop853.cpp cpp/record.cpp cpp/run.cpp cpp/bind_loop.cpp)
+                    cpp/loop.cpp cpp/dop853.cpp cpp/record.cpp cpp/root.cpp cpp/run.cpp cpp/bind_loop.cpp)
 target_link_libraries(_native PRIVATE pinocchio::pinocchio_default)
 # ProxQP's dense solver is header-only (the proxsuite wheel's headers, in the same cmeel prefix); its CMake
 # target would pull cereal and OpenMP in for serialization and the Python batch API, which are not used here

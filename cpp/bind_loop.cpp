@@ -10,6 +10,7 @@
 #include "currents.hpp"
 #include "dop853.hpp"
 #include "loop.hpp"
+#include "root.hpp"
 #include "run.hpp"
 
 namespace nb = nanobind;
@@ -197,4 +198,7 @@ void bind_loop(nb::module_ &m) {
       nb::arg("end_effector_boundary"), nb::arg("entry"),
       nb::arg("check_every"), nb::arg("y0"), nb::arg("check"),
       "A whole run of the native loop (cpp/run.hpp): a dict of its samples' series, events and end.");
+  m.def("bracketed_root", &bracketed_root, nb::arg("f"), nb::arg("a"), nb::arg("b"), nb::arg("fa"), nb::arg("fb"),
+        "A root of f on [a, b], f(a) = fa and f(b) = fb of opposite signs, to solve_ivp's event tolerance "
+        "(cpp/root.hpp): the event location of a native run.");
 }

@@ -9,11 +9,12 @@
 #include <limits>
 #include <utility>
 
+#include "root.hpp"
+
 namespace uvms_native {
 
 namespace {
 
-constexpr double EPS = std::numeric_limits<double>::epsilon();
 constexpr double NaN = std::numeric_limits<double>::quiet_NaN();
 enum Event { REBASE = 0, REST = 1, DIVERGED = 2, ENTRIES = 3 };
 
@@ -71,26 +72,15 @@ class Events {
   std::vector<std::vector<double>> values_;
 };
 
-// The root of event e on [a, b] along the dense output, by bisection to brentq's tolerance in solve_ivp
-// (4 eps absolute and relative).
+// The root of event e on [a, b] along the dense output (root.hpp: as solve_ivp locates it).
 double locate(Dop853 &solver, Events &events, std::size_t e, double a, double b, double ga, double gb,
               VectorX &y, std::vector<double> &g) {
-  if (gb == 0.0) return b;
-  if (ga == 0.0) return a;
-  for (int i = 0; i < 200 && b - a > 4.0 * EPS * (1.0 + std::abs(b)); ++i) {
-    const double m = 0.5 * (a + b);
-    solver.dense(m, y.data());
+  const auto value = [&](double t) {
+    solver.dense(t, y.data());
     events.values(y.data(), g);
-    const double gm = g[e];
-    if (gm == 0.0) return m;
-    if ((gm > 0.0) == (ga > 0.0)) {
-      a = m;
-      ga = gm;
-    } else {
-      b = m;
-    }
-  }
-  return 0.5 * (a + b);
+    return g[e];
+  };
+  return bracketed_root(value, a, b, ga, gb);
 }
 
 class Recording {

@@ -7,8 +7,13 @@ Tolerances (issue 17's): entry times within 0.01 s, final positions within
 of the error estimate (tests/test_dop853.py), so the two runs differ by
 at most that global error, two orders below the bounds. An entry time is a
 root of a smooth condition on that solution: it moves by the position
-error over the approach speed, far below 0.01 s. Measured on the five
-scenarios: entry times within 1.2e-8 s, final positions within 1.6e-8 m.
+error over the approach speed, far below 0.01 s. Both locate it to
+brentq's 4 eps + 4 eps |t| (cpp/root.hpp: TOMS 748; bisection before), so
+what separates them is the two trajectories, which any change of
+rounding moves within the integration error. Measured on the seven
+scenarios: entry times within 2.1e-8 s, final positions within 1.3e-8 m
+with bisection (2b416cd); within 2.7e-7 s and
+1.4e-7 m with TOMS 748 and the record and Cholesky of f1c46c2.
 The same holds in a current and through the thrusters, whose right-hand
 sides agree to 1e-12 too (tests/test_native_loop.py). Measured: in the three
 currents entry times within 1.9e-7 s, final positions within 4.5e-7 m;
