@@ -7,6 +7,25 @@
 
 namespace uvms_native {
 
+namespace {
+
+// Add g = -J^T W of `model`'s inertias (Pinocchio's generalized gravity) at the placements and WORLD Jacobians
+// of a plant evaluation in `data` (the model's tree, which the displaced fluid's model shares): W the earth-frame
+// weight of each body, on the columns of the joints that carry it (Featherstone 2008, sec. 5.3), with no
+// pass of its own.
+void add_gravity(const pinocchio::Model &model, const pinocchio::Data &data, VectorX &g) {
+  for (pinocchio::JointIndex i = 1; i < static_cast<pinocchio::JointIndex>(model.njoints); ++i) {
+    const Vector6 weight = data.oMi[i].act(model.inertias[i] * data.oMi[i].actInv(model.gravity)).toVector();
+    for (pinocchio::JointIndex j : model.supports[i])
+      for (int c = 0; j > 0 && c < model.nvs[j]; ++c) {
+        const Eigen::Index column = model.idx_vs[j] + c;
+        g[column] -= data.J.col(column).dot(weight);
+      }
+  }
+}
+
+}  // namespace
+
 Eigen::Index ClosedLoop::monitor_count() const {
   const auto objectives = static_cast<Eigen::Index>(law_.vehicle.d.size() + law_.end_effector.d.size());
   return 3 + (law_.joint_box ? 1 : 0) + 2 * objectives + (law_.integral ? 12 : 0) + (current_ != nullptr ? 3 : 0);
@@ -36,10 +55,16 @@ void ClosedLoop::record(double t, const In &q, const double *state, double *eta,
   // the force the plant received (ClosedLoop.applied): the law's, or what the thrusters delivered of it
   torque(q, zeta, z, task_, tau_, gradient_);
   const VectorX &applied = actuate(state + rotors_ - nv_);
-  gravity(q);  // g, and its dry share for the mass-rate power
   Eigen::Map<VectorX> force(tau, nv_);
   force = applied;
-  if (cancels()) force += gravity_;
+  if (cancels()) {  // g then only joins the force the plant received: from this evaluation, dry plus buoyancy
+    gravity_.setZero(nv_);
+    add_gravity(plant_.model(), data, gravity_);
+    add_gravity(plant_.fluid_model(), data, gravity_);
+    force += gravity_;
+  } else {
+    gravity(q);  // its dry share for the mass-rate power, from Pinocchio's passes, as the law's compensation
+  }
   if (actuation_ != nullptr) {  // record.py's actuator series: requested, commands, thrusts, saturated
     const Eigen::Index m = actuation_->n_thrusters();
     Eigen::Map<VectorX>(actuators, nv_) = tau_;
