@@ -73,11 +73,11 @@ const VectorX &Loop::gravity(const In &q) {
   return gravity_;
 }
 
-void Loop::prepare(double t, const In &q, const In &zeta, bool weightless) {
+void Loop::prepare(double t, const In &q, const In &zeta, bool weightless, Terms terms) {
   if (current_ == nullptr)
-    plant_.prepare(q, zeta, nullptr, weightless);
+    plant_.prepare(q, zeta, nullptr, weightless, terms);
   else
-    plant_.prepare(q, zeta, *current_, t, weightless);
+    plant_.prepare(q, zeta, *current_, t, weightless, terms);
 }
 
 const VectorX &Loop::actuate(const VectorX &tau, double t, const In &q, const In &zeta, const double *rotors) {
@@ -118,7 +118,11 @@ ClosedLoop::ClosedLoop(Plant &plant, RegionLaw law, int end_effector_frame, cons
   tau_.resize(nv_);
   compensation_ = VectorX::Zero(nv_);
   box_force_ = VectorX::Zero(nv_);
+  pull_.resize(nv_);
   task_.J = RowMatrixX::Zero(12, nv_);
+  const std::size_t objectives = law_.vehicle.d.size() + law_.end_effector.d.size();
+  values_.resize(objectives);
+  potentials_.resize(objectives);
 }
 
 double ClosedLoop::joint_potential(const In &q, VectorX &force, std::vector<double> *parts) const {

@@ -95,7 +95,7 @@ class Loop : public System {
 
  protected:
   // the plant's evaluation at (q, zeta), in the loop's current at t if it has one; `weightless`: n without g
-  void prepare(double t, const In &q, const In &zeta, bool weightless);
+  void prepare(double t, const In &q, const In &zeta, bool weightless, Terms terms = Terms::mass_and_forces);
   // the force that reaches the plant for the law's `tau` at (t, q, zeta) (`tau` itself without an actuation),
   // and with one the rotor and fin states' rates in response_.rate
   const VectorX &actuate(const VectorX &tau, double t, const In &q, const In &zeta, const double *rotors);
@@ -162,8 +162,9 @@ class ClosedLoop : public Loop {
  private:
   Plant *compensator_;
   RegionLaw law_;
-  VectorX tau_, compensation_, box_force_;
+  VectorX tau_, compensation_, box_force_, pull_;
   Vector12 gradient_;
+  std::vector<double> values_, potentials_;  // the record's f_j and P_j, the vehicle's then the end effector's
   TaskSpace task_;
 };
 

@@ -7,6 +7,25 @@
 
 namespace uvms_native {
 
+namespace {
+
+// Add g = -J^T W of `model`'s inertias (Pinocchio's generalized gravity) at the placements and WORLD Jacobians
+// of a plant evaluation in `data` (the model's tree, which the displaced fluid's model shares): W the earth-frame
+// weight of each body, on the columns of the joints that carry it (Featherstone 2008, sec. 5.3), with no
+// pass of its own.
+void add_gravity(const pinocchio::Model &model, const pinocchio::Data &data, VectorX &g) {
+  for (pinocchio::JointIndex i = 1; i < static_cast<pinocchio::JointIndex>(model.njoints); ++i) {
+    const Vector6 weight = data.oMi[i].act(model.inertias[i] * data.oMi[i].actInv(model.gravity)).toVector();
+    for (pinocchio::JointIndex j : model.supports[i])
+      for (int c = 0; j > 0 && c < model.nvs[j]; ++c) {
+        const Eigen::Index column = model.idx_vs[j] + c;
+        g[column] -= data.J.col(column).dot(weight);
+      }
+  }
+}
+
+}  // namespace
+
 Eigen::Index ClosedLoop::monitor_count() const {
   const auto objectives = static_cast<Eigen::Index>(law_.vehicle.d.size() + law_.end_effector.d.size());
   return 3 + (law_.joint_box ? 1 : 0) + 2 * objectives + (law_.integral ? 12 : 0) + (current_ != nullptr ? 3 : 0);
@@ -21,7 +40,8 @@ void ClosedLoop::record(double t, const In &q, const double *state, double *eta,
   // the state without delta: zeta, then z (with integral action), then the rotors (with an actuation)
   const Eigen::Map<const VectorX> zeta(state, nv_);
   const double *z = law_.integral ? state + nv_ : nullptr;
-  prepare(t, q, zeta, cancels());
+  // no acceleration to solve for: no M (the kinetic energy from the twists)
+  prepare(t, q, zeta, cancels(), Terms::forces);
   pinocchio::Data &data = plant_.data();
   // the record's task space has every angle (Terms.eta, Terms.J); the law's, only if a region reads one
   // (task_space without the attitude is this one with the angles and their rows zero)
@@ -36,14 +56,22 @@ void ClosedLoop::record(double t, const In &q, const double *state, double *eta,
   // the force the plant received (ClosedLoop.applied): the law's, or what the thrusters delivered of it
   torque(q, zeta, z, task_, tau_, gradient_);
   const VectorX &applied = actuate(tau_, t, q, zeta, state + rotors_ - nv_);
-  gravity(q);  // g, and its dry share for the mass-rate power
-  Eigen::Map<VectorX>(tau, nv_) = cancels() ? VectorX(applied + gravity_) : applied;
+  Eigen::Map<VectorX> force(tau, nv_);
+  force = applied;
+  if (cancels()) {  // g then only joins the force the plant received: from this evaluation, dry plus buoyancy
+    gravity_.setZero(nv_);
+    add_gravity(plant_.model(), data, gravity_);
+    add_gravity(plant_.fluid_model(), data, gravity_);
+    force += gravity_;
+  } else {
+    gravity(q);  // its dry share for the mass-rate power, from Pinocchio's passes, as the law's compensation
+  }
   record_actuators(tau_, actuators);
   Eigen::Map<Vector6>{eta} = full_task_.eta;
   Eigen::Map<Vector6>{p_e} = full_task_.p_e;
   const QuadraticStack &vehicle = law_.vehicle, &end_effector = law_.end_effector;
-  const std::size_t m_V = vehicle.d.size(), m_M = end_effector.d.size();
-  std::vector<double> f(m_V + m_M), P(m_V + m_M);
+  const std::size_t m_V = vehicle.d.size();
+  std::vector<double> &f = values_, &P = potentials_;
   Vector6 gradient_V = Vector6::Zero(), gradient_M = Vector6::Zero();
   const double P_V = quadratic_potentials(full_task_.eta, vehicle, gradient_V, f.data(), P.data());
   const double P_M = quadratic_potentials(full_task_.p_e, end_effector, gradient_M, f.data() + m_V, P.data() + m_V);
@@ -51,16 +79,16 @@ void ClosedLoop::record(double t, const In &q, const double *state, double *eta,
   gradient << gradient_V, gradient_M;
   box_force_.setZero();
   const double P_J = law_.joint_box ? joint_potential(q, box_force_, nullptr) : 0.0;
-  // Terms.kinetic_energy and Terms.mass_rate_power
-  const RowMatrixX &M = plant_.mass();
-  const double kinetic = 0.5 * zeta.dot(M * zeta);
+  // Terms.kinetic_energy (from the twists) and Terms.mass_rate_power
+  const double kinetic = plant_.kinetic_energy();
   const double mass_rate = mass_rate_power(zeta, cancels());
   V = kinetic + P_V + P_M + P_J;
-  const VectorX pull = full_task_.J.transpose() * gradient + box_force_;
+  const Vector12 task_rate = full_task_.J * zeta;
   Eigen::Index i = 0;
-  monitors[i++] = zeta.dot(applied - plant_.bias()) + mass_rate + gradient.dot(full_task_.J * zeta) + box_force_.dot(zeta);
+  monitors[i++] = zeta.dot(applied - plant_.bias()) + mass_rate + gradient.dot(task_rate) + box_force_.dot(zeta);
   monitors[i++] = std::hypot(gradient.norm(), box_force_.norm());
-  monitors[i++] = pull.norm();
+  pull_.noalias() = full_task_.J.transpose() * gradient;
+  monitors[i++] = (pull_ + box_force_).norm();
   if (law_.joint_box) monitors[i++] = P_J;
   for (std::size_t j = 0; j < f.size(); ++j) {
     monitors[i++] = f[j];

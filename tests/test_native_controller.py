@@ -199,7 +199,10 @@ def test_a_controller_through_the_thrusters_runs_alike_on_both_engines(odin):
     native, python = _both(
         odin, HoldPose(odin, [0.5, 0.0, 2.0, 0.0, 0.0, 0.0]), 5.0, actuation="pseudo_inverse_clipping"
     )
-    assert_same_run(native, python)
+    # the rates agree to 1e-12 per right-hand side; the arm's light second link, its torque clipped at its
+    # effort limit, carries their round-off to 2.0e-7 rad/s of its joint rate at 3.5 s (measured; the
+    # positions stay within 6.5e-10): 1e-6 leaves 5x
+    assert_same_run(native, python, bound=1e-6)
     assert list(native.actuators) == list(python.actuators)
     for name, values in python.actuators.items():
         assert np.max(np.abs(native.actuators[name] - values)) < SAMPLES * max(np.max(np.abs(values)), 1.0), name
@@ -226,9 +229,10 @@ def test_a_region_controller_subclass_enters_its_regions_alike_on_both_engines()
         for engine in ("native", "python")
     )
     # 200 s of approach: the arm's joint rates differ by up to 1.9e-5 rad/s (measured), the integration's own
-    # tolerance (rtol 1e-8) on its light, stiff joints; the positions stay within 1e-7
+    # tolerance (rtol 1e-8) on its light, stiff joints; the positions by up to 1.2e-7 (measured, a joint angle
+    # near the end), so 1e-6 leaves 8x
     assert_same_run(native, python, bound=1e-4)
-    assert np.max(np.abs(native.q - python.q)) < SAMPLES
+    assert np.max(np.abs(native.q - python.q)) < 1e-6
     assert native.entry_times and all(np.isfinite(time) for time in native.entry_times.values())
     assert list(native.monitors) == list(python.monitors) and "dV/dt predicted" in native.monitors
 
