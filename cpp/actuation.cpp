@@ -23,9 +23,11 @@ void effective(const Matrix6x &matrix, double fraction, Matrix6x &out) {
 }  // namespace
 
 Actuation::Actuation(std::vector<ThrusterChain> thrusters, std::shared_ptr<Allocator> allocator, Matrix6x matrix,
-                     VectorX effort_limits, std::vector<FinModel> fins, FinAllocationConstants constants)
+                     VectorX effort_limits, std::vector<FinModel> fins, FinAllocationConstants constants,
+                     Matrix6 off_thrusters)
     : thrusters_(std::move(thrusters)), allocator_(std::move(allocator)), matrix_(std::move(matrix)),
-      effort_limits_(std::move(effort_limits)), fins_(std::move(fins)), constants_(constants) {
+      effort_limits_(std::move(effort_limits)), fins_(std::move(fins)), constants_(constants),
+      off_thrusters_(off_thrusters) {
   const long m = static_cast<long>(thrusters_.size());
   if (m == 0 || !allocator_ || allocator_->size() != m || matrix_.cols() != m)
     throw InputError("allocator", "must be an allocator for the actuation's thrusters");
@@ -75,12 +77,17 @@ void Actuation::allocate_with_fins(const Vector6 &wrench, const In &state, const
   }
   fin_effectiveness(angles_, flow, fin_columns_);
   const Vector6 now = fin_wrench(angles_, flow);
+  fin_allocation_ranges(angles_, flow, ranges_lower_, ranges_upper_);
   // each fin's change of angle in units of the force it makes per radian (pipeline.py's module docstring)
   per_unit_.resize(k);
   for (long i = 0; i < k; ++i) per_unit_[i] = 1.0 / std::max(fin_columns_.col(i).norm(), constants_.column_floor);
+  scaled_fins_.noalias() = fin_columns_ * per_unit_.asDiagonal();
   scaled_matrix_.resize(6, m + k);
-  scaled_matrix_ << matrix_, fin_columns_ * per_unit_.asDiagonal();
-  effective(scaled_matrix_, constants_.effective_rank, effective_);
+  scaled_matrix_ << matrix_, scaled_fins_;
+  // the allocator sees the fins' columns off the pushing thrusters' (pipeline.py's module docstring)
+  allocated_.resize(6, m + k);
+  allocated_ << matrix_, off_thrusters_ * scaled_fins_;
+  effective(allocated_, constants_.effective_rank, effective_);
   lower_.resize(m + k);
   upper_.resize(m + k);
   for (long i = 0; i < m; ++i) {
@@ -88,8 +95,8 @@ void Actuation::allocate_with_fins(const Vector6 &wrench, const In &state, const
     upper_[i] = thrusters_[i].range_max;
   }
   for (long i = 0; i < k; ++i) {
-    lower_[m + i] = (fins_[i].lower - angles_[i]) / per_unit_[i];
-    upper_[m + i] = (fins_[i].upper - angles_[i]) / per_unit_[i];
+    lower_[m + i] = (ranges_lower_[i] - angles_[i]) / per_unit_[i];
+    upper_[m + i] = (ranges_upper_[i] - angles_[i]) / per_unit_[i];
   }
   allocator_->set_matrix(effective_, lower_, upper_, constants_);
   allocator_->allocate(wrench - now, scaled_);

@@ -11,6 +11,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "currents.hpp"
@@ -76,6 +77,8 @@ struct LiftDragModel {
   enum Kind { Quadratic, TwoLines } kind;
   std::vector<double> parameters;
   double angle_of_attack(const Vector3 &in_plane) const;  // folded into [-pi/2, pi/2] (rad)
+  // LiftDrag.lift_range: (lowest, highest) angle of attack (rad) between which the lift rises with alpha
+  std::pair<double, double> lift_range() const;
   // (L, D, dL/dalpha, dL/du, dD/dalpha, dD/du) at angle of attack alpha and speed u (LiftDrag.magnitudes)
   std::array<double, 6> magnitudes(double alpha, double speed) const;
   Vector3 force(const Vector3 &in_plane) const;           // L e_lift + D e_drag (N), fin frame
@@ -96,6 +99,10 @@ struct FinModel {
   // the fin origin's velocity through the water (body frame) for the body twist nu and the current at the fin
   // (body frame, R^T v_c)
   Vector3 velocity_through_water(const Vector6 &nu, const Vector3 &current) const;
+  double angle_of_attack(double angle, const Vector3 &velocity) const;  // the lift-drag model's, at `angle`
+  // Fin.allocation_range: the (lower, upper) angles (rad) an allocation may ask for from `angle`, within the
+  // limits: those whose angle of attack stays in lift_range(), widened to hold `angle`
+  std::pair<double, double> allocation_range(double angle, const Vector3 &velocity) const;
   Vector6 wrench(double angle, const Vector3 &velocity) const;       // [F; r x F], body frame, body origin
   Vector6 wrench_rate(double angle, const Vector3 &velocity) const;  // d wrench / d angle at a fixed velocity
 };
@@ -229,9 +236,11 @@ class Actuation {
  public:
   // `matrix` is the robot's thruster matrix (the applied force; the allocator has its own B). With fins the
   // allocator is set up at each command over B(q, zeta) (Allocator::set_matrix), as pipeline.py hands the
-  // Python allocator's with_matrix each state's.
+  // Python allocator's with_matrix each state's, with the fins' columns projected by `off_thrusters`
+  // (Actuation._off_thrusters: I - P P^+ over the columns P of the thrusters that can push).
   Actuation(std::vector<ThrusterChain> thrusters, std::shared_ptr<Allocator> allocator, Matrix6x matrix,
-            VectorX effort_limits, std::vector<FinModel> fins = {}, FinAllocationConstants constants = {});
+            VectorX effort_limits, std::vector<FinModel> fins, FinAllocationConstants constants,
+            Matrix6 off_thrusters);
   int state_size() const { return state_size_; }
   int rotor_size() const { return rotor_size_; }  // the rotor states; the fin angles follow them
   int n_thrusters() const { return static_cast<int>(thrusters_.size()); }
@@ -249,6 +258,8 @@ class Actuation {
   // fin_effectiveness (6, k) at the angles, and fin_wrenches summed (6,)
   void fin_effectiveness(const VectorX &angles, const FinFlow &flow, Matrix6x &out) const;
   Vector6 fin_wrench(const VectorX &angles, const FinFlow &flow) const;
+  // fin_allocation_ranges: each fin's allocation_range at its angle, into `lower` and `upper` (k,)
+  void fin_allocation_ranges(const VectorX &angles, const FinFlow &flow, VectorX &lower, VectorX &upper) const;
 
   // Raises InputError for a tau of the wrong size or not finite (before anything is solved). `state` and
   // `flow` are read with fins only: the allocation is linearised about the fins' angles in `state`.
@@ -274,10 +285,11 @@ class Actuation {
   VectorX effort_limits_;
   std::vector<FinModel> fins_;
   FinAllocationConstants constants_;
+  Matrix6 off_thrusters_;
   int state_size_ = 0, rotor_size_ = 0;
   // allocate_with_fins' working memory
-  VectorX angles_, per_unit_, lower_, upper_;
-  Matrix6x fin_columns_, scaled_matrix_, effective_;
+  VectorX angles_, per_unit_, ranges_lower_, ranges_upper_, lower_, upper_;
+  Matrix6x fin_columns_, scaled_fins_, scaled_matrix_, allocated_, effective_;
   Command scaled_;
   // fin_flow's
   FlowRows fin_rows_;

@@ -99,6 +99,7 @@ void bind_actuation(nb::module_ &m) {
            },
            nb::arg("kind"), nb::arg("parameters"), "kind: 0 Quadratic, 1 TwoLines.")
       .def("angle_of_attack", &LiftDragModel::angle_of_attack, nb::arg("velocity"))
+      .def("lift_range", &LiftDragModel::lift_range)
       .def("magnitudes", &LiftDragModel::magnitudes, nb::arg("alpha"), nb::arg("speed"))
       .def("force", &LiftDragModel::force, nb::arg("velocity"))
       .def("force_jacobian", &LiftDragModel::force_jacobian, nb::arg("velocity"));
@@ -115,6 +116,8 @@ void bind_actuation(nb::module_ &m) {
       .def("command_for", &FinModel::command_for, nb::arg("angle"))
       .def("frame_rotation", &FinModel::frame_rotation, nb::arg("angle"))
       .def("velocity_through_water", &FinModel::velocity_through_water, nb::arg("nu"), nb::arg("current"))
+      .def("angle_of_attack", &FinModel::angle_of_attack, nb::arg("angle"), nb::arg("velocity"))
+      .def("allocation_range", &FinModel::allocation_range, nb::arg("angle"), nb::arg("velocity"))
       .def("wrench", &FinModel::wrench, nb::arg("angle"), nb::arg("velocity"))
       .def("wrench_rate", &FinModel::wrench_rate, nb::arg("angle"), nb::arg("velocity"));
 
@@ -202,9 +205,9 @@ void bind_actuation(nb::module_ &m) {
 
   nb::class_<Actuation>(m, "Actuation", "pipeline.py's Actuation, native (cpp/actuation.hpp).")
       .def(nb::init<std::vector<ThrusterChain>, std::shared_ptr<Allocator>, Matrix6x, VectorX, std::vector<FinModel>,
-                    FinAllocationConstants>(),
+                    FinAllocationConstants, Matrix6>(),
            nb::arg("thrusters"), nb::arg("allocator"), nb::arg("matrix"), nb::arg("effort_limits"), nb::arg("fins"),
-           nb::arg("constants"))
+           nb::arg("constants"), nb::arg("off_thrusters"))
       .def_prop_ro("state_size", &Actuation::state_size)
       .def_prop_ro("rotor_size", &Actuation::rotor_size)
       .def_prop_ro("n_thrusters", &Actuation::n_thrusters)

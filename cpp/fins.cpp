@@ -3,6 +3,7 @@
 // Actuation.fin_flow and the fins' columns of B(q, zeta).
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "actuation.hpp"
 #include "pinocchio/spatial/explog.hpp"
@@ -32,12 +33,26 @@ double folded(double angle) {
 
 double clip(double x, double low, double high) { return std::min(std::max(x, low), high); }  // numpy.clip
 
+// Fin._in_plane's second half: the body-frame velocity in the lift-drag plane of the fin frame R (fin frame)
+Vector3 in_plane(const Matrix3 &R, const Vector3 &velocity) {
+  const Vector3 local = R.transpose() * velocity;
+  return local - local[2] * UNIT_Z;
+}
+
 }  // namespace
 
 // -- LiftDrag ----------------------------------------------------------------------------------------
 double LiftDragModel::angle_of_attack(const Vector3 &v) const {
   const double alpha = folded(std::atan2(v[1], v[0]));
   return kind == TwoLines ? folded(alpha + parameters[2]) : alpha;  // TwoLinesLiftDrag: + a0, folded again
+}
+
+std::pair<double, double> LiftDragModel::lift_range() const {
+  if (kind == Quadratic) return {-0.5 * M_PI, 0.5 * M_PI};  // LiftDrag.lift_range: the whole folded range
+  // TwoLinesLiftDrag.lift_range: +-alpha_stall, or the fold where the slope beyond stall still rises
+  const double stall = parameters[3], cla = parameters[4], cla_stall = parameters[5], cda_stall = parameters[7];
+  const bool above = cla_stall * cla > 0, below = cda_stall * cla > 0;
+  return {below ? -0.5 * M_PI : -stall, above ? 0.5 * M_PI : stall};
 }
 
 std::array<double, 6> LiftDragModel::magnitudes(double alpha, double speed) const {
@@ -103,12 +118,25 @@ Vector3 FinModel::velocity_through_water(const Vector6 &nu, const Vector3 &curre
   return Vector3(nu.head<3>() + cross(nu.tail<3>(), position)) - current;
 }
 
+double FinModel::angle_of_attack(double angle, const Vector3 &velocity) const {
+  return lift_drag.angle_of_attack(in_plane(frame_rotation(angle), velocity));
+}
+
+std::pair<double, double> FinModel::allocation_range(double angle, const Vector3 &velocity) const {
+  // Fin.allocation_range: the angle of attack turns by -a_z per radian of fin angle
+  const double turn = -axis[2];
+  if (turn == 0.0) return {lower, upper};
+  const double alpha = angle_of_attack(angle, velocity);
+  const std::pair<double, double> rising = lift_drag.lift_range();
+  const double first = angle + (rising.first - alpha) / turn, second = angle + (rising.second - alpha) / turn;
+  const double low = std::min(first, second), high = std::max(first, second);  // sorted
+  return {std::max(lower, std::min(low, angle)), std::min(upper, std::max(high, angle))};
+}
+
 Vector6 FinModel::wrench(double angle, const Vector3 &velocity) const {
   // Fin._in_plane, then the force in the body frame at the fin, moved to the body origin
   const Matrix3 R = frame_rotation(angle);
-  const Vector3 local = R.transpose() * velocity;
-  const Vector3 in_plane = local - local[2] * UNIT_Z;
-  const Vector3 force = R * lift_drag.force(in_plane);
+  const Vector3 force = R * lift_drag.force(in_plane(R, velocity));
   Vector6 out;
   out << force, cross(position, force);
   return out;
@@ -166,6 +194,14 @@ void Actuation::fin_flow(double t, const In &q, const In &zeta, const Current *c
 void Actuation::fin_effectiveness(const VectorX &angles, const FinFlow &flow, Matrix6x &out) const {
   out.resize(6, n_fins());
   for (long i = 0; i < n_fins(); ++i) out.col(i) = fins_[i].wrench_rate(angles[i], flow.velocity.col(i));
+}
+
+void Actuation::fin_allocation_ranges(const VectorX &angles, const FinFlow &flow, VectorX &lower,
+                                      VectorX &upper) const {
+  lower.resize(n_fins());
+  upper.resize(n_fins());
+  for (long i = 0; i < n_fins(); ++i)
+    std::tie(lower[i], upper[i]) = fins_[i].allocation_range(angles[i], flow.velocity.col(i));
 }
 
 Vector6 Actuation::fin_wrench(const VectorX &angles, const FinFlow &flow) const {

@@ -9,7 +9,8 @@ own pseudo-inverse; the bounded least squares on ProxQP's C++ API, with the
 two problems the Python allocator sets up: the same matrices, settings and
 order of calls) and the arm's effort limits. It copies the arrays the Python
 objects hold, private ones included (an allocator's near-limit bounds, its
-ProxQP settings, a table's mirror sign, the allocation's constants), so that
+ProxQP settings, a table's mirror sign, the allocation's constants, the
+actuation's projector off the thrusters' columns), so that
 the twin is the object as it is, not a second reading of its description.
 
 With fins, the C++ allocator is set up again at every command over that
@@ -221,7 +222,7 @@ class NativeActuation:
         self.actuation = actuation
         #: the C++ ``Actuation``, for native callers (a closed loop)
         self.native = _native.Actuation(
-            thrusters, allocator, actuation.matrix, actuation.effort_limits, fins, _CONSTANTS
+            thrusters, allocator, actuation.matrix, actuation.effort_limits, fins, _CONSTANTS, actuation._off_thrusters
         )
         self.state_size = self.native.state_size
 
