@@ -7,7 +7,7 @@ Tolerances:
   rate that is the force per radian at the fin (``|F|``), not the rate itself: past ECA A9's stall
   (``cla_stall = 0``) the rate's lift terms cancel to round-off of ``|F|``;
 * a fin's allocation range: an angle of attack (a rotation and an arctangent) moved by a difference of
-  angles of O(1) rad: 1e-12 rad (measured: at most 4.4e-16, i.e. the same doubles but for an ulp);
+  angles of O(1) rad: 1e-12 rad (measured: at most 1.1e-15 rad, a few ulps);
 * the response (thrusts, angles, wrenches, the generalized force, the state rates): 1e-12 relative, as the
   thrusters' (tests/test_native_actuation.py);
 * the allocation over ``B(q, zeta)``: Eigen's SVD and numpy's LAPACK round differently, and the allocation
@@ -23,9 +23,10 @@ Tolerances:
 Not held (``ROUND_OFF_DECIDES``, strict xfails: they must fail until the Python path changes): ECA A9 under
 DirectionPreservingScaling, where a sample meets a fin at an end of its allocation range (past stall, so
 the range's end is the angle itself: a bound of 0) whose column off the thrusters is cut by
-``EFFECTIVE_RANK`` to round-off (3e-15). Its free thrust is then round-off (Python: -2.9e-13 against the
-lower bound 0) and its sign, LAPACK's or Eigen's, decides whether the scaling is 0 and the whole request
-is dropped (Python) or kept (native); the measured difference is the whole allocation (relative 1.0).
+``EFFECTIVE_RANK`` to round-off (3e-15). Its free thrust is then round-off (e.g. Python's -2.9e-13 against
+the lower bound 0) and its sign, LAPACK's or Eigen's, decides whether the scaling is 0 and the whole
+request dropped: measured in 5 of the 25 samples, each with one side idle (4 native, 1 Python), the
+difference the whole allocation (relative 1 to 344).
 """
 
 from __future__ import annotations
