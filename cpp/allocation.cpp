@@ -16,6 +16,9 @@ namespace uvms_native {
 
 namespace qp = proxsuite::proxqp;
 
+// allocation.py's _RANK_TOLERANCE, relative to the largest free thrust: below it, a thrust is round-off
+constexpr double FREE_THRUST_ROUND_OFF = 1e-12;
+
 namespace {
 
 const char *status_name(qp::QPSolverOutput status) {  // the Python enum's names
@@ -104,6 +107,11 @@ void PseudoInverseAllocator::set_matrix(const Matrix6x &matrix, const VectorX &l
 void PseudoInverseAllocator::free_thrusts(const Vector6 &wrench, VectorX &out) {
   out.noalias() = pseudo_inverse_ * wrench;
   if (!scaled_) return;
+  // a free thrust within round-off of the largest is no thrust (DirectionPreservingScaling._thrusts, with
+  // allocation._RANK_TOLERANCE: the sign of a cut column's round-off must not scale the request to 0)
+  const double round_off = out.size() == 0 ? 0.0 : FREE_THRUST_ROUND_OFF * out.cwiseAbs().maxCoeff();
+  for (long i = 0; i < out.size(); ++i)
+    if (std::abs(out[i]) <= round_off) out[i] = 0.0;
   // the largest s in [0, 1] with s * free within the limits (DirectionPreservingScaling._thrusts)
   double room = std::numeric_limits<double>::infinity();
   for (long i = 0; i < out.size(); ++i) {

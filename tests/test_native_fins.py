@@ -20,13 +20,10 @@ Tolerances:
   the allocated commands, to ``ALLOCATION`` of their largest;
 * a whole run: issue 17's bounds (tests/test_native_engine.py).
 
-Not held (``ROUND_OFF_DECIDES``, strict xfails: they must fail until the Python path changes): ECA A9 under
-DirectionPreservingScaling, where a sample meets a fin at an end of its allocation range (past stall, so
-the range's end is the angle itself: a bound of 0) whose column off the thrusters is cut by
-``EFFECTIVE_RANK`` to round-off (3e-15). Its free thrust is then round-off (e.g. Python's -2.9e-13 against
-the lower bound 0) and its sign, LAPACK's or Eigen's, decides whether the scaling is 0 and the whole
-request dropped: measured in 5 of the 25 samples, each with one side idle (4 native, 1 Python), the
-difference the whole allocation (relative 1 to 344).
+A fin at an end of its allocation range (past stall, so that the end is its angle: a bound of 0) whose
+column off the thrusters the effective rank cuts to round-off (3e-15, ECA A9) gets a free thrust of round-off,
+whose sign (LAPACK's or Eigen's) used to decide whether DirectionPreservingScaling scaled the whole request to
+0 (5 of 25 samples, one side idle); both paths now take a free thrust within round-off of the largest as none.
 """
 
 from __future__ import annotations
@@ -53,9 +50,6 @@ from uvms_pin.simulation.record import Recorder
 RELATIVE = 1e-12
 ALLOCATION = 1e-10
 SAMPLES = 25
-ROUND_OFF_DECIDES = pytest.mark.xfail(
-    strict=True, reason="DirectionPreservingScaling's scale decided by a cut column's round-off (docstring)"
-)
 _AUVS: dict = {}
 
 
@@ -187,9 +181,7 @@ def test_the_effectiveness_matrix_is_the_python_one(auv, rng):
 
 
 @pytest.mark.parametrize("name", ALLOCATORS)
-def test_the_allocation_over_thrusters_and_fins_is_the_python_one(auv, name, rng, request):
-    if name == "direction_preserving_scaling" and isinstance(auv.fins[0].lift_drag, TwoLinesLiftDrag):
-        request.applymarker(ROUND_OFF_DECIDES)
+def test_the_allocation_over_thrusters_and_fins_is_the_python_one(auv, name, rng):
     python = Actuation(auv, name)
     native = NativeActuation(Actuation(auv, name))
     assert native.state_size == python.state_size
@@ -274,10 +266,7 @@ CURRENTS = {
 
 @pytest.mark.parametrize("flow", CURRENTS)
 @pytest.mark.parametrize("name", ALLOCATORS)
-def test_rhs_through_the_fins_is_the_python_loop(auv, name, flow, rng, request):
-    stalls = isinstance(auv.fins[0].lift_drag, TwoLinesLiftDrag)
-    if name == "direction_preserving_scaling" and flow == "still" and stalls:
-        request.applymarker(ROUND_OFF_DECIDES)
+def test_rhs_through_the_fins_is_the_python_loop(auv, name, flow, rng):
     plant = Plant.checked(auv, CURRENTS[flow](), Actuation(auv, name))
     law = cruise_law(auv)
     assert unsupported(plant, law) is None

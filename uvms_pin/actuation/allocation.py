@@ -252,6 +252,10 @@ class DirectionPreservingScaling(_PseudoInverse):
 
     def _thrusts(self, wrench):
         free = self._free(wrench)
+        # A free thrust within the pseudo-inverse's round-off of the largest (a column the effective rank cut,
+        # such as a fin's past stall) is no thrust: its sign carries nothing, and against a bound of 0 (a fin
+        # at an end of its allocation range) it would scale the whole request to nothing.
+        free = np.where(np.abs(free) <= _RANK_TOLERANCE * np.abs(free).max(initial=0.0), 0.0, free)
         with np.errstate(divide="ignore", invalid="ignore"):
             room = np.where(free > 0, self.upper / free, np.where(free < 0, self.lower / free, np.inf))
         return min(1.0, float(room.min())) * free
